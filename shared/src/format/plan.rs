@@ -1,0 +1,222 @@
+//! Plans (assembly sequences) and structures (for a stability analysis).
+//!
+//! Both read brickplan's `{"shape", "steps": [...]}` and StableLego's
+//! task-graph dictionary `{"1": {...}, "2": {...}}` (ordered by numeric key).
+
+use serde_json::{json, Value};
+
+use super::json::{array, join, key_id, object, uint_field};
+use crate::assembly::{Assembly, Obstruction};
+use crate::brick::{Inventory, Library};
+use crate::error::{Error, Result};
+use crate::grid::{Dims, MAX_SIDE};
+use crate::placement::Placement;
+
+/// A plan read from or written to a document.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// Name of the shape it builds.
+    pub shape: String,
+    /// Steps in build order.
+    pub steps: Vec<Placement>,
+}
+
+/// What brickplan writes beside a plan so that it can be checked and explained.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanReport<'a> {
+    /// The plan.
+    pub plan: &'a Plan,
+    /// Mask preset used.
+    pub mask: &'a str,
+    /// Planner used.
+    pub planner: &'a str,
+    /// Seed of the planner.
+    pub seed: u64,
+    /// Inventory at the start.
+    pub inventory: &'a Inventory,
+    /// Score of the weakest brick after each step (`None` where not analysed).
+    pub step_scores: &'a [Option<f64>],
+}
+
+/// Reads the steps of a plan or structure document, checking ids and orientations.
+pub fn read_plan(v: &Value, library: &Library) -> Result<Plan> {
+    let obj = object(v, "$")?;
+    if let Some(steps) = obj.get("steps") {
+        let list = array(steps, "steps")?;
+        let shape = obj
+            .get("shape")
+            .and_then(Value::as_str)
+            .unwrap_or("")
+            .to_string();
+        let steps = list
+            .iter()
+            .enumerate()
+            .map(|(i, s)| read_step(s, &format!("steps[{i}]"), library))
+            .collect::<Result<Vec<_>>>()?;
+        return Ok(Plan { shape, steps });
+    }
+    // StableLego's task graph: numeric keys.
+    let mut keyed = Vec::with_capacity(obj.len());
+    for (key, s) in obj {
+        let n = key_id(key, key)?;
+        keyed.push((n, read_step(s, key, library)?));
+    }
+    if keyed.is_empty() {
+        return Err(Error::format("steps", "missing field"));
+    }
+    keyed.sort_by_key(|e| e.0);
+    Ok(Plan {
+        shape: String::new(),
+        steps: keyed.into_iter().map(|e| e.1).collect(),
+    })
+}
+
+fn read_step(v: &Value, path: &str, library: &Library) -> Result<Placement> {
+    let o = object(v, path)?;
+    let id = uint_field(o, "brick_id", path)?;
+    let kind = library.require(id, &join(path, "brick_id"))?;
+    let x = uint_field(o, "x", path)?;
+    let y = uint_field(o, "y", path)?;
+    let z = uint_field(o, "z", path)?;
+    let ori = match o.get("ori") {
+        None => 0,
+        Some(val) => match super::json::uint(val, &join(path, "ori")) {
+            Ok(0) => 0,
+            Ok(1) => 1,
+            _ => return Err(Error::format(join(path, "ori"), "expected 0 or 1")),
+        },
+    };
+    for (val, axis) in [(x, "x"), (y, "y"), (z, "z")] {
+        if val >= MAX_SIDE {
+            return Err(Error::range(
+                join(path, axis),
+                format!("{val} lies outside the largest workspace (0..{MAX_SIDE})"),
+            ));
+        }
+    }
+    Ok(Placement::new(library, kind, x, y, z, ori))
+}
+
+/// Builds the assembly of a structure (all its steps), in the smallest
+/// workspace that holds it; overlapping bricks are an error naming both steps.
+pub fn structure_assembly(plan: &Plan, library: &Library) -> Result<Assembly> {
+    let mut ext = [1u32; 3];
+    for (i, p) in plan.steps.iter().enumerate() {
+        let f = p.footprint(library);
+        for (e, v, axis) in [(0, f.x1, "x"), (1, f.y1, "y"), (2, f.z + 1, "z")] {
+            if v > MAX_SIDE {
+                return Err(Error::range(
+                    format!("steps[{i}].{axis}"),
+                    format!("the brick reaches {v}, beyond the largest workspace ({MAX_SIDE})"),
+                ));
+            }
+            ext[e] = ext[e].max(v);
+        }
+    }
+    let dims = Dims::new(ext[0], ext[1], ext[2], "size")?;
+    let mut asm = Assembly::new(dims);
+    for (i, p) in plan.steps.iter().enumerate() {
+        if let Err(Obstruction::Brick { index, cell }) = asm.place(library, *p) {
+            return Err(Error::format(
+                format!("steps[{i}]"),
+                format!("overlaps steps[{index}] at cell {cell:?}"),
+            ));
+        }
+    }
+    Ok(asm)
+}
+
+/// Writes one placement as `{"brick_id", "x", "y", "z", "ori"}`.
+pub fn write_step(p: &Placement, library: &Library) -> Value {
+    json!({
+        "brick_id": library.kind(p.kind).id,
+        "x": p.x,
+        "y": p.y,
+        "z": p.z,
+        "ori": p.ori,
+    })
+}
+
+/// Writes a plan with what makes it checkable: mask, planner, inventory and
+/// the weakest brick's score after each step.
+pub fn write_plan(r: &PlanReport<'_>, library: &Library) -> Value {
+    let steps: Vec<Value> = r
+        .plan
+        .steps
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let mut s = write_step(p, library);
+            if let Some(Some(score)) = r.step_scores.get(i) {
+                s["max_score"] = json!(round6(*score));
+            }
+            s
+        })
+        .collect();
+    json!({
+        "shape": r.plan.shape,
+        "mask": r.mask,
+        "planner": r.planner,
+        "seed": r.seed,
+        "inventory": super::library::write_inventory(r.inventory, library),
+        "steps": steps,
+    })
+}
+
+fn round6(v: f64) -> f64 {
+    (v * 1e6).round() / 1e6
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::format::parse;
+
+    #[test]
+    fn reads_both_plan_forms() {
+        let lib = Library::standard();
+        let a = read_plan(
+            &parse(r#"{"shape": "s", "steps": [{"brick_id": 2, "x": 0, "y": 0, "z": 0, "ori": 1}]}"#).unwrap(),
+            &lib,
+        )
+        .unwrap();
+        let b = read_plan(
+            &parse(r#"{"10": {"brick_id": 10, "x": 1, "y": 0, "z": 0, "ori": 0},
+                       "2": {"brick_id": 2, "x": 0, "y": 0, "z": 0, "ori": 1}}"#)
+            .unwrap(),
+            &lib,
+        )
+        .unwrap();
+        assert_eq!(a.steps[0], b.steps[0]);
+        assert_eq!(b.steps.len(), 2);
+    }
+
+    #[test]
+    fn errors_name_the_step_field() {
+        let lib = Library::standard();
+        let cases = [
+            (r#"{"steps": [{"brick_id": 2, "x": 0, "y": 0, "z": 0, "ori": 2}]}"#, "steps[0].ori: expected 0 or 1"),
+            (r#"{"steps": [{"brick_id": 99, "x": 0, "y": 0, "z": 0}]}"#, "steps[0].brick_id: unknown brick id 99"),
+            (r#"{"steps": [{"brick_id": 2, "x": -1, "y": 0, "z": 0}]}"#, "steps[0].x: expected a non-negative integer, got -1"),
+            (r#"{"steps": [{"brick_id": 2, "x": "a", "y": 0, "z": 0}]}"#, "steps[0].x: expected an integer, got a string"),
+            (r#"{"steps": [{"brick_id": 2, "y": 0, "z": 0}]}"#, "steps[0].x: missing field"),
+        ];
+        for (text, msg) in cases {
+            let e = read_plan(&parse(text).unwrap(), &lib).unwrap_err();
+            assert_eq!(e.to_string(), msg);
+        }
+    }
+
+    #[test]
+    fn structure_overlap_is_an_error() {
+        let lib = Library::standard();
+        let p = read_plan(
+            &parse(r#"{"steps": [{"brick_id": 2, "x": 0, "y": 0, "z": 0}, {"brick_id": 10, "x": 1, "y": 1, "z": 0}]}"#)
+                .unwrap(),
+            &lib,
+        )
+        .unwrap();
+        let e = structure_assembly(&p, &lib).unwrap_err();
+        assert_eq!(e.to_string(), "steps[1]: overlaps steps[0] at cell [1, 1, 0]");
+    }
+}

@@ -1,0 +1,114 @@
+//! Shapes: brickplan's `{"name", "size", "voxels"}` and StableLego's task graph
+//! (whose voxels are the union of its bricks).
+
+use serde_json::{json, Value};
+
+use super::json::{array, field, object, uint};
+use super::plan::read_plan;
+use crate::brick::Library;
+use crate::error::{Error, Result};
+use crate::grid::{Cell, Dims, Shape, MAX_SIDE};
+
+/// Reads a shape document in either form.
+pub fn read_shape(v: &Value, library: &Library) -> Result<Shape> {
+    let obj = object(v, "$")?;
+    if obj.contains_key("voxels") || obj.contains_key("size") {
+        let name = obj
+            .get("name")
+            .and_then(Value::as_str)
+            .unwrap_or("shape")
+            .to_string();
+        let size = array(field(obj, "size", "$")?, "size")?;
+        if size.len() != 3 {
+            return Err(Error::format("size", "expected [X, Y, Z]"));
+        }
+        let mut s = [0u32; 3];
+        for (i, val) in size.iter().enumerate() {
+            s[i] = uint(val, &format!("size[{i}]"))?;
+        }
+        let dims = Dims::new(s[0], s[1], s[2], "size")?;
+        let list = array(field(obj, "voxels", "$")?, "voxels")?;
+        let mut cells = Vec::with_capacity(list.len());
+        for (i, c) in list.iter().enumerate() {
+            let path = format!("voxels[{i}]");
+            let a = array(c, &path)?;
+            if a.len() != 3 {
+                return Err(Error::format(path, "expected [x, y, z]"));
+            }
+            let mut cell: Cell = [0; 3];
+            for k in 0..3 {
+                cell[k] = uint(&a[k], &format!("{path}[{k}]"))?;
+            }
+            cells.push(cell);
+        }
+        return Shape::new(name, dims, &cells);
+    }
+    // A StableLego task graph.
+    let plan = read_plan(v, library)?;
+    let mut cells = Vec::new();
+    let mut ext = [1u32; 3];
+    for (i, p) in plan.steps.iter().enumerate() {
+        let f = p.footprint(library);
+        if f.x1 > MAX_SIDE || f.y1 > MAX_SIDE {
+            return Err(Error::range(
+                format!("steps[{i}]"),
+                format!("the brick leaves the largest workspace ({MAX_SIDE})"),
+            ));
+        }
+        ext = [ext[0].max(f.x1), ext[1].max(f.y1), ext[2].max(f.z + 1)];
+        cells.extend(f.cells());
+    }
+    cells.sort_unstable();
+    cells.dedup();
+    let dims = Dims::new(ext[0], ext[1], ext[2], "size")?;
+    Shape::new("task_graph", dims, &cells)
+}
+
+/// Writes brickplan's shape form.
+pub fn write_shape(shape: &Shape) -> Value {
+    let d = shape.dims();
+    let voxels: Vec<Value> = shape.voxels.iter().map(|c| json!(c)).collect();
+    json!({ "name": shape.name, "size": [d.x, d.y, d.z], "voxels": voxels })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::format::parse;
+
+    #[test]
+    fn shape_round_trip_and_task_graph() {
+        let lib = Library::standard();
+        let s = read_shape(
+            &parse(r#"{"name": "t", "size": [4, 4, 2], "voxels": [[0,0,0],[1,0,0],[0,0,1]]}"#).unwrap(),
+            &lib,
+        )
+        .unwrap();
+        assert_eq!(read_shape(&write_shape(&s), &lib).unwrap(), s);
+        let tg = read_shape(
+            &parse(r#"{"1": {"brick_id": 9, "x": 0, "y": 0, "z": 0, "ori": 1}}"#).unwrap(),
+            &lib,
+        )
+        .unwrap();
+        assert_eq!(tg.voxels.len(), 2);
+        assert!(tg.voxels.contains([1, 0, 0]));
+    }
+
+    #[test]
+    fn bad_shapes_name_the_field() {
+        let lib = Library::standard();
+        let cases = [
+            (r#"{"size": [4, 4], "voxels": []}"#, "size: expected [X, Y, Z]"),
+            (r#"{"size": [4, 4, 200], "voxels": [[0,0,0]]}"#, "size[2]: expected 1..=128, got 200"),
+            (r#"{"size": [4, 4, 4], "voxels": []}"#, "voxels: the shape has no voxels"),
+            (r#"{"size": [4, 4, 4], "voxels": [[0,0,-1]]}"#, "voxels[0][2]: expected a non-negative integer, got -1"),
+            (r#"{"size": [4, 4, 4], "voxels": [[0,0,4]]}"#, "voxels[0]: cell [0, 0, 4] lies outside the workspace [4, 4, 4]"),
+            (r#"[1, 2]"#, "$: expected an object, got an array"),
+        ];
+        for (text, msg) in cases {
+            let e = read_shape(&parse(text).unwrap(), &lib).unwrap_err();
+            assert_eq!(e.to_string(), msg);
+        }
+        assert!(parse(r#"{"size": [4, 4"#).unwrap_err().to_string().contains("truncated"));
+    }
+}

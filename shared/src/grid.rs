@@ -1,0 +1,221 @@
+//! The workspace grid: dimensions, cells, voxel sets and the target shape.
+
+use crate::error::{Error, Result};
+
+/// The largest workspace side the model accepts, on every axis.
+pub const MAX_SIDE: u32 = 128;
+
+/// A cell `(x, y, z)`: studs along x and y, brick layers along z.
+pub type Cell = [u32; 3];
+
+/// Workspace size `X × Y × Z`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Dims {
+    /// Studs along x.
+    pub x: u32,
+    /// Studs along y.
+    pub y: u32,
+    /// Layers along z.
+    pub z: u32,
+}
+
+impl Dims {
+    /// Checked dimensions; `path` names the field in errors.
+    pub fn new(x: u32, y: u32, z: u32, path: &str) -> Result<Self> {
+        for (v, axis) in [(x, 0), (y, 1), (z, 2)] {
+            if v == 0 || v > MAX_SIDE {
+                return Err(Error::range(
+                    format!("{path}[{axis}]"),
+                    format!("expected 1..={MAX_SIDE}, got {v}"),
+                ));
+            }
+        }
+        Ok(Dims { x, y, z })
+    }
+
+    /// Number of cells.
+    pub fn volume(&self) -> usize {
+        self.x as usize * self.y as usize * self.z as usize
+    }
+
+    /// Whether `c` lies inside.
+    pub fn contains(&self, c: Cell) -> bool {
+        c[0] < self.x && c[1] < self.y && c[2] < self.z
+    }
+
+    /// Flat index of a cell that lies inside (x fastest).
+    #[inline]
+    pub fn index(&self, c: Cell) -> usize {
+        (c[2] as usize * self.y as usize + c[1] as usize) * self.x as usize + c[0] as usize
+    }
+
+    /// The cell of a flat index.
+    pub fn cell(&self, i: usize) -> Cell {
+        let x = (i % self.x as usize) as u32;
+        let r = i / self.x as usize;
+        let y = (r % self.y as usize) as u32;
+        let z = (r / self.y as usize) as u32;
+        [x, y, z]
+    }
+}
+
+/// A set of cells of a workspace, stored as a bitset.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct VoxelSet {
+    dims: Dims,
+    words: Vec<u64>,
+    len: usize,
+}
+
+impl VoxelSet {
+    /// The empty set.
+    pub fn new(dims: Dims) -> Self {
+        VoxelSet {
+            dims,
+            words: vec![0; dims.volume().div_ceil(64)],
+            len: 0,
+        }
+    }
+
+    /// The workspace.
+    pub fn dims(&self) -> Dims {
+        self.dims
+    }
+
+    /// Number of cells in the set.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether the set is empty.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Whether `c` is in the set (cells outside the workspace never are).
+    #[inline]
+    pub fn contains(&self, c: Cell) -> bool {
+        self.dims.contains(c) && self.contains_index(self.dims.index(c))
+    }
+
+    /// Whether flat index `i` is in the set.
+    #[inline]
+    pub fn contains_index(&self, i: usize) -> bool {
+        self.words[i / 64] >> (i % 64) & 1 == 1
+    }
+
+    /// Adds `c` (inside the workspace); returns whether it was new.
+    pub fn insert(&mut self, c: Cell) -> bool {
+        let i = self.dims.index(c);
+        let (w, b) = (i / 64, 1u64 << (i % 64));
+        let new = self.words[w] & b == 0;
+        self.words[w] |= b;
+        self.len += new as usize;
+        new
+    }
+
+    /// Removes `c`; returns whether it was present.
+    pub fn remove(&mut self, c: Cell) -> bool {
+        if !self.dims.contains(c) {
+            return false;
+        }
+        let i = self.dims.index(c);
+        let (w, b) = (i / 64, 1u64 << (i % 64));
+        let had = self.words[w] & b != 0;
+        self.words[w] &= !b;
+        self.len -= had as usize;
+        had
+    }
+
+    /// The cells in flat-index order (z, then y, then x).
+    pub fn iter(&self) -> impl Iterator<Item = Cell> + '_ {
+        self.words.iter().enumerate().flat_map(move |(w, &bits)| {
+            let mut bits = bits;
+            std::iter::from_fn(move || {
+                if bits == 0 {
+                    return None;
+                }
+                let t = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                Some(self.dims.cell(w * 64 + t))
+            })
+        })
+    }
+}
+
+/// The target: a named voxel set in a workspace.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Shape {
+    /// Name, carried into plans.
+    pub name: String,
+    /// The cells to fill.
+    pub voxels: VoxelSet,
+}
+
+impl Shape {
+    /// A shape from a list of cells; errors name `voxels[i]` for cells outside
+    /// the workspace or listed twice, and reject an empty list.
+    pub fn new(name: impl Into<String>, dims: Dims, cells: &[Cell]) -> Result<Self> {
+        if cells.is_empty() {
+            return Err(Error::format("voxels", "the shape has no voxels"));
+        }
+        let mut voxels = VoxelSet::new(dims);
+        for (i, &c) in cells.iter().enumerate() {
+            if !dims.contains(c) {
+                return Err(Error::range(
+                    format!("voxels[{i}]"),
+                    format!(
+                        "cell {c:?} lies outside the workspace [{}, {}, {}]",
+                        dims.x, dims.y, dims.z
+                    ),
+                ));
+            }
+            if !voxels.insert(c) {
+                return Err(Error::format(
+                    format!("voxels[{i}]"),
+                    format!("cell {c:?} is listed twice"),
+                ));
+            }
+        }
+        Ok(Shape {
+            name: name.into(),
+            voxels,
+        })
+    }
+
+    /// The workspace.
+    pub fn dims(&self) -> Dims {
+        self.voxels.dims()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn voxel_set_insert_remove_iter() {
+        let d = Dims::new(3, 4, 5, "size").unwrap();
+        let mut s = VoxelSet::new(d);
+        assert!(s.insert([2, 3, 4]));
+        assert!(!s.insert([2, 3, 4]));
+        assert!(s.insert([0, 0, 0]));
+        assert_eq!(s.len(), 2);
+        assert_eq!(s.iter().collect::<Vec<_>>(), vec![[0, 0, 0], [2, 3, 4]]);
+        assert!(s.remove([0, 0, 0]));
+        assert!(!s.contains([0, 0, 0]));
+        assert!(!s.contains([3, 0, 0]));
+        assert_eq!(s.len(), 1);
+    }
+
+    #[test]
+    fn shape_errors_name_the_voxel() {
+        let d = Dims::new(2, 2, 2, "size").unwrap();
+        let e = Shape::new("s", d, &[[0, 0, 0], [2, 0, 0]]).unwrap_err();
+        assert!(e.to_string().starts_with("voxels[1]: cell [2, 0, 0] lies outside"));
+        let e = Shape::new("s", d, &[[0, 0, 0], [0, 0, 0]]).unwrap_err();
+        assert!(e.to_string().contains("listed twice"));
+        assert!(Shape::new("s", d, &[]).is_err());
+        assert!(Dims::new(129, 1, 1, "size").is_err());
+    }
+}

@@ -1,0 +1,1 @@
+//! End-to-end tests across brickplan crates live in `tests/tests/`.
