@@ -195,7 +195,8 @@ mod tests {
         let mut a = Assembly::new(d);
         let k24 = lib.index_of(2).unwrap();
         let k11 = lib.index_of(10).unwrap();
-        a.place(&lib, Placement::new(&lib, k24, 0, 0, 0, 0)).unwrap();
+        a.place(&lib, Placement::new(&lib, k24, 0, 0, 0, 0))
+            .unwrap();
         let e = a
             .place(&lib, Placement::new(&lib, k11, 1, 3, 0, 0))
             .unwrap_err();
@@ -210,11 +211,13 @@ mod tests {
             a.place(&lib, Placement::new(&lib, k24, 3, 0, 0, 1)),
             Err(Obstruction::OutsideWorkspace)
         );
-        a.place(&lib, Placement::new(&lib, k11, 1, 3, 1, 0)).unwrap();
+        a.place(&lib, Placement::new(&lib, k11, 1, 3, 1, 0))
+            .unwrap();
         assert_eq!(a.below(1), vec![0]);
         assert_eq!(a.above(0), vec![1]);
         assert!(a.all_grounded());
-        a.place(&lib, Placement::new(&lib, k11, 5, 5, 1, 0)).unwrap();
+        a.place(&lib, Placement::new(&lib, k11, 5, 5, 1, 0))
+            .unwrap();
         assert_eq!(a.grounded(), vec![true, true, false]);
         a.pop();
         a.pop();

@@ -91,10 +91,7 @@ const PAPER_COUNTS: [(u32, u32); 8] = [
 
 fn standard_part(size: [u32; 2]) -> Option<(&'static str, Rgb)> {
     let key = [size[0].min(size[1]), size[0].max(size[1])];
-    STANDARD
-        .iter()
-        .find(|s| s.2 == key)
-        .map(|s| (s.4, s.5))
+    STANDARD.iter().find(|s| s.2 == key).map(|s| (s.4, s.5))
 }
 
 /// An ordered set of brick kinds with unique ids.
@@ -235,12 +232,7 @@ impl Inventory {
             counts: library
                 .bricks
                 .iter()
-                .map(|b| {
-                    PAPER_COUNTS
-                        .iter()
-                        .find(|c| c.0 == b.id)
-                        .map_or(0, |c| c.1)
-                })
+                .map(|b| PAPER_COUNTS.iter().find(|c| c.0 == b.id).map_or(0, |c| c.1))
                 .collect(),
         }
     }

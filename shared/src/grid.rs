@@ -212,7 +212,9 @@ mod tests {
     fn shape_errors_name_the_voxel() {
         let d = Dims::new(2, 2, 2, "size").unwrap();
         let e = Shape::new("s", d, &[[0, 0, 0], [2, 0, 0]]).unwrap_err();
-        assert!(e.to_string().starts_with("voxels[1]: cell [2, 0, 0] lies outside"));
+        assert!(e
+            .to_string()
+            .starts_with("voxels[1]: cell [2, 0, 0] lies outside"));
         let e = Shape::new("s", d, &[[0, 0, 0], [0, 0, 0]]).unwrap_err();
         assert!(e.to_string().contains("listed twice"));
         assert!(Shape::new("s", d, &[]).is_err());

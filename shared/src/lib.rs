@@ -19,10 +19,13 @@
 
 pub mod assembly;
 pub mod brick;
+pub mod env;
 pub mod error;
-pub mod grid;
-pub mod placement;
 pub mod format;
+pub mod grid;
+pub mod mask;
+pub mod placement;
+pub mod plan;
 pub mod stability;
 
 pub use error::{Error, Result};

@@ -67,14 +67,12 @@ impl Footprint {
 impl Placement {
     /// A placement; square kinds get `ori = 0`.
     pub fn new(library: &Library, kind: KindIx, x: u32, y: u32, z: u32, ori: u8) -> Self {
-        let ori = if library.kind(kind).is_square() { 0 } else { ori };
-        Placement {
-            kind,
-            x,
-            y,
-            z,
-            ori,
-        }
+        let ori = if library.kind(kind).is_square() {
+            0
+        } else {
+            ori
+        };
+        Placement { kind, x, y, z, ori }
     }
 
     /// The studs it covers.

@@ -1,10 +1,10 @@
 //! The stability analysis against StableLego's reference data in `assets/reference/`.
 
+use brickplan_shared::brick::Library;
 use brickplan_shared::format::library::read_library;
 use brickplan_shared::format::parse;
 use brickplan_shared::format::plan::{read_plan, structure_assembly};
 use brickplan_shared::stability::Analyzer;
-use brickplan_shared::brick::Library;
 use serde_json::Value;
 
 fn asset(path: &str) -> Value {
@@ -71,9 +71,18 @@ fn conformance_suite_scores_in_range_and_verdicts_agree() {
         // collapses under every optimum.
         let want_pass = verdict == "stable";
         if a.passes() != want_pass {
-            failures.push(format!("{name}: verdict {verdict}, got passes={} (max {:.6})", a.passes(), a.max_score()));
+            failures.push(format!(
+                "{name}: verdict {verdict}, got passes={} (max {:.6})",
+                a.passes(),
+                a.max_score()
+            ));
         }
-        for (i, r) in case["score_range_over_optima"].as_array().unwrap().iter().enumerate() {
+        for (i, r) in case["score_range_over_optima"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .enumerate()
+        {
             let (lo, hi) = (r[0].as_f64().unwrap(), r[1].as_f64().unwrap());
             let s = a.scores[i];
             let off = (lo - s).max(s - hi).max(0.0);
@@ -84,14 +93,23 @@ fn conformance_suite_scores_in_range_and_verdicts_agree() {
         }
     }
     eprintln!("conformance: largest distance outside a range {worst:.2e}");
-    assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
 }
 
 /// The dataset's reference scores put 0 on bricks that sit on the base plate
 /// (a convention of its files); every other brick is compared.
 fn object_agreement(n: u32) -> (usize, usize, f64, Vec<String>) {
     let lib = stablelego_library();
-    let layout = read_plan(&asset(&format!("reference/stablelego_object_{n}.layout.json")), &lib).unwrap();
+    let layout = read_plan(
+        &asset(&format!("reference/stablelego_object_{n}.layout.json")),
+        &lib,
+    )
+    .unwrap();
     let scores = asset(&format!("reference/stablelego_object_{n}.scores.json"));
     let want: Vec<f64> = scores["per_brick_score"]
         .as_array()

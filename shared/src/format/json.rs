@@ -11,7 +11,10 @@ pub fn parse(text: &str) -> Result<Value> {
             serde_json::error::Category::Eof => "unexpected end of input (truncated JSON?)",
             _ => "invalid JSON",
         };
-        Error::format("$", format!("{what} at line {} column {}", e.line(), e.column()))
+        Error::format(
+            "$",
+            format!("{what} at line {} column {}", e.line(), e.column()),
+        )
     })
 }
 
@@ -57,7 +60,10 @@ pub(crate) fn uint(v: &Value, path: &str) -> Result<u32> {
             if let Some(u) = n.as_u64() {
                 u32::try_from(u).map_err(|_| Error::range(path, format!("{u} is too large")))
             } else if n.as_i64().is_some() {
-                Err(Error::range(path, format!("expected a non-negative integer, got {n}")))
+                Err(Error::range(
+                    path,
+                    format!("expected a non-negative integer, got {n}"),
+                ))
             } else {
                 match n.as_f64() {
                     Some(f) if f.fract() == 0.0 && f >= 0.0 && f <= u32::MAX as f64 => Ok(f as u32),

@@ -67,7 +67,11 @@ pub fn read_library(v: &Value) -> Result<LibraryDoc> {
                     .find(|s| s.size == size || s.size == [size[1], size[0]])
                     .map_or([128, 128, 128], |s| s.colour),
             };
-            counts.push(o.get("inventory").map(|c| uint(c, &join(&path, "inventory"))).transpose()?);
+            counts.push(
+                o.get("inventory")
+                    .map(|c| uint(c, &join(&path, "inventory")))
+                    .transpose()?,
+            );
             kinds.push(BrickKind {
                 id,
                 name,
@@ -91,7 +95,10 @@ pub fn read_library(v: &Value) -> Result<LibraryDoc> {
         let a = uint_field(o, "height", key)?;
         let b = uint_field(o, "width", key)?;
         let mass = number(field(o, "mass", key)?, &join(key, "mass"))?;
-        let inv = o.get("inventory").map(|c| uint(c, &join(key, "inventory"))).transpose()?;
+        let inv = o
+            .get("inventory")
+            .map(|c| uint(c, &join(key, "inventory")))
+            .transpose()?;
         entries.push((id, a, b, mass));
         counts.push((id, inv));
     }
@@ -143,8 +150,10 @@ mod tests {
     fn both_library_forms_read_the_same_kinds() {
         let ours = read_library(&write_library(&Library::standard())).unwrap();
         assert_eq!(ours.library, Library::standard());
-        let sl = parse(r#"{"2": {"height": 2, "width": 4, "mass": 0.00216, "inventory": 7},
-                           "1": {"height": 2, "width": 2, "mass": 0.2}}"#)
+        let sl = parse(
+            r#"{"2": {"height": 2, "width": 4, "mass": 0.00216, "inventory": 7},
+                           "1": {"height": 2, "width": 2, "mass": 0.2}}"#,
+        )
         .unwrap();
         let doc = read_library(&sl).unwrap();
         assert_eq!(doc.library.bricks[0].id, 1);
@@ -158,7 +167,9 @@ mod tests {
         let e = read_inventory(&parse(r#"{"2": 3, "77": 1}"#).unwrap(), &lib).unwrap_err();
         assert_eq!(e.to_string(), "77: unknown brick id 77");
         let e = read_inventory(&parse(r#"{"2": -3}"#).unwrap(), &lib).unwrap_err();
-        assert!(e.to_string().starts_with("2: expected a non-negative integer"));
+        assert!(e
+            .to_string()
+            .starts_with("2: expected a non-negative integer"));
         let inv = read_inventory(&parse(r#"{"2": 3}"#).unwrap(), &lib).unwrap();
         assert_eq!(inv.count(lib.index_of(2).unwrap()), 3);
         assert_eq!(inv.count(lib.index_of(10).unwrap()), 0);

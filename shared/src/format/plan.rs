@@ -176,13 +176,18 @@ mod tests {
     fn reads_both_plan_forms() {
         let lib = Library::standard();
         let a = read_plan(
-            &parse(r#"{"shape": "s", "steps": [{"brick_id": 2, "x": 0, "y": 0, "z": 0, "ori": 1}]}"#).unwrap(),
+            &parse(
+                r#"{"shape": "s", "steps": [{"brick_id": 2, "x": 0, "y": 0, "z": 0, "ori": 1}]}"#,
+            )
+            .unwrap(),
             &lib,
         )
         .unwrap();
         let b = read_plan(
-            &parse(r#"{"10": {"brick_id": 10, "x": 1, "y": 0, "z": 0, "ori": 0},
-                       "2": {"brick_id": 2, "x": 0, "y": 0, "z": 0, "ori": 1}}"#)
+            &parse(
+                r#"{"10": {"brick_id": 10, "x": 1, "y": 0, "z": 0, "ori": 0},
+                       "2": {"brick_id": 2, "x": 0, "y": 0, "z": 0, "ori": 1}}"#,
+            )
             .unwrap(),
             &lib,
         )
@@ -195,11 +200,26 @@ mod tests {
     fn errors_name_the_step_field() {
         let lib = Library::standard();
         let cases = [
-            (r#"{"steps": [{"brick_id": 2, "x": 0, "y": 0, "z": 0, "ori": 2}]}"#, "steps[0].ori: expected 0 or 1"),
-            (r#"{"steps": [{"brick_id": 99, "x": 0, "y": 0, "z": 0}]}"#, "steps[0].brick_id: unknown brick id 99"),
-            (r#"{"steps": [{"brick_id": 2, "x": -1, "y": 0, "z": 0}]}"#, "steps[0].x: expected a non-negative integer, got -1"),
-            (r#"{"steps": [{"brick_id": 2, "x": "a", "y": 0, "z": 0}]}"#, "steps[0].x: expected an integer, got a string"),
-            (r#"{"steps": [{"brick_id": 2, "y": 0, "z": 0}]}"#, "steps[0].x: missing field"),
+            (
+                r#"{"steps": [{"brick_id": 2, "x": 0, "y": 0, "z": 0, "ori": 2}]}"#,
+                "steps[0].ori: expected 0 or 1",
+            ),
+            (
+                r#"{"steps": [{"brick_id": 99, "x": 0, "y": 0, "z": 0}]}"#,
+                "steps[0].brick_id: unknown brick id 99",
+            ),
+            (
+                r#"{"steps": [{"brick_id": 2, "x": -1, "y": 0, "z": 0}]}"#,
+                "steps[0].x: expected a non-negative integer, got -1",
+            ),
+            (
+                r#"{"steps": [{"brick_id": 2, "x": "a", "y": 0, "z": 0}]}"#,
+                "steps[0].x: expected an integer, got a string",
+            ),
+            (
+                r#"{"steps": [{"brick_id": 2, "y": 0, "z": 0}]}"#,
+                "steps[0].x: missing field",
+            ),
         ];
         for (text, msg) in cases {
             let e = read_plan(&parse(text).unwrap(), &lib).unwrap_err();
@@ -217,6 +237,9 @@ mod tests {
         )
         .unwrap();
         let e = structure_assembly(&p, &lib).unwrap_err();
-        assert_eq!(e.to_string(), "steps[1]: overlaps steps[0] at cell [1, 1, 0]");
+        assert_eq!(
+            e.to_string(),
+            "steps[1]: overlaps steps[0] at cell [1, 1, 0]"
+        );
     }
 }

@@ -80,7 +80,8 @@ mod tests {
     fn shape_round_trip_and_task_graph() {
         let lib = Library::standard();
         let s = read_shape(
-            &parse(r#"{"name": "t", "size": [4, 4, 2], "voxels": [[0,0,0],[1,0,0],[0,0,1]]}"#).unwrap(),
+            &parse(r#"{"name": "t", "size": [4, 4, 2], "voxels": [[0,0,0],[1,0,0],[0,0,1]]}"#)
+                .unwrap(),
             &lib,
         )
         .unwrap();
@@ -98,17 +99,35 @@ mod tests {
     fn bad_shapes_name_the_field() {
         let lib = Library::standard();
         let cases = [
-            (r#"{"size": [4, 4], "voxels": []}"#, "size: expected [X, Y, Z]"),
-            (r#"{"size": [4, 4, 200], "voxels": [[0,0,0]]}"#, "size[2]: expected 1..=128, got 200"),
-            (r#"{"size": [4, 4, 4], "voxels": []}"#, "voxels: the shape has no voxels"),
-            (r#"{"size": [4, 4, 4], "voxels": [[0,0,-1]]}"#, "voxels[0][2]: expected a non-negative integer, got -1"),
-            (r#"{"size": [4, 4, 4], "voxels": [[0,0,4]]}"#, "voxels[0]: cell [0, 0, 4] lies outside the workspace [4, 4, 4]"),
+            (
+                r#"{"size": [4, 4], "voxels": []}"#,
+                "size: expected [X, Y, Z]",
+            ),
+            (
+                r#"{"size": [4, 4, 200], "voxels": [[0,0,0]]}"#,
+                "size[2]: expected 1..=128, got 200",
+            ),
+            (
+                r#"{"size": [4, 4, 4], "voxels": []}"#,
+                "voxels: the shape has no voxels",
+            ),
+            (
+                r#"{"size": [4, 4, 4], "voxels": [[0,0,-1]]}"#,
+                "voxels[0][2]: expected a non-negative integer, got -1",
+            ),
+            (
+                r#"{"size": [4, 4, 4], "voxels": [[0,0,4]]}"#,
+                "voxels[0]: cell [0, 0, 4] lies outside the workspace [4, 4, 4]",
+            ),
             (r#"[1, 2]"#, "$: expected an object, got an array"),
         ];
         for (text, msg) in cases {
             let e = read_shape(&parse(text).unwrap(), &lib).unwrap_err();
             assert_eq!(e.to_string(), msg);
         }
-        assert!(parse(r#"{"size": [4, 4"#).unwrap_err().to_string().contains("truncated"));
+        assert!(parse(r#"{"size": [4, 4"#)
+            .unwrap_err()
+            .to_string()
+            .contains("truncated"));
     }
 }

@@ -93,10 +93,7 @@ impl Analysis {
 
     /// Score of assembly brick `b`, if it was analysed.
     pub fn score_of(&self, b: usize) -> Option<f64> {
-        self.bricks
-            .binary_search(&b)
-            .ok()
-            .map(|i| self.scores[i])
+        self.bricks.binary_search(&b).ok().map(|i| self.scores[i])
     }
 
     /// Failure of assembly brick `b`, if any.

@@ -96,7 +96,7 @@ pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants) -> Lp {
 
     let l = k.stud_pitch_m;
     let h = k.brick_height_m / 2.0 / l; // press lever in studs
-    // Objective scale: divide StableLego's objective by α·T.
+                                        // Objective scale: divide StableLego's objective by α·T.
     let cost_force = 1.0 / k.alpha;
     let cost_torque = l / k.alpha;
     let cost_max = 1.0;
@@ -141,7 +141,8 @@ pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants) -> Lp {
             }
         }
         let has_bottom = f.z == 0 || f.cells().any(|c| asm.occupied([c[0], c[1], c[2] - 1]));
-        lp.max_col.push(has_bottom.then(|| new_col(Vec::new(), cost_max, true, &mut cols, &mut q)));
+        lp.max_col
+            .push(has_bottom.then(|| new_col(Vec::new(), cost_max, true, &mut cols, &mut q)));
     }
     lp.drags = vec![Vec::new(); nb];
 
@@ -169,7 +170,11 @@ pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants) -> Lp {
     }
     let lever = |lb: usize, px: f64, py: f64| (px - centres[lb].0, py - centres[lb].1);
     for s in &links {
-        let pts: &[(f64, f64)] = if s.four_point { &FOUR_POINTS } else { &THREE_POINTS };
+        let pts: &[(f64, f64)] = if s.four_point {
+            &FOUR_POINTS
+        } else {
+            &THREE_POINTS
+        };
         for &(dx, dy) in pts {
             let (px, py) = (s.i as f64 + dx, s.j as f64 + dy);
             // Support n pushes the upper brick up and the lower one down; the
@@ -207,7 +212,12 @@ pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants) -> Lp {
             if let Some(o) = asm.occupant([c[0] + 1, c[1], c[2]]).filter(|&o| o != g) {
                 let lo = to_local(o);
                 new_col(
-                    vec![(5 * lo + FX, 1.0), (5 * lo + TY, -h), (5 * la + FX, -1.0), (5 * la + TY, h)],
+                    vec![
+                        (5 * lo + FX, 1.0),
+                        (5 * lo + TY, -h),
+                        (5 * la + FX, -1.0),
+                        (5 * la + TY, h),
+                    ],
                     0.0,
                     true,
                     &mut cols,
@@ -217,7 +227,12 @@ pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants) -> Lp {
             if let Some(o) = asm.occupant([c[0], c[1] + 1, c[2]]).filter(|&o| o != g) {
                 let lo = to_local(o);
                 new_col(
-                    vec![(5 * lo + FY, 1.0), (5 * lo + TX, h), (5 * la + FY, -1.0), (5 * la + TX, -h)],
+                    vec![
+                        (5 * lo + FY, 1.0),
+                        (5 * lo + TX, h),
+                        (5 * la + FY, -1.0),
+                        (5 * la + TX, -h),
+                    ],
                     0.0,
                     true,
                     &mut cols,

@@ -36,6 +36,9 @@ fn settings() -> DefaultSettings<f64> {
     DefaultSettingsBuilder::default()
         .verbose(false)
         .max_iter(200)
+        // Refinement steps dominated the solve time; the golden cases and the
+        // conformance suite hold without them.
+        .iterative_refinement_enable(false)
         .build()
         .expect("static solver settings are valid")
 }

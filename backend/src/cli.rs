@@ -1,0 +1,349 @@
+//! The verbs of the `brickplan` tool. Each is thin: parse, call the shared
+//! crate, print. [`run`] returns the exit code instead of exiting, so tests can
+//! drive it in-process.
+
+use std::ffi::OsString;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
+use brickplan_shared::format::plan::{
+    structure_assembly, write_plan, write_step, Plan, PlanReport,
+};
+use brickplan_shared::mask::{check_plan, Mask, PlanFault};
+use brickplan_shared::plan::search::SearchPlanner;
+use brickplan_shared::plan::{Budget, Planner};
+use brickplan_shared::stability::Analyzer;
+use clap::{Args, Parser, Subcommand};
+use serde_json::json;
+
+use crate::io::{self, InputError};
+
+/// Plans physically executable LEGO assembly sequences.
+#[derive(Debug, Parser)]
+#[command(name = "brickplan", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Plan an assembly sequence for a shape.
+    Plan(PlanArgs),
+    /// Replay a plan and check every step against the mask.
+    Check(CheckArgs),
+    /// Analyse the stability of a structure (StableLego's force model).
+    Stability(StabilityArgs),
+}
+
+#[derive(Debug, Args)]
+struct Common {
+    /// Brick library (brickplan's or StableLego's form); the standard eight kinds by default.
+    #[arg(long, value_name = "LIB.json")]
+    library: Option<PathBuf>,
+    /// Inventory `{"<id>": count}`; the paper's counts by default.
+    #[arg(long, value_name = "INV.json")]
+    inventory: Option<PathBuf>,
+    /// Mask every step must pass.
+    #[arg(long, default_value = "full", value_parser = parse_mask)]
+    mask: Mask,
+    /// Step limit.
+    #[arg(long, default_value_t = DEFAULT_MAX_STEPS)]
+    max_steps: usize,
+}
+
+#[derive(Debug, Args)]
+struct PlanArgs {
+    /// The target shape (`{"name", "size", "voxels"}` or a StableLego task graph).
+    shape: PathBuf,
+    /// Write the plan here instead of stdout.
+    #[arg(short, long, value_name = "PLAN.json")]
+    output: Option<PathBuf>,
+    #[command(flatten)]
+    common: Common,
+    /// Seed for the planner's tie-breaking.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Give up after this many seconds.
+    #[arg(long, default_value_t = 60.0, value_name = "SECONDS")]
+    time_limit: f64,
+}
+
+#[derive(Debug, Args)]
+struct CheckArgs {
+    /// The target shape.
+    shape: PathBuf,
+    /// The plan to check.
+    plan: PathBuf,
+    #[command(flatten)]
+    common: Common,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+struct StabilityArgs {
+    /// The structure (a plan document; order does not matter).
+    structure: PathBuf,
+    /// Brick library (brickplan's or StableLego's form).
+    #[arg(long, value_name = "LIB.json")]
+    library: Option<PathBuf>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_mask(s: &str) -> Result<Mask, String> {
+    s.parse()
+}
+
+/// Runs the tool on `args` (program name first); returns the exit code.
+pub fn run(args: Vec<OsString>, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let text = e.render().to_string();
+            let _ = if code == 0 {
+                write!(out, "{text}")
+            } else {
+                write!(err, "{text}")
+            };
+            return code;
+        }
+    };
+    let result = match cli.command {
+        Command::Plan(a) => plan(a, out, err),
+        Command::Check(a) => check(a, out),
+        Command::Stability(a) => stability(a, out),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            let _ = writeln!(err, "brickplan: {e}");
+            2
+        }
+    }
+}
+
+/// Errors of a verb: bad input (exit 2) or a failure to write output.
+#[derive(Debug, thiserror::Error)]
+enum VerbError {
+    #[error(transparent)]
+    Input(#[from] InputError),
+    #[error("cannot write output: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+fn start_state(shape: &Path, c: &Common) -> Result<State, InputError> {
+    let (library, lib_inv) = io::library(c.library.as_deref())?;
+    let inventory = io::inventory(c.inventory.as_deref(), &library, lib_inv)?;
+    let target = io::shape(shape, &library)?;
+    if c.max_steps == 0 {
+        return Err(InputError("--max-steps: expected at least 1".into()));
+    }
+    Ok(State::new(library, target, inventory, c.max_steps))
+}
+
+/// A wall-clock budget that also ticks a progress spinner.
+struct Clock {
+    deadline: Instant,
+    bar: Option<indicatif::ProgressBar>,
+    nodes: u64,
+}
+
+impl Budget for Clock {
+    fn exhausted(&mut self) -> bool {
+        self.nodes += 1;
+        if let Some(bar) = &self.bar {
+            if self.nodes % 16 == 0 {
+                bar.set_message(format!("{} search nodes", self.nodes));
+                bar.tick();
+            }
+        }
+        Instant::now() >= self.deadline
+    }
+}
+
+fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, VerbError> {
+    if !(a.time_limit.is_finite() && a.time_limit > 0.0) {
+        return Err(
+            InputError("--time-limit: expected a positive number of seconds".into()).into(),
+        );
+    }
+    let state = start_state(&a.shape, &a.common)?;
+    let library = state.library.clone();
+    let inventory = state.inventory.clone();
+    let name = state.target.name.clone();
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let b = indicatif::ProgressBar::new_spinner();
+        b.set_message("planning");
+        b
+    });
+    let mut clock = Clock {
+        deadline: Instant::now() + Duration::from_secs_f64(a.time_limit.min(1e6)),
+        bar,
+        nodes: 0,
+    };
+    let mut planner = SearchPlanner::new(a.common.mask, a.seed);
+    let started = Instant::now();
+    let result = planner.plan(state, &mut clock);
+    if let Some(b) = &clock.bar {
+        b.finish_and_clear();
+    }
+    let outcome = match result {
+        Ok(o) => o,
+        Err(e) => {
+            writeln!(err, "brickplan: no plan for {}: {e}", a.shape.display())?;
+            return Ok(1);
+        }
+    };
+    let plan = Plan {
+        shape: name,
+        steps: outcome.steps.clone(),
+    };
+    let mut doc = write_plan(
+        &PlanReport {
+            plan: &plan,
+            mask: a.common.mask.name(),
+            planner: "search",
+            seed: a.seed,
+            inventory: &inventory,
+            step_scores: &outcome.step_scores,
+        },
+        &library,
+    );
+    doc["stats"] = json!({
+        "nodes": outcome.nodes,
+        "lp_solves": outcome.lp_solves,
+        "plan_ms": started.elapsed().as_secs_f64() * 1e3,
+    });
+    let text = serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)? + "\n";
+    match &a.output {
+        Some(path) => std::fs::write(path, text)
+            .map_err(|e| InputError(format!("{}: cannot write: {e}", path.display())))?,
+        None => out.write_all(text.as_bytes())?,
+    }
+    Ok(0)
+}
+
+fn check(a: CheckArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
+    let state = start_state(&a.shape, &a.common)?;
+    let plan = io::plan(&a.plan, &state.library)?;
+    let library = state.library.clone();
+    let report = check_plan(state, &plan.steps, a.common.mask, &Analyzer::new());
+    let valid = report.fault.is_none();
+    if a.json {
+        let fault = report.fault.as_ref().map(|f| {
+            let mut v = json!({ "message": f.to_string() });
+            if let PlanFault::Step { step, rejection } = f {
+                v["step"] = json!(step);
+                v["constraint"] = json!(rejection.constraint());
+                v["placement"] = write_step(&plan.steps[*step], &library);
+                if let brickplan_shared::mask::Rejection::Stability { brick, score, .. } = rejection
+                {
+                    v["brick"] = json!(brick);
+                    v["score"] = json!(score);
+                }
+            }
+            v
+        });
+        let steps: Vec<_> = report
+            .steps
+            .iter()
+            .map(|s| json!({ "step": s.step, "max_score": s.max_score }))
+            .collect();
+        let doc =
+            json!({ "valid": valid, "mask": a.common.mask.name(), "steps": steps, "fault": fault });
+        writeln!(
+            out,
+            "{}",
+            serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)?
+        )?;
+    } else if let Some(f) = &report.fault {
+        writeln!(out, "invalid: {f}")?;
+    } else {
+        let worst = report
+            .steps
+            .iter()
+            .filter_map(|s| s.max_score)
+            .fold(0.0, f64::max);
+        writeln!(
+            out,
+            "valid: {} steps pass the {} mask (weakest brick at any step scores {worst:.4})",
+            report.steps.len(),
+            a.common.mask
+        )?;
+    }
+    Ok(if valid { 0 } else { 1 })
+}
+
+fn stability(a: StabilityArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
+    let (library, _) = io::library(a.library.as_deref())?;
+    let plan = io::plan(&a.structure, &library)?;
+    if plan.steps.is_empty() {
+        return Err(InputError(format!(
+            "{}: steps: the structure has no bricks",
+            a.structure.display()
+        ))
+        .into());
+    }
+    let asm = structure_assembly(&plan, &library)
+        .map_err(|e| InputError(format!("{}: {e}", a.structure.display())))?;
+    let started = Instant::now();
+    let analysis = Analyzer::new().analyse(&asm);
+    let solve_ms = started.elapsed().as_secs_f64() * 1e3;
+    let weakest = analysis.weakest();
+    if a.json {
+        let failures: Vec<_> = analysis
+            .failures
+            .iter()
+            .map(|f| f.map(|f| f.to_string()))
+            .collect();
+        let doc = json!({
+            "scores": analysis.scores,
+            "stable": analysis.stable(),
+            "passes_mask": analysis.passes(),
+            "max_score": analysis.max_score(),
+            "weakest": weakest.map(|w| w.0),
+            "weakest_reason": weakest.and_then(|w| analysis.failure_of(w.0)).map(|f| f.to_string()),
+            "failures": failures,
+            "converged": analysis.converged,
+            "ties_broken": analysis.ties_broken,
+            "lp_solves": analysis.lp_solves,
+            "solve_ms": solve_ms,
+        });
+        writeln!(
+            out,
+            "{}",
+            serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)?
+        )?;
+    } else {
+        for (i, s) in analysis.scores.iter().enumerate() {
+            let why = analysis.failures[i]
+                .map(|f| format!("  {f}"))
+                .unwrap_or_default();
+            writeln!(
+                out,
+                "brick {i:>3} ({}): {s:.6}{why}",
+                library.kind(plan.steps[i].kind).name
+            )?;
+        }
+        let verdict = if analysis.stable() {
+            "stable"
+        } else {
+            "unstable"
+        };
+        match weakest {
+            Some((b, s)) => writeln!(
+                out,
+                "{verdict}: weakest brick {b} scores {s:.6} ({solve_ms:.2} ms)"
+            )?,
+            None => writeln!(out, "{verdict}")?,
+        }
+    }
+    Ok(0)
+}

@@ -1,0 +1,69 @@
+//! Reading the documents named on the command line.
+
+use std::path::Path;
+
+use brickplan_shared::brick::{Inventory, Library};
+use brickplan_shared::format::library::{read_inventory, read_library};
+use brickplan_shared::format::parse;
+use brickplan_shared::format::plan::{read_plan, Plan};
+use brickplan_shared::format::shape::read_shape;
+use brickplan_shared::grid::Shape;
+use serde_json::Value;
+
+/// Bad input: the message is shown to the user, and the tool exits with 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct InputError(pub String);
+
+fn read_json(path: &Path) -> Result<Value, InputError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError(format!("{}: cannot read: {e}", path.display())))?;
+    parse(&text).map_err(|e| InputError(format!("{}: {e}", path.display())))
+}
+
+/// The library (standard unless a file is given) and the inventory counts the
+/// library file carried, if any.
+pub fn library(path: Option<&Path>) -> Result<(Library, Option<Inventory>), InputError> {
+    let Some(path) = path else {
+        return Ok((Library::standard(), None));
+    };
+    let doc = read_library(&read_json(path)?)
+        .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+    let inv = doc.inventory.iter().any(Option::is_some).then(|| {
+        let paper = Inventory::paper(&doc.library);
+        Inventory {
+            counts: doc
+                .inventory
+                .iter()
+                .enumerate()
+                .map(|(k, c)| c.unwrap_or(paper.count(k)))
+                .collect(),
+        }
+    });
+    Ok((doc.library, inv))
+}
+
+/// The inventory: the file's if given, else the library file's, else the paper's counts.
+pub fn inventory(
+    path: Option<&Path>,
+    library: &Library,
+    from_library: Option<Inventory>,
+) -> Result<Inventory, InputError> {
+    match path {
+        Some(p) => read_inventory(&read_json(p)?, library)
+            .map_err(|e| InputError(format!("{}: {e}", p.display()))),
+        None => Ok(from_library.unwrap_or_else(|| Inventory::paper(library))),
+    }
+}
+
+/// A shape document.
+pub fn shape(path: &Path, library: &Library) -> Result<Shape, InputError> {
+    read_shape(&read_json(path)?, library)
+        .map_err(|e| InputError(format!("{}: {e}", path.display())))
+}
+
+/// A plan or structure document.
+pub fn plan(path: &Path, library: &Library) -> Result<Plan, InputError> {
+    read_plan(&read_json(path)?, library)
+        .map_err(|e| InputError(format!("{}: {e}", path.display())))
+}

@@ -1,0 +1,397 @@
+//! The action mask `M = T ∧ C ∧ I ∧ O ∧ S`, one module per constraint, and
+//! its presets.
+//!
+//! - `intuitive` = T ∧ C ∧ I
+//! - `operable`  = T ∧ C ∧ I ∧ O
+//! - `heuristic` = T ∧ C ∧ I ∧ O ∧ path-to-ground (in place of S)
+//! - `full`      = T ∧ C ∧ I ∧ O ∧ S
+//!
+//! Cheap constraints run first and S only on survivors. Every rejection says
+//! which constraint failed and why ([`Rejection`]).
+
+pub mod collision;
+pub mod connectivity;
+pub mod inventory;
+pub mod operability;
+pub mod stability;
+pub mod task;
+
+use std::fmt;
+use std::str::FromStr;
+
+use crate::env::State;
+use crate::grid::Cell;
+use crate::placement::Placement;
+use crate::stability::{Analysis, Analyzer, Failure};
+
+/// A preset of constraints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Mask {
+    /// T ∧ C ∧ I.
+    Intuitive,
+    /// T ∧ C ∧ I ∧ O.
+    Operable,
+    /// T ∧ C ∧ I ∧ O ∧ path to ground.
+    Heuristic,
+    /// T ∧ C ∧ I ∧ O ∧ S.
+    Full,
+}
+
+impl Mask {
+    /// All presets, weakest first.
+    pub const ALL: [Mask; 4] = [Mask::Intuitive, Mask::Operable, Mask::Heuristic, Mask::Full];
+
+    /// The preset's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mask::Intuitive => "intuitive",
+            Mask::Operable => "operable",
+            Mask::Heuristic => "heuristic",
+            Mask::Full => "full",
+        }
+    }
+
+    fn operable(self) -> bool {
+        self != Mask::Intuitive
+    }
+}
+
+impl fmt::Display for Mask {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Mask {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Mask::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                format!("unknown mask {s:?} (expected intuitive, operable, heuristic or full)")
+            })
+    }
+}
+
+/// Which constraint rejected an action, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Rejection {
+    /// T: this cell of the brick is not a target voxel.
+    Task {
+        /// The offending cell.
+        cell: Cell,
+    },
+    /// C: the brick leaves the workspace.
+    OutsideWorkspace,
+    /// C: the brick overlaps a built brick.
+    Collision {
+        /// A shared cell.
+        cell: Cell,
+        /// The built brick (step index).
+        brick: usize,
+    },
+    /// I: no brick of this kind is left.
+    Inventory {
+        /// The kind's id.
+        brick_id: u32,
+    },
+    /// O: both the layer above and the layer below the footprint are blocked.
+    Operability,
+    /// Path to ground: the brick would not be linked to the base plate.
+    Floating,
+    /// S: after the step this brick scores above the threshold.
+    Stability {
+        /// The weakest brick (step index).
+        brick: usize,
+        /// Its score.
+        score: f64,
+        /// Why it fails.
+        failure: Option<Failure>,
+    },
+}
+
+impl Rejection {
+    /// The constraint's name: `task`, `collision`, `inventory`, `operability`,
+    /// `connectivity` or `stability`.
+    pub fn constraint(&self) -> &'static str {
+        match self {
+            Rejection::Task { .. } => "task",
+            Rejection::OutsideWorkspace | Rejection::Collision { .. } => "collision",
+            Rejection::Inventory { .. } => "inventory",
+            Rejection::Operability => "operability",
+            Rejection::Floating => "connectivity",
+            Rejection::Stability { .. } => "stability",
+        }
+    }
+}
+
+impl fmt::Display for Rejection {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Rejection::Task { cell } => write!(f, "task: cell {cell:?} is not part of the target"),
+            Rejection::OutsideWorkspace => write!(f, "collision: the brick leaves the workspace"),
+            Rejection::Collision { cell, brick } => {
+                write!(
+                    f,
+                    "collision: cell {cell:?} is taken by the brick of step {brick}"
+                )
+            }
+            Rejection::Inventory { brick_id } => {
+                write!(f, "inventory: no brick of id {brick_id} is left")
+            }
+            Rejection::Operability => write!(
+                f,
+                "operability: the layers above and below the footprint are both blocked"
+            ),
+            Rejection::Floating => write!(
+                f,
+                "connectivity: the brick would not be linked to the base plate"
+            ),
+            Rejection::Stability {
+                brick,
+                score,
+                failure,
+            } => {
+                write!(f, "stability: the brick of step {brick} scores {score:.4}")?;
+                if let Some(why) = failure {
+                    write!(f, " ({why})")?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// Checks the cheap constraints of `mask` (everything but S).
+pub fn check_cheap(state: &State, p: &Placement, mask: Mask) -> Result<(), Rejection> {
+    inventory::check(state, p)?;
+    collision::check(state, p)?;
+    task::check(state, p)?;
+    if mask.operable() {
+        operability::check(state, p)?;
+    }
+    if mask == Mask::Heuristic {
+        connectivity::check(state, p)?;
+    }
+    Ok(())
+}
+
+/// Checks every constraint of `mask`; returns the stability analysis when S ran.
+pub fn check(
+    state: &mut State,
+    p: &Placement,
+    mask: Mask,
+    analyzer: &Analyzer,
+) -> Result<Option<Analysis>, Rejection> {
+    check_cheap(state, p, mask)?;
+    if mask == Mask::Full {
+        return stability::check(state, p, analyzer).map(Some);
+    }
+    Ok(None)
+}
+
+/// Every placement (any kind left, any orientation) whose footprint contains
+/// `cell` and lies in the workspace. Square kinds appear once.
+pub fn placements_covering(state: &State, cell: Cell) -> Vec<Placement> {
+    let dims = state.target.dims();
+    let mut out = Vec::new();
+    for (k, kind) in state.library.bricks.iter().enumerate() {
+        if state.inventory.count(k) == 0 {
+            continue;
+        }
+        for ori in 0..if kind.is_square() { 1 } else { 2 } {
+            let (dx, dy) = kind.extent(ori);
+            for ox in 0..dx {
+                for oy in 0..dy {
+                    if cell[0] < ox || cell[1] < oy {
+                        continue;
+                    }
+                    let (x, y) = (cell[0] - ox, cell[1] - oy);
+                    if x + dx > dims.x || y + dy > dims.y {
+                        continue;
+                    }
+                    out.push(Placement {
+                        kind: k,
+                        x,
+                        y,
+                        z: cell[2],
+                        ori,
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
+/// All valid actions of a state under `mask`, in flat-index order: the cheap
+/// constraints filter every candidate, S runs only on the survivors.
+pub fn valid_actions(state: &mut State, mask: Mask, analyzer: &Analyzer) -> Vec<Placement> {
+    let mut cheap = Vec::new();
+    let cells: Vec<Cell> = state
+        .target
+        .voxels
+        .iter()
+        .filter(|&c| !state.built.contains(c))
+        .collect();
+    for c in cells {
+        for p in placements_covering(state, c) {
+            // Each placement is generated once, from its lowest corner cell.
+            if p.x == c[0] && p.y == c[1] && check_cheap(state, &p, mask).is_ok() {
+                cheap.push(p);
+            }
+        }
+    }
+    let dims = state.target.dims();
+    cheap.sort_by_key(|p| p.action_index(dims));
+    if mask == Mask::Full {
+        cheap.retain(|p| stability::check(state, p, analyzer).is_ok());
+    }
+    cheap
+}
+
+/// A step of a checked plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepCheck {
+    /// The step's index.
+    pub step: usize,
+    /// The weakest brick's score after the step (when S ran), else `None`.
+    pub max_score: Option<f64>,
+}
+
+/// Why a plan is invalid.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlanFault {
+    /// Step `step` breaks a constraint.
+    Step {
+        /// Index of the step.
+        step: usize,
+        /// The rejection.
+        rejection: Rejection,
+    },
+    /// The plan is longer than the step limit.
+    TooManySteps {
+        /// Steps in the plan.
+        steps: usize,
+        /// The limit.
+        max_steps: usize,
+    },
+    /// Every step is valid but the target is not complete.
+    Incomplete {
+        /// Target voxels left uncovered.
+        uncovered: usize,
+    },
+}
+
+impl fmt::Display for PlanFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PlanFault::Step { step, rejection } => write!(f, "step {step}: {rejection}"),
+            PlanFault::TooManySteps { steps, max_steps } => {
+                write!(
+                    f,
+                    "the plan has {steps} steps, over the limit of {max_steps}"
+                )
+            }
+            PlanFault::Incomplete { uncovered } => {
+                write!(
+                    f,
+                    "every step is valid, but {uncovered} target voxels stay uncovered"
+                )
+            }
+        }
+    }
+}
+
+/// The outcome of replaying a plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanCheck {
+    /// The steps that passed, in order.
+    pub steps: Vec<StepCheck>,
+    /// The first fault, if any.
+    pub fault: Option<PlanFault>,
+}
+
+/// Replays `steps` from an empty build of `state`'s target and checks every
+/// step against `mask`, then that the target is complete.
+pub fn check_plan(
+    mut state: State,
+    steps: &[Placement],
+    mask: Mask,
+    analyzer: &Analyzer,
+) -> PlanCheck {
+    let mut out = PlanCheck {
+        steps: Vec::new(),
+        fault: None,
+    };
+    if steps.len() > state.max_steps {
+        out.fault = Some(PlanFault::TooManySteps {
+            steps: steps.len(),
+            max_steps: state.max_steps,
+        });
+        return out;
+    }
+    let mut board = ScoreBoard::default();
+    for (i, p) in steps.iter().enumerate() {
+        match check(&mut state, p, mask, analyzer) {
+            Ok(a) => {
+                let max_score = a.map(|a| {
+                    board.record(i, &a);
+                    board.max()
+                });
+                out.steps.push(StepCheck { step: i, max_score });
+                state.apply(*p);
+            }
+            Err(rejection) => {
+                out.fault = Some(PlanFault::Step { step: i, rejection });
+                return out;
+            }
+        }
+    }
+    if !state.done() {
+        out.fault = Some(PlanFault::Incomplete {
+            uncovered: state.remaining(),
+        });
+    }
+    out
+}
+
+/// The latest score of every brick, kept up to date from the per-component
+/// analyses that S runs, so that the weakest brick of the whole structure is
+/// known after each step.
+#[derive(Debug, Clone, Default)]
+pub struct ScoreBoard {
+    scores: Vec<f64>,
+    undo: Vec<Vec<(usize, f64)>>,
+}
+
+impl ScoreBoard {
+    /// Records the analysis of the step that added brick `new` (the last one).
+    pub fn record(&mut self, new: usize, a: &Analysis) {
+        if self.scores.len() <= new {
+            self.scores.resize(new + 1, 0.0);
+        }
+        let mut old = Vec::with_capacity(a.bricks.len());
+        for (&b, &s) in a.bricks.iter().zip(&a.scores) {
+            old.push((b, self.scores[b]));
+            self.scores[b] = s;
+        }
+        self.undo.push(old);
+    }
+
+    /// Takes back the last record.
+    pub fn undo(&mut self) {
+        if let Some(old) = self.undo.pop() {
+            for (b, s) in old {
+                self.scores[b] = s;
+            }
+            self.scores.pop();
+        }
+    }
+
+    /// The largest score of the structure.
+    pub fn max(&self) -> f64 {
+        self.scores.iter().copied().fold(0.0, f64::max)
+    }
+}

@@ -1,0 +1,14 @@
+//! **T** — task-oriented: the brick lies inside the target shape.
+
+use super::Rejection;
+use crate::env::State;
+use crate::placement::Placement;
+
+/// Accepts `p` when every cell it covers is a target voxel.
+pub fn check(state: &State, p: &Placement) -> Result<(), Rejection> {
+    let f = p.footprint(&state.library);
+    match f.cells().find(|&c| !state.target.voxels.contains(c)) {
+        Some(cell) => Err(Rejection::Task { cell }),
+        None => Ok(()),
+    }
+}

@@ -1,0 +1,114 @@
+//! Planners: from a start [`State`] to a complete, valid sequence of placements.
+//!
+//! [`search::SearchPlanner`] is the training-free planner. Time limits enter as
+//! a [`Budget`], so the core stays free of clocks (the CLI passes a wall-clock
+//! budget, tests and the browser may pass a node budget).
+
+pub mod search;
+
+use std::fmt;
+
+use crate::env::State;
+use crate::grid::Cell;
+use crate::placement::Placement;
+
+/// Decides when a search must stop.
+pub trait Budget {
+    /// Called once per search node; `true` stops the search.
+    fn exhausted(&mut self) -> bool;
+}
+
+/// A budget of search nodes.
+#[derive(Debug, Clone, Copy)]
+pub struct NodeBudget(pub u64);
+
+impl Budget for NodeBudget {
+    fn exhausted(&mut self) -> bool {
+        if self.0 == 0 {
+            return true;
+        }
+        self.0 -= 1;
+        false
+    }
+}
+
+/// A complete plan and what it cost to find.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanOutcome {
+    /// The placements in build order.
+    pub steps: Vec<Placement>,
+    /// The weakest brick's score after each step (when the mask ran S).
+    pub step_scores: Vec<Option<f64>>,
+    /// Search nodes expanded.
+    pub nodes: u64,
+    /// Stability LPs solved.
+    pub lp_solves: u64,
+}
+
+/// Why no plan was returned.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlanError {
+    /// The budget ran out; the deepest partial build covered this many voxels.
+    TimeLimit {
+        /// Best coverage reached, voxels.
+        best_covered: usize,
+        /// Target voxels.
+        target: usize,
+        /// Nodes expanded.
+        nodes: u64,
+    },
+    /// No plan exists, for the reason given.
+    Impossible(Impossibility),
+    /// The search tried every branch its rules allow without success.
+    Exhausted {
+        /// Nodes expanded.
+        nodes: u64,
+    },
+}
+
+/// A proof that no plan exists.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Impossibility {
+    /// No brick left in the inventory fits the target around this voxel.
+    UncoverableVoxel(Cell),
+    /// Even the largest bricks need more steps than allowed.
+    TooFewSteps {
+        /// A lower bound on the steps needed.
+        needed: usize,
+        /// The limit.
+        max_steps: usize,
+    },
+}
+
+impl fmt::Display for PlanError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PlanError::TimeLimit {
+                best_covered,
+                target,
+                nodes,
+            } => write!(
+                f,
+                "time limit reached after {nodes} search nodes (best partial build covered {best_covered} of {target} voxels)"
+            ),
+            PlanError::Impossible(Impossibility::UncoverableVoxel(c)) => write!(
+                f,
+                "impossible: no brick in the inventory fits the target around voxel {c:?}"
+            ),
+            PlanError::Impossible(Impossibility::TooFewSteps { needed, max_steps }) => write!(
+                f,
+                "impossible: the target needs at least {needed} steps, over the limit of {max_steps}"
+            ),
+            PlanError::Exhausted { nodes } => write!(
+                f,
+                "no plan found: the search exhausted its {nodes} nodes without a valid sequence"
+            ),
+        }
+    }
+}
+
+/// A planner maps a start state to a plan.
+pub trait Planner {
+    /// Plans from `start` within `budget`.
+    fn plan(&mut self, start: State, budget: &mut dyn Budget) -> Result<PlanOutcome, PlanError>;
+}

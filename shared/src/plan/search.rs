@@ -1,0 +1,293 @@
+//! The training-free planner: depth-first search with backtracking over the
+//! masked actions.
+//!
+//! - **Branching.** At each node the planner picks one uncovered target voxel
+//!   and tries every valid placement that covers it. The voxel is the most
+//!   constrained one (fewest candidates) of the lowest layer that has any
+//!   candidate, so the build grows bottom-up and cantilever tips, which few
+//!   bricks can reach, are decided first. Voxels that no brick can reach yet
+//!   (those hanging under a later layer) wait until something above links them.
+//! - **Ordering.** Candidates are ranked by size and by how firmly they are
+//!   held: studs resting on or hanging from built bricks, and the number of
+//!   distinct bricks they interlock with. Ties are broken by the seed.
+//! - **Dead ends.** A node is abandoned when some uncovered voxel has no
+//!   placement left that passes T∧C∧I∧O (occupancy only grows and the
+//!   inventory only shrinks, so such a voxel can never be covered), or when the
+//!   largest bricks left cannot finish within the step limit.
+//! - **Stability** (mask `full`) is checked lazily, only on the candidate about
+//!   to be tried, on the component the brick joins.
+
+use super::{Budget, Impossibility, PlanError, PlanOutcome, Planner};
+use crate::env::State;
+use crate::grid::Cell;
+use crate::mask::{self, Mask, ScoreBoard};
+use crate::placement::Placement;
+use crate::stability::Analyzer;
+
+/// Depth-first search over masked actions.
+#[derive(Debug, Clone)]
+pub struct SearchPlanner {
+    /// The mask every step must pass.
+    pub mask: Mask,
+    /// Seed for breaking ties between equally ranked candidates.
+    pub seed: u64,
+    /// The stability analysis (used by the `full` mask).
+    pub analyzer: Analyzer,
+}
+
+impl SearchPlanner {
+    /// A planner with `mask` and `seed`.
+    pub fn new(mask: Mask, seed: u64) -> Self {
+        SearchPlanner {
+            mask,
+            seed,
+            analyzer: Analyzer::new(),
+        }
+    }
+}
+
+/// splitmix64: a small, fast, seedable hash for tie-breaking.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+struct Search<'a> {
+    state: State,
+    mask: Mask,
+    analyzer: &'a Analyzer,
+    budget: &'a mut dyn Budget,
+    seed: u64,
+    nodes: u64,
+    lp_solves: u64,
+    best_covered: usize,
+    aborted: bool,
+    board: ScoreBoard,
+    scores: Vec<Option<f64>>,
+    cells: Vec<Cell>,
+}
+
+impl Planner for SearchPlanner {
+    fn plan(&mut self, start: State, budget: &mut dyn Budget) -> Result<PlanOutcome, PlanError> {
+        if let Some(why) = impossible(&start) {
+            return Err(PlanError::Impossible(why));
+        }
+        let cells = start.target.voxels.iter().collect();
+        let mut s = Search {
+            state: start,
+            mask: self.mask,
+            analyzer: &self.analyzer,
+            budget,
+            seed: self.seed,
+            nodes: 0,
+            lp_solves: 0,
+            best_covered: 0,
+            aborted: false,
+            board: ScoreBoard::default(),
+            scores: Vec::new(),
+            cells,
+        };
+        if s.dfs() {
+            return Ok(PlanOutcome {
+                steps: s
+                    .state
+                    .assembly
+                    .bricks()
+                    .iter()
+                    .map(|b| b.placement)
+                    .collect(),
+                step_scores: s.scores,
+                nodes: s.nodes,
+                lp_solves: s.lp_solves,
+            });
+        }
+        if s.aborted {
+            Err(PlanError::TimeLimit {
+                best_covered: s.best_covered,
+                target: s.state.target.voxels.len(),
+                nodes: s.nodes,
+            })
+        } else {
+            Err(PlanError::Exhausted { nodes: s.nodes })
+        }
+    }
+}
+
+/// Static proofs that no plan exists.
+fn impossible(state: &State) -> Option<Impossibility> {
+    for c in state.target.voxels.iter() {
+        let ok = mask::placements_covering(state, c)
+            .iter()
+            .any(|p| mask::task::check(state, p).is_ok());
+        if !ok {
+            return Some(Impossibility::UncoverableVoxel(c));
+        }
+    }
+    let needed = steps_lower_bound(state, state.target.voxels.len());
+    (needed > state.max_steps).then_some(Impossibility::TooFewSteps {
+        needed,
+        max_steps: state.max_steps,
+    })
+}
+
+/// The fewest bricks from the inventory whose areas add up to `cells`.
+fn steps_lower_bound(state: &State, cells: usize) -> usize {
+    let mut areas: Vec<(u32, u32)> = state
+        .library
+        .bricks
+        .iter()
+        .enumerate()
+        .map(|(k, b)| (b.studs(), state.inventory.count(k)))
+        .filter(|a| a.1 > 0)
+        .collect();
+    areas.sort_unstable_by(|a, b| b.0.cmp(&a.0));
+    let (mut left, mut n) = (cells as u64, 0usize);
+    for (area, count) in areas {
+        if left == 0 {
+            break;
+        }
+        let take = left.div_ceil(area as u64).min(count as u64);
+        n += take as usize;
+        left = left.saturating_sub(take * area as u64);
+    }
+    if left > 0 {
+        usize::MAX
+    } else {
+        n
+    }
+}
+
+impl Search<'_> {
+    fn dfs(&mut self) -> bool {
+        if self.state.done() {
+            return true;
+        }
+        self.best_covered = self.best_covered.max(self.state.built.len());
+        let left = self.state.max_steps - self.state.steps();
+        if left == 0 || steps_lower_bound(&self.state, self.state.remaining()) > left {
+            return false;
+        }
+        self.nodes += 1;
+        if self.budget.exhausted() {
+            self.aborted = true;
+            return false;
+        }
+        let Some(mut cands) = self.branch() else {
+            return false;
+        };
+        let salt = mix(self.seed ^ (self.nodes << 20));
+        let mut ranked: Vec<(i64, u64, Placement)> = cands
+            .drain(..)
+            .map(|p| {
+                (
+                    self.rank(&p),
+                    mix(salt ^ p.action_index(self.state.target.dims()) as u64),
+                    p,
+                )
+            })
+            .collect();
+        ranked.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        for (_, _, p) in ranked {
+            let score = if self.mask == Mask::Full {
+                self.lp_solves += 1;
+                match mask::stability::check(&mut self.state, &p, self.analyzer) {
+                    Ok(a) => {
+                        self.board.record(self.state.steps(), &a);
+                        Some(self.board.max())
+                    }
+                    Err(_) => continue,
+                }
+            } else {
+                None
+            };
+            self.state.apply(p);
+            self.scores.push(score);
+            if self.dfs() {
+                return true;
+            }
+            self.state.undo();
+            self.scores.pop();
+            if score.is_some() {
+                self.board.undo();
+            }
+            if self.aborted {
+                return false;
+            }
+        }
+        false
+    }
+
+    /// The candidates of the voxel to branch on, or `None` at a dead end.
+    fn branch(&self) -> Option<Vec<Placement>> {
+        let cheap = match self.mask {
+            Mask::Intuitive => Mask::Intuitive,
+            // S implies a path to ground (a floating part cannot balance), so
+            // the cheap connectivity check filters for it too.
+            Mask::Operable => Mask::Operable,
+            Mask::Heuristic | Mask::Full => Mask::Heuristic,
+        };
+        let base = if cheap == Mask::Intuitive {
+            Mask::Intuitive
+        } else {
+            Mask::Operable
+        };
+        let mut best: Option<(u32, usize, Vec<Placement>)> = None;
+        for &c in &self.cells {
+            if self.state.built.contains(c) {
+                continue;
+            }
+            let mut alive = false;
+            let mut valid = Vec::new();
+            for p in mask::placements_covering(&self.state, c) {
+                if mask::check_cheap(&self.state, &p, base).is_err() {
+                    continue;
+                }
+                alive = true;
+                if cheap == base || mask::connectivity::check(&self.state, &p).is_ok() {
+                    valid.push(p);
+                }
+            }
+            if !alive {
+                return None;
+            }
+            if valid.is_empty() {
+                continue;
+            }
+            let better = match &best {
+                None => true,
+                Some((z, n, _)) => c[2] < *z || (c[2] == *z && valid.len() < *n),
+            };
+            if better {
+                best = Some((c[2], valid.len(), valid));
+            }
+        }
+        best.map(|b| b.2)
+    }
+
+    /// How good a candidate looks: size, studs held from below or above, and
+    /// distinct bricks it interlocks with.
+    fn rank(&self, p: &Placement) -> i64 {
+        let f = p.footprint(&self.state.library);
+        let asm = &self.state.assembly;
+        let mut held = 0i64;
+        let mut touching: Vec<usize> = Vec::new();
+        for c in f.cells() {
+            if c[2] == 0 {
+                held += 1;
+            } else if let Some(o) = asm.occupant([c[0], c[1], c[2] - 1]) {
+                held += 1;
+                touching.push(o);
+            }
+            if let Some(o) = asm.occupant([c[0], c[1], c[2] + 1]) {
+                held += 1;
+                touching.push(o);
+            }
+        }
+        touching.sort_unstable();
+        touching.dedup();
+        let plate = (p.z == 0) as i64;
+        3 * f.area() as i64 + 4 * held + 8 * (touching.len() as i64 + plate)
+    }
+}
