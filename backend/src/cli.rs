@@ -104,15 +104,17 @@ fn parse_mask(s: &str) -> Result<Mask, String> {
 pub fn run(args: Vec<OsString>, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
     let cli = match Cli::try_parse_from(args) {
         Ok(c) => c,
+        Err(e) if !e.use_stderr() => {
+            // --help and --version.
+            let _ = write!(out, "{}", e.render());
+            return 0;
+        }
         Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
+            // Usage errors: one line, like every other bad input.
             let text = e.render().to_string();
-            let _ = if code == 0 {
-                write!(out, "{text}")
-            } else {
-                write!(err, "{text}")
-            };
-            return code;
+            let first = text.lines().next().unwrap_or("invalid arguments");
+            let _ = writeln!(err, "brickplan: {}", first.trim_start_matches("error: "));
+            return 2;
         }
     };
     let result = match cli.command {
@@ -159,7 +161,7 @@ impl Budget for Clock {
     fn exhausted(&mut self) -> bool {
         self.nodes += 1;
         if let Some(bar) = &self.bar {
-            if self.nodes % 16 == 0 {
+            if self.nodes.is_multiple_of(16) {
                 bar.set_message(format!("{} search nodes", self.nodes));
                 bar.tick();
             }

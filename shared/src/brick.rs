@@ -65,8 +65,11 @@ impl BrickKind {
     }
 }
 
-/// The standard kinds: (id, name, size, mass, LDraw part, colour).
-const STANDARD: [(u32, &str, [u32; 2], f64, &str, Rgb); 8] = [
+/// A standard kind: (id, name, size, mass, LDraw part, colour).
+type StandardKind = (u32, &'static str, [u32; 2], f64, &'static str, Rgb);
+
+/// The standard kinds.
+const STANDARD: [StandardKind; 8] = [
     (10, "1x1", [1, 1], 0.00043, "3005", [128, 64, 192]),
     (9, "1x2", [1, 2], 0.00081, "3004", [245, 130, 32]),
     (5, "1x4", [1, 4], 0.00157, "3010", [40, 100, 220]),
@@ -265,9 +268,8 @@ impl Inventory {
     /// Puts one brick of kind `k` back.
     pub fn give_back(&mut self, k: KindIx) {
         if let Some(c) = self.counts.get_mut(k) {
-            if *c != u32::MAX {
-                *c += 1;
-            }
+            // Saturates at u32::MAX, which stands for an unlimited supply.
+            *c = c.saturating_add(1);
         }
     }
 }

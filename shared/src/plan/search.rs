@@ -142,7 +142,7 @@ fn steps_lower_bound(state: &State, cells: usize) -> usize {
         .map(|(k, b)| (b.studs(), state.inventory.count(k)))
         .filter(|a| a.1 > 0)
         .collect();
-    areas.sort_unstable_by(|a, b| b.0.cmp(&a.0));
+    areas.sort_unstable_by_key(|a| std::cmp::Reverse(a.0));
     let (mut left, mut n) = (cells as u64, 0usize);
     for (area, count) in areas {
         if left == 0 {

@@ -1,0 +1,248 @@
+//! The `brickplan` binary: exit codes and messages, bad input above all.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_brickplan"))
+}
+
+fn assets() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets")
+}
+
+fn tmp(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("brickplan-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Bad input: exit 2, one line naming the problem, no panic.
+fn assert_bad_input(o: &Output, needle: &str) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    assert!(err.contains(needle), "expected {needle:?} in {err:?}");
+}
+
+#[test]
+fn bad_shapes_exit_2_with_the_field() {
+    let cases = [
+        (
+            "malformed.json",
+            "{\"size\": [4, 4, 4], \"voxels\": [[0,0,0]],}",
+            "invalid JSON at line 1",
+        ),
+        (
+            "truncated.json",
+            "{\"size\": [4, 4, 4], \"voxels\": [[0,0",
+            "truncated",
+        ),
+        (
+            "types.json",
+            "{\"size\": \"big\", \"voxels\": []}",
+            "size: expected an array, got a string",
+        ),
+        (
+            "outside.json",
+            "{\"size\": [2, 2, 2], \"voxels\": [[0,0,2]]}",
+            "voxels[0]: cell [0, 0, 2] lies outside",
+        ),
+        (
+            "negative.json",
+            "{\"size\": [2, 2, 2], \"voxels\": [[0,-1,0]]}",
+            "voxels[0][1]: expected a non-negative integer",
+        ),
+        (
+            "empty.json",
+            "{\"size\": [2, 2, 2], \"voxels\": []}",
+            "voxels: the shape has no voxels",
+        ),
+        (
+            "huge.json",
+            "{\"size\": [129, 2, 2], \"voxels\": [[0,0,0]]}",
+            "size[0]: expected 1..=128",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let p = tmp(name, text);
+        assert_bad_input(&run(&["plan", p.to_str().unwrap()]), needle);
+    }
+    assert_bad_input(&run(&["plan", "/nonexistent/shape.json"]), "cannot read");
+}
+
+#[test]
+fn bad_plans_and_structures_exit_2() {
+    let shape = assets().join("shapes/tower.json");
+    let shape = shape.to_str().unwrap();
+    let cases = [
+        (
+            "ori.json",
+            r#"{"steps": [{"brick_id": 12, "x": 0, "y": 0, "z": 0, "ori": 2}]}"#,
+            "steps[0].ori: expected 0 or 1",
+        ),
+        (
+            "id.json",
+            r#"{"steps": [{"brick_id": 77, "x": 0, "y": 0, "z": 0, "ori": 0}]}"#,
+            "steps[0].brick_id: unknown brick id 77",
+        ),
+        (
+            "neg.json",
+            r#"{"steps": [{"brick_id": 12, "x": -2, "y": 0, "z": 0, "ori": 0}]}"#,
+            "steps[0].x: expected a non-negative integer",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let p = tmp(name, text);
+        assert_bad_input(&run(&["check", shape, p.to_str().unwrap()]), needle);
+        assert_bad_input(&run(&["stability", p.to_str().unwrap()]), needle);
+    }
+    let overlap = tmp(
+        "overlap.json",
+        r#"{"steps": [{"brick_id": 12, "x": 0, "y": 0, "z": 0}, {"brick_id": 10, "x": 1, "y": 1, "z": 0}]}"#,
+    );
+    assert_bad_input(
+        &run(&["stability", overlap.to_str().unwrap()]),
+        "steps[1]: overlaps steps[0]",
+    );
+    let far = tmp(
+        "far.json",
+        r#"{"steps": [{"brick_id": 2, "x": 126, "y": 0, "z": 0, "ori": 1}]}"#,
+    );
+    assert_bad_input(
+        &run(&["stability", far.to_str().unwrap()]),
+        "beyond the largest workspace",
+    );
+    assert_bad_input(&run(&["plan", shape, "--mask", "strong"]), "unknown mask");
+    assert_bad_input(&run(&["plan", shape, "--time-limit=-1"]), "--time-limit");
+    assert_bad_input(
+        &run(&["plan", shape, "--time-limit", "soon"]),
+        "invalid value",
+    );
+    let inv = tmp("inv.json", r#"{"2": "many"}"#);
+    assert_bad_input(
+        &run(&["plan", shape, "--inventory", inv.to_str().unwrap()]),
+        "2: expected an integer",
+    );
+}
+
+#[test]
+fn plan_then_check_round_trip() {
+    let shape = assets().join("shapes/arch.json");
+    let out = std::env::temp_dir().join(format!("brickplan-arch-{}.json", std::process::id()));
+    let o = run(&[
+        "plan",
+        shape.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--seed",
+        "3",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(doc["mask"], "full");
+    assert_eq!(doc["shape"], "arch");
+    let steps = doc["steps"].as_array().unwrap();
+    assert!(!steps.is_empty());
+    assert!(steps
+        .iter()
+        .all(|s| s["max_score"].as_f64().is_some_and(|v| v < 0.99)));
+    let o = run(&[
+        "check",
+        shape.to_str().unwrap(),
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let rep: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(rep["valid"], true);
+    // The same plan with its first step moved up a layer is invalid at step 0.
+    let mut broken = doc.clone();
+    broken["steps"][0]["z"] = serde_json::json!(1);
+    let b = tmp("broken.json", &broken.to_string());
+    let o = run(&[
+        "check",
+        shape.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let rep: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(rep["valid"], false);
+    assert_eq!(rep["fault"]["step"], 0);
+    assert!(rep["fault"]["constraint"].is_string());
+}
+
+#[test]
+fn impossible_shape_exits_1_with_the_reason() {
+    // A single voxel, but no 1x1 in the inventory.
+    let shape = tmp(
+        "one.json",
+        r#"{"name": "one", "size": [1, 1, 1], "voxels": [[0, 0, 0]]}"#,
+    );
+    let inv = tmp("no11.json", r#"{"2": 5}"#);
+    let o = run(&[
+        "plan",
+        shape.to_str().unwrap(),
+        "--inventory",
+        inv.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("impossible"), "{}", stderr(&o));
+}
+
+#[test]
+fn stability_reports_scores_in_input_order() {
+    let structure = tmp(
+        "cantilever.json",
+        r#"{"steps": [{"brick_id": 10, "x": 0, "y": 0, "z": 0}, {"brick_id": 5, "x": 0, "y": 0, "z": 1, "ori": 0}]}"#,
+    );
+    let o = run(&["stability", structure.to_str().unwrap(), "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let scores: Vec<f64> = doc["scores"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    // Golden case 1x4_cantilever_on_1x1.
+    assert!(
+        (scores[0] - 0.01855).abs() < 1e-4 && (scores[1] - 0.019625).abs() < 1e-4,
+        "{scores:?}"
+    );
+    assert_eq!(doc["stable"], true);
+    assert_eq!(doc["weakest"], 1);
+    assert!(doc["solve_ms"].as_f64().unwrap() >= 0.0);
+    // A floating brick: unstable, exit 0 all the same.
+    let floating = tmp(
+        "floating.json",
+        r#"{"steps": [{"brick_id": 10, "x": 0, "y": 0, "z": 1}]}"#,
+    );
+    let o = run(&["stability", floating.to_str().unwrap(), "--json"]);
+    assert_eq!(o.status.code(), Some(0));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(doc["stable"], false);
+    assert_eq!(doc["max_score"], 1.0);
+    assert!(doc["weakest_reason"]
+        .as_str()
+        .unwrap()
+        .contains("unbalanced"));
+}

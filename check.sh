@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# The one gate, run by CI (through .ci/run) and by developers before they push:
+# formatting, lints, every test, and the wasm32 builds of the shared crate and
+# the web app. It installs what it needs (rustfmt, clippy, the wasm32 target).
+set -euo pipefail
+cd "$(dirname "$0")"
+
+step() { printf '\n== %s\n' "$*"; }
+
+step "toolchain components"
+if command -v rustup >/dev/null 2>&1; then
+    rustup component add rustfmt clippy >/dev/null 2>&1 || true
+    rustup target list --installed | grep -qx wasm32-unknown-unknown \
+        || rustup target add wasm32-unknown-unknown
+fi
+
+step "cargo fmt"
+cargo fmt --all -- --check
+
+step "cargo clippy (native, all targets)"
+cargo clippy --workspace --all-targets -- -D warnings
+
+step "cargo test"
+cargo test --workspace
+
+step "cargo clippy + build (wasm32: shared and the web app)"
+cargo clippy -p brickplan-shared -p brickplan-frontend --target wasm32-unknown-unknown -- -D warnings
+cargo build -p brickplan-shared -p brickplan-frontend --target wasm32-unknown-unknown
+
+step "benchmarks compile"
+cargo bench --workspace --no-run
+
+printf '\nall checks passed\n'
