@@ -56,6 +56,8 @@ pub enum PlanError {
         target: usize,
         /// Nodes expanded.
         nodes: u64,
+        /// The steps of that deepest partial build (valid under the mask).
+        best_partial: Vec<Placement>,
     },
     /// No plan exists, for the reason given.
     Impossible(Impossibility),
@@ -87,6 +89,7 @@ impl fmt::Display for PlanError {
                 best_covered,
                 target,
                 nodes,
+                ..
             } => write!(
                 f,
                 "time limit reached after {nodes} search nodes (best partial build covered {best_covered} of {target} voxels)"

@@ -12,8 +12,12 @@
 //!   distinct bricks they interlock with. Ties are broken by the seed.
 //! - **Dead ends.** A node is abandoned when some uncovered voxel has no
 //!   placement left that passes T∧C∧I∧O (occupancy only grows and the
-//!   inventory only shrinks, so such a voxel can never be covered), or when the
-//!   largest bricks left cannot finish within the step limit.
+//!   inventory only shrinks, so such a voxel can never be covered) and, for
+//!   the masks that need a path to the plate, could ever be linked to it (a
+//!   stud over or under a target voxel, or on the plate); or when the largest
+//!   bricks left cannot finish within the step limit.
+//! - **Restarts.** Runs get a node cap that doubles; runs after the first add
+//!   seeded noise to the ranking (depth-first search is heavy-tailed).
 //! - **Stability** (mask `full`) is checked lazily, only on the candidate about
 //!   to be tried, on the component the brick joins.
 
@@ -60,10 +64,15 @@ struct Search<'a> {
     analyzer: &'a Analyzer,
     budget: &'a mut dyn Budget,
     seed: u64,
+    noise: i64,
     nodes: u64,
+    run_nodes: u64,
+    cap: u64,
     lp_solves: u64,
     best_covered: usize,
+    best_partial: Vec<Placement>,
     aborted: bool,
+    restart: bool,
     board: ScoreBoard,
     scores: Vec<Option<f64>>,
     cells: Vec<Cell>,
@@ -81,39 +90,67 @@ impl Planner for SearchPlanner {
             analyzer: &self.analyzer,
             budget,
             seed: self.seed,
+            noise: 0,
             nodes: 0,
+            run_nodes: 0,
+            cap: u64::MAX,
             lp_solves: 0,
             best_covered: 0,
+            best_partial: Vec::new(),
             aborted: false,
+            restart: false,
             board: ScoreBoard::default(),
             scores: Vec::new(),
             cells,
         };
-        if s.dfs() {
-            return Ok(PlanOutcome {
-                steps: s
-                    .state
-                    .assembly
-                    .bricks()
-                    .iter()
-                    .map(|b| b.placement)
-                    .collect(),
-                step_scores: s.scores,
-                nodes: s.nodes,
-                lp_solves: s.lp_solves,
-            });
+        // Restarts: depth-first search is heavy-tailed (an early choice can fail
+        // only many steps later), so each run gets a node cap that doubles, and
+        // runs after the first perturb the ranking with seeded noise.
+        for run in 0u32.. {
+            s.seed = mix(self.seed ^ u64::from(run).wrapping_mul(0xA24B_AED4_963E_E407));
+            s.noise = if run == 0 { 0 } else { NOISE };
+            s.cap = FIRST_RUN_NODES.saturating_mul(1 << run.min(40));
+            s.run_nodes = 0;
+            s.restart = false;
+            if s.dfs() {
+                return Ok(PlanOutcome {
+                    steps: s
+                        .state
+                        .assembly
+                        .bricks()
+                        .iter()
+                        .map(|b| b.placement)
+                        .collect(),
+                    step_scores: s.scores,
+                    nodes: s.nodes,
+                    lp_solves: s.lp_solves,
+                });
+            }
+            if s.aborted {
+                return Err(PlanError::TimeLimit {
+                    best_covered: s.best_covered,
+                    target: s.state.target.voxels.len(),
+                    nodes: s.nodes,
+                    best_partial: s.best_partial,
+                });
+            }
+            if !s.restart {
+                // The run explored its whole tree: no cap cut it short.
+                break;
+            }
+            while s.state.undo().is_some() {}
+            s.scores.clear();
+            s.board = ScoreBoard::default();
         }
-        if s.aborted {
-            Err(PlanError::TimeLimit {
-                best_covered: s.best_covered,
-                target: s.state.target.voxels.len(),
-                nodes: s.nodes,
-            })
-        } else {
-            Err(PlanError::Exhausted { nodes: s.nodes })
-        }
+        Err(PlanError::Exhausted { nodes: s.nodes })
     }
 }
+
+/// Nodes of the first run; each restart doubles the cap.
+const FIRST_RUN_NODES: u64 = 64;
+
+/// Amplitude of the ranking noise in restarts (rank units: one stud of area is 3).
+const NOISE: i64 = 12;
 
 /// Static proofs that no plan exists.
 fn impossible(state: &State) -> Option<Impossibility> {
@@ -164,14 +201,28 @@ impl Search<'_> {
         if self.state.done() {
             return true;
         }
-        self.best_covered = self.best_covered.max(self.state.built.len());
+        if self.state.built.len() > self.best_covered {
+            self.best_covered = self.state.built.len();
+            self.best_partial = self
+                .state
+                .assembly
+                .bricks()
+                .iter()
+                .map(|b| b.placement)
+                .collect();
+        }
         let left = self.state.max_steps - self.state.steps();
         if left == 0 || steps_lower_bound(&self.state, self.state.remaining()) > left {
             return false;
         }
         self.nodes += 1;
+        self.run_nodes += 1;
         if self.budget.exhausted() {
             self.aborted = true;
+            return false;
+        }
+        if self.run_nodes > self.cap {
+            self.restart = true;
             return false;
         }
         let Some(mut cands) = self.branch() else {
@@ -212,7 +263,7 @@ impl Search<'_> {
             if score.is_some() {
                 self.board.undo();
             }
-            if self.aborted {
+            if self.aborted || self.restart {
                 return false;
             }
         }
@@ -244,6 +295,10 @@ impl Search<'_> {
                 if mask::check_cheap(&self.state, &p, base).is_err() {
                     continue;
                 }
+                if cheap != base && !self.may_connect(&p) {
+                    // No brick can ever rest on it or hang it: it would float.
+                    continue;
+                }
                 alive = true;
                 if cheap == base || mask::connectivity::check(&self.state, &p).is_ok() {
                     valid.push(p);
@@ -264,6 +319,18 @@ impl Search<'_> {
             }
         }
         best.map(|b| b.2)
+    }
+
+    /// Whether a brick at `p` can ever be linked to the plate: it sits on the
+    /// plate, or some stud of it has a target voxel right below or above
+    /// (where a brick is or may come).
+    fn may_connect(&self, p: &Placement) -> bool {
+        let f = p.footprint(&self.state.library);
+        let target = &self.state.target.voxels;
+        f.z == 0
+            || f.cells().any(|c| {
+                target.contains([c[0], c[1], c[2] + 1]) || target.contains([c[0], c[1], c[2] - 1])
+            })
     }
 
     /// How good a candidate looks: size, studs held from below or above, and
