@@ -9,7 +9,11 @@
 //! since it supplies any force), so each component is its own small LP, and
 //! [`Analyzer::analyse_around`] re-solves only the component a new brick joins.
 //! A component that lies wholly on the base plate needs no LP: every brick
-//! rests on its own studs and scores 0.
+//! rests on its own studs and scores 0. A component whose bricks all hang on
+//! the plate through knob connections is first solved without residual
+//! columns (the *balanced* LP, a third smaller); the duals of its balance rows
+//! certify whether that optimum is also the full LP's, and only when they do
+//! not is the full LP solved.
 
 mod model;
 mod solve;
@@ -157,9 +161,28 @@ impl Analyzer {
                 continue;
             }
             let grounded = comp.iter().any(|&b| asm.on_base(b));
-            let lp = model::build(asm, &comp, &self.constants);
-            out.lp_solves += 1;
-            let Some(sol) = solve::solve(&lp) else {
+            // When every brick hangs on the plate through knob connections,
+            // every brick can be balanced (3 or 4 contact points and two
+            // presses per stud transmit any wrench), so the balanced LP, without
+            // residual columns, is feasible. Its optimum is the full LP's when
+            // no balance row's dual exceeds its residual cost; otherwise, and
+            // for components that do not hang on the plate, solve the full LP.
+            let mut solved = None;
+            if knob_grounded(asm, &comp) {
+                let lp = model::build(asm, &comp, &self.constants, false);
+                out.lp_solves += 1;
+                if let Some(sol) = solve::solve(&lp) {
+                    if solve::residuals_not_needed(&lp, &sol) {
+                        solved = Some((lp, sol));
+                    }
+                }
+            }
+            if solved.is_none() {
+                let lp = model::build(asm, &comp, &self.constants, true);
+                out.lp_solves += 1;
+                solved = solve::solve(&lp).map(|sol| (lp, sol));
+            }
+            let Some((lp, sol)) = solved else {
                 out.converged = false;
                 rows.extend(comp.iter().map(|&b| (b, 1.0, Some(Failure::NotConverged))));
                 continue;
@@ -194,12 +217,13 @@ impl Analyzer {
         let k = &self.constants;
         (0..lp.residual_col.len())
             .map(|lb| {
-                let r0 = lp.residual_col[lb];
                 let mut worst = (0.0, 0usize);
-                for r in 0..5 {
-                    let v = (x[r0 + r] - x[r0 + 5 + r]).abs();
-                    if v > worst.0 {
-                        worst = (v, r);
+                if let Some(r0) = lp.residual_col[lb] {
+                    for r in 0..5 {
+                        let v = (x[r0 + r] - x[r0 + 5 + r]).abs();
+                        if v > worst.0 {
+                            worst = (v, r);
+                        }
                     }
                 }
                 let drag = lp.drags[lb].iter().map(|&c| x[c]).fold(0.0, f64::max);
@@ -229,6 +253,26 @@ impl Analyzer {
             })
             .collect()
     }
+}
+
+/// Whether every brick of `comp` is linked to the plate by knob connections.
+fn knob_grounded(asm: &Assembly, comp: &[usize]) -> bool {
+    let mut seen = vec![false; asm.len()];
+    let mut stack: Vec<usize> = comp.iter().copied().filter(|&b| asm.on_base(b)).collect();
+    for &b in &stack {
+        seen[b] = true;
+    }
+    let mut reached = stack.len();
+    while let Some(b) = stack.pop() {
+        for n in asm.below(b).into_iter().chain(asm.above(b)) {
+            if !seen[n] {
+                seen[n] = true;
+                reached += 1;
+                stack.push(n);
+            }
+        }
+    }
+    reached == comp.len()
 }
 
 /// Neighbours of brick `b` in the contact graph: bricks above, below and beside.

@@ -79,14 +79,19 @@ pub(crate) struct Lp {
     pub q: Vec<f64>,
     /// Per local brick: columns of its bottom drags.
     pub drags: Vec<Vec<usize>>,
-    /// Per local brick: first residual column (5 positive parts, then 5 negative).
-    pub residual_col: Vec<usize>,
+    /// Per local brick: first residual column (5 positive parts, then 5
+    /// negative); `None` in a balanced LP (residuals fixed at zero).
+    pub residual_col: Vec<Option<usize>>,
+    /// Per balance row: the cost of a unit of its residual (the bound on its
+    /// dual at an optimum that needs no residual).
+    pub row_cost: Vec<f64>,
     /// Per local brick: its max-drag column, if it has bottom contacts.
     pub max_col: Vec<Option<usize>>,
 }
 
-/// Builds the LP of the component `bricks` (indices into `asm`).
-pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants) -> Lp {
+/// Builds the LP of the component `bricks` (indices into `asm`). With
+/// `residuals = false` the balance equations are hard (the *balanced* LP).
+pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants, residuals: bool) -> Lp {
     let nb = bricks.len();
     let mut local_of = vec![usize::MAX; asm.len()];
     for (l, &g) in bricks.iter().enumerate() {
@@ -133,11 +138,22 @@ pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants) -> Lp {
             f.y0 as f64 + (f.y1 - f.y0 - 1) as f64 / 2.0,
         ));
         rhs[5 * lb + FZ] = b.mass_kg * k.g / k.capacity_n;
-        lp.residual_col.push(cols.len());
-        for sign in [-1.0, 1.0] {
-            for r in 0..5 {
-                let cost = if r < 3 { cost_force } else { cost_torque };
-                new_col(vec![(5 * lb + r, sign)], cost, true, &mut cols, &mut q);
+        for r in 0..5 {
+            lp.row_cost
+                .push(if r < 3 { cost_force } else { cost_torque });
+        }
+        lp.residual_col.push(residuals.then_some(cols.len()));
+        if residuals {
+            for sign in [-1.0, 1.0] {
+                for r in 0..5 {
+                    new_col(
+                        vec![(5 * lb + r, sign)],
+                        lp.row_cost[5 * lb + r],
+                        true,
+                        &mut cols,
+                        &mut q,
+                    );
+                }
             }
         }
         let has_bottom = f.z == 0 || f.cells().any(|c| asm.occupied([c[0], c[1], c[2] - 1]));

@@ -30,6 +30,8 @@ pub const TIE_THRESHOLD: f64 = 0.99;
 pub(crate) struct LpSolution {
     pub x: Vec<f64>,
     pub obj: f64,
+    /// Duals of the balance rows.
+    pub z_eq: Vec<f64>,
 }
 
 fn settings() -> DefaultSettings<f64> {
@@ -54,6 +56,7 @@ pub(crate) fn solve(lp: &Lp) -> Option<LpSolution> {
         SolverStatus::Solved | SolverStatus::AlmostSolved => Some(LpSolution {
             x: solver.solution.x.clone(),
             obj: solver.solution.obj_val,
+            z_eq: solver.solution.z[..lp.n_eq].to_vec(),
         }),
         _ => None,
     }
@@ -87,7 +90,7 @@ pub(crate) fn min_max_drag(lp: &Lp, opt: f64) -> Option<LpSolution> {
     tied.n_ineq = row - lp.n_eq;
     tied.q = vec![0.0; tied.n];
     tied.q[t] = 1.0;
-    for &r in &lp.residual_col {
+    for &r in lp.residual_col.iter().flatten() {
         for c in r..r + 10 {
             tied.q[c] = RESIDUAL_PENALTY;
         }
@@ -95,6 +98,16 @@ pub(crate) fn min_max_drag(lp: &Lp, opt: f64) -> Option<LpSolution> {
     let mut sol = solve(&tied)?;
     sol.x.truncate(lp.n);
     Some(sol)
+}
+
+/// Whether the optimum of a balanced LP (no residual columns) is also optimal
+/// for the LP with residuals: every residual column's reduced cost is
+/// non-negative, i.e. each balance row's dual is within its residual cost.
+pub(crate) fn residuals_not_needed(lp: &Lp, sol: &LpSolution) -> bool {
+    sol.z_eq
+        .iter()
+        .zip(&lp.row_cost)
+        .all(|(z, c)| z.abs() <= c * (1.0 - 1e-6))
 }
 
 fn to_csc(cols: &[Vec<(usize, f64)>], m: usize) -> CscMatrix<f64> {
