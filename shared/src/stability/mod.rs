@@ -27,6 +27,11 @@ use crate::assembly::Assembly;
 /// count as non-zero: the brick cannot be balanced.
 pub const RESIDUAL_TOLERANCE: f64 = 1e-6;
 
+/// A drag within this fraction of the capacity reaches it (StableLego's
+/// `T − f ≤ 0`, with room for the solver's tolerance: a drag of exactly `T` is
+/// a common optimum, e.g. a 200 g weight cantilevered over two studs).
+pub const CAPACITY_TOLERANCE: f64 = 1e-6;
+
 /// Why a brick scores 1 (or above the tie threshold).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Failure {
@@ -238,7 +243,7 @@ impl Analyzer {
                         equation: NAMES[worst.1],
                     };
                     (1.0, Some(f))
-                } else if drag >= 1.0 {
+                } else if drag >= 1.0 - CAPACITY_TOLERANCE {
                     let f = Failure::DragAtCapacity {
                         drag_n: drag * k.capacity_n,
                     };
