@@ -160,12 +160,13 @@ impl Analyzer {
             lp_solves: 0,
         };
         let mut rows: Vec<(usize, f64, Option<Failure>)> = Vec::new();
+        let grounded = asm.grounded();
         for comp in comps {
             if comp.iter().all(|&b| asm.on_base(b)) {
                 rows.extend(comp.iter().map(|&b| (b, 0.0, None)));
                 continue;
             }
-            let grounded = comp.iter().any(|&b| asm.on_base(b));
+            let on_plate = comp.iter().any(|&b| asm.on_base(b));
             // When every brick hangs on the plate through knob connections,
             // every brick can be balanced (3 or 4 contact points and two
             // presses per stud transmit any wrench), so the balanced LP, without
@@ -173,7 +174,7 @@ impl Analyzer {
             // no balance row's dual exceeds its residual cost; otherwise, and
             // for components that do not hang on the plate, solve the full LP.
             let mut solved = None;
-            if knob_grounded(asm, &comp) {
+            if comp.iter().all(|&b| grounded[b]) {
                 let lp = model::build(asm, &comp, &self.constants, false);
                 out.lp_solves += 1;
                 if let Some(sol) = solve::solve(&lp) {
@@ -194,7 +195,7 @@ impl Analyzer {
             };
             let mut scored = self.score(&lp, &sol.x);
             let worst = scored.iter().map(|s| s.0).fold(0.0, f64::max);
-            if worst > TIE_THRESHOLD && grounded {
+            if worst > TIE_THRESHOLD && on_plate {
                 out.lp_solves += 1;
                 if let Some(tied) = solve::min_max_drag(&lp, sol.obj) {
                     let rescored = self.score(&lp, &tied.x);
@@ -258,26 +259,6 @@ impl Analyzer {
             })
             .collect()
     }
-}
-
-/// Whether every brick of `comp` is linked to the plate by knob connections.
-fn knob_grounded(asm: &Assembly, comp: &[usize]) -> bool {
-    let mut seen = vec![false; asm.len()];
-    let mut stack: Vec<usize> = comp.iter().copied().filter(|&b| asm.on_base(b)).collect();
-    for &b in &stack {
-        seen[b] = true;
-    }
-    let mut reached = stack.len();
-    while let Some(b) = stack.pop() {
-        for n in asm.below(b).into_iter().chain(asm.above(b)) {
-            if !seen[n] {
-                seen[n] = true;
-                reached += 1;
-                stack.push(n);
-            }
-        }
-    }
-    reached == comp.len()
 }
 
 /// Neighbours of brick `b` in the contact graph: bricks above, below and beside.
