@@ -246,3 +246,27 @@ fn stability_reports_scores_in_input_order() {
         .unwrap()
         .contains("unbalanced"));
 }
+
+#[test]
+fn shapes_too_big_for_the_steps_or_the_inventory_are_impossible_at_once() {
+    let slab = |n: u32| {
+        let voxels: Vec<String> = (0..n)
+            .flat_map(|x| (0..n).map(move |y| format!("[{x},{y},0]")))
+            .collect();
+        tmp(
+            &format!("slab{n}.json"),
+            &format!(
+                r#"{{"name": "slab", "size": [{n}, {n}, 1], "voxels": [{}]}}"#,
+                voxels.join(",")
+            ),
+        )
+    };
+    // 900 voxels: the paper's inventory has the studs, but not in 60 bricks.
+    let o = run(&["plan", slab(30).to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("needs at least"), "{}", stderr(&o));
+    // 16384 voxels: more than the whole inventory's 940 studs.
+    let o = run(&["plan", slab(128).to_str().unwrap(), "--max-steps", "100000"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("fewer studs"), "{}", stderr(&o));
+}

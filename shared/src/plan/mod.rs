@@ -73,6 +73,8 @@ pub enum PlanError {
 pub enum Impossibility {
     /// No brick left in the inventory fits the target around this voxel.
     UncoverableVoxel(Cell),
+    /// The whole inventory covers fewer studs than the target has voxels.
+    NotEnoughBricks,
     /// Even the largest bricks need more steps than allowed.
     TooFewSteps {
         /// A lower bound on the steps needed.
@@ -97,6 +99,10 @@ impl fmt::Display for PlanError {
             PlanError::Impossible(Impossibility::UncoverableVoxel(c)) => write!(
                 f,
                 "impossible: no brick in the inventory fits the target around voxel {c:?}"
+            ),
+            PlanError::Impossible(Impossibility::NotEnoughBricks) => write!(
+                f,
+                "impossible: the inventory has fewer studs than the target has voxels"
             ),
             PlanError::Impossible(Impossibility::TooFewSteps { needed, max_steps }) => write!(
                 f,

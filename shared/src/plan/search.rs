@@ -152,20 +152,24 @@ const FIRST_RUN_NODES: u64 = 64;
 /// Amplitude of the ranking noise in restarts (rank units: one stud of area is 3).
 const NOISE: i64 = 12;
 
-/// Static proofs that no plan exists.
+/// Static proofs that no plan exists (the cheap step bound first: it also
+/// stops huge shapes before any per-voxel work).
 fn impossible(state: &State) -> Option<Impossibility> {
-    for c in state.target.voxels.iter() {
+    let needed = steps_lower_bound(state, state.target.voxels.len());
+    if needed == usize::MAX {
+        return Some(Impossibility::NotEnoughBricks);
+    }
+    if needed > state.max_steps {
+        return Some(Impossibility::TooFewSteps {
+            needed,
+            max_steps: state.max_steps,
+        });
+    }
+    state.target.voxels.iter().find_map(|c| {
         let ok = mask::placements_covering(state, c)
             .iter()
             .any(|p| mask::task::check(state, p).is_ok());
-        if !ok {
-            return Some(Impossibility::UncoverableVoxel(c));
-        }
-    }
-    let needed = steps_lower_bound(state, state.target.voxels.len());
-    (needed > state.max_steps).then_some(Impossibility::TooFewSteps {
-        needed,
-        max_steps: state.max_steps,
+        (!ok).then_some(Impossibility::UncoverableVoxel(c))
     })
 }
 
