@@ -16,6 +16,9 @@
 //!   the masks that need a path to the plate, could ever be linked to it (a
 //!   stud over or under a target voxel, or on the plate); or when the largest
 //!   bricks left cannot finish within the step limit.
+//! - **Deferral.** When every candidate that can go in now fails, a voxel
+//!   that could also be covered later (by a brick that a brick above or below
+//!   will hold) is deferred, and the search branches elsewhere first.
 //! - **Restarts.** Runs get a node cap that doubles; runs after the first add
 //!   seeded noise to the ranking (depth-first search is heavy-tailed).
 //! - **Stability** (mask `full`) is checked lazily, only on the candidate about
@@ -76,6 +79,7 @@ struct Search<'a> {
     board: ScoreBoard,
     scores: Vec<Option<f64>>,
     cells: Vec<Cell>,
+    deferred: Vec<Cell>,
 }
 
 impl Planner for SearchPlanner {
@@ -102,6 +106,7 @@ impl Planner for SearchPlanner {
             board: ScoreBoard::default(),
             scores: Vec::new(),
             cells,
+            deferred: Vec::new(),
         };
         // Restarts: depth-first search is heavy-tailed (an early choice can fail
         // only many steps later), so each run gets a node cap that doubles, and
@@ -229,7 +234,7 @@ impl Search<'_> {
             self.restart = true;
             return false;
         }
-        let Some(mut cands) = self.branch() else {
+        let Some((voxel, mut cands, later)) = self.branch() else {
             return false;
         };
         let salt = mix(self.seed ^ (self.nodes << 20));
@@ -271,11 +276,22 @@ impl Search<'_> {
                 return false;
             }
         }
+        // Every candidate that can go in now failed. If the voxel could also be
+        // covered later (by a brick that some brick above or below will hold),
+        // defer it and branch elsewhere first.
+        if later && !self.deferred.contains(&voxel) {
+            self.deferred.push(voxel);
+            let found = self.dfs();
+            self.deferred.pop();
+            return found;
+        }
         false
     }
 
-    /// The candidates of the voxel to branch on, or `None` at a dead end.
-    fn branch(&self) -> Option<Vec<Placement>> {
+    /// The voxel to branch on, its candidates, and whether it has viable
+    /// candidates that cannot go in yet (it may be covered later); `None` at a
+    /// dead end. Deferred voxels are chosen only when no other voxel can be.
+    fn branch(&self) -> Option<(Cell, Vec<Placement>, bool)> {
         let cheap = match self.mask {
             Mask::Intuitive => Mask::Intuitive,
             // S implies a path to ground (a floating part cannot balance), so
@@ -288,12 +304,16 @@ impl Search<'_> {
         } else {
             Mask::Operable
         };
-        let mut best: Option<(u32, usize, Vec<Placement>)> = None;
+        // (deferred, layer, count) orders the choice; then the voxel, its
+        // candidates, and whether some viable candidate must wait.
+        type Choice = ((bool, u32, usize), Cell, Vec<Placement>, bool);
+        let mut best: Option<Choice> = None;
         for &c in &self.cells {
             if self.state.built.contains(c) {
                 continue;
             }
             let mut alive = false;
+            let mut later = false;
             let mut valid = Vec::new();
             for p in mask::placements_covering(&self.state, c) {
                 if mask::check_cheap(&self.state, &p, base).is_err() {
@@ -306,6 +326,8 @@ impl Search<'_> {
                 alive = true;
                 if cheap == base || mask::connectivity::check(&self.state, &p).is_ok() {
                     valid.push(p);
+                } else {
+                    later = true;
                 }
             }
             if !alive {
@@ -314,15 +336,12 @@ impl Search<'_> {
             if valid.is_empty() {
                 continue;
             }
-            let better = match &best {
-                None => true,
-                Some((z, n, _)) => c[2] < *z || (c[2] == *z && valid.len() < *n),
-            };
-            if better {
-                best = Some((c[2], valid.len(), valid));
+            let key = (self.deferred.contains(&c), c[2], valid.len());
+            if best.as_ref().is_none_or(|b| key < b.0) {
+                best = Some((key, c, valid, later));
             }
         }
-        best.map(|b| b.2)
+        best.map(|b| (b.1, b.2, b.3))
     }
 
     /// Whether a brick at `p` can ever be linked to the plate: it sits on the
