@@ -26,6 +26,7 @@ fn golden_micro_cases_within_1e4() {
     assert_eq!(cases.len(), 16);
     let analyzer = Analyzer::new();
     let mut failures = Vec::new();
+    let mut worst: f64 = 0.0;
     for (name, case) in cases {
         let plan = read_plan(&case["structure"], &lib).unwrap();
         let asm = structure_assembly(&plan, &lib).unwrap();
@@ -37,11 +38,13 @@ fn golden_micro_cases_within_1e4() {
         for (i, k) in keys.iter().enumerate() {
             let w = want[&k.to_string()].as_f64().unwrap();
             let got = a.scores[i];
+            worst = worst.max((got - w).abs());
             if (got - w).abs() > 1e-4 {
                 failures.push(format!("{name} brick {k}: got {got:.6}, want {w:.6}"));
             }
         }
     }
+    eprintln!("golden: largest difference {worst:.2e}");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
@@ -148,5 +151,17 @@ fn object_3_agrees_with_the_dataset() {
 fn object_4_agrees_with_the_dataset() {
     let (compared, agree, worst, off) = object_agreement(4);
     eprintln!("object 4: {agree}/{compared} above-plate bricks within 1e-4 (largest difference {worst:.2e}); {off:?}");
-    assert!(agree + 3 >= compared, "{off:?}");
+    // Bricks 6 and 7 share a drag that any split between them balances
+    // equally (one of the dataset's tied scores): each may differ, their sum may not.
+    assert!(
+        off.iter()
+            .all(|o| o.starts_with("brick 6:") || o.starts_with("brick 7:")),
+        "{off:?}"
+    );
+    let lib = stablelego_library();
+    let layout = read_plan(&asset("reference/stablelego_object_4.layout.json"), &lib).unwrap();
+    let a = Analyzer::new().analyse(&structure_assembly(&layout, &lib).unwrap());
+    let want = asset("reference/stablelego_object_4.scores.json");
+    let w = |i: usize| want["per_brick_score"][i].as_f64().unwrap();
+    assert!((a.scores[6] + a.scores[7] - w(6) - w(7)).abs() < 1e-4);
 }
