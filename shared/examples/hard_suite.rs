@@ -1,6 +1,7 @@
 //! A hardness benchmark for the planner: the voxels of the 120 random
 //! structures of the stability conformance suite (grown with collision,
-//! connection and operability only; 3–60 bricks, most voxels overhanging) as
+//! connection and operability only; 3–60 bricks, about half the voxels
+//! overhanging) as
 //! targets, planned with the full mask, the paper's inventory and 60 steps.
 //!
 //! `cargo run --release -p brickplan-shared --example hard_suite -- [SECONDS] [SEED]`
