@@ -1,8 +1,8 @@
 //! A hardness benchmark for the planner: the voxels of the 120 random
 //! structures of the stability conformance suite (grown with collision,
 //! connection and operability only; 3–60 bricks, about half the voxels
-//! overhanging) as
-//! targets, planned with the full mask, the paper's inventory and 60 steps.
+//! overhanging) as targets, planned with the full mask, the paper's inventory
+//! and 60 steps.
 //!
 //! `cargo run --release -p brickplan-shared --example hard_suite -- [SECONDS] [SEED]`
 //! prints how many plan within SECONDS each (default 2), split by the suite's
