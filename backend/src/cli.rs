@@ -268,17 +268,18 @@ fn check(a: CheckArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     } else if let Some(f) = &report.fault {
         writeln!(out, "invalid: {f}")?;
     } else {
-        let worst = report
-            .steps
-            .iter()
-            .filter_map(|s| s.max_score)
-            .fold(0.0, f64::max);
-        writeln!(
+        write!(
             out,
-            "valid: {} steps pass the {} mask (weakest brick at any step scores {worst:.4})",
+            "valid: {} steps pass the {} mask",
             report.steps.len(),
             a.common.mask
         )?;
+        let scores: Vec<f64> = report.steps.iter().filter_map(|s| s.max_score).collect();
+        if !scores.is_empty() {
+            let worst = scores.iter().copied().fold(0.0, f64::max);
+            write!(out, " (weakest brick at any step scores {worst:.4})")?;
+        }
+        writeln!(out)?;
     }
     Ok(if valid { 0 } else { 1 })
 }
