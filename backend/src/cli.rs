@@ -11,7 +11,7 @@ use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::plan::{
     structure_assembly, write_plan, write_step, Plan, PlanReport,
 };
-use brickplan_shared::mask::{check_plan, Mask, PlanFault};
+use brickplan_shared::mask::{check_plan, Mask, PlanFault, Rejection};
 use brickplan_shared::plan::search::SearchPlanner;
 use brickplan_shared::plan::{Budget, Planner};
 use brickplan_shared::stability::Analyzer;
@@ -245,10 +245,17 @@ fn check(a: CheckArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
                 v["step"] = json!(step);
                 v["constraint"] = json!(rejection.constraint());
                 v["placement"] = write_step(&plan.steps[*step], &library);
-                if let brickplan_shared::mask::Rejection::Stability { brick, score, .. } = rejection
-                {
-                    v["brick"] = json!(brick);
-                    v["score"] = json!(score);
+                match rejection {
+                    Rejection::Stability { brick, score, .. } => {
+                        v["brick"] = json!(brick);
+                        v["score"] = json!(score);
+                    }
+                    Rejection::Collision { brick, cell } => {
+                        v["brick"] = json!(brick);
+                        v["cell"] = json!(cell);
+                    }
+                    Rejection::Task { cell } => v["cell"] = json!(cell),
+                    _ => {}
                 }
             }
             v

@@ -188,6 +188,26 @@ fn plan_then_check_round_trip() {
     assert_eq!(rep["valid"], false);
     assert_eq!(rep["fault"]["step"], 0);
     assert!(rep["fault"]["constraint"].is_string());
+    // Placing the first brick twice collides with it: the report names the brick.
+    let mut twice = doc.clone();
+    let first = twice["steps"][0].clone();
+    twice["steps"].as_array_mut().unwrap().insert(1, first);
+    let t = tmp("twice.json", &twice.to_string());
+    let o = run(&[
+        "check",
+        shape.to_str().unwrap(),
+        t.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let rep: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(rep["fault"]["step"], 1);
+    assert_eq!(rep["fault"]["constraint"], "collision");
+    assert_eq!(rep["fault"]["brick"], 0);
+    let o = run(&["check", shape.to_str().unwrap(), t.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.starts_with("invalid: step 1: collision:"), "{text}");
+    assert!(text.contains("brick of step 0"), "{text}");
 }
 
 #[test]
