@@ -73,7 +73,7 @@ pub(crate) struct Lp {
     pub n: usize,
     pub n_eq: usize,
     pub n_ineq: usize,
-    /// Column-major triplets (col, row, value), sorted by column then row before use.
+    /// Per column, its (row, value) entries (unsorted; sorted when converted to CSC).
     pub a_cols: Vec<Vec<(usize, f64)>>,
     pub b: Vec<f64>,
     pub q: Vec<f64>,
@@ -100,8 +100,9 @@ pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants, residuals: 
     let to_local = |g: usize| local_of[g];
 
     let l = k.stud_pitch_m;
-    let h = k.brick_height_m / 2.0 / l; // press lever in studs
-                                        // Objective scale: divide StableLego's objective by α·T.
+    // Press lever in studs.
+    let h = k.brick_height_m / 2.0 / l;
+    // Objective scale: divide StableLego's objective by α·T.
     let cost_force = 1.0 / k.alpha;
     let cost_torque = l / k.alpha;
     let cost_max = 1.0;
@@ -111,21 +112,7 @@ pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants, residuals: 
         n_eq: 5 * nb,
         ..Lp::default()
     };
-    let mut cols: Vec<Vec<(usize, f64)>> = Vec::new();
-    let mut q: Vec<f64> = Vec::new();
-    let mut nonneg: Vec<usize> = Vec::new();
-    let mut new_col = |entries: Vec<(usize, f64)>,
-                       cost: f64,
-                       nn: bool,
-                       cols: &mut Vec<Vec<(usize, f64)>>,
-                       q: &mut Vec<f64>| {
-        cols.push(entries);
-        q.push(cost);
-        if nn {
-            nonneg.push(cols.len() - 1);
-        }
-        cols.len() - 1
-    };
+    let mut cols = Columns::default();
 
     // Residuals and max-drag columns.
     let mut centres = Vec::with_capacity(nb);
@@ -146,19 +133,13 @@ pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants, residuals: 
         if residuals {
             for sign in [-1.0, 1.0] {
                 for r in 0..5 {
-                    new_col(
-                        vec![(5 * lb + r, sign)],
-                        lp.row_cost[5 * lb + r],
-                        true,
-                        &mut cols,
-                        &mut q,
-                    );
+                    cols.push(vec![(5 * lb + r, sign)], lp.row_cost[5 * lb + r], true);
                 }
             }
         }
         let has_bottom = f.z == 0 || f.cells().any(|c| asm.occupied([c[0], c[1], c[2] - 1]));
         lp.max_col
-            .push(has_bottom.then(|| new_col(Vec::new(), cost_max, true, &mut cols, &mut q)));
+            .push(has_bottom.then(|| cols.push(Vec::new(), cost_max, true)));
     }
     lp.drags = vec![Vec::new(); nb];
 
@@ -205,8 +186,8 @@ pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants, residuals: 
                 push_vertical(&mut n_col, 5 * lo, -1.0, lx, ly);
                 push_vertical(&mut f_col, 5 * lo, 1.0, lx, ly);
             }
-            new_col(n_col, 0.0, true, &mut cols, &mut q);
-            let fc = new_col(f_col, cost_drag, true, &mut cols, &mut q);
+            cols.push(n_col, 0.0, true);
+            let fc = cols.push(f_col, cost_drag, true);
             lp.drags[s.upper].push(fc);
         }
         // Knob presses: one free variable per axis (positive: pushes the lower
@@ -217,8 +198,8 @@ pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants, residuals: 
             px_col.extend([(5 * lo + FX, 1.0), (5 * lo + TY, h)]);
             py_col.extend([(5 * lo + FY, 1.0), (5 * lo + TX, -h)]);
         }
-        new_col(px_col, 0.0, false, &mut cols, &mut q);
-        new_col(py_col, 0.0, false, &mut cols, &mut q);
+        cols.push(px_col, 0.0, false);
+        cols.push(py_col, 0.0, false);
     }
 
     // Side contacts between neighbours in a layer (compressive only).
@@ -227,7 +208,7 @@ pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants, residuals: 
         for c in b.footprint.cells() {
             if let Some(o) = asm.occupant([c[0] + 1, c[1], c[2]]).filter(|&o| o != g) {
                 let lo = to_local(o);
-                new_col(
+                cols.push(
                     vec![
                         (5 * lo + FX, 1.0),
                         (5 * lo + TY, -h),
@@ -236,13 +217,11 @@ pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants, residuals: 
                     ],
                     0.0,
                     true,
-                    &mut cols,
-                    &mut q,
                 );
             }
             if let Some(o) = asm.occupant([c[0], c[1] + 1, c[2]]).filter(|&o| o != g) {
                 let lo = to_local(o);
-                new_col(
+                cols.push(
                     vec![
                         (5 * lo + FY, 1.0),
                         (5 * lo + TX, h),
@@ -251,8 +230,6 @@ pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants, residuals: 
                     ],
                     0.0,
                     true,
-                    &mut cols,
-                    &mut q,
                 );
             }
         }
@@ -261,15 +238,15 @@ pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants, residuals: 
     // Inequalities: every non-negative variable, then drag ≤ max drag.
     let n_eq = 5 * nb;
     let mut row = n_eq;
-    for &c in &nonneg {
-        cols[c].push((row, -1.0));
+    for &c in &cols.nonneg {
+        cols.entries[c].push((row, -1.0));
         row += 1;
     }
     for (lb, drags) in lp.drags.iter().enumerate() {
         if let Some(m) = lp.max_col[lb] {
             for &f in drags {
-                cols[f].push((row, 1.0));
-                cols[m].push((row, -1.0));
+                cols.entries[f].push((row, 1.0));
+                cols.entries[m].push((row, -1.0));
                 row += 1;
             }
         }
@@ -279,9 +256,35 @@ pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants, residuals: 
     let mut b = rhs;
     b.resize(row, 0.0);
     lp.b = b;
-    lp.q = q;
-    lp.a_cols = cols;
+    lp.q = cols.cost;
+    lp.a_cols = cols.entries;
     lp
+}
+
+/// The LP's columns as they are built: entries (row, value), costs, and
+/// which columns are non-negative.
+#[derive(Default)]
+struct Columns {
+    entries: Vec<Vec<(usize, f64)>>,
+    cost: Vec<f64>,
+    nonneg: Vec<usize>,
+}
+
+impl Columns {
+    /// Adds a column; returns its index.
+    fn push(&mut self, entries: Vec<(usize, f64)>, cost: f64, nonneg: bool) -> usize {
+        let c = self.entries.len();
+        self.entries.push(entries);
+        self.cost.push(cost);
+        if nonneg {
+            self.nonneg.push(c);
+        }
+        c
+    }
+
+    fn len(&self) -> usize {
+        self.entries.len()
+    }
 }
 
 /// Adds an upward (`dir = 1`) or downward (`dir = -1`) unit force at lever
