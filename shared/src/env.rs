@@ -115,19 +115,11 @@ impl State {
         let mut flipped = Vec::new();
         if grounded && self.grounded.iter().any(|g| !g) {
             // The new brick may link floating bricks to the plate.
-            let mut stack = vec![idx];
-            while let Some(b) = stack.pop() {
-                for n in self
-                    .assembly
-                    .below(b)
-                    .into_iter()
-                    .chain(self.assembly.above(b))
-                {
-                    if !self.grounded[n] {
-                        self.grounded[n] = true;
-                        flipped.push(n);
-                        stack.push(n);
-                    }
+            let now = self.assembly.grounded();
+            for (b, g) in self.grounded.iter_mut().enumerate() {
+                if now[b] && !*g {
+                    *g = true;
+                    flipped.push(b);
                 }
             }
         }

@@ -193,14 +193,13 @@ impl Analyzer {
                 rows.extend(comp.iter().map(|&b| (b, 1.0, Some(Failure::NotConverged))));
                 continue;
             };
+            let worst = |s: &[(f64, Option<Failure>)]| s.iter().map(|s| s.0).fold(0.0, f64::max);
             let mut scored = self.score(&lp, &sol.x);
-            let worst = scored.iter().map(|s| s.0).fold(0.0, f64::max);
-            if worst > TIE_THRESHOLD && on_plate {
+            if worst(&scored) > TIE_THRESHOLD && on_plate {
                 out.lp_solves += 1;
                 if let Some(tied) = solve::min_max_drag(&lp, sol.obj) {
                     let rescored = self.score(&lp, &tied.x);
-                    let tied_worst = rescored.iter().map(|s| s.0).fold(0.0, f64::max);
-                    if tied_worst <= TIE_THRESHOLD {
+                    if worst(&rescored) <= TIE_THRESHOLD {
                         scored = rescored;
                         out.ties_broken = true;
                     }
