@@ -22,10 +22,13 @@ pub mod brick;
 pub mod env;
 pub mod error;
 pub mod format;
+pub mod generate;
 pub mod grid;
 pub mod mask;
+pub mod metrics;
 pub mod placement;
 pub mod plan;
+pub mod rng;
 pub mod stability;
 
 pub use error::{Error, Result};

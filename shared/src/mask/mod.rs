@@ -225,17 +225,14 @@ pub fn placements_covering(state: &State, cell: Cell) -> Vec<Placement> {
     out
 }
 
-/// All valid actions of a state under `mask`, in flat-index order: the cheap
-/// constraints filter every candidate, S runs only on the survivors.
-pub fn valid_actions(state: &mut State, mask: Mask, analyzer: &Analyzer) -> Vec<Placement> {
+/// The actions that pass the cheap constraints of `mask` (everything but S),
+/// in flat-index order.
+pub fn cheap_actions(state: &State, mask: Mask) -> Vec<Placement> {
     let mut cheap = Vec::new();
-    let cells: Vec<Cell> = state
-        .target
-        .voxels
-        .iter()
-        .filter(|&c| !state.built.contains(c))
-        .collect();
-    for c in cells {
+    for c in state.target.voxels.iter() {
+        if state.built.contains(c) {
+            continue;
+        }
         for p in placements_covering(state, c) {
             // Each placement is generated once, from its lowest corner cell.
             if p.x == c[0] && p.y == c[1] && check_cheap(state, &p, mask).is_ok() {
@@ -245,6 +242,13 @@ pub fn valid_actions(state: &mut State, mask: Mask, analyzer: &Analyzer) -> Vec<
     }
     let dims = state.target.dims();
     cheap.sort_by_key(|p| p.action_index(dims));
+    cheap
+}
+
+/// All valid actions of a state under `mask`, in flat-index order: the cheap
+/// constraints filter every candidate, S runs only on the survivors.
+pub fn valid_actions(state: &mut State, mask: Mask, analyzer: &Analyzer) -> Vec<Placement> {
+    let mut cheap = cheap_actions(state, mask);
     if mask == Mask::Full {
         cheap.retain(|p| stability::check(state, p, analyzer).is_ok());
     }

@@ -1,10 +1,18 @@
 //! **S** — stable: after the step, every brick scores at most 0.99
 //! ([`crate::stability::TIE_THRESHOLD`]) under StableLego's force model.
+//!
+//! [`check`] analyses the component the new brick joins. Searches revisit the
+//! same components many times (after backtracking, across restarts, in
+//! independent parts of a shape), so [`StabilityCache`] memoises the analysis
+//! by the component's set of placements: the physics depends on nothing else,
+//! so a hit is exact.
+
+use std::collections::HashMap;
 
 use super::Rejection;
 use crate::env::State;
 use crate::placement::Placement;
-use crate::stability::{Analysis, Analyzer};
+use crate::stability::{component_of, Analysis, Analyzer, Failure};
 
 /// Places `p` tentatively, analyses the component it joins, and takes it back.
 /// Returns the analysis when the step passes. `p` must be collision-free.
@@ -13,6 +21,10 @@ pub fn check(state: &mut State, p: &Placement, analyzer: &Analyzer) -> Result<An
     let new = state.assembly.len() - 1;
     let a = analyzer.analyse_around(&state.assembly, new);
     state.undo();
+    verdict(a, new)
+}
+
+fn verdict(a: Analysis, new: usize) -> Result<Analysis, Rejection> {
     if a.passes() {
         Ok(a)
     } else {
@@ -22,5 +34,130 @@ pub fn check(state: &mut State, p: &Placement, analyzer: &Analyzer) -> Result<An
             score,
             failure: a.failure_of(brick),
         })
+    }
+}
+
+/// One memoised analysis, in the key's (sorted placement) order.
+#[derive(Debug, Clone)]
+struct Entry {
+    scores: Vec<(f64, Option<Failure>)>,
+    converged: bool,
+    ties_broken: bool,
+}
+
+/// Memoised S checks, keyed by the placements of the component.
+#[derive(Debug, Clone, Default)]
+pub struct StabilityCache {
+    map: HashMap<Vec<Placement>, Entry>,
+    /// Checks answered from the cache.
+    pub hits: u64,
+    /// Checks that ran the analysis.
+    pub misses: u64,
+}
+
+/// Entries kept before the cache starts over (bounds its memory).
+const CACHE_LIMIT: usize = 100_000;
+
+impl StabilityCache {
+    /// An empty cache.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// [`check`] through the cache.
+    pub fn check(
+        &mut self,
+        state: &mut State,
+        p: &Placement,
+        analyzer: &Analyzer,
+    ) -> Result<Analysis, Rejection> {
+        state.apply(*p);
+        let new = state.assembly.len() - 1;
+        let comp = component_of(&state.assembly, new);
+        let bricks = state.assembly.bricks();
+        let mut keyed: Vec<(Placement, usize)> =
+            comp.iter().map(|&b| (bricks[b].placement, b)).collect();
+        keyed.sort_unstable();
+        let key: Vec<Placement> = keyed.iter().map(|k| k.0).collect();
+        let a = if let Some(e) = self.map.get(&key) {
+            self.hits += 1;
+            let mut rows: Vec<(usize, f64, Option<Failure>)> = keyed
+                .iter()
+                .zip(&e.scores)
+                .map(|(&(_, b), &(s, f))| (b, s, f))
+                .collect();
+            rows.sort_unstable_by_key(|r| r.0);
+            Analysis {
+                bricks: rows.iter().map(|r| r.0).collect(),
+                scores: rows.iter().map(|r| r.1).collect(),
+                failures: rows.iter().map(|r| r.2).collect(),
+                converged: e.converged,
+                ties_broken: e.ties_broken,
+                lp_solves: 0,
+            }
+        } else {
+            self.misses += 1;
+            let a = analyzer.analyse_component(&state.assembly, comp);
+            let scores = keyed
+                .iter()
+                .map(|&(_, b)| {
+                    let i = a.bricks.binary_search(&b).unwrap_or(0);
+                    (a.scores[i], a.failures[i])
+                })
+                .collect();
+            if self.map.len() >= CACHE_LIMIT {
+                self.map.clear();
+            }
+            self.map.insert(
+                key,
+                Entry {
+                    scores,
+                    converged: a.converged,
+                    ties_broken: a.ties_broken,
+                },
+            );
+            a
+        };
+        state.undo();
+        verdict(a, new)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::brick::{Inventory, Library};
+    use crate::grid::{Dims, Shape};
+
+    #[test]
+    fn cached_checks_agree_with_fresh_ones() {
+        let lib = Library::standard();
+        let d = Dims::new(6, 2, 3, "size").unwrap();
+        let cells: Vec<_> = (0..6)
+            .flat_map(|x| (0..2).flat_map(move |y| (0..3).map(move |z| [x, y, z])))
+            .collect();
+        let shape = Shape::new("s", d, &cells).unwrap();
+        let mut state = State::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        let an = Analyzer::new();
+        let k14 = lib.index_of(5).unwrap();
+        let k11 = lib.index_of(10).unwrap();
+        state.apply(Placement::new(&lib, k11, 0, 0, 0, 0));
+        let mut cache = StabilityCache::new();
+        // A cantilever that fails and a stacked brick that passes, each twice.
+        let bad = Placement::new(&lib, k14, 0, 0, 1, 1);
+        let good = Placement::new(&lib, k11, 0, 0, 1, 0);
+        for p in [bad, good, bad, good] {
+            let fresh = check(&mut state, &p, &an);
+            let cached = cache.check(&mut state, &p, &an);
+            match (fresh, cached) {
+                (Ok(a), Ok(b)) => {
+                    assert_eq!(a.bricks, b.bricks);
+                    assert_eq!(a.scores, b.scores);
+                }
+                (Err(a), Err(b)) => assert_eq!(a, b),
+                (a, b) => panic!("{a:?} vs {b:?}"),
+            }
+        }
+        assert_eq!((cache.hits, cache.misses), (2, 2));
     }
 }

@@ -27,8 +27,10 @@
 use super::{Budget, Impossibility, PlanError, PlanOutcome, Planner};
 use crate::env::State;
 use crate::grid::Cell;
+use crate::mask::stability::StabilityCache;
 use crate::mask::{self, Mask, ScoreBoard};
 use crate::placement::Placement;
+use crate::rng::mix;
 use crate::stability::Analyzer;
 
 /// Depth-first search over masked actions.
@@ -53,14 +55,6 @@ impl SearchPlanner {
     }
 }
 
-/// splitmix64: a small, fast, seedable hash for tie-breaking.
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 struct Search<'a> {
     state: State,
     mask: Mask,
@@ -71,12 +65,12 @@ struct Search<'a> {
     nodes: u64,
     run_nodes: u64,
     cap: u64,
-    lp_solves: u64,
     best_covered: usize,
     best_partial: Vec<Placement>,
     aborted: bool,
     restart: bool,
     board: ScoreBoard,
+    cache: StabilityCache,
     scores: Vec<Option<f64>>,
     cells: Vec<Cell>,
     deferred: Vec<Cell>,
@@ -98,12 +92,12 @@ impl Planner for SearchPlanner {
             nodes: 0,
             run_nodes: 0,
             cap: u64::MAX,
-            lp_solves: 0,
             best_covered: 0,
             best_partial: Vec::new(),
             aborted: false,
             restart: false,
             board: ScoreBoard::default(),
+            cache: StabilityCache::new(),
             scores: Vec::new(),
             cells,
             deferred: Vec::new(),
@@ -128,7 +122,7 @@ impl Planner for SearchPlanner {
                         .collect(),
                     step_scores: s.scores,
                     nodes: s.nodes,
-                    lp_solves: s.lp_solves,
+                    lp_solves: s.cache.misses,
                 });
             }
             if s.aborted {
@@ -251,8 +245,7 @@ impl Search<'_> {
         ranked.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
         for (_, _, p) in ranked {
             let score = if self.mask == Mask::Full {
-                self.lp_solves += 1;
-                match mask::stability::check(&mut self.state, &p, self.analyzer) {
+                match self.cache.check(&mut self.state, &p, self.analyzer) {
                     Ok(a) => {
                         self.board.record(self.state.steps(), &a);
                         Some(self.board.max())
@@ -307,30 +300,36 @@ impl Search<'_> {
         // (deferred, layer, count) orders the choice; then the voxel, its
         // candidates, and whether some viable candidate must wait.
         type Choice = ((bool, u32, usize), Cell, Vec<Placement>, bool);
+        let all = mask::cheap_actions(&self.state, base);
+        let viable = if cheap == base {
+            vec![true; all.len()]
+        } else {
+            self.groundable(&all)
+        };
+        let dims = self.state.target.dims();
+        // Per uncovered voxel: (viable placements covering it, of which valid now).
+        let mut per_cell: Vec<(u32, Vec<usize>)> = vec![(0, Vec::new()); dims.volume()];
+        for (i, p) in all.iter().enumerate() {
+            if !viable[i] {
+                continue;
+            }
+            let now = cheap == base || mask::connectivity::check(&self.state, p).is_ok();
+            for c in p.footprint(&self.state.library).cells() {
+                let e = &mut per_cell[dims.index(c)];
+                e.0 += 1;
+                if now {
+                    e.1.push(i);
+                }
+            }
+        }
         let mut best: Option<Choice> = None;
         for &c in &self.cells {
             if self.state.built.contains(c) {
                 continue;
             }
-            let mut alive = false;
-            let mut later = false;
-            let mut valid = Vec::new();
-            for p in mask::placements_covering(&self.state, c) {
-                if mask::check_cheap(&self.state, &p, base).is_err() {
-                    continue;
-                }
-                if cheap != base && !self.may_connect(&p) {
-                    // No brick can ever rest on it or hang it: it would float.
-                    continue;
-                }
-                alive = true;
-                if cheap == base || mask::connectivity::check(&self.state, &p).is_ok() {
-                    valid.push(p);
-                } else {
-                    later = true;
-                }
-            }
-            if !alive {
+            let (alive, valid) = &per_cell[dims.index(c)];
+            if *alive == 0 {
+                // No placement can ever cover it and be linked to the plate.
                 return None;
             }
             if valid.is_empty() {
@@ -338,22 +337,55 @@ impl Search<'_> {
             }
             let key = (self.deferred.contains(&c), c[2], valid.len());
             if best.as_ref().is_none_or(|b| key < b.0) {
-                best = Some((key, c, valid, later));
+                let later = valid.len() < *alive as usize;
+                best = Some((key, c, valid.iter().map(|&i| all[i]).collect(), later));
             }
         }
         best.map(|b| (b.1, b.2, b.3))
     }
 
-    /// Whether a brick at `p` can ever be linked to the plate: it sits on the
-    /// plate, or some stud of it has a target voxel right below or above
-    /// (where a brick is or may come).
-    fn may_connect(&self, p: &Placement) -> bool {
-        let f = p.footprint(&self.state.library);
-        let target = &self.state.target.voxels;
-        f.z == 0
-            || f.cells().any(|c| {
-                target.contains([c[0], c[1], c[2] + 1]) || target.contains([c[0], c[1], c[2] - 1])
-            })
+    /// Which of `all` (the placements that pass T∧C∧I∧O now) could ever be
+    /// linked to the plate: the least fixpoint of "sits on the plate, or
+    /// touches a grounded brick, or has a stud right above or below a cell
+    /// that a groundable placement covers". Conflicts between placements are
+    /// ignored, so this over-approximates what can be built, and a voxel that
+    /// no groundable placement covers is a dead end.
+    fn groundable(&self, all: &[Placement]) -> Vec<bool> {
+        let dims = self.state.target.dims();
+        let lib = &self.state.library;
+        let mut g: Vec<bool> = all
+            .iter()
+            .map(|p| self.state.would_be_grounded(p))
+            .collect();
+        let mut covered = crate::grid::VoxelSet::new(dims);
+        for (p, _) in all.iter().zip(&g).filter(|e| *e.1) {
+            for c in p.footprint(lib).cells() {
+                covered.insert(c);
+            }
+        }
+        loop {
+            let mut changed = false;
+            for (i, p) in all.iter().enumerate() {
+                if g[i] {
+                    continue;
+                }
+                let f = p.footprint(lib);
+                let touches = f.cells().any(|c| {
+                    (c[2] + 1 < dims.z && covered.contains([c[0], c[1], c[2] + 1]))
+                        || (c[2] > 0 && covered.contains([c[0], c[1], c[2] - 1]))
+                });
+                if touches {
+                    g[i] = true;
+                    changed = true;
+                    for c in f.cells() {
+                        covered.insert(c);
+                    }
+                }
+            }
+            if !changed {
+                return g;
+            }
+        }
     }
 
     /// How good a candidate looks: size, studs held from below or above, and

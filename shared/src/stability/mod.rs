@@ -150,6 +150,11 @@ impl Analyzer {
         self.analyse_components(asm, vec![comp])
     }
 
+    /// Analyses one component (sorted brick indices, as [`component_of`] returns).
+    pub fn analyse_component(&self, asm: &Assembly, comp: Vec<usize>) -> Analysis {
+        self.analyse_components(asm, vec![comp])
+    }
+
     fn analyse_components(&self, asm: &Assembly, comps: Vec<Vec<usize>>) -> Analysis {
         let mut out = Analysis {
             bricks: Vec::new(),
