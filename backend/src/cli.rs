@@ -11,13 +11,17 @@ use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::plan::{
     structure_assembly, write_plan, write_step, Plan, PlanReport,
 };
+use brickplan_shared::generate::generate as grow;
+use brickplan_shared::grid::{Dims, MAX_SIDE};
 use brickplan_shared::mask::{check_plan, Mask, PlanFault, Rejection};
-use brickplan_shared::plan::search::SearchPlanner;
-use brickplan_shared::plan::{Budget, Planner};
+use brickplan_shared::plan::mcts::DEFAULT_ITERATIONS;
+use brickplan_shared::plan::{Budget, PlannerKind};
+use brickplan_shared::rng::{mix, Rng};
 use brickplan_shared::stability::Analyzer;
 use clap::{Args, Parser, Subcommand};
 use serde_json::json;
 
+use crate::eval::{self as evaluation, EvalConfig};
 use crate::io::{self, InputError};
 
 /// Plans physically executable LEGO assembly sequences.
@@ -36,6 +40,10 @@ enum Command {
     Check(CheckArgs),
     /// Analyse the stability of a structure (StableLego's force model).
     Stability(StabilityArgs),
+    /// Generate random buildable shapes with witness plans (self-supervised).
+    Generate(GenerateArgs),
+    /// Plan and check every shape of benchmark sets; write the success table.
+    Eval(EvalArgs),
 }
 
 #[derive(Debug, Args)]
@@ -69,6 +77,77 @@ struct PlanArgs {
     /// Give up after this many seconds.
     #[arg(long, default_value_t = 60.0, value_name = "SECONDS")]
     time_limit: f64,
+    /// Planner: `search` (training-free) or `mcts` (the paper's baseline).
+    #[arg(long, default_value = "search", value_parser = parse_planner)]
+    planner: PlannerKind,
+    /// MCTS rollouts per decision.
+    #[arg(long, default_value_t = DEFAULT_ITERATIONS)]
+    iterations: u32,
+}
+
+#[derive(Debug, Args)]
+struct GenerateArgs {
+    /// Number of shapes.
+    #[arg(long)]
+    count: usize,
+    /// Largest number of bricks per shape (each shape draws its length in 1..=N).
+    #[arg(long, default_value_t = 30)]
+    max_steps: usize,
+    /// Seed; shape i uses a stream derived from it.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Workspace to grow in, `X,Y,Z`.
+    #[arg(long, default_value = "20,20,10", value_parser = parse_size)]
+    size: [u32; 3],
+    /// Name prefix of the shapes.
+    #[arg(long, default_value = "gen")]
+    prefix: String,
+    /// Brick library (brickplan's or StableLego's form).
+    #[arg(long, value_name = "LIB.json")]
+    library: Option<PathBuf>,
+    /// Inventory `{"<id>": count}`; the paper's counts by default.
+    #[arg(long, value_name = "INV.json")]
+    inventory: Option<PathBuf>,
+    /// Output folder (created).
+    #[arg(short, long, value_name = "DIR")]
+    output: PathBuf,
+}
+
+#[derive(Debug, Args)]
+struct EvalArgs {
+    /// Set folders (each a folder of shape files).
+    #[arg(required = true, value_name = "SET_DIR")]
+    sets: Vec<PathBuf>,
+    /// Planners, comma-separated: search, mcts.
+    #[arg(long, default_value = "search", value_delimiter = ',', value_parser = parse_planner)]
+    planner: Vec<PlannerKind>,
+    /// Masks, comma-separated, or `all`.
+    #[arg(long, default_value = "full")]
+    mask: String,
+    /// Seconds per shape and row.
+    #[arg(long, default_value_t = 10.0, value_name = "SECONDS")]
+    time_limit: f64,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Planner seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// MCTS rollouts per decision.
+    #[arg(long, default_value_t = DEFAULT_ITERATIONS)]
+    iterations: u32,
+    /// Step limit.
+    #[arg(long, default_value_t = DEFAULT_MAX_STEPS)]
+    max_steps: usize,
+    /// Brick library (brickplan's or StableLego's form).
+    #[arg(long, value_name = "LIB.json")]
+    library: Option<PathBuf>,
+    /// Inventory `{"<id>": count}`; the paper's counts by default.
+    #[arg(long, value_name = "INV.json")]
+    inventory: Option<PathBuf>,
+    /// Output folder for report.json, report.md and plans/.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
 }
 
 #[derive(Debug, Args)]
@@ -100,6 +179,26 @@ fn parse_mask(s: &str) -> Result<Mask, String> {
     s.parse()
 }
 
+fn parse_planner(s: &str) -> Result<PlannerKind, String> {
+    s.parse()
+}
+
+fn parse_size(s: &str) -> Result<[u32; 3], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    let bad = || format!("expected X,Y,Z with each side in 1..={MAX_SIDE}, got {s:?}");
+    if parts.len() != 3 {
+        return Err(bad());
+    }
+    let mut out = [0u32; 3];
+    for (o, p) in out.iter_mut().zip(parts) {
+        *o = p.trim().parse().map_err(|_| bad())?;
+        if *o == 0 || *o > MAX_SIDE {
+            return Err(bad());
+        }
+    }
+    Ok(out)
+}
+
 /// Runs the tool on `args` (program name first); returns the exit code.
 pub fn run(args: Vec<OsString>, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
     let cli = match Cli::try_parse_from(args) {
@@ -121,6 +220,8 @@ pub fn run(args: Vec<OsString>, out: &mut dyn Write, err: &mut dyn Write) -> i32
         Command::Plan(a) => plan(a, out, err),
         Command::Check(a) => check(a, out),
         Command::Stability(a) => stability(a, out),
+        Command::Generate(a) => generate(a, out),
+        Command::Eval(a) => eval(a, out),
     };
     match result {
         Ok(code) => code,
@@ -190,7 +291,7 @@ fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, Ve
         bar,
         nodes: 0,
     };
-    let mut planner = SearchPlanner::new(a.common.mask, a.seed);
+    let mut planner = a.planner.build(a.common.mask, a.seed, a.iterations);
     let started = Instant::now();
     let result = planner.plan(state, &mut clock);
     if let Some(b) = &clock.bar {
@@ -211,7 +312,7 @@ fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, Ve
         &PlanReport {
             plan: &plan,
             mask: a.common.mask.name(),
-            planner: "search",
+            planner: a.planner.name(),
             seed: a.seed,
             inventory: &inventory,
             step_scores: &outcome.step_scores,
@@ -355,5 +456,146 @@ fn stability(a: StabilityArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
             None => writeln!(out, "{verdict}")?,
         }
     }
+    Ok(0)
+}
+
+fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
+    if a.max_steps == 0 {
+        return Err(InputError("--max-steps: expected at least 1".into()).into());
+    }
+    let (library, lib_inv) = io::library(a.library.as_deref())?;
+    let inventory = io::inventory(a.inventory.as_deref(), &library, lib_inv)?;
+    let dims = Dims::new(a.size[0], a.size[1], a.size[2], "--size")
+        .map_err(|e| InputError(e.to_string()))?;
+    let cant =
+        |p: &Path, e: std::io::Error| InputError(format!("{}: cannot write: {e}", p.display()));
+    std::fs::create_dir_all(&a.output).map_err(|e| cant(&a.output, e))?;
+    let analyzer = Analyzer::new();
+    let width = a.count.saturating_sub(1).max(1).to_string().len().max(3);
+    for i in 0..a.count {
+        let name = format!("{}_{:0width$}", a.prefix, i);
+        let mut rng = Rng::new(mix(a.seed ^ mix(i as u64)));
+        let g = grow(
+            &name,
+            &library,
+            &inventory,
+            dims,
+            a.max_steps,
+            &mut rng,
+            &analyzer,
+        )
+        .map_err(|e| InputError(format!("{name}: {e}")))?;
+        let shape_path = a.output.join(format!("{name}.shape.json"));
+        let doc = brickplan_shared::format::shape::write_shape(&g.shape);
+        let text = serde_json::to_string(&doc).map_err(std::io::Error::other)? + "\n";
+        std::fs::write(&shape_path, text).map_err(|e| cant(&shape_path, e))?;
+        let plan = Plan {
+            shape: name.clone(),
+            steps: g.steps,
+        };
+        let doc = write_plan(
+            &PlanReport {
+                plan: &plan,
+                mask: "full",
+                planner: "generate",
+                seed: a.seed,
+                inventory: &inventory,
+                step_scores: &g.step_scores,
+            },
+            &library,
+        );
+        let plan_path = a.output.join(format!("{name}.plan.json"));
+        let text = serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)? + "\n";
+        std::fs::write(&plan_path, text).map_err(|e| cant(&plan_path, e))?;
+    }
+    writeln!(
+        out,
+        "generated {} shapes in {}",
+        a.count,
+        a.output.display()
+    )?;
+    Ok(0)
+}
+
+fn parse_masks(s: &str) -> Result<Vec<Mask>, InputError> {
+    if s == "all" {
+        return Ok(Mask::ALL.to_vec());
+    }
+    let mut masks = Vec::new();
+    for m in s.split(',') {
+        let m: Mask = m
+            .trim()
+            .parse()
+            .map_err(|e| InputError(format!("--mask: {e}")))?;
+        if !masks.contains(&m) {
+            masks.push(m);
+        }
+    }
+    Ok(masks)
+}
+
+fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
+    if !(a.time_limit.is_finite() && a.time_limit > 0.0) {
+        return Err(
+            InputError("--time-limit: expected a positive number of seconds".into()).into(),
+        );
+    }
+    if a.max_steps == 0 {
+        return Err(InputError("--max-steps: expected at least 1".into()).into());
+    }
+    if a.jobs == Some(0) {
+        return Err(InputError("--jobs: expected at least 1".into()).into());
+    }
+    let masks = parse_masks(&a.mask)?;
+    let (library, lib_inv) = io::library(a.library.as_deref())?;
+    let inventory = io::inventory(a.inventory.as_deref(), &library, lib_inv)?;
+    let mut sets = Vec::new();
+    for dir in &a.sets {
+        let set = evaluation::read_set(dir, &library)?;
+        if sets
+            .iter()
+            .any(|s: &evaluation::BenchSet| s.name == set.name)
+        {
+            return Err(InputError(format!(
+                "{}: two sets are named {:?}",
+                dir.display(),
+                set.name
+            ))
+            .into());
+        }
+        sets.push(set);
+    }
+    let mut planners = a.planner.clone();
+    planners.dedup();
+    let cfg = EvalConfig {
+        planners,
+        masks,
+        time_limit: Duration::from_secs_f64(a.time_limit.min(1e6)),
+        jobs: a
+            .jobs
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        seed: a.seed,
+        iterations: a.iterations.max(1),
+        max_steps: a.max_steps,
+        library,
+        inventory,
+    };
+    let total =
+        cfg.planners.len() * cfg.masks.len() * sets.iter().map(|s| s.shapes.len()).sum::<usize>();
+    let bar = indicatif::ProgressBar::new(total as u64);
+    if !std::io::stderr().is_terminal() {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} shapes {elapsed} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let results = evaluation::evaluate(&sets, &cfg, &|r| {
+        bar.set_message(format!("{}/{} {}+{}", r.set, r.shape, r.planner, r.mask));
+        bar.inc(1);
+    });
+    bar.finish_and_clear();
+    let md = evaluation::write_outputs(&a.out, &sets, &cfg, &results)?;
+    write!(out, "{md}")?;
     Ok(0)
 }

@@ -7,4 +7,5 @@
 //! on stdout (or a file) and an exit code.
 
 pub mod cli;
+pub mod eval;
 pub mod io;

@@ -4,6 +4,7 @@
 //! a [`Budget`], so the core stays free of clocks (the CLI passes a wall-clock
 //! budget, tests and the browser may pass a node budget).
 
+pub mod mcts;
 pub mod search;
 
 use std::fmt;
@@ -120,4 +121,60 @@ impl fmt::Display for PlanError {
 pub trait Planner {
     /// Plans from `start` within `budget`.
     fn plan(&mut self, start: State, budget: &mut dyn Budget) -> Result<PlanOutcome, PlanError>;
+}
+
+/// The planners brickplan offers, by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum PlannerKind {
+    /// [`search::SearchPlanner`]: training-free depth-first search.
+    Search,
+    /// [`mcts::MctsPlanner`]: the paper's MCTS baseline.
+    Mcts,
+}
+
+impl PlannerKind {
+    /// Every planner.
+    pub const ALL: [PlannerKind; 2] = [PlannerKind::Search, PlannerKind::Mcts];
+
+    /// The planner's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlannerKind::Search => "search",
+            PlannerKind::Mcts => "mcts",
+        }
+    }
+
+    /// A planner of this kind with `mask` and `seed` (MCTS with `iterations`
+    /// rollouts per decision).
+    pub fn build(self, mask: crate::mask::Mask, seed: u64, iterations: u32) -> Box<dyn Planner> {
+        match self {
+            PlannerKind::Search => Box::new(search::SearchPlanner::new(mask, seed)),
+            PlannerKind::Mcts => {
+                let mut p = mcts::MctsPlanner::new(mask, seed);
+                p.iterations = iterations.max(1);
+                Box::new(p)
+            }
+        }
+    }
+}
+
+impl fmt::Display for PlannerKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for PlannerKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "search" => Ok(PlannerKind::Search),
+            "mcts" => Ok(PlannerKind::Mcts),
+            "policy" => Err(
+                "planner \"policy\" needs a trained policy, which this version cannot train yet (use search or mcts)"
+                    .into(),
+            ),
+            _ => Err(format!("unknown planner {s:?} (expected search or mcts)")),
+        }
+    }
 }

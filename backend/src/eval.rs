@@ -1,0 +1,513 @@
+//! `brickplan eval`: the paper's success table.
+//!
+//! Every shape of every set is planned by every chosen planner × mask, and
+//! every plan is replayed under the **full** mask (the paper's "executes in
+//! real"): a plan counts as a success only if every step passes T∧C∧I∧O∧S and
+//! the target is complete. Shapes run in parallel on worker threads, each with
+//! its own wall-clock budget. Results leave as `report.json`, `report.md` and
+//! one plan file per shape and row.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use brickplan_shared::brick::{Inventory, Library};
+use brickplan_shared::env::State;
+use brickplan_shared::format::plan::{write_plan, Plan, PlanReport};
+use brickplan_shared::grid::Shape;
+use brickplan_shared::mask::{check_plan, Mask};
+use brickplan_shared::metrics::{complexity, mean_std, Complexity};
+use brickplan_shared::placement::Placement;
+use brickplan_shared::plan::{Budget, PlannerKind};
+use brickplan_shared::stability::Analyzer;
+use serde_json::{json, Value};
+
+use crate::io::{self, InputError};
+
+/// A benchmark set: a folder of shape files.
+#[derive(Debug, Clone)]
+pub struct BenchSet {
+    /// The folder's name.
+    pub name: String,
+    /// Its shapes, by file name order: (name, shape).
+    pub shapes: Vec<(String, Shape)>,
+}
+
+/// Reads a set folder: every `*.json` file except `*.plan.json` (witnesses)
+/// is a shape; its name is the file name without `.json` and `.shape`.
+pub fn read_set(dir: &Path, library: &Library) -> Result<BenchSet, InputError> {
+    let entries = std::fs::read_dir(dir).map_err(|e| {
+        InputError(format!(
+            "{}: cannot read the set folder: {e}",
+            dir.display()
+        ))
+    })?;
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            let n = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            p.is_file() && n.ends_with(".json") && !n.ends_with(".plan.json")
+        })
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(InputError(format!(
+            "{}: the set folder has no shape files (*.json)",
+            dir.display()
+        )));
+    }
+    let mut shapes = Vec::with_capacity(files.len());
+    for f in files {
+        let file = f.file_name().and_then(|n| n.to_str()).unwrap_or("shape");
+        let name = file
+            .trim_end_matches(".json")
+            .trim_end_matches(".shape")
+            .to_string();
+        shapes.push((name, io::shape(&f, library)?));
+    }
+    let name = dir
+        .canonicalize()
+        .ok()
+        .and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| dir.display().to_string());
+    Ok(BenchSet { name, shapes })
+}
+
+/// What to evaluate.
+#[derive(Debug, Clone)]
+pub struct EvalConfig {
+    /// Planners (rows, outer).
+    pub planners: Vec<PlannerKind>,
+    /// Masks (rows, inner).
+    pub masks: Vec<Mask>,
+    /// Wall-clock limit per shape and row.
+    pub time_limit: Duration,
+    /// Worker threads.
+    pub jobs: usize,
+    /// Planner seed.
+    pub seed: u64,
+    /// MCTS rollouts per decision.
+    pub iterations: u32,
+    /// Step limit.
+    pub max_steps: usize,
+    /// Brick library.
+    pub library: Library,
+    /// Inventory at the start of every shape.
+    pub inventory: Inventory,
+}
+
+/// How one shape went under one row.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Status {
+    /// The plan passes the full mask and completes the target.
+    Valid,
+    /// The planner finished under its own mask, but the full check fails.
+    FailsFullCheck(String),
+    /// The planner returned no plan.
+    NoPlan(String),
+}
+
+/// The result of one shape under one row.
+#[derive(Debug, Clone)]
+pub struct ShapeResult {
+    /// Set name.
+    pub set: String,
+    /// Shape name.
+    pub shape: String,
+    /// Planner.
+    pub planner: PlannerKind,
+    /// Mask the planner used.
+    pub mask: Mask,
+    /// C_v and C_s of the shape.
+    pub complexity: Complexity,
+    /// Outcome.
+    pub status: Status,
+    /// Wall time of the planner, ms.
+    pub ms: f64,
+    /// The plan, when one was returned.
+    pub steps: Vec<Placement>,
+    /// Weakest score per step, when the planner's mask ran S.
+    pub step_scores: Vec<Option<f64>>,
+}
+
+struct Deadline(Instant);
+
+impl Budget for Deadline {
+    fn exhausted(&mut self) -> bool {
+        Instant::now() >= self.0
+    }
+}
+
+/// Plans and checks every (row, shape) pair on `cfg.jobs` threads; calls
+/// `progress` after each pair. Results come back in row, set, shape order.
+pub fn evaluate(
+    sets: &[BenchSet],
+    cfg: &EvalConfig,
+    progress: &(dyn Fn(&ShapeResult) + Sync),
+) -> Vec<ShapeResult> {
+    let mut work = Vec::new();
+    for &planner in &cfg.planners {
+        for &mask in &cfg.masks {
+            for set in sets {
+                for (name, shape) in &set.shapes {
+                    work.push((planner, mask, set.name.as_str(), name.as_str(), shape));
+                }
+            }
+        }
+    }
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<ShapeResult>>> = Mutex::new(vec![None; work.len()]);
+    std::thread::scope(|scope| {
+        for _ in 0..cfg.jobs.max(1).min(work.len().max(1)) {
+            scope.spawn(|| {
+                let analyzer = Analyzer::new();
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&(planner, mask, set, name, shape)) = work.get(i) else {
+                        break;
+                    };
+                    let r = run_one(cfg, &analyzer, planner, mask, set, name, shape);
+                    progress(&r);
+                    if let Ok(mut all) = results.lock() {
+                        all[i] = Some(r);
+                    }
+                }
+            });
+        }
+    });
+    results
+        .into_inner()
+        .unwrap_or_default()
+        .into_iter()
+        .flatten()
+        .collect()
+}
+
+fn run_one(
+    cfg: &EvalConfig,
+    analyzer: &Analyzer,
+    planner: PlannerKind,
+    mask: Mask,
+    set: &str,
+    name: &str,
+    shape: &Shape,
+) -> ShapeResult {
+    let state = State::new(
+        cfg.library.clone(),
+        shape.clone(),
+        cfg.inventory.clone(),
+        cfg.max_steps,
+    );
+    let mut p = planner.build(mask, cfg.seed, cfg.iterations);
+    let started = Instant::now();
+    let outcome = p.plan(state.clone(), &mut Deadline(started + cfg.time_limit));
+    let ms = started.elapsed().as_secs_f64() * 1e3;
+    let (status, steps, step_scores) = match outcome {
+        Err(e) => (Status::NoPlan(e.to_string()), Vec::new(), Vec::new()),
+        Ok(o) => {
+            let report = check_plan(state, &o.steps, Mask::Full, analyzer);
+            let status = match report.fault {
+                None => Status::Valid,
+                Some(f) => Status::FailsFullCheck(f.to_string()),
+            };
+            (status, o.steps, o.step_scores)
+        }
+    };
+    ShapeResult {
+        set: set.to_string(),
+        shape: name.to_string(),
+        planner,
+        mask,
+        complexity: complexity(shape),
+        status,
+        ms,
+        steps,
+        step_scores,
+    }
+}
+
+/// One cell of the table: a row on a set.
+#[derive(Debug, Clone, Copy, Default)]
+struct Cell {
+    total: usize,
+    valid: usize,
+    finished: usize,
+    median_ms: f64,
+    max_ms: f64,
+}
+
+fn cells(sets: &[BenchSet], results: &[ShapeResult]) -> BTreeMap<(usize, usize), Vec<Cell>> {
+    // Keyed by (planner position, mask position) to keep the row order.
+    let mut rows: BTreeMap<(usize, usize), Vec<Vec<&ShapeResult>>> = BTreeMap::new();
+    for r in results {
+        let key = (
+            PlannerKind::ALL
+                .iter()
+                .position(|&p| p == r.planner)
+                .unwrap_or(0),
+            Mask::ALL.iter().position(|&m| m == r.mask).unwrap_or(0),
+        );
+        let row = rows
+            .entry(key)
+            .or_insert_with(|| vec![Vec::new(); sets.len()]);
+        if let Some(s) = sets.iter().position(|s| s.name == r.set) {
+            row[s].push(r);
+        }
+    }
+    rows.into_iter()
+        .map(|(k, per_set)| {
+            let cells = per_set
+                .into_iter()
+                .map(|rs| {
+                    let mut ms: Vec<f64> = rs.iter().map(|r| r.ms).collect();
+                    ms.sort_by(f64::total_cmp);
+                    Cell {
+                        total: rs.len(),
+                        valid: rs.iter().filter(|r| r.status == Status::Valid).count(),
+                        finished: rs
+                            .iter()
+                            .filter(|r| !matches!(r.status, Status::NoPlan(_)))
+                            .count(),
+                        median_ms: median(&ms),
+                        max_ms: ms.last().copied().unwrap_or(0.0),
+                    }
+                })
+                .collect();
+            (k, cells)
+        })
+        .collect()
+}
+
+fn median(sorted: &[f64]) -> f64 {
+    match sorted.len() {
+        0 => 0.0,
+        n if n % 2 == 1 => sorted[n / 2],
+        n => (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0,
+    }
+}
+
+fn pct(a: usize, b: usize) -> f64 {
+    if b == 0 {
+        0.0
+    } else {
+        100.0 * a as f64 / b as f64
+    }
+}
+
+fn set_complexity(set: &BenchSet) -> ((f64, f64), (f64, f64)) {
+    let cs: Vec<Complexity> = set.shapes.iter().map(|s| complexity(&s.1)).collect();
+    let v: Vec<f64> = cs.iter().map(|c| c.voxels as f64).collect();
+    let s: Vec<f64> = cs.iter().map(|c| c.unsupported_share).collect();
+    (mean_std(&v), mean_std(&s))
+}
+
+/// The report as JSON: sets with C_v and C_s, rows with per-set cells, and every shape's result.
+pub fn report_json(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult]) -> Value {
+    let set_docs: Vec<Value> = sets
+        .iter()
+        .map(|s| {
+            let ((vm, vs), (sm, ss)) = set_complexity(s);
+            json!({ "name": s.name, "shapes": s.shapes.len(),
+                    "c_v": {"mean": vm, "std": vs}, "c_s": {"mean": sm, "std": ss} })
+        })
+        .collect();
+    let rows: Vec<Value> = cells(sets, results)
+        .into_iter()
+        .map(|((p, m), cells)| {
+            let per_set: serde_json::Map<String, Value> = sets
+                .iter()
+                .zip(&cells)
+                .map(|(s, c)| {
+                    (
+                        s.name.clone(),
+                        json!({ "shapes": c.total, "valid": c.valid, "finished_own_mask": c.finished,
+                                "success_pct": pct(c.valid, c.total),
+                                "finished_pct": pct(c.finished, c.total),
+                                "median_ms": c.median_ms, "max_ms": c.max_ms }),
+                    )
+                })
+                .collect();
+            json!({ "planner": PlannerKind::ALL[p].name(), "mask": Mask::ALL[m].name(), "sets": per_set })
+        })
+        .collect();
+    let shapes: Vec<Value> = results
+        .iter()
+        .map(|r| {
+            let (status, detail) = match &r.status {
+                Status::Valid => ("valid", None),
+                Status::FailsFullCheck(d) => ("fails_full_check", Some(d.clone())),
+                Status::NoPlan(d) => ("no_plan", Some(d.clone())),
+            };
+            json!({ "set": r.set, "shape": r.shape, "planner": r.planner.name(), "mask": r.mask.name(),
+                    "c_v": r.complexity.voxels, "c_s": r.complexity.unsupported_share,
+                    "status": status, "detail": detail, "steps": r.steps.len(), "ms": r.ms })
+        })
+        .collect();
+    json!({
+        "config": { "time_limit_s": cfg.time_limit.as_secs_f64(), "jobs": cfg.jobs, "seed": cfg.seed,
+                    "mcts_iterations": cfg.iterations, "max_steps": cfg.max_steps,
+                    "success": "the plan passes the full mask (T, C, I, O, S) at every step and completes the target" },
+        "sets": set_docs,
+        "rows": rows,
+        "shapes": shapes,
+    })
+}
+
+/// The report as Markdown: complexity per set, the success table, times, failures.
+pub fn report_md(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult]) -> String {
+    use std::fmt::Write;
+    let mut md = String::new();
+    let _ = writeln!(md, "# brickplan eval\n");
+    let _ = writeln!(
+        md,
+        "Success = the plan passes the **full** mask (T∧C∧I∧O∧S) at every step and completes the \
+         target. In parentheses: share of shapes where the planner finished under its own mask. \
+         Time limit {:.1} s per shape; {} worker threads; seed {}.\n",
+        cfg.time_limit.as_secs_f64(),
+        cfg.jobs,
+        cfg.seed
+    );
+    let header = |md: &mut String, first: &str| {
+        let _ = write!(md, "| {first} |");
+        for s in sets {
+            let _ = write!(md, " {} |", s.name);
+        }
+        let _ = write!(md, "\n|---|");
+        for _ in sets {
+            let _ = write!(md, "---|");
+        }
+        let _ = writeln!(md);
+    };
+    header(&mut md, "");
+    let _ = write!(md, "| shapes |");
+    for s in sets {
+        let _ = write!(md, " {} |", s.shapes.len());
+    }
+    let _ = write!(md, "\n| C_v |");
+    for s in sets {
+        let ((m, sd), _) = set_complexity(s);
+        let _ = write!(md, " {m:.1} ± {sd:.1} |");
+    }
+    let _ = write!(md, "\n| C_s |");
+    for s in sets {
+        let (_, (m, sd)) = set_complexity(s);
+        let _ = write!(md, " {m:.2} ± {sd:.2} |");
+    }
+    let _ = writeln!(md, "\n\n## Success (%)\n");
+    let table = cells(sets, results);
+    header(&mut md, "planner + mask");
+    for (&(p, m), cs) in &table {
+        let _ = write!(md, "| {} + {} |", PlannerKind::ALL[p], Mask::ALL[m]);
+        for c in cs {
+            let _ = write!(
+                md,
+                " {:.1} ({:.1}) |",
+                pct(c.valid, c.total),
+                pct(c.finished, c.total)
+            );
+        }
+        let _ = writeln!(md);
+    }
+    let _ = writeln!(md, "\n## Time per shape (median / max, ms)\n");
+    header(&mut md, "planner + mask");
+    for (&(p, m), cs) in &table {
+        let _ = write!(md, "| {} + {} |", PlannerKind::ALL[p], Mask::ALL[m]);
+        for c in cs {
+            let _ = write!(md, " {:.1} / {:.1} |", c.median_ms, c.max_ms);
+        }
+        let _ = writeln!(md);
+    }
+    let failures: Vec<&ShapeResult> = results
+        .iter()
+        .filter(|r| r.status != Status::Valid)
+        .collect();
+    if !failures.is_empty() {
+        let _ = writeln!(md, "\n## Failures ({})\n", failures.len());
+        let _ = writeln!(
+            md,
+            "| set | shape | planner + mask | why |\n|---|---|---|---|"
+        );
+        for r in failures.iter().take(200) {
+            let why = match &r.status {
+                Status::FailsFullCheck(d) => format!("full check: {d}"),
+                Status::NoPlan(d) => format!("no plan: {d}"),
+                Status::Valid => String::new(),
+            };
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} + {} | {} |",
+                r.set,
+                r.shape,
+                r.planner,
+                r.mask,
+                why.replace('|', "/")
+            );
+        }
+        if failures.len() > 200 {
+            let _ = writeln!(md, "\n({} more in report.json)", failures.len() - 200);
+        }
+    }
+    md
+}
+
+/// Writes `report.json`, `report.md` and the plans under `out`. With one row,
+/// a plan goes to `plans/SET/NAME.plan.json`; with several, to
+/// `plans/SET/NAME.PLANNER-MASK.plan.json`.
+pub fn write_outputs(
+    out: &Path,
+    sets: &[BenchSet],
+    cfg: &EvalConfig,
+    results: &[ShapeResult],
+) -> Result<String, InputError> {
+    let fail =
+        |p: &Path, e: std::io::Error| InputError(format!("{}: cannot write: {e}", p.display()));
+    std::fs::create_dir_all(out).map_err(|e| fail(out, e))?;
+    let single_row = cfg.planners.len() * cfg.masks.len() == 1;
+    for r in results {
+        if r.steps.is_empty() {
+            continue;
+        }
+        let dir = out.join("plans").join(&r.set);
+        std::fs::create_dir_all(&dir).map_err(|e| fail(&dir, e))?;
+        let file = if single_row {
+            format!("{}.plan.json", r.shape)
+        } else {
+            format!("{}.{}-{}.plan.json", r.shape, r.planner, r.mask)
+        };
+        let plan = Plan {
+            shape: r.shape.clone(),
+            steps: r.steps.clone(),
+        };
+        let mut doc = write_plan(
+            &PlanReport {
+                plan: &plan,
+                mask: r.mask.name(),
+                planner: r.planner.name(),
+                seed: cfg.seed,
+                inventory: &cfg.inventory,
+                step_scores: &r.step_scores,
+            },
+            &cfg.library,
+        );
+        doc["eval"] = json!({
+            "valid_under_full_mask": r.status == Status::Valid,
+            "fault": match &r.status { Status::FailsFullCheck(d) => Some(d.clone()), _ => None },
+            "ms": r.ms,
+        });
+        let path = dir.join(file);
+        let text = serde_json::to_string_pretty(&doc).map_err(std::io::Error::other);
+        std::fs::write(&path, text.map_err(|e| fail(&path, e))? + "\n")
+            .map_err(|e| fail(&path, e))?;
+    }
+    let json_path = out.join("report.json");
+    let doc = report_json(sets, cfg, results);
+    let text = serde_json::to_string_pretty(&doc)
+        .map_err(|e| fail(&json_path, std::io::Error::other(e)))?;
+    std::fs::write(&json_path, text + "\n").map_err(|e| fail(&json_path, e))?;
+    let md = report_md(sets, cfg, results);
+    let md_path = out.join("report.md");
+    std::fs::write(&md_path, &md).map_err(|e| fail(&md_path, e))?;
+    Ok(md)
+}

@@ -1,0 +1,311 @@
+//! The paper's MCTS baseline: UCT over the masked actions with random
+//! rollouts.
+//!
+//! At each decision the planner grows a search tree from the current state
+//! for a fixed number of iterations (the per-decision budget). An iteration
+//! descends by UCT, expands one untried action, and finishes with a random
+//! rollout under the same mask for at most `max_lookahead` steps; its reward
+//! is the share of target voxels covered at the end (the sum of the MDP's step
+//! rewards). The most visited action is then taken, and its subtree is kept
+//! for the next decision. A rollout that completes the target is kept and
+//! returned at once.
+//!
+//! Actions are drawn lazily: the cheap constraints are enumerated when a node
+//! (or rollout state) is first visited, and S runs only on the action about
+//! to be taken, so a uniform draw among the cheap survivors that S accepts is
+//! a uniform draw among the valid actions.
+
+use super::{Budget, PlanError, PlanOutcome, Planner};
+use crate::env::State;
+use crate::mask::{self, Mask};
+use crate::placement::Placement;
+use crate::rng::Rng;
+use crate::stability::Analyzer;
+
+/// The paper's look-ahead.
+pub const DEFAULT_LOOKAHEAD: usize = 100;
+/// Iterations (rollouts) per decision by default.
+pub const DEFAULT_ITERATIONS: u32 = 32;
+
+/// UCT with random rollouts.
+#[derive(Debug, Clone)]
+pub struct MctsPlanner {
+    /// The mask every action (in the tree and in rollouts) must pass.
+    pub mask: Mask,
+    /// Seed of the rollouts.
+    pub seed: u64,
+    /// Iterations per decision.
+    pub iterations: u32,
+    /// Rollout length limit.
+    pub max_lookahead: usize,
+    /// UCT exploration constant.
+    pub exploration: f64,
+    /// The stability analysis.
+    pub analyzer: Analyzer,
+}
+
+impl MctsPlanner {
+    /// A planner with the paper's look-ahead and the default budget.
+    pub fn new(mask: Mask, seed: u64) -> Self {
+        MctsPlanner {
+            mask,
+            seed,
+            iterations: DEFAULT_ITERATIONS,
+            max_lookahead: DEFAULT_LOOKAHEAD,
+            exploration: std::f64::consts::SQRT_2,
+            analyzer: Analyzer::new(),
+        }
+    }
+}
+
+struct Node {
+    action: Option<Placement>,
+    children: Vec<usize>,
+    /// Cheap-valid actions not yet expanded (`None`: not enumerated yet).
+    untried: Option<Vec<Placement>>,
+    visits: u32,
+    value: f64,
+}
+
+impl Node {
+    fn new(action: Option<Placement>) -> Self {
+        Node {
+            action,
+            children: Vec::new(),
+            untried: None,
+            visits: 0,
+            value: 0.0,
+        }
+    }
+}
+
+struct Tree<'a> {
+    nodes: Vec<Node>,
+    mask: Mask,
+    analyzer: &'a Analyzer,
+    rng: Rng,
+    lookahead: usize,
+    exploration: f64,
+    lp_solves: u64,
+    /// A complete sequence found by a rollout, from the start.
+    solution: Option<Vec<Placement>>,
+}
+
+impl Planner for MctsPlanner {
+    fn plan(&mut self, start: State, budget: &mut dyn Budget) -> Result<PlanOutcome, PlanError> {
+        let mut state = start;
+        let mut tree = Tree {
+            nodes: vec![Node::new(None)],
+            mask: self.mask,
+            analyzer: &self.analyzer,
+            rng: Rng::new(self.seed),
+            lookahead: self.max_lookahead,
+            exploration: self.exploration,
+            lp_solves: 0,
+            solution: None,
+        };
+        let mut root = 0usize;
+        let mut iterations = 0u64;
+        let taken = |s: &State| s.assembly.bricks().iter().map(|b| b.placement).collect();
+        while !state.done() && state.steps() < state.max_steps {
+            for _ in 0..self.iterations {
+                iterations += 1;
+                if budget.exhausted() {
+                    return Err(PlanError::TimeLimit {
+                        best_covered: state.built.len(),
+                        target: state.target.voxels.len(),
+                        nodes: iterations,
+                        best_partial: taken(&state),
+                    });
+                }
+                tree.iterate(&mut state, root);
+                if tree.solution.is_some() {
+                    break;
+                }
+            }
+            if let Some(steps) = tree.solution.take() {
+                return Ok(self.outcome(state, steps, iterations, tree.lp_solves));
+            }
+            let best = tree.nodes[root].children.iter().copied().max_by(|&a, &b| {
+                let (na, nb) = (&tree.nodes[a], &tree.nodes[b]);
+                na.visits
+                    .cmp(&nb.visits)
+                    .then(na.value.total_cmp(&nb.value))
+            });
+            let Some(child) = best else {
+                // No valid action is left: the episode is truncated.
+                return Err(PlanError::Exhausted { nodes: iterations });
+            };
+            let p = tree.nodes[child].action.expect("a child has an action");
+            state.apply(p);
+            root = child;
+        }
+        if state.done() {
+            let steps = taken(&state);
+            return Ok(self.outcome(state, steps, iterations, tree.lp_solves));
+        }
+        Err(PlanError::Exhausted { nodes: iterations })
+    }
+}
+
+impl MctsPlanner {
+    fn outcome(&self, mut state: State, steps: Vec<Placement>, nodes: u64, lp: u64) -> PlanOutcome {
+        while state.undo().is_some() {}
+        let step_scores = if self.mask == Mask::Full {
+            let report = mask::check_plan(state, &steps, self.mask, &self.analyzer);
+            report.steps.iter().map(|s| s.max_score).collect()
+        } else {
+            vec![None; steps.len()]
+        };
+        PlanOutcome {
+            steps,
+            step_scores,
+            nodes,
+            lp_solves: lp,
+        }
+    }
+}
+
+impl Tree<'_> {
+    /// One iteration from `root` (whose state is `state`); leaves `state` as it was.
+    fn iterate(&mut self, state: &mut State, root: usize) {
+        let mut path = vec![root];
+        let mut applied = 0usize;
+        let mut node = root;
+        // Selection and expansion.
+        loop {
+            if state.done() || state.steps() >= state.max_steps {
+                break;
+            }
+            if self.nodes[node].untried.is_none() {
+                let mut cheap = mask::cheap_actions(state, self.mask);
+                self.rng.shuffle(&mut cheap);
+                self.nodes[node].untried = Some(cheap);
+            }
+            if let Some(p) = self.draw_untried(state, node) {
+                let child = self.nodes.len();
+                self.nodes.push(Node::new(Some(p)));
+                self.nodes[node].children.push(child);
+                state.apply(p);
+                applied += 1;
+                path.push(child);
+                break;
+            }
+            let Some(next) = self.select(node) else { break };
+            let p = self.nodes[next].action.expect("a child has an action");
+            state.apply(p);
+            applied += 1;
+            path.push(next);
+            node = next;
+        }
+        // Rollout.
+        let rolled = self.rollout(state);
+        let reward = state.built.len() as f64 / state.target.voxels.len() as f64;
+        if state.done() {
+            self.solution = Some(
+                state
+                    .assembly
+                    .bricks()
+                    .iter()
+                    .map(|b| b.placement)
+                    .collect(),
+            );
+        }
+        for _ in 0..rolled + applied {
+            state.undo();
+        }
+        for n in path {
+            self.nodes[n].visits += 1;
+            self.nodes[n].value += reward;
+        }
+    }
+
+    /// Pops untried actions of `node` until one passes S; `None` when none is left.
+    fn draw_untried(&mut self, state: &mut State, node: usize) -> Option<Placement> {
+        loop {
+            let p = self.nodes[node].untried.as_mut()?.pop()?;
+            if self.passes_s(state, &p) {
+                return Some(p);
+            }
+        }
+    }
+
+    fn passes_s(&mut self, state: &mut State, p: &Placement) -> bool {
+        if self.mask != Mask::Full {
+            return true;
+        }
+        self.lp_solves += 1;
+        mask::stability::check(state, p, self.analyzer).is_ok()
+    }
+
+    /// The UCT choice among expanded children.
+    fn select(&self, node: usize) -> Option<usize> {
+        let n = &self.nodes[node];
+        let ln = f64::from(n.visits.max(1)).ln();
+        n.children.iter().copied().max_by(|&a, &b| {
+            let u = |c: usize| {
+                let c = &self.nodes[c];
+                let v = f64::from(c.visits.max(1));
+                c.value / v + self.exploration * (ln / v).sqrt()
+            };
+            u(a).total_cmp(&u(b))
+        })
+    }
+
+    /// A random rollout under the mask; returns the steps it applied.
+    fn rollout(&mut self, state: &mut State) -> usize {
+        let mut applied = 0;
+        while applied < self.lookahead && !state.done() && state.steps() < state.max_steps {
+            let mut cands = mask::cheap_actions(state, self.mask);
+            let mut chosen = None;
+            while !cands.is_empty() {
+                let p = cands.swap_remove(self.rng.below(cands.len()));
+                if self.passes_s(state, &p) {
+                    chosen = Some(p);
+                    break;
+                }
+            }
+            let Some(p) = chosen else { break };
+            state.apply(p);
+            applied += 1;
+        }
+        applied
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::brick::{Inventory, Library};
+    use crate::grid::{Dims, Shape};
+    use crate::plan::NodeBudget;
+
+    #[test]
+    fn mcts_builds_a_small_wall_and_its_plan_checks() {
+        let lib = Library::standard();
+        let d = Dims::new(4, 1, 2, "size").unwrap();
+        let cells: Vec<_> = (0..4).flat_map(|x| [[x, 0, 0], [x, 0, 1]]).collect();
+        let shape = Shape::new("wall", d, &cells).unwrap();
+        let state = State::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        let mut planner = MctsPlanner::new(Mask::Full, 1);
+        let out = planner
+            .plan(state.clone(), &mut NodeBudget(10_000))
+            .expect("a 4x1x2 wall is easy");
+        let report = mask::check_plan(state, &out.steps, Mask::Full, &Analyzer::new());
+        assert_eq!(report.fault, None);
+        assert_eq!(out.step_scores.len(), out.steps.len());
+    }
+
+    #[test]
+    fn mcts_reports_the_budget() {
+        let lib = Library::standard();
+        let d = Dims::new(8, 8, 3, "size").unwrap();
+        let cells: Vec<_> = (0..64).map(|i| [i % 8, i / 8, 0]).collect();
+        let shape = Shape::new("slab", d, &cells).unwrap();
+        let state = State::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        let err = MctsPlanner::new(Mask::Operable, 0)
+            .plan(state, &mut NodeBudget(0))
+            .unwrap_err();
+        assert!(matches!(err, PlanError::TimeLimit { .. }), "{err:?}");
+    }
+}
