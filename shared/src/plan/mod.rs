@@ -74,6 +74,9 @@ pub enum PlanError {
 pub enum Impossibility {
     /// No brick left in the inventory fits the target around this voxel.
     UncoverableVoxel(Cell),
+    /// No brick that covers this voxel can ever be linked to the base plate
+    /// through knob connections (side contacts carry no weight).
+    Unanchorable(Cell),
     /// The whole inventory covers fewer studs than the target has voxels.
     NotEnoughBricks,
     /// Even the largest bricks need more steps than allowed.
@@ -100,6 +103,10 @@ impl fmt::Display for PlanError {
             PlanError::Impossible(Impossibility::UncoverableVoxel(c)) => write!(
                 f,
                 "impossible: no brick in the inventory fits the target around voxel {c:?}"
+            ),
+            PlanError::Impossible(Impossibility::Unanchorable(c)) => write!(
+                f,
+                "impossible: no brick covering voxel {c:?} can ever be linked to the base plate through studs (side contacts carry no weight)"
             ),
             PlanError::Impossible(Impossibility::NotEnoughBricks) => write!(
                 f,

@@ -31,7 +31,7 @@ use crate::mask::stability::StabilityCache;
 use crate::mask::{self, Mask, ScoreBoard};
 use crate::placement::Placement;
 use crate::rng::mix;
-use crate::stability::Analyzer;
+use crate::stability::{Analysis, Analyzer};
 
 /// Depth-first search over masked actions.
 #[derive(Debug, Clone)]
@@ -78,7 +78,7 @@ struct Search<'a> {
 
 impl Planner for SearchPlanner {
     fn plan(&mut self, start: State, budget: &mut dyn Budget) -> Result<PlanOutcome, PlanError> {
-        if let Some(why) = impossible(&start) {
+        if let Some(why) = impossible(&start, self.mask) {
             return Err(PlanError::Impossible(why));
         }
         let cells = start.target.voxels.iter().collect();
@@ -153,7 +153,7 @@ const NOISE: i64 = 12;
 
 /// Static proofs that no plan exists (the cheap step bound first: it also
 /// stops huge shapes before any per-voxel work).
-fn impossible(state: &State) -> Option<Impossibility> {
+fn impossible(state: &State, mask: Mask) -> Option<Impossibility> {
     let needed = steps_lower_bound(state, state.target.voxels.len());
     if needed == usize::MAX {
         return Some(Impossibility::NotEnoughBricks);
@@ -164,12 +164,70 @@ fn impossible(state: &State) -> Option<Impossibility> {
             max_steps: state.max_steps,
         });
     }
-    state.target.voxels.iter().find_map(|c| {
-        let ok = mask::placements_covering(state, c)
+    if let Some(c) = state.target.voxels.iter().find(|&c| {
+        !mask::placements_covering(state, c)
             .iter()
-            .any(|p| mask::task::check(state, p).is_ok());
-        (!ok).then_some(Impossibility::UncoverableVoxel(c))
-    })
+            .any(|p| mask::task::check(state, p).is_ok())
+    }) {
+        return Some(Impossibility::UncoverableVoxel(c));
+    }
+    if matches!(mask, Mask::Heuristic | Mask::Full) {
+        // S and the path to ground need every brick linked to the plate
+        // through knob connections; side contacts carry no weight.
+        let all = mask::cheap_actions(state, Mask::Operable);
+        let g = groundable(state, &all);
+        let mut anchored = crate::grid::VoxelSet::new(state.target.dims());
+        for p in all.iter().zip(&g).filter(|e| *e.1).map(|e| e.0) {
+            for c in p.footprint(&state.library).cells() {
+                anchored.insert(c);
+            }
+        }
+        if let Some(c) = state.target.voxels.iter().find(|&c| !anchored.contains(c)) {
+            return Some(Impossibility::Unanchorable(c));
+        }
+    }
+    None
+}
+
+/// Which of `all` (the placements that pass T∧C∧I∧O now) could ever be
+/// linked to the plate: the least fixpoint of "sits on the plate, or
+/// touches a grounded brick, or has a stud right above or below a cell
+/// that a groundable placement covers". Conflicts between placements are
+/// ignored, so this over-approximates what can be built, and a voxel that
+/// no groundable placement covers is a dead end.
+fn groundable(state: &State, all: &[Placement]) -> Vec<bool> {
+    let dims = state.target.dims();
+    let lib = &state.library;
+    let mut g: Vec<bool> = all.iter().map(|p| state.would_be_grounded(p)).collect();
+    let mut covered = crate::grid::VoxelSet::new(dims);
+    for (p, _) in all.iter().zip(&g).filter(|e| *e.1) {
+        for c in p.footprint(lib).cells() {
+            covered.insert(c);
+        }
+    }
+    loop {
+        let mut changed = false;
+        for (i, p) in all.iter().enumerate() {
+            if g[i] {
+                continue;
+            }
+            let f = p.footprint(lib);
+            let touches = f.cells().any(|c| {
+                (c[2] + 1 < dims.z && covered.contains([c[0], c[1], c[2] + 1]))
+                    || (c[2] > 0 && covered.contains([c[0], c[1], c[2] - 1]))
+            });
+            if touches {
+                g[i] = true;
+                changed = true;
+                for c in f.cells() {
+                    covered.insert(c);
+                }
+            }
+        }
+        if !changed {
+            return g;
+        }
+    }
 }
 
 /// The fewest bricks from the inventory whose areas add up to `cells`.
@@ -244,29 +302,18 @@ impl Search<'_> {
             .collect();
         ranked.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
         for (_, _, p) in ranked {
-            let score = if self.mask == Mask::Full {
+            let analysis = if self.mask == Mask::Full {
                 match self.cache.check(&mut self.state, &p, self.analyzer) {
-                    Ok(a) => {
-                        self.board.record(self.state.steps(), &a);
-                        Some(self.board.max())
-                    }
+                    Ok(a) => Some(a),
                     Err(_) => continue,
                 }
             } else {
                 None
             };
-            self.state.apply(p);
-            self.scores.push(score);
-            if self.dfs() {
-                return true;
-            }
-            self.state.undo();
-            self.scores.pop();
-            if score.is_some() {
-                self.board.undo();
-            }
-            if self.aborted || self.restart {
-                return false;
+            match self.descend(p, analysis) {
+                Some(true) => return true,
+                Some(false) => {}
+                None => return false,
             }
         }
         // Every candidate that can go in now failed. If the voxel could also be
@@ -279,6 +326,31 @@ impl Search<'_> {
             return found;
         }
         false
+    }
+
+    /// Places `p` (whose S analysis is given when the mask runs S) and
+    /// searches on: `Some(true)` when that completes the target, `Some(false)`
+    /// when the branch failed (it is undone), `None` when the search must stop
+    /// (budget or restart).
+    fn descend(&mut self, p: Placement, analysis: Option<Analysis>) -> Option<bool> {
+        let score = analysis.map(|a| {
+            self.board.record(self.state.steps(), &a);
+            self.board.max()
+        });
+        self.state.apply(p);
+        self.scores.push(score);
+        if self.dfs() {
+            return Some(true);
+        }
+        self.state.undo();
+        self.scores.pop();
+        if score.is_some() {
+            self.board.undo();
+        }
+        if self.aborted || self.restart {
+            return None;
+        }
+        Some(false)
     }
 
     /// The voxel to branch on, its candidates, and whether it has viable
@@ -304,7 +376,7 @@ impl Search<'_> {
         let viable = if cheap == base {
             vec![true; all.len()]
         } else {
-            self.groundable(&all)
+            groundable(&self.state, &all)
         };
         let dims = self.state.target.dims();
         // Per uncovered voxel: (viable placements covering it, of which valid now).
@@ -342,50 +414,6 @@ impl Search<'_> {
             }
         }
         best.map(|b| (b.1, b.2, b.3))
-    }
-
-    /// Which of `all` (the placements that pass T∧C∧I∧O now) could ever be
-    /// linked to the plate: the least fixpoint of "sits on the plate, or
-    /// touches a grounded brick, or has a stud right above or below a cell
-    /// that a groundable placement covers". Conflicts between placements are
-    /// ignored, so this over-approximates what can be built, and a voxel that
-    /// no groundable placement covers is a dead end.
-    fn groundable(&self, all: &[Placement]) -> Vec<bool> {
-        let dims = self.state.target.dims();
-        let lib = &self.state.library;
-        let mut g: Vec<bool> = all
-            .iter()
-            .map(|p| self.state.would_be_grounded(p))
-            .collect();
-        let mut covered = crate::grid::VoxelSet::new(dims);
-        for (p, _) in all.iter().zip(&g).filter(|e| *e.1) {
-            for c in p.footprint(lib).cells() {
-                covered.insert(c);
-            }
-        }
-        loop {
-            let mut changed = false;
-            for (i, p) in all.iter().enumerate() {
-                if g[i] {
-                    continue;
-                }
-                let f = p.footprint(lib);
-                let touches = f.cells().any(|c| {
-                    (c[2] + 1 < dims.z && covered.contains([c[0], c[1], c[2] + 1]))
-                        || (c[2] > 0 && covered.contains([c[0], c[1], c[2] - 1]))
-                });
-                if touches {
-                    g[i] = true;
-                    changed = true;
-                    for c in f.cells() {
-                        covered.insert(c);
-                    }
-                }
-            }
-            if !changed {
-                return g;
-            }
-        }
     }
 
     /// How good a candidate looks: size, studs held from below or above, and

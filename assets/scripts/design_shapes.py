@@ -1,19 +1,22 @@
 #!/usr/bin/env python3
 """Writes brickplan's benchmark shapes (assets/shapes/*.json).
 
-Each shape is a voxel set built from boxes; run `python3 generate.py` here to
-regenerate them. The shapes are designed to exercise the planner: overhangs,
+Each shape is a voxel set built from boxes; run
+`python3 assets/scripts/design_shapes.py` to regenerate them. The shapes are designed to exercise the planner: overhangs,
 bridges, cantilevers and caps that need bricks interlocking across layers.
 """
 import json
+import os
 
 def box(x0, y0, z0, x1, y1, z1):
     return {(x, y, z) for x in range(x0, x1) for y in range(y0, y1) for z in range(z0, z1)}
 
+OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "shapes")
+
 def write(name, size, cells):
     cells = sorted(cells, key=lambda c: (c[2], c[1], c[0]))
     assert all(0 <= c[i] < size[i] for c in cells for i in range(3)), name
-    with open(f"{name}.json", "w") as f:
+    with open(os.path.join(OUT, f"{name}.json"), "w") as f:
         f.write('{"name": "%s", "size": %s, "voxels": [\n' % (name, json.dumps(size)))
         f.write(",\n".join("  [%d, %d, %d]" % c for c in cells))
         f.write("\n]}\n")
