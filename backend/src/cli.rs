@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::plan::{
-    structure_assembly, write_plan, write_step, Plan, PlanReport,
+    structure_assembly, write_manipulation, write_plan, write_step, Plan, PlanReport,
 };
 use brickplan_shared::generate::generate as grow;
 use brickplan_shared::grid::{Dims, MAX_SIDE};
@@ -54,12 +54,15 @@ struct Common {
     /// Inventory `{"<id>": count}`; the paper's counts by default.
     #[arg(long, value_name = "INV.json")]
     inventory: Option<PathBuf>,
-    /// Mask every step must pass.
+    /// Mask every step must pass: intuitive, operable, heuristic, full, or robot (full and U).
     #[arg(long, default_value = "full", value_parser = parse_mask)]
     mask: Mask,
     /// Step limit.
     #[arg(long, default_value_t = DEFAULT_MAX_STEPS)]
     max_steps: usize,
+    /// Robot model for the `robot` mask (press weight, grasp sides, tool volumes).
+    #[arg(long, value_name = "ROBOT.json")]
+    robot: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -121,7 +124,8 @@ struct EvalArgs {
     /// Planners, comma-separated: search, mcts.
     #[arg(long, default_value = "search", value_delimiter = ',', value_parser = parse_planner)]
     planner: Vec<PlannerKind>,
-    /// Masks, comma-separated, or `all`.
+    /// Masks, comma-separated (intuitive, operable, heuristic, full, robot), or
+    /// `all` (the paper's four).
     #[arg(long, default_value = "full")]
     mask: String,
     /// Seconds per shape and row.
@@ -145,6 +149,9 @@ struct EvalArgs {
     /// Inventory `{"<id>": count}`; the paper's counts by default.
     #[arg(long, value_name = "INV.json")]
     inventory: Option<PathBuf>,
+    /// Robot model for the `robot` mask.
+    #[arg(long, value_name = "ROBOT.json")]
+    robot: Option<PathBuf>,
     /// Output folder for report.json, report.md and plans/.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -245,10 +252,13 @@ fn start_state(shape: &Path, c: &Common) -> Result<State, InputError> {
     let (library, lib_inv) = io::library(c.library.as_deref())?;
     let inventory = io::inventory(c.inventory.as_deref(), &library, lib_inv)?;
     let target = io::shape(shape, &library)?;
+    let robot = io::robot(c.robot.as_deref())?;
     if c.max_steps == 0 {
         return Err(InputError("--max-steps: expected at least 1".into()));
     }
-    Ok(State::new(library, target, inventory, c.max_steps))
+    let mut state = State::new(library, target, inventory, c.max_steps);
+    state.robot = robot;
+    Ok(state)
 }
 
 /// A wall-clock budget that also ticks a progress spinner.
@@ -316,6 +326,7 @@ fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, Ve
             seed: a.seed,
             inventory: &inventory,
             step_scores: &outcome.step_scores,
+            manipulations: &outcome.manipulations,
         },
         &library,
     );
@@ -364,7 +375,13 @@ fn check(a: CheckArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         let steps: Vec<_> = report
             .steps
             .iter()
-            .map(|s| json!({ "step": s.step, "max_score": s.max_score }))
+            .map(|s| {
+                let mut v = json!({ "step": s.step, "max_score": s.max_score });
+                if let Some(m) = &s.manipulation {
+                    write_manipulation(&mut v, m, &library);
+                }
+                v
+            })
             .collect();
         let doc =
             json!({ "valid": valid, "mask": a.common.mask.name(), "steps": steps, "fault": fault });
@@ -501,6 +518,7 @@ fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
                 seed: a.seed,
                 inventory: &inventory,
                 step_scores: &g.step_scores,
+                manipulations: &[],
             },
             &library,
         );
@@ -579,6 +597,7 @@ fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         max_steps: a.max_steps,
         library,
         inventory,
+        robot: io::robot(a.robot.as_deref())?,
     };
     let total =
         cfg.planners.len() * cfg.masks.len() * sets.iter().map(|s| s.shapes.len()).sum::<usize>();

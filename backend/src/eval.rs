@@ -17,6 +17,7 @@ use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::State;
 use brickplan_shared::format::plan::{write_plan, Plan, PlanReport};
 use brickplan_shared::grid::Shape;
+use brickplan_shared::mask::robot::{Manipulation, RobotModel};
 use brickplan_shared::mask::{check_plan, Mask};
 use brickplan_shared::metrics::{complexity, mean_std, Complexity};
 use brickplan_shared::placement::Placement;
@@ -96,6 +97,8 @@ pub struct EvalConfig {
     pub library: Library,
     /// Inventory at the start of every shape.
     pub inventory: Inventory,
+    /// The robot (mask `robot`).
+    pub robot: RobotModel,
 }
 
 /// How one shape went under one row.
@@ -130,6 +133,8 @@ pub struct ShapeResult {
     pub steps: Vec<Placement>,
     /// Weakest score per step, when the planner's mask ran S.
     pub step_scores: Vec<Option<f64>>,
+    /// Grasp side and support per step (mask `robot`).
+    pub manipulations: Vec<Option<Manipulation>>,
 }
 
 struct Deadline(Instant);
@@ -200,19 +205,26 @@ fn run_one(
         cfg.inventory.clone(),
         cfg.max_steps,
     );
+    let mut state = state;
+    state.robot = cfg.robot.clone();
     let mut p = planner.build(mask, cfg.seed, cfg.iterations);
     let started = Instant::now();
     let outcome = p.plan(state.clone(), &mut Deadline(started + cfg.time_limit));
     let ms = started.elapsed().as_secs_f64() * 1e3;
-    let (status, steps, step_scores) = match outcome {
-        Err(e) => (Status::NoPlan(e.to_string()), Vec::new(), Vec::new()),
+    let (status, steps, step_scores, manipulations) = match outcome {
+        Err(e) => (
+            Status::NoPlan(e.to_string()),
+            Vec::new(),
+            Vec::new(),
+            Vec::new(),
+        ),
         Ok(o) => {
             let report = check_plan(state, &o.steps, Mask::Full, analyzer);
             let status = match report.fault {
                 None => Status::Valid,
                 Some(f) => Status::FailsFullCheck(f.to_string()),
             };
-            (status, o.steps, o.step_scores)
+            (status, o.steps, o.step_scores, o.manipulations)
         }
     };
     ShapeResult {
@@ -225,6 +237,7 @@ fn run_one(
         ms,
         steps,
         step_scores,
+        manipulations,
     }
 }
 
@@ -247,7 +260,7 @@ fn cells(sets: &[BenchSet], results: &[ShapeResult]) -> BTreeMap<(usize, usize),
                 .iter()
                 .position(|&p| p == r.planner)
                 .unwrap_or(0),
-            Mask::ALL.iter().position(|&m| m == r.mask).unwrap_or(0),
+            Mask::PRESETS.iter().position(|&m| m == r.mask).unwrap_or(0),
         );
         let row = rows
             .entry(key)
@@ -329,7 +342,7 @@ pub fn report_json(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult])
                     )
                 })
                 .collect();
-            json!({ "planner": PlannerKind::ALL[p].name(), "mask": Mask::ALL[m].name(), "sets": per_set })
+            json!({ "planner": PlannerKind::ALL[p].name(), "mask": Mask::PRESETS[m].name(), "sets": per_set })
         })
         .collect();
     let shapes: Vec<Value> = results
@@ -399,7 +412,7 @@ pub fn report_md(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult]) -
     let table = cells(sets, results);
     header(&mut md, "planner + mask");
     for (&(p, m), cs) in &table {
-        let _ = write!(md, "| {} + {} |", PlannerKind::ALL[p], Mask::ALL[m]);
+        let _ = write!(md, "| {} + {} |", PlannerKind::ALL[p], Mask::PRESETS[m]);
         for c in cs {
             let _ = write!(
                 md,
@@ -413,7 +426,7 @@ pub fn report_md(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult]) -
     let _ = writeln!(md, "\n## Time per shape (median / max, ms)\n");
     header(&mut md, "planner + mask");
     for (&(p, m), cs) in &table {
-        let _ = write!(md, "| {} + {} |", PlannerKind::ALL[p], Mask::ALL[m]);
+        let _ = write!(md, "| {} + {} |", PlannerKind::ALL[p], Mask::PRESETS[m]);
         for c in cs {
             let _ = write!(md, " {:.1} / {:.1} |", c.median_ms, c.max_ms);
         }
@@ -488,6 +501,7 @@ pub fn write_outputs(
                 seed: cfg.seed,
                 inventory: &cfg.inventory,
                 step_scores: &r.step_scores,
+                manipulations: &r.manipulations,
             },
             &cfg.library,
         );

@@ -8,6 +8,7 @@ use brickplan_shared::format::parse;
 use brickplan_shared::format::plan::{read_plan, Plan};
 use brickplan_shared::format::shape::read_shape;
 use brickplan_shared::grid::Shape;
+use brickplan_shared::mask::robot::RobotModel;
 use serde_json::Value;
 
 /// Bad input: the message is shown to the user, and the tool exits with 2.
@@ -66,4 +67,18 @@ pub fn shape(path: &Path, library: &Library) -> Result<Shape, InputError> {
 pub fn plan(path: &Path, library: &Library) -> Result<Plan, InputError> {
     read_plan(&read_json(path)?, library)
         .map_err(|e| InputError(format!("{}: {e}", path.display())))
+}
+
+/// A robot model (`{"press_kg", "grasps", "gripper", "support", ...}`); the
+/// default robot when no file is given.
+pub fn robot(path: Option<&Path>) -> Result<RobotModel, InputError> {
+    let Some(path) = path else {
+        return Ok(RobotModel::default());
+    };
+    let model: RobotModel = serde_json::from_value(read_json(path)?)
+        .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+    model
+        .validate()
+        .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+    Ok(model)
 }

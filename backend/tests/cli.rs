@@ -290,3 +290,209 @@ fn shapes_too_big_for_the_steps_or_the_inventory_are_impossible_at_once() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("fewer studs"), "{}", stderr(&o));
 }
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("brickplan-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn generated_shapes_pass_check_and_are_reproducible() {
+    let a = out_dir("gen-a");
+    let b = out_dir("gen-b");
+    for d in [&a, &b] {
+        let o = run(&[
+            "generate",
+            "--count",
+            "4",
+            "--max-steps",
+            "12",
+            "--seed",
+            "5",
+            "--size",
+            "10,10,6",
+            "-o",
+            d.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    }
+    for i in 0..4 {
+        let shape = a.join(format!("gen_{i:03}.shape.json"));
+        let plan = a.join(format!("gen_{i:03}.plan.json"));
+        let o = run(&["check", shape.to_str().unwrap(), plan.to_str().unwrap()]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stdout)
+        );
+        let again = std::fs::read_to_string(b.join(format!("gen_{i:03}.shape.json"))).unwrap();
+        assert_eq!(std::fs::read_to_string(&shape).unwrap(), again);
+    }
+}
+
+#[test]
+fn generate_rejects_bad_arguments() {
+    let d = out_dir("gen-bad");
+    let d = d.to_str().unwrap();
+    assert_bad_input(
+        &run(&["generate", "--count", "1", "--size", "0,4,4", "-o", d]),
+        "--size",
+    );
+    assert_bad_input(
+        &run(&["generate", "--count", "1", "--size", "4,4", "-o", d]),
+        "--size",
+    );
+    assert_bad_input(
+        &run(&["generate", "--count", "1", "--max-steps", "0", "-o", d]),
+        "--max-steps",
+    );
+}
+
+#[test]
+fn eval_writes_the_table_and_weak_masks_fail_the_full_check() {
+    // A set of two shapes: a lever (needs interlocking) and a plain wall.
+    let set = out_dir("eval-set").join("tiny");
+    std::fs::create_dir_all(&set).unwrap();
+    std::fs::copy(assets().join("shapes/lever.json"), set.join("lever.json")).unwrap();
+    std::fs::copy(
+        assets().join("shapes/t_pillar.json"),
+        set.join("t_pillar.json"),
+    )
+    .unwrap();
+    let out = out_dir("eval-out");
+    let o = run(&[
+        "eval",
+        set.to_str().unwrap(),
+        "--mask",
+        "intuitive,full",
+        "--time-limit",
+        "20",
+        "--jobs",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let md = String::from_utf8_lossy(&o.stdout);
+    assert!(md.contains("| search + full | 100.0 (100.0) |"), "{md}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let rows = report["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    let intuitive = &rows[0]["sets"]["tiny"];
+    assert_eq!(rows[0]["mask"], "intuitive");
+    // The intuitive mask finishes both shapes under its own rules, but its
+    // bottom-up build with no regard for links fails the full check.
+    assert_eq!(intuitive["finished_own_mask"], 2);
+    assert!(intuitive["valid"].as_u64().unwrap() < 2, "{intuitive}");
+    assert_eq!(rows[1]["sets"]["tiny"]["valid"], 2);
+    for f in [
+        "lever.search-full.plan.json",
+        "t_pillar.search-intuitive.plan.json",
+    ] {
+        assert!(out.join("plans/tiny").join(f).is_file(), "{f}");
+    }
+    // The full row's plans pass `check`.
+    let o = run(&[
+        "check",
+        set.join("lever.json").to_str().unwrap(),
+        out.join("plans/tiny/lever.search-full.plan.json")
+            .to_str()
+            .unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+}
+
+#[test]
+fn eval_and_plan_reject_bad_arguments() {
+    let out = out_dir("eval-bad");
+    let out = out.to_str().unwrap();
+    let shapes = assets().join("shapes");
+    let shapes = shapes.to_str().unwrap();
+    assert_bad_input(
+        &run(&["eval", "/no/such/dir", "--out", out]),
+        "cannot read the set folder",
+    );
+    assert_bad_input(
+        &run(&["eval", shapes, "--mask", "bogus", "--out", out]),
+        "unknown mask",
+    );
+    assert_bad_input(
+        &run(&["eval", shapes, "--jobs", "0", "--out", out]),
+        "--jobs",
+    );
+    assert_bad_input(
+        &run(&["eval", shapes, "--planner", "policy", "--out", out]),
+        "policy",
+    );
+    let stairs = assets().join("shapes/stairs.json");
+    let stairs = stairs.to_str().unwrap();
+    assert_bad_input(
+        &run(&["plan", stairs, "--planner", "astar"]),
+        "unknown planner",
+    );
+    let robot = tmp("robot_bad.json", r#"{"press_kg": 1.0, "gripperr": {}}"#);
+    assert_bad_input(
+        &run(&[
+            "plan",
+            stairs,
+            "--mask",
+            "robot",
+            "--robot",
+            robot.to_str().unwrap(),
+        ]),
+        "unknown field",
+    );
+    let robot = tmp("robot_neg.json", r#"{"press_kg": -3}"#);
+    assert_bad_input(
+        &run(&[
+            "plan",
+            stairs,
+            "--mask",
+            "robot",
+            "--robot",
+            robot.to_str().unwrap(),
+        ]),
+        "press_kg",
+    );
+}
+
+#[test]
+fn mcts_and_robot_plans_pass_the_full_check() {
+    let shape = assets().join("shapes/t_pillar.json");
+    let shape = shape.to_str().unwrap();
+    for (mask, planner) in [("full", "mcts"), ("robot", "search")] {
+        let plan = out_dir(&format!("plan-{planner}-{mask}")).with_extension("json");
+        let o = run(&[
+            "plan",
+            shape,
+            "--planner",
+            planner,
+            "--mask",
+            mask,
+            "--time-limit",
+            "60",
+            "-o",
+            plan.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{planner}/{mask}: {}", stderr(&o));
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+        assert_eq!(doc["planner"], planner);
+        if mask == "robot" {
+            for s in doc["steps"].as_array().unwrap() {
+                assert!(s["grasp"] == "top" || s["grasp"] == "bottom", "{s}");
+                assert!(s.get("support").is_some(), "{s}");
+            }
+        }
+        let o = run(&["check", shape, plan.to_str().unwrap(), "--mask", mask]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stdout)
+        );
+    }
+}

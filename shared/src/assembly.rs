@@ -123,6 +123,31 @@ impl Assembly {
         Ok(index)
     }
 
+    /// Sets the mass of brick `b` (kg; negative for a virtual brick that
+    /// pushes up, as a robot's support does).
+    pub fn set_mass(&mut self, b: usize, kg: f64) {
+        if let Some(brick) = self.bricks.get_mut(b) {
+            brick.mass_kg = kg;
+        }
+    }
+
+    /// The same bricks in a workspace that is `extra` layers taller (room for
+    /// virtual bricks above the top layer).
+    pub fn taller(&self, library: &Library, extra: u32) -> Assembly {
+        let d = self.dims;
+        let dims = Dims {
+            z: d.z + extra,
+            ..d
+        };
+        let mut out = Assembly::new(dims);
+        for b in &self.bricks {
+            // The bricks fit: they fitted in the lower workspace.
+            let i = out.place(library, b.placement).unwrap_or(usize::MAX);
+            out.set_mass(i, b.mass_kg);
+        }
+        out
+    }
+
     /// Removes the last brick placed.
     pub fn pop(&mut self) -> Option<PlacedBrick> {
         let b = self.bricks.pop()?;

@@ -7,6 +7,7 @@
 use crate::assembly::Assembly;
 use crate::brick::{Inventory, Library};
 use crate::grid::{Shape, VoxelSet};
+use crate::mask::robot::RobotModel;
 use crate::mask::{self, Mask, Rejection};
 use crate::placement::Placement;
 use crate::stability::Analyzer;
@@ -29,6 +30,8 @@ pub struct State {
     pub built: VoxelSet,
     /// Step limit.
     pub max_steps: usize,
+    /// The robot that performs the steps (used by the `robot` mask).
+    pub robot: RobotModel,
     grounded: Vec<bool>,
     undo: Vec<Vec<usize>>,
 }
@@ -55,6 +58,7 @@ impl State {
             target,
             inventory,
             max_steps,
+            robot: RobotModel::default(),
             grounded: Vec::new(),
             undo: Vec::new(),
         }

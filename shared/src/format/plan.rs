@@ -10,6 +10,7 @@ use crate::assembly::{Assembly, Obstruction};
 use crate::brick::{Inventory, Library};
 use crate::error::{Error, Result};
 use crate::grid::{Dims, MAX_SIDE};
+use crate::mask::robot::Manipulation;
 use crate::placement::Placement;
 
 /// A plan read from or written to a document.
@@ -36,6 +37,8 @@ pub struct PlanReport<'a> {
     pub inventory: &'a Inventory,
     /// Score of the weakest brick after each step (`None` where not analysed).
     pub step_scores: &'a [Option<f64>],
+    /// How the robot performs each step (mask `robot`; may be empty).
+    pub manipulations: &'a [Option<Manipulation>],
 }
 
 /// Reads the steps of a plan or structure document, checking ids and orientations.
@@ -150,6 +153,9 @@ pub fn write_plan(r: &PlanReport<'_>, library: &Library) -> Value {
             if let Some(Some(score)) = r.step_scores.get(i) {
                 s["max_score"] = json!(round6(*score));
             }
+            if let Some(Some(m)) = r.manipulations.get(i) {
+                write_manipulation(&mut s, m, library);
+            }
             s
         })
         .collect();
@@ -161,6 +167,12 @@ pub fn write_plan(r: &PlanReport<'_>, library: &Library) -> Value {
         "inventory": super::library::write_inventory(r.inventory, library),
         "steps": steps,
     })
+}
+
+/// Adds `"grasp": "top"|"bottom"` and `"support": placement|null` to a step.
+pub fn write_manipulation(step: &mut Value, m: &Manipulation, library: &Library) {
+    step["grasp"] = json!(m.grasp.name());
+    step["support"] = m.support.map_or(Value::Null, |s| write_step(&s, library));
 }
 
 fn round6(v: f64) -> f64 {

@@ -5,6 +5,8 @@
 //! - `operable`  = T ∧ C ∧ I ∧ O
 //! - `heuristic` = T ∧ C ∧ I ∧ O ∧ path-to-ground (in place of S)
 //! - `full`      = T ∧ C ∧ I ∧ O ∧ S
+//! - `robot`     = T ∧ C ∧ I ∧ O ∧ S ∧ U (the robot's gripper has room and the
+//!   structure survives its press, with a support where needed)
 //!
 //! Cheap constraints run first and S only on survivors. Every rejection says
 //! which constraint failed and why ([`Rejection`]).
@@ -13,6 +15,7 @@ pub mod collision;
 pub mod connectivity;
 pub mod inventory;
 pub mod operability;
+pub mod robot;
 pub mod stability;
 pub mod task;
 
@@ -35,11 +38,22 @@ pub enum Mask {
     Heuristic,
     /// T ∧ C ∧ I ∧ O ∧ S.
     Full,
+    /// T ∧ C ∧ I ∧ O ∧ S ∧ U.
+    Robot,
 }
 
 impl Mask {
-    /// All presets, weakest first.
+    /// The paper's four presets, weakest first (what `--mask all` means).
     pub const ALL: [Mask; 4] = [Mask::Intuitive, Mask::Operable, Mask::Heuristic, Mask::Full];
+
+    /// Every preset, the robot's last.
+    pub const PRESETS: [Mask; 5] = [
+        Mask::Intuitive,
+        Mask::Operable,
+        Mask::Heuristic,
+        Mask::Full,
+        Mask::Robot,
+    ];
 
     /// The preset's name.
     pub fn name(self) -> &'static str {
@@ -48,7 +62,13 @@ impl Mask {
             Mask::Operable => "operable",
             Mask::Heuristic => "heuristic",
             Mask::Full => "full",
+            Mask::Robot => "robot",
         }
+    }
+
+    /// Whether the preset runs S (the stability analysis).
+    pub fn runs_stability(self) -> bool {
+        matches!(self, Mask::Full | Mask::Robot)
     }
 
     fn operable(self) -> bool {
@@ -65,11 +85,13 @@ impl fmt::Display for Mask {
 impl FromStr for Mask {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        Mask::ALL
+        Mask::PRESETS
             .into_iter()
             .find(|m| m.name() == s)
             .ok_or_else(|| {
-                format!("unknown mask {s:?} (expected intuitive, operable, heuristic or full)")
+                format!(
+                    "unknown mask {s:?} (expected intuitive, operable, heuristic, full or robot)"
+                )
             })
     }
 }
@@ -109,6 +131,11 @@ pub enum Rejection {
         /// Why it fails.
         failure: Option<Failure>,
     },
+    /// U: the robot cannot perform the step.
+    Robot {
+        /// Why not.
+        fault: robot::RobotFault,
+    },
 }
 
 impl Rejection {
@@ -122,6 +149,7 @@ impl Rejection {
             Rejection::Operability => "operability",
             Rejection::Floating => "connectivity",
             Rejection::Stability { .. } => "stability",
+            Rejection::Robot { .. } => "robot",
         }
     }
 }
@@ -159,6 +187,7 @@ impl fmt::Display for Rejection {
                 }
                 Ok(())
             }
+            Rejection::Robot { fault } => write!(f, "robot: {fault}"),
         }
     }
 }
@@ -177,6 +206,40 @@ pub fn check_cheap(state: &State, p: &Placement, mask: Mask) -> Result<(), Rejec
     Ok(())
 }
 
+/// What a step that passes the mask carries: the stability analysis when S
+/// ran, and how the robot performs it when U ran.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verdict {
+    /// The analysis of the component the brick joins (masks with S).
+    pub analysis: Option<Analysis>,
+    /// Grasp side and support (mask `robot`).
+    pub manipulation: Option<robot::Manipulation>,
+}
+
+/// Checks every constraint of `mask`.
+pub fn check_step(
+    state: &mut State,
+    p: &Placement,
+    mask: Mask,
+    analyzer: &Analyzer,
+) -> Result<Verdict, Rejection> {
+    check_cheap(state, p, mask)?;
+    let analysis = if mask.runs_stability() {
+        Some(stability::check(state, p, analyzer)?)
+    } else {
+        None
+    };
+    let manipulation = if mask == Mask::Robot {
+        Some(robot::check(state, p, analyzer)?)
+    } else {
+        None
+    };
+    Ok(Verdict {
+        analysis,
+        manipulation,
+    })
+}
+
 /// Checks every constraint of `mask`; returns the stability analysis when S ran.
 pub fn check(
     state: &mut State,
@@ -184,11 +247,7 @@ pub fn check(
     mask: Mask,
     analyzer: &Analyzer,
 ) -> Result<Option<Analysis>, Rejection> {
-    check_cheap(state, p, mask)?;
-    if mask == Mask::Full {
-        return stability::check(state, p, analyzer).map(Some);
-    }
-    Ok(None)
+    check_step(state, p, mask, analyzer).map(|v| v.analysis)
 }
 
 /// Every placement (any kind left, any orientation) whose footprint contains
@@ -249,8 +308,15 @@ pub fn cheap_actions(state: &State, mask: Mask) -> Vec<Placement> {
 /// constraints filter every candidate, S runs only on the survivors.
 pub fn valid_actions(state: &mut State, mask: Mask, analyzer: &Analyzer) -> Vec<Placement> {
     let mut cheap = cheap_actions(state, mask);
-    if mask == Mask::Full {
-        cheap.retain(|p| stability::check(state, p, analyzer).is_ok());
+    if mask.runs_stability() {
+        // A brick with no path to the plate cannot balance, so S would reject
+        // it anyway: the cheap connectivity check spares its LP.
+        cheap.retain(|p| {
+            connectivity::check(state, p).is_ok() && stability::check(state, p, analyzer).is_ok()
+        });
+    }
+    if mask == Mask::Robot {
+        cheap.retain(|p| robot::check(state, p, analyzer).is_ok());
     }
     cheap
 }
@@ -262,6 +328,8 @@ pub struct StepCheck {
     pub step: usize,
     /// The weakest brick's score after the step (when S ran), else `None`.
     pub max_score: Option<f64>,
+    /// How the robot performs the step (mask `robot`).
+    pub manipulation: Option<robot::Manipulation>,
 }
 
 /// Why a plan is invalid.
@@ -338,13 +406,17 @@ pub fn check_plan(
     }
     let mut board = ScoreBoard::default();
     for (i, p) in steps.iter().enumerate() {
-        match check(&mut state, p, mask, analyzer) {
-            Ok(a) => {
-                let max_score = a.map(|a| {
+        match check_step(&mut state, p, mask, analyzer) {
+            Ok(v) => {
+                let max_score = v.analysis.map(|a| {
                     board.record(i, &a);
                     board.max()
                 });
-                out.steps.push(StepCheck { step: i, max_score });
+                out.steps.push(StepCheck {
+                    step: i,
+                    max_score,
+                    manipulation: v.manipulation,
+                });
                 state.apply(*p);
             }
             Err(rejection) => {

@@ -151,15 +151,20 @@ impl Planner for MctsPlanner {
 impl MctsPlanner {
     fn outcome(&self, mut state: State, steps: Vec<Placement>, nodes: u64, lp: u64) -> PlanOutcome {
         while state.undo().is_some() {}
-        let step_scores = if self.mask == Mask::Full {
+        let (step_scores, manipulations) = if self.mask.runs_stability() {
             let report = mask::check_plan(state, &steps, self.mask, &self.analyzer);
-            report.steps.iter().map(|s| s.max_score).collect()
+            report
+                .steps
+                .iter()
+                .map(|s| (s.max_score, s.manipulation))
+                .unzip()
         } else {
-            vec![None; steps.len()]
+            (vec![None; steps.len()], vec![None; steps.len()])
         };
         PlanOutcome {
             steps,
             step_scores,
+            manipulations,
             nodes,
             lp_solves: lp,
         }
@@ -230,12 +235,14 @@ impl Tree<'_> {
         }
     }
 
+    /// S (and U for the robot mask) on an action that passes the cheap constraints.
     fn passes_s(&mut self, state: &mut State, p: &Placement) -> bool {
-        if self.mask != Mask::Full {
+        if !self.mask.runs_stability() {
             return true;
         }
         self.lp_solves += 1;
         mask::stability::check(state, p, self.analyzer).is_ok()
+            && (self.mask != Mask::Robot || mask::robot::check(state, p, self.analyzer).is_ok())
     }
 
     /// The UCT choice among expanded children.

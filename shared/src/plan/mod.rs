@@ -40,6 +40,8 @@ pub struct PlanOutcome {
     pub steps: Vec<Placement>,
     /// The weakest brick's score after each step (when the mask ran S).
     pub step_scores: Vec<Option<f64>>,
+    /// How the robot performs each step (mask `robot`), else empty or `None`s.
+    pub manipulations: Vec<Option<crate::mask::robot::Manipulation>>,
     /// Search nodes expanded.
     pub nodes: u64,
     /// Stability LPs solved.

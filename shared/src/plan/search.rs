@@ -27,6 +27,7 @@
 use super::{Budget, Impossibility, PlanError, PlanOutcome, Planner};
 use crate::env::State;
 use crate::grid::Cell;
+use crate::mask::robot::Manipulation;
 use crate::mask::stability::StabilityCache;
 use crate::mask::{self, Mask, ScoreBoard};
 use crate::placement::Placement;
@@ -72,6 +73,7 @@ struct Search<'a> {
     board: ScoreBoard,
     cache: StabilityCache,
     scores: Vec<Option<f64>>,
+    manipulations: Vec<Option<Manipulation>>,
     cells: Vec<Cell>,
     deferred: Vec<Cell>,
 }
@@ -99,6 +101,7 @@ impl Planner for SearchPlanner {
             board: ScoreBoard::default(),
             cache: StabilityCache::new(),
             scores: Vec::new(),
+            manipulations: Vec::new(),
             cells,
             deferred: Vec::new(),
         };
@@ -121,6 +124,7 @@ impl Planner for SearchPlanner {
                         .map(|b| b.placement)
                         .collect(),
                     step_scores: s.scores,
+                    manipulations: s.manipulations,
                     nodes: s.nodes,
                     lp_solves: s.cache.misses,
                 });
@@ -139,6 +143,7 @@ impl Planner for SearchPlanner {
             }
             while s.state.undo().is_some() {}
             s.scores.clear();
+            s.manipulations.clear();
             s.board = ScoreBoard::default();
         }
         Err(PlanError::Exhausted { nodes: s.nodes })
@@ -171,7 +176,7 @@ fn impossible(state: &State, mask: Mask) -> Option<Impossibility> {
     }) {
         return Some(Impossibility::UncoverableVoxel(c));
     }
-    if matches!(mask, Mask::Heuristic | Mask::Full) {
+    if matches!(mask, Mask::Heuristic | Mask::Full | Mask::Robot) {
         // S and the path to ground need every brick linked to the plate
         // through knob connections; side contacts carry no weight.
         let all = mask::cheap_actions(state, Mask::Operable);
@@ -302,7 +307,7 @@ impl Search<'_> {
             .collect();
         ranked.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
         for (_, _, p) in ranked {
-            let analysis = if self.mask == Mask::Full {
+            let analysis = if self.mask.runs_stability() {
                 match self.cache.check(&mut self.state, &p, self.analyzer) {
                     Ok(a) => Some(a),
                     Err(_) => continue,
@@ -310,7 +315,15 @@ impl Search<'_> {
             } else {
                 None
             };
-            match self.descend(p, analysis) {
+            let manipulation = if self.mask == Mask::Robot {
+                match mask::robot::check(&self.state, &p, self.analyzer) {
+                    Ok(m) => Some(m),
+                    Err(_) => continue,
+                }
+            } else {
+                None
+            };
+            match self.descend(p, analysis, manipulation) {
                 Some(true) => return true,
                 Some(false) => {}
                 None => return false,
@@ -332,18 +345,25 @@ impl Search<'_> {
     /// searches on: `Some(true)` when that completes the target, `Some(false)`
     /// when the branch failed (it is undone), `None` when the search must stop
     /// (budget or restart).
-    fn descend(&mut self, p: Placement, analysis: Option<Analysis>) -> Option<bool> {
+    fn descend(
+        &mut self,
+        p: Placement,
+        analysis: Option<Analysis>,
+        manipulation: Option<Manipulation>,
+    ) -> Option<bool> {
         let score = analysis.map(|a| {
             self.board.record(self.state.steps(), &a);
             self.board.max()
         });
         self.state.apply(p);
         self.scores.push(score);
+        self.manipulations.push(manipulation);
         if self.dfs() {
             return Some(true);
         }
         self.state.undo();
         self.scores.pop();
+        self.manipulations.pop();
         if score.is_some() {
             self.board.undo();
         }
@@ -362,7 +382,7 @@ impl Search<'_> {
             // S implies a path to ground (a floating part cannot balance), so
             // the cheap connectivity check filters for it too.
             Mask::Operable => Mask::Operable,
-            Mask::Heuristic | Mask::Full => Mask::Heuristic,
+            Mask::Heuristic | Mask::Full | Mask::Robot => Mask::Heuristic,
         };
         let base = if cheap == Mask::Intuitive {
             Mask::Intuitive
@@ -439,5 +459,46 @@ impl Search<'_> {
         touching.dedup();
         let plate = (p.z == 0) as i64;
         3 * f.area() as i64 + 4 * held + 8 * (touching.len() as i64 + plate)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::brick::{Inventory, Library};
+    use crate::grid::{Dims, Shape};
+    use crate::plan::NodeBudget;
+
+    #[test]
+    fn a_single_layer_table_top_cannot_be_anchored() {
+        // Four 1x1 legs under a one-layer 6x6 top: the middle studs of the top
+        // can be reached by no brick that also rests on a leg, and side
+        // contacts carry no weight.
+        let d = Dims::new(6, 6, 3, "size").unwrap();
+        let mut cells = Vec::new();
+        for (x, y) in [(0, 0), (5, 0), (0, 5), (5, 5)] {
+            cells.extend([[x, y, 0], [x, y, 1]]);
+        }
+        for x in 0..6 {
+            for y in 0..6 {
+                cells.push([x, y, 2]);
+            }
+        }
+        cells.sort();
+        cells.dedup();
+        let lib = Library::standard();
+        let shape = Shape::new("t", d, &cells).unwrap();
+        let state = State::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        let err = SearchPlanner::new(Mask::Full, 0)
+            .plan(state.clone(), &mut NodeBudget(1000))
+            .unwrap_err();
+        assert!(
+            matches!(err, PlanError::Impossible(Impossibility::Unanchorable(c)) if c[2] == 2),
+            "{err:?}"
+        );
+        // The intuitive mask does not care about links: it builds it.
+        assert!(SearchPlanner::new(Mask::Intuitive, 0)
+            .plan(state, &mut NodeBudget(10_000))
+            .is_ok());
     }
 }

@@ -1,0 +1,44 @@
+//! Criterion benchmark of the full mask: enumerating every valid action of
+//! one step (T, C, I, O on every candidate, S on the survivors) on the
+//! 100-voxel `lamp` of the stablelego benchmark set, half built along its
+//! witness plan (the paper: about 0.2 s per step).
+
+use brickplan_shared::brick::{Inventory, Library};
+use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
+use brickplan_shared::format::plan::read_plan;
+use brickplan_shared::format::{parse, shape::read_shape};
+use brickplan_shared::mask::{valid_actions, Mask};
+use brickplan_shared::stability::Analyzer;
+use criterion::{criterion_group, criterion_main, Criterion};
+
+fn bench(c: &mut Criterion) {
+    let root = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/benchmarks/stablelego/"
+    );
+    let read = |f: &str| parse(&std::fs::read_to_string(format!("{root}{f}")).unwrap()).unwrap();
+    let lib = Library::standard();
+    let shape = read_shape(&read("lamp.json"), &lib).unwrap();
+    assert_eq!(shape.voxels.len(), 100);
+    let plan = read_plan(&read("lamp.plan.json"), &lib).unwrap();
+    let mut state = State::new(
+        lib.clone(),
+        shape,
+        Inventory::paper(&lib),
+        DEFAULT_MAX_STEPS,
+    );
+    for p in &plan.steps[..plan.steps.len() / 2] {
+        state.apply(*p);
+    }
+    let analyzer = Analyzer::new();
+    let n = valid_actions(&mut state, Mask::Full, &analyzer).len();
+    assert!(n > 0);
+    let mut g = c.benchmark_group("mask_enumeration");
+    g.bench_function(format!("lamp_100_voxels_half_built_{n}_valid"), |b| {
+        b.iter(|| valid_actions(&mut state, Mask::Full, &analyzer))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,444 @@
+//! **U** — robot manipulability (the paper's §Robot Manipulability): the
+//! robot's gripper can reach the brick and the structure survives the press.
+//!
+//! The press is a virtual brick `a′` of the same kind and position as the new
+//! brick `a`, one layer above it (grasp from the top, pushing down with the
+//! press weight) or below it (grasp from the bottom, pushing up). The step is
+//! possible when `G ∪ a ∪ a′` is stable. Otherwise a support is sought: a
+//! virtual brick `a*` of the same kind that touches the structure on the side
+//! opposite to the press and pushes against it with the press weight, such
+//! that `G ∪ a ∪ a′ ∪ a*` is stable. The gripper occupies a box `V_R` on the
+//! grasp side of the brick, and the support tool a box behind `a*`; neither
+//! may meet the built structure (the base plate blocks anything below
+//! `z = 0`). Scores of the virtual bricks themselves do not count: the robot
+//! holds them.
+
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+
+use super::Rejection;
+use crate::assembly::Assembly;
+use crate::env::State;
+use crate::placement::Placement;
+use crate::stability::{component_of, Analyzer, TIE_THRESHOLD};
+
+/// From which side the gripper holds and presses the brick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Grasp {
+    /// From above: the press pushes down.
+    Top,
+    /// From below: the press pushes up.
+    Bottom,
+}
+
+impl Grasp {
+    /// `"top"` or `"bottom"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Grasp::Top => "top",
+            Grasp::Bottom => "bottom",
+        }
+    }
+}
+
+/// A box around a brick: margins in studs along the brick's long and short
+/// sides, and a height in layers on one side of it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Volume {
+    /// Studs added on each end of the brick's long side.
+    pub margin_long: u32,
+    /// Studs added on each side of its short side.
+    pub margin_short: u32,
+    /// Layers it reaches beyond the brick.
+    pub height: u32,
+}
+
+/// The robot: how hard it presses and how much room its tools need.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RobotModel {
+    /// Press weight, kg (the paper: 1 kg).
+    pub press_kg: f64,
+    /// Grasp sides to try, in order of preference.
+    pub grasps: Vec<Grasp>,
+    /// The gripper's volume `V_R` on the grasp side (its first layer is `a′`).
+    pub gripper: Volume,
+    /// The support tool's volume behind `a*`.
+    pub support: Volume,
+    /// Support positions tried per step (nearest first).
+    pub max_support_candidates: usize,
+}
+
+impl Default for RobotModel {
+    fn default() -> Self {
+        RobotModel {
+            press_kg: 1.0,
+            grasps: vec![Grasp::Top, Grasp::Bottom],
+            gripper: Volume {
+                margin_long: 0,
+                margin_short: 0,
+                height: 2,
+            },
+            support: Volume {
+                margin_long: 0,
+                margin_short: 0,
+                height: 1,
+            },
+            max_support_candidates: 8,
+        }
+    }
+}
+
+impl RobotModel {
+    /// Checks the model's values; the message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.press_kg.is_finite() && self.press_kg >= 0.0 && self.press_kg <= 100.0) {
+            return Err("press_kg: expected a weight in 0..=100 kg".into());
+        }
+        if self.grasps.is_empty() {
+            return Err("grasps: expected at least one of \"top\", \"bottom\"".into());
+        }
+        if self.gripper.height == 0 || self.support.height == 0 {
+            return Err("gripper.height, support.height: expected at least 1 layer".into());
+        }
+        if self.gripper.height > 16
+            || self.support.height > 16
+            || self.gripper.margin_long.max(self.gripper.margin_short) > 16
+            || self.support.margin_long.max(self.support.margin_short) > 16
+        {
+            return Err("gripper, support: margins and heights must be at most 16".into());
+        }
+        if self.max_support_candidates > 10_000 {
+            return Err("max_support_candidates: expected at most 10000".into());
+        }
+        Ok(())
+    }
+}
+
+/// How the robot performs a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Manipulation {
+    /// The grasp side.
+    pub grasp: Grasp,
+    /// Where the support brick goes, if the press needs one.
+    pub support: Option<Placement>,
+}
+
+/// Why U rejects a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RobotFault {
+    /// No grasp side has room for the gripper.
+    NoRoom,
+    /// The press breaks the structure and no support position holds it; the
+    /// weakest real brick's score under the best grasp without support.
+    Breaks {
+        /// The grasp side tried first with room.
+        grasp: Grasp,
+        /// The weakest real brick's score under the press.
+        score: f64,
+    },
+}
+
+impl fmt::Display for RobotFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RobotFault::NoRoom => write!(f, "no grasp side has room for the gripper"),
+            RobotFault::Breaks { grasp, score } => write!(
+                f,
+                "the press from the {} breaks the structure (weakest brick scores {score:.4}) and no support position holds it",
+                grasp.name()
+            ),
+        }
+    }
+}
+
+/// Footprint cells of `p` grown by a volume's margins (clipped at 0; cells
+/// beyond the workspace are free air), on layers `z0..z1` (clipped to the
+/// workspace's top, which is open).
+fn volume_free(asm: &Assembly, p: &Placement, state: &State, v: Volume, z0: i64, z1: i64) -> bool {
+    if z0 < 0 {
+        return false; // the base plate
+    }
+    let dims = asm.dims();
+    let (dx, dy) = state.library.kind(p.kind).extent(p.ori);
+    let (mx, my) = if dx >= dy {
+        (v.margin_long, v.margin_short)
+    } else {
+        (v.margin_short, v.margin_long)
+    };
+    let x0 = p.x.saturating_sub(mx);
+    let y0 = p.y.saturating_sub(my);
+    let x1 = (p.x + dx + mx).min(dims.x);
+    let y1 = (p.y + dy + my).min(dims.y);
+    let z1 = z1.min(i64::from(dims.z));
+    for z in z0..z1 {
+        for y in y0..y1 {
+            for x in x0..x1 {
+                if asm.occupied([x, y, z as u32]) {
+                    return false;
+                }
+            }
+        }
+    }
+    true
+}
+
+/// Places the real brick `p` and the virtual bricks (placement, mass) in a
+/// copy of the assembly with room above, and returns the largest score of a
+/// real brick in `p`'s component (1 when the solver fails).
+fn worst_real_score(
+    state: &State,
+    p: &Placement,
+    virtuals: &[(Placement, f64)],
+    analyzer: &Analyzer,
+) -> f64 {
+    let mut asm = state.assembly.taller(&state.library, 1);
+    let Ok(new) = asm.place(&state.library, *p) else {
+        return 1.0;
+    };
+    let real = asm.len();
+    for &(v, kg) in virtuals {
+        match asm.place(&state.library, v) {
+            Ok(i) => asm.set_mass(i, kg),
+            Err(_) => return 1.0,
+        }
+    }
+    let comp = component_of(&asm, new);
+    let a = analyzer.analyse_component(&asm, comp);
+    if !a.converged {
+        return 1.0;
+    }
+    a.bricks
+        .iter()
+        .zip(&a.scores)
+        .filter(|(&b, _)| b < real)
+        .map(|(_, &s)| s)
+        .fold(0.0, f64::max)
+}
+
+/// Checks U for `p` (which must already pass C): the first grasp side with
+/// room whose press the structure survives, with a support if needed.
+pub fn check(state: &State, p: &Placement, analyzer: &Analyzer) -> Result<Manipulation, Rejection> {
+    let model = &state.robot;
+    let asm = &state.assembly;
+    let z = i64::from(p.z);
+    let mut first_break: Option<RobotFault> = None;
+    for &grasp in &model.grasps {
+        let h = i64::from(model.gripper.height);
+        let (room, press_z, kg) = match grasp {
+            Grasp::Top => (
+                volume_free(asm, p, state, model.gripper, z + 1, z + 1 + h),
+                z + 1,
+                model.press_kg,
+            ),
+            Grasp::Bottom => (
+                volume_free(asm, p, state, model.gripper, z - h, z),
+                z - 1,
+                -model.press_kg,
+            ),
+        };
+        if !room {
+            continue;
+        }
+        let press = Placement {
+            z: press_z as u32,
+            ..*p
+        };
+        let score = worst_real_score(state, p, &[(press, kg)], analyzer);
+        if score <= TIE_THRESHOLD {
+            return Ok(Manipulation {
+                grasp,
+                support: None,
+            });
+        }
+        if first_break.is_none() {
+            first_break = Some(RobotFault::Breaks { grasp, score });
+        }
+        for s in support_candidates(state, p, grasp) {
+            let score = worst_real_score(state, p, &[(press, kg), (s, -kg)], analyzer);
+            if score <= TIE_THRESHOLD {
+                return Ok(Manipulation {
+                    grasp,
+                    support: Some(s),
+                });
+            }
+        }
+    }
+    Err(Rejection::Robot {
+        fault: first_break.unwrap_or(RobotFault::NoRoom),
+    })
+}
+
+/// Support positions for a press on `p` from `grasp`, nearest first: the same
+/// kind, in free cells that the gripper does not use, touching the structure
+/// (or `p`) on the side opposite to the press, with room for the support tool
+/// behind it.
+fn support_candidates(state: &State, p: &Placement, grasp: Grasp) -> Vec<Placement> {
+    let model = &state.robot;
+    let asm = &state.assembly;
+    let dims = asm.dims();
+    let lib = &state.library;
+    let kind = lib.kind(p.kind);
+    let pf = p.footprint(lib);
+    let occupied = |c: [u32; 3]| asm.occupied(c) || pf.cells().any(|d| d == c);
+    let mut out: Vec<(u32, Placement)> = Vec::new();
+    let centre = |q: &Placement| {
+        let f = q.footprint(lib);
+        (f.x0 + f.x1, f.y0 + f.y1)
+    };
+    let (pcx, pcy) = centre(p);
+    for ori in 0..if kind.is_square() { 1 } else { 2 } {
+        let (dx, dy) = kind.extent(ori);
+        for zs in 0..dims.z {
+            for y in 0..dims.y.saturating_sub(dy - 1) {
+                for x in 0..dims.x.saturating_sub(dx - 1) {
+                    let s = Placement {
+                        kind: p.kind,
+                        x,
+                        y,
+                        z: zs,
+                        ori,
+                    };
+                    let f = s.footprint(lib);
+                    if f.cells().any(occupied) {
+                        continue;
+                    }
+                    // Touches what it must push: from below for a top press.
+                    let touches = match grasp {
+                        Grasp::Top => {
+                            zs + 1 < dims.z && f.cells().any(|c| occupied([c[0], c[1], zs + 1]))
+                        }
+                        Grasp::Bottom => {
+                            zs > 0 && f.cells().any(|c| occupied([c[0], c[1], zs - 1]))
+                        }
+                    };
+                    if !touches {
+                        continue;
+                    }
+                    // The support stays clear of the gripper's first layer (a′).
+                    let press_z = match grasp {
+                        Grasp::Top => p.z + 1,
+                        Grasp::Bottom => p.z.wrapping_sub(1),
+                    };
+                    if zs == press_z
+                        && f.cells()
+                            .any(|c| pf.cells().any(|d| d[0] == c[0] && d[1] == c[1]))
+                    {
+                        continue;
+                    }
+                    let h = i64::from(model.support.height);
+                    let zi = i64::from(zs);
+                    let room = match grasp {
+                        Grasp::Top => volume_free(asm, &s, state, model.support, zi - h, zi),
+                        Grasp::Bottom => {
+                            volume_free(asm, &s, state, model.support, zi + 1, zi + 1 + h)
+                        }
+                    };
+                    if !room {
+                        continue;
+                    }
+                    let (cx, cy) = centre(&s);
+                    let d = cx.abs_diff(pcx) + cy.abs_diff(pcy) + 2 * zs.abs_diff(p.z);
+                    out.push((d, s));
+                }
+            }
+        }
+    }
+    out.sort_by_key(|e| (e.0, e.1));
+    out.into_iter()
+        .take(model.max_support_candidates)
+        .map(|e| e.1)
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::brick::{Inventory, Library};
+    use crate::grid::{Dims, Shape};
+
+    fn state(cells: &[[u32; 3]], dims: Dims) -> State {
+        let lib = Library::standard();
+        let shape = Shape::new("s", dims, cells).unwrap();
+        State::new(lib.clone(), shape, Inventory::paper(&lib), 60)
+    }
+
+    #[test]
+    fn a_brick_on_the_plate_takes_the_press_from_the_top() {
+        let d = Dims::new(4, 2, 2, "size").unwrap();
+        let s = state(&[[0, 0, 0], [1, 0, 0]], d);
+        let k = s.library.index_of(9).unwrap();
+        let p = Placement::new(&s.library, k, 0, 0, 0, 1);
+        let m = check(&s, &p, &Analyzer::new()).unwrap();
+        assert_eq!(
+            m,
+            Manipulation {
+                grasp: Grasp::Top,
+                support: None
+            }
+        );
+    }
+
+    #[test]
+    fn a_cantilever_tip_needs_a_support_and_a_blocked_gripper_has_no_room() {
+        // Two 1x2 stacked at x = 0..2 carry a 1x4 cantilevered to x = 4; the
+        // new 1x2 goes on its free end. The 1 kg press there would tear the
+        // cantilever off; a support right below it, pushing up, holds it.
+        let d = Dims::new(4, 1, 5, "size").unwrap();
+        let mut cells = vec![
+            [0, 0, 0],
+            [1, 0, 0],
+            [0, 0, 1],
+            [1, 0, 1],
+            [2, 0, 3],
+            [3, 0, 3],
+        ];
+        cells.extend((0..4).map(|x| [x, 0, 2]));
+        let mut s = state(&cells, d);
+        let lib = s.library.clone();
+        let k12 = lib.index_of(9).unwrap();
+        let k14 = lib.index_of(5).unwrap();
+        s.apply(Placement::new(&lib, k12, 0, 0, 0, 1));
+        s.apply(Placement::new(&lib, k12, 0, 0, 1, 1));
+        s.apply(Placement::new(&lib, k14, 0, 0, 2, 1));
+        let tip = Placement::new(&lib, k12, 2, 0, 3, 1);
+        let an = Analyzer::new();
+        let m = check(&s, &tip, &an).unwrap();
+        assert_eq!(m.grasp, Grasp::Top);
+        let support = m.support.expect("the press needs a support");
+        assert_eq!(
+            (support.x, support.z),
+            (2, 1),
+            "right below the press: {support:?}"
+        );
+        // Without supports the press breaks the structure.
+        s.robot.max_support_candidates = 0;
+        s.robot.grasps = vec![Grasp::Top];
+        assert!(matches!(
+            check(&s, &tip, &an),
+            Err(Rejection::Robot {
+                fault: RobotFault::Breaks {
+                    grasp: Grasp::Top,
+                    ..
+                }
+            })
+        ));
+        // A gripper that needs the layer below the plate has no room.
+        s.robot.grasps = vec![Grasp::Bottom];
+        let on_plate = Placement::new(&lib, k12, 2, 0, 0, 1);
+        assert_eq!(
+            check(&s, &on_plate, &an),
+            Err(Rejection::Robot {
+                fault: RobotFault::NoRoom
+            })
+        );
+        assert!(RobotModel::default().validate().is_ok());
+        let bad = RobotModel {
+            press_kg: f64::NAN,
+            ..RobotModel::default()
+        };
+        assert!(bad.validate().unwrap_err().starts_with("press_kg"));
+    }
+}
