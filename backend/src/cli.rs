@@ -5,7 +5,7 @@
 use std::ffi::OsString;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::plan::{
@@ -15,12 +15,13 @@ use brickplan_shared::generate::generate as grow;
 use brickplan_shared::grid::{Dims, MAX_SIDE};
 use brickplan_shared::mask::{check_plan, Mask, PlanFault, Rejection};
 use brickplan_shared::plan::mcts::DEFAULT_ITERATIONS;
-use brickplan_shared::plan::{Budget, PlannerKind};
+use brickplan_shared::plan::PlannerKind;
 use brickplan_shared::rng::{mix, Rng};
 use brickplan_shared::stability::Analyzer;
 use clap::{Args, Parser, Subcommand};
 use serde_json::json;
 
+use crate::budget::Clock;
 use crate::eval::{self as evaluation, EvalConfig};
 use crate::io::{self, InputError};
 
@@ -253,40 +254,14 @@ fn start_state(shape: &Path, c: &Common) -> Result<State, InputError> {
     let inventory = io::inventory(c.inventory.as_deref(), &library, lib_inv)?;
     let target = io::shape(shape, &library)?;
     let robot = io::robot(c.robot.as_deref())?;
-    if c.max_steps == 0 {
-        return Err(InputError("--max-steps: expected at least 1".into()));
-    }
-    let mut state = State::new(library, target, inventory, c.max_steps);
+    let max_steps = io::at_least_one(c.max_steps, "--max-steps")?;
+    let mut state = State::new(library, target, inventory, max_steps);
     state.robot = robot;
     Ok(state)
 }
 
-/// A wall-clock budget that also ticks a progress spinner.
-struct Clock {
-    deadline: Instant,
-    bar: Option<indicatif::ProgressBar>,
-    nodes: u64,
-}
-
-impl Budget for Clock {
-    fn exhausted(&mut self) -> bool {
-        self.nodes += 1;
-        if let Some(bar) = &self.bar {
-            if self.nodes.is_multiple_of(16) {
-                bar.set_message(format!("{} search nodes", self.nodes));
-                bar.tick();
-            }
-        }
-        Instant::now() >= self.deadline
-    }
-}
-
 fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, VerbError> {
-    if !(a.time_limit.is_finite() && a.time_limit > 0.0) {
-        return Err(
-            InputError("--time-limit: expected a positive number of seconds".into()).into(),
-        );
-    }
+    let limit = io::time_limit(a.time_limit)?;
     let state = start_state(&a.shape, &a.common)?;
     let library = state.library.clone();
     let inventory = state.inventory.clone();
@@ -296,15 +271,11 @@ fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, Ve
         b.set_message("planning");
         b
     });
-    let mut clock = Clock {
-        deadline: Instant::now() + Duration::from_secs_f64(a.time_limit.min(1e6)),
-        bar,
-        nodes: 0,
-    };
+    let mut clock = Clock::new(limit, bar);
     let mut planner = a.planner.build(a.common.mask, a.seed, a.iterations);
     let started = Instant::now();
     let result = planner.plan(state, &mut clock);
-    if let Some(b) = &clock.bar {
+    if let Some(b) = clock.bar() {
         b.finish_and_clear();
     }
     let outcome = match result {
@@ -335,10 +306,9 @@ fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, Ve
         "lp_solves": outcome.lp_solves,
         "plan_ms": started.elapsed().as_secs_f64() * 1e3,
     });
-    let text = serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)? + "\n";
+    let text = io::json_text(&doc, true);
     match &a.output {
-        Some(path) => std::fs::write(path, text)
-            .map_err(|e| InputError(format!("{}: cannot write: {e}", path.display())))?,
+        Some(path) => io::write(path, &text)?,
         None => out.write_all(text.as_bytes())?,
     }
     Ok(0)
@@ -477,35 +447,24 @@ fn stability(a: StabilityArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
 }
 
 fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
-    if a.max_steps == 0 {
-        return Err(InputError("--max-steps: expected at least 1".into()).into());
-    }
+    let max_steps = io::at_least_one(a.max_steps, "--max-steps")?;
     let (library, lib_inv) = io::library(a.library.as_deref())?;
     let inventory = io::inventory(a.inventory.as_deref(), &library, lib_inv)?;
     let dims = Dims::new(a.size[0], a.size[1], a.size[2], "--size")
         .map_err(|e| InputError(e.to_string()))?;
-    let cant =
-        |p: &Path, e: std::io::Error| InputError(format!("{}: cannot write: {e}", p.display()));
-    std::fs::create_dir_all(&a.output).map_err(|e| cant(&a.output, e))?;
+    io::create_dir(&a.output)?;
     let analyzer = Analyzer::new();
     let width = a.count.saturating_sub(1).max(1).to_string().len().max(3);
     for i in 0..a.count {
         let name = format!("{}_{:0width$}", a.prefix, i);
         let mut rng = Rng::new(mix(a.seed ^ mix(i as u64)));
         let g = grow(
-            &name,
-            &library,
-            &inventory,
-            dims,
-            a.max_steps,
-            &mut rng,
-            &analyzer,
+            &name, &library, &inventory, dims, max_steps, &mut rng, &analyzer,
         )
         .map_err(|e| InputError(format!("{name}: {e}")))?;
         let shape_path = a.output.join(format!("{name}.shape.json"));
         let doc = brickplan_shared::format::shape::write_shape(&g.shape);
-        let text = serde_json::to_string(&doc).map_err(std::io::Error::other)? + "\n";
-        std::fs::write(&shape_path, text).map_err(|e| cant(&shape_path, e))?;
+        io::write(&shape_path, &io::json_text(&doc, false))?;
         let plan = Plan {
             shape: name.clone(),
             steps: g.steps,
@@ -523,8 +482,7 @@ fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
             &library,
         );
         let plan_path = a.output.join(format!("{name}.plan.json"));
-        let text = serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)? + "\n";
-        std::fs::write(&plan_path, text).map_err(|e| cant(&plan_path, e))?;
+        io::write(&plan_path, &io::json_text(&doc, true))?;
     }
     writeln!(
         out,
@@ -553,17 +511,12 @@ fn parse_masks(s: &str) -> Result<Vec<Mask>, InputError> {
 }
 
 fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
-    if !(a.time_limit.is_finite() && a.time_limit > 0.0) {
-        return Err(
-            InputError("--time-limit: expected a positive number of seconds".into()).into(),
-        );
-    }
-    if a.max_steps == 0 {
-        return Err(InputError("--max-steps: expected at least 1".into()).into());
-    }
-    if a.jobs == Some(0) {
-        return Err(InputError("--jobs: expected at least 1".into()).into());
-    }
+    let time_limit = io::time_limit(a.time_limit)?;
+    let max_steps = io::at_least_one(a.max_steps, "--max-steps")?;
+    let jobs = match a.jobs {
+        Some(n) => io::at_least_one(n, "--jobs")?,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
     let masks = parse_masks(&a.mask)?;
     let (library, lib_inv) = io::library(a.library.as_deref())?;
     let inventory = io::inventory(a.inventory.as_deref(), &library, lib_inv)?;
@@ -588,13 +541,11 @@ fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let cfg = EvalConfig {
         planners,
         masks,
-        time_limit: Duration::from_secs_f64(a.time_limit.min(1e6)),
-        jobs: a
-            .jobs
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        time_limit,
+        jobs,
         seed: a.seed,
         iterations: a.iterations.max(1),
-        max_steps: a.max_steps,
+        max_steps,
         library,
         inventory,
         robot: io::robot(a.robot.as_deref())?,

@@ -21,10 +21,11 @@ use brickplan_shared::mask::robot::{Manipulation, RobotModel};
 use brickplan_shared::mask::{check_plan, Mask};
 use brickplan_shared::metrics::{complexity, mean_std, Complexity};
 use brickplan_shared::placement::Placement;
-use brickplan_shared::plan::{Budget, PlannerKind};
+use brickplan_shared::plan::PlannerKind;
 use brickplan_shared::stability::Analyzer;
 use serde_json::{json, Value};
 
+use crate::budget::Clock;
 use crate::io::{self, InputError};
 
 /// A benchmark set: a folder of shape files.
@@ -137,14 +138,6 @@ pub struct ShapeResult {
     pub manipulations: Vec<Option<Manipulation>>,
 }
 
-struct Deadline(Instant);
-
-impl Budget for Deadline {
-    fn exhausted(&mut self) -> bool {
-        Instant::now() >= self.0
-    }
-}
-
 /// Plans and checks every (row, shape) pair on `cfg.jobs` threads; calls
 /// `progress` after each pair. Results come back in row, set, shape order.
 pub fn evaluate(
@@ -209,7 +202,7 @@ fn run_one(
     state.robot = cfg.robot.clone();
     let mut p = planner.build(mask, cfg.seed, cfg.iterations);
     let started = Instant::now();
-    let outcome = p.plan(state.clone(), &mut Deadline(started + cfg.time_limit));
+    let outcome = p.plan(state.clone(), &mut Clock::new(cfg.time_limit, None));
     let ms = started.elapsed().as_secs_f64() * 1e3;
     let (status, steps, step_scores, manipulations) = match outcome {
         Err(e) => (
@@ -474,16 +467,14 @@ pub fn write_outputs(
     cfg: &EvalConfig,
     results: &[ShapeResult],
 ) -> Result<String, InputError> {
-    let fail =
-        |p: &Path, e: std::io::Error| InputError(format!("{}: cannot write: {e}", p.display()));
-    std::fs::create_dir_all(out).map_err(|e| fail(out, e))?;
+    io::create_dir(out)?;
     let single_row = cfg.planners.len() * cfg.masks.len() == 1;
     for r in results {
         if r.steps.is_empty() {
             continue;
         }
         let dir = out.join("plans").join(&r.set);
-        std::fs::create_dir_all(&dir).map_err(|e| fail(&dir, e))?;
+        io::create_dir(&dir)?;
         let file = if single_row {
             format!("{}.plan.json", r.shape)
         } else {
@@ -510,18 +501,11 @@ pub fn write_outputs(
             "fault": match &r.status { Status::FailsFullCheck(d) => Some(d.clone()), _ => None },
             "ms": r.ms,
         });
-        let path = dir.join(file);
-        let text = serde_json::to_string_pretty(&doc).map_err(std::io::Error::other);
-        std::fs::write(&path, text.map_err(|e| fail(&path, e))? + "\n")
-            .map_err(|e| fail(&path, e))?;
+        io::write(&dir.join(file), &io::json_text(&doc, true))?;
     }
-    let json_path = out.join("report.json");
     let doc = report_json(sets, cfg, results);
-    let text = serde_json::to_string_pretty(&doc)
-        .map_err(|e| fail(&json_path, std::io::Error::other(e)))?;
-    std::fs::write(&json_path, text + "\n").map_err(|e| fail(&json_path, e))?;
+    io::write(&out.join("report.json"), &io::json_text(&doc, true))?;
     let md = report_md(sets, cfg, results);
-    let md_path = out.join("report.md");
-    std::fs::write(&md_path, &md).map_err(|e| fail(&md_path, e))?;
+    io::write(&out.join("report.md"), &md)?;
     Ok(md)
 }

@@ -82,3 +82,46 @@ pub fn robot(path: Option<&Path>) -> Result<RobotModel, InputError> {
         .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
     Ok(model)
 }
+
+/// Writes `text` to `path`; a failure names the file.
+pub fn write(path: &Path, text: &str) -> Result<(), InputError> {
+    std::fs::write(path, text)
+        .map_err(|e| InputError(format!("{}: cannot write: {e}", path.display())))
+}
+
+/// Creates a folder and its parents; a failure names the folder.
+pub fn create_dir(path: &Path) -> Result<(), InputError> {
+    std::fs::create_dir_all(path)
+        .map_err(|e| InputError(format!("{}: cannot write: {e}", path.display())))
+}
+
+/// A JSON document as text, pretty or compact, with a final newline.
+pub fn json_text(doc: &Value, pretty: bool) -> String {
+    // Serialising a `Value` cannot fail: its map keys are strings.
+    let text = if pretty {
+        serde_json::to_string_pretty(doc)
+    } else {
+        serde_json::to_string(doc)
+    };
+    text.unwrap_or_default() + "\n"
+}
+
+/// `--time-limit`: a positive, finite number of seconds (capped at 10⁶ s).
+pub fn time_limit(seconds: f64) -> Result<std::time::Duration, InputError> {
+    if seconds.is_finite() && seconds > 0.0 {
+        Ok(std::time::Duration::from_secs_f64(seconds.min(1e6)))
+    } else {
+        Err(InputError(
+            "--time-limit: expected a positive number of seconds".into(),
+        ))
+    }
+}
+
+/// A count flag that must be at least 1 (`--max-steps`, `--jobs`).
+pub fn at_least_one(value: usize, flag: &str) -> Result<usize, InputError> {
+    if value == 0 {
+        Err(InputError(format!("{flag}: expected at least 1")))
+    } else {
+        Ok(value)
+    }
+}

@@ -6,6 +6,7 @@
 //! crate. Input enters as file paths and flags; output leaves as JSON or text
 //! on stdout (or a file) and an exit code.
 
+pub mod budget;
 pub mod cli;
 pub mod eval;
 pub mod io;
