@@ -26,7 +26,7 @@
 
 use super::{Budget, Impossibility, PlanError, PlanOutcome, Planner};
 use crate::env::State;
-use crate::grid::Cell;
+use crate::grid::{Cell, VoxelSet};
 use crate::mask::robot::Manipulation;
 use crate::mask::stability::StabilityCache;
 use crate::mask::{self, Mask, ScoreBoard};
@@ -75,6 +75,8 @@ struct Search<'a> {
     scores: Vec<Option<f64>>,
     manipulations: Vec<Option<Manipulation>>,
     cells: Vec<Cell>,
+    /// Per workspace cell, its position in `cells` (`u32::MAX` off the target).
+    slot: Vec<u32>,
     deferred: Vec<Cell>,
 }
 
@@ -83,7 +85,12 @@ impl Planner for SearchPlanner {
         if let Some(why) = impossible(&start, self.mask) {
             return Err(PlanError::Impossible(why));
         }
-        let cells = start.target.voxels.iter().collect();
+        let cells: Vec<Cell> = start.target.voxels.iter().collect();
+        let dims = start.target.dims();
+        let mut slot = vec![u32::MAX; dims.volume()];
+        for (i, &c) in cells.iter().enumerate() {
+            slot[dims.index(c)] = i as u32;
+        }
         let mut s = Search {
             state: start,
             mask: self.mask,
@@ -103,6 +110,7 @@ impl Planner for SearchPlanner {
             scores: Vec::new(),
             manipulations: Vec::new(),
             cells,
+            slot,
             deferred: Vec::new(),
         };
         // Restarts: depth-first search is heavy-tailed (an early choice can fail
@@ -179,14 +187,7 @@ fn impossible(state: &State, mask: Mask) -> Option<Impossibility> {
     if matches!(mask, Mask::Heuristic | Mask::Full | Mask::Robot) {
         // S and the path to ground need every brick linked to the plate
         // through knob connections; side contacts carry no weight.
-        let all = mask::cheap_actions(state, Mask::Operable);
-        let g = groundable(state, &all);
-        let mut anchored = crate::grid::VoxelSet::new(state.target.dims());
-        for p in all.iter().zip(&g).filter(|e| *e.1).map(|e| e.0) {
-            for c in p.footprint(&state.library).cells() {
-                anchored.insert(c);
-            }
-        }
+        let (_, anchored) = groundable(state, &mask::cheap_actions(state, Mask::Operable));
         if let Some(c) = state.target.voxels.iter().find(|&c| !anchored.contains(c)) {
             return Some(Impossibility::Unanchorable(c));
         }
@@ -199,12 +200,13 @@ fn impossible(state: &State, mask: Mask) -> Option<Impossibility> {
 /// touches a grounded brick, or has a stud right above or below a cell
 /// that a groundable placement covers". Conflicts between placements are
 /// ignored, so this over-approximates what can be built, and a voxel that
-/// no groundable placement covers is a dead end.
-fn groundable(state: &State, all: &[Placement]) -> Vec<bool> {
+/// no groundable placement covers is a dead end. Returns the flags and the
+/// cells the groundable placements cover.
+fn groundable(state: &State, all: &[Placement]) -> (Vec<bool>, VoxelSet) {
     let dims = state.target.dims();
     let lib = &state.library;
     let mut g: Vec<bool> = all.iter().map(|p| state.would_be_grounded(p)).collect();
-    let mut covered = crate::grid::VoxelSet::new(dims);
+    let mut covered = VoxelSet::new(dims);
     for (p, _) in all.iter().zip(&g).filter(|e| *e.1) {
         for c in p.footprint(lib).cells() {
             covered.insert(c);
@@ -230,7 +232,7 @@ fn groundable(state: &State, all: &[Placement]) -> Vec<bool> {
             }
         }
         if !changed {
-            return g;
+            return (g, covered);
         }
     }
 }
@@ -389,51 +391,64 @@ impl Search<'_> {
         } else {
             Mask::Operable
         };
-        // (deferred, layer, count) orders the choice; then the voxel, its
-        // candidates, and whether some viable candidate must wait.
-        type Choice = ((bool, u32, usize), Cell, Vec<Placement>, bool);
         let all = mask::cheap_actions(&self.state, base);
         let viable = if cheap == base {
             vec![true; all.len()]
         } else {
-            groundable(&self.state, &all)
+            groundable(&self.state, &all).0
         };
+        let lib = &self.state.library;
         let dims = self.state.target.dims();
-        // Per uncovered voxel: (viable placements covering it, of which valid now).
-        let mut per_cell: Vec<(u32, Vec<usize>)> = vec![(0, Vec::new()); dims.volume()];
+        // Per target voxel (by its slot in `cells`): viable placements covering
+        // it, and how many of those can go in now.
+        let mut alive = vec![0u32; self.cells.len()];
+        let mut valid_now = vec![0u32; self.cells.len()];
+        let now: Vec<bool> = all
+            .iter()
+            .zip(&viable)
+            .map(|(p, &v)| {
+                v && (cheap == base || mask::connectivity::check(&self.state, p).is_ok())
+            })
+            .collect();
         for (i, p) in all.iter().enumerate() {
             if !viable[i] {
                 continue;
             }
-            let now = cheap == base || mask::connectivity::check(&self.state, p).is_ok();
-            for c in p.footprint(&self.state.library).cells() {
-                let e = &mut per_cell[dims.index(c)];
-                e.0 += 1;
-                if now {
-                    e.1.push(i);
-                }
+            for c in p.footprint(lib).cells() {
+                // Every cell of a placement that passes T is a target voxel.
+                let slot = self.slot[dims.index(c)] as usize;
+                alive[slot] += 1;
+                valid_now[slot] += u32::from(now[i]);
             }
         }
-        let mut best: Option<Choice> = None;
-        for &c in &self.cells {
+        // (deferred, layer, count) orders the choice.
+        let mut best: Option<((bool, u32, u32), usize)> = None;
+        for (slot, &c) in self.cells.iter().enumerate() {
             if self.state.built.contains(c) {
                 continue;
             }
-            let (alive, valid) = &per_cell[dims.index(c)];
-            if *alive == 0 {
+            if alive[slot] == 0 {
                 // No placement can ever cover it and be linked to the plate.
                 return None;
             }
-            if valid.is_empty() {
+            if valid_now[slot] == 0 {
                 continue;
             }
-            let key = (self.deferred.contains(&c), c[2], valid.len());
-            if best.as_ref().is_none_or(|b| key < b.0) {
-                let later = valid.len() < *alive as usize;
-                best = Some((key, c, valid.iter().map(|&i| all[i]).collect(), later));
+            let key = (self.deferred.contains(&c), c[2], valid_now[slot]);
+            if best.is_none_or(|b| key < b.0) {
+                best = Some((key, slot));
             }
         }
-        best.map(|b| (b.1, b.2, b.3))
+        let (_, slot) = best?;
+        let c = self.cells[slot];
+        let valid: Vec<Placement> = all
+            .iter()
+            .zip(&now)
+            .filter(|(p, &n)| n && p.footprint(lib).cells().any(|d| d == c))
+            .map(|(p, _)| *p)
+            .collect();
+        let later = valid_now[slot] < alive[slot];
+        Some((c, valid, later))
     }
 
     /// How good a candidate looks: size, studs held from below or above, and
