@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Rejection;
 use crate::assembly::Assembly;
+use crate::brick::Library;
 use crate::env::State;
 use crate::placement::Placement;
 use crate::stability::{component_of, Analyzer, TIE_THRESHOLD};
@@ -157,7 +158,8 @@ impl fmt::Display for RobotFault {
 /// Footprint cells of `p` grown by a volume's margins (clipped at 0; cells
 /// beyond the workspace are free air), on layers `z0..z1` (clipped to the
 /// workspace's top, which is open).
-fn volume_free(asm: &Assembly, p: &Placement, state: &State, v: Volume, z0: i64, z1: i64) -> bool {
+fn volume_free(state: &State, p: &Placement, v: Volume, z0: i64, z1: i64) -> bool {
+    let asm = &state.assembly;
     if z0 < 0 {
         return false; // the base plate
     }
@@ -185,56 +187,84 @@ fn volume_free(asm: &Assembly, p: &Placement, state: &State, v: Volume, z0: i64,
     true
 }
 
-/// Places the real brick `p` and the virtual bricks (placement, mass) in a
-/// copy of the assembly with room above, and returns the largest score of a
-/// real brick in `p`'s component (1 when the solver fails).
-fn worst_real_score(
-    state: &State,
-    p: &Placement,
-    virtuals: &[(Placement, f64)],
-    analyzer: &Analyzer,
-) -> f64 {
-    let mut asm = state.assembly.taller(&state.library, 1);
-    let Ok(new) = asm.place(&state.library, *p) else {
-        return 1.0;
-    };
-    let real = asm.len();
-    for &(v, kg) in virtuals {
-        match asm.place(&state.library, v) {
-            Ok(i) => asm.set_mass(i, kg),
-            Err(_) => return 1.0,
+/// The built structure with `p` placed, in a workspace one layer taller (room
+/// for a press above the top layer): the scratch assembly every trial of one
+/// check adds its virtual bricks to and takes them back from.
+struct Scratch {
+    asm: Assembly,
+    /// Index of `p`; `None` when it does not fit (then nothing holds).
+    new: Option<usize>,
+}
+
+impl Scratch {
+    fn new(state: &State, p: &Placement) -> Self {
+        let mut asm = state.assembly.taller(&state.library, 1);
+        let new = asm.place(&state.library, *p).ok();
+        Scratch { asm, new }
+    }
+
+    /// Adds the virtual bricks (placement, mass), analyses `p`'s component,
+    /// takes them back, and returns the largest score of a real brick (1 when
+    /// a virtual brick does not fit or the solver fails).
+    fn worst_real_score(
+        &mut self,
+        library: &Library,
+        virtuals: &[(Placement, f64)],
+        analyzer: &Analyzer,
+    ) -> f64 {
+        let Some(new) = self.new else {
+            return 1.0;
+        };
+        let real = self.asm.len();
+        let mut fits = true;
+        for &(v, kg) in virtuals {
+            match self.asm.place(library, v) {
+                Ok(i) => self.asm.set_mass(i, kg),
+                Err(_) => {
+                    fits = false;
+                    break;
+                }
+            }
         }
+        let worst = if fits {
+            let a = analyzer.analyse_component(&self.asm, component_of(&self.asm, new));
+            if a.converged {
+                a.bricks
+                    .iter()
+                    .zip(&a.scores)
+                    .filter(|(&b, _)| b < real)
+                    .map(|(_, &s)| s)
+                    .fold(0.0, f64::max)
+            } else {
+                1.0
+            }
+        } else {
+            1.0
+        };
+        while self.asm.len() > real {
+            self.asm.pop();
+        }
+        worst
     }
-    let comp = component_of(&asm, new);
-    let a = analyzer.analyse_component(&asm, comp);
-    if !a.converged {
-        return 1.0;
-    }
-    a.bricks
-        .iter()
-        .zip(&a.scores)
-        .filter(|(&b, _)| b < real)
-        .map(|(_, &s)| s)
-        .fold(0.0, f64::max)
 }
 
 /// Checks U for `p` (which must already pass C): the first grasp side with
 /// room whose press the structure survives, with a support if needed.
 pub fn check(state: &State, p: &Placement, analyzer: &Analyzer) -> Result<Manipulation, Rejection> {
     let model = &state.robot;
-    let asm = &state.assembly;
     let z = i64::from(p.z);
+    let mut scratch = Scratch::new(state, p);
     let mut first_break: Option<RobotFault> = None;
     for &grasp in &model.grasps {
         let h = i64::from(model.gripper.height);
         let (room, press_z, kg) = match grasp {
             Grasp::Top => (
-                volume_free(asm, p, state, model.gripper, z + 1, z + 1 + h),
+                volume_free(state, p, model.gripper, z + 1, z + 1 + h),
                 z + 1,
                 model.press_kg,
             ),
             Grasp::Bottom => (
-                volume_free(asm, p, state, model.gripper, z - h, z),
+                volume_free(state, p, model.gripper, z - h, z),
                 z - 1,
                 -model.press_kg,
             ),
@@ -246,7 +276,7 @@ pub fn check(state: &State, p: &Placement, analyzer: &Analyzer) -> Result<Manipu
             z: press_z as u32,
             ..*p
         };
-        let score = worst_real_score(state, p, &[(press, kg)], analyzer);
+        let score = scratch.worst_real_score(&state.library, &[(press, kg)], analyzer);
         if score <= TIE_THRESHOLD {
             return Ok(Manipulation {
                 grasp,
@@ -257,7 +287,8 @@ pub fn check(state: &State, p: &Placement, analyzer: &Analyzer) -> Result<Manipu
             first_break = Some(RobotFault::Breaks { grasp, score });
         }
         for s in support_candidates(state, p, grasp) {
-            let score = worst_real_score(state, p, &[(press, kg), (s, -kg)], analyzer);
+            let score =
+                scratch.worst_real_score(&state.library, &[(press, kg), (s, -kg)], analyzer);
             if score <= TIE_THRESHOLD {
                 return Ok(Manipulation {
                     grasp,
@@ -331,10 +362,8 @@ fn support_candidates(state: &State, p: &Placement, grasp: Grasp) -> Vec<Placeme
                     let h = i64::from(model.support.height);
                     let zi = i64::from(zs);
                     let room = match grasp {
-                        Grasp::Top => volume_free(asm, &s, state, model.support, zi - h, zi),
-                        Grasp::Bottom => {
-                            volume_free(asm, &s, state, model.support, zi + 1, zi + 1 + h)
-                        }
+                        Grasp::Top => volume_free(state, &s, model.support, zi - h, zi),
+                        Grasp::Bottom => volume_free(state, &s, model.support, zi + 1, zi + 1 + h),
                     };
                     if !room {
                         continue;
