@@ -88,30 +88,18 @@ fn candidates(state: &State, last: Option<&Placement>) -> Vec<Placement> {
         ),
     };
     let mut out = Vec::new();
-    for (k, kind) in state.library.bricks.iter().enumerate() {
-        if state.inventory.count(k) == 0 {
-            continue;
-        }
-        for ori in 0..if kind.is_square() { 1 } else { 2 } {
-            let (dx, dy) = kind.extent(ori);
-            for z in zs.clone() {
-                for y in ys.clone() {
-                    for x in xs.clone() {
-                        if x + dx > dims.x || y + dy > dims.y {
-                            continue;
-                        }
-                        let p = Placement {
-                            kind: k,
-                            x,
-                            y,
-                            z,
-                            ori,
-                        };
-                        if mask::check_cheap(state, &p, Mask::Full).is_ok()
-                            && state.would_be_grounded(&p)
-                        {
-                            out.push(p);
-                        }
+    for (kind, ori, (dx, dy)) in mask::stocked_orientations(state) {
+        for z in zs.clone() {
+            for y in ys.clone() {
+                for x in xs.clone() {
+                    if x + dx > dims.x || y + dy > dims.y {
+                        continue;
+                    }
+                    let p = Placement { kind, x, y, z, ori };
+                    if mask::check_cheap(state, &p, Mask::Full).is_ok()
+                        && state.would_be_grounded(&p)
+                    {
+                        out.push(p);
                     }
                 }
             }

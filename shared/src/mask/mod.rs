@@ -22,6 +22,7 @@ pub mod task;
 use std::fmt;
 use std::str::FromStr;
 
+use crate::brick::KindIx;
 use crate::env::State;
 use crate::grid::Cell;
 use crate::placement::Placement;
@@ -250,34 +251,42 @@ pub fn check(
     check_step(state, p, mask, analyzer).map(|v| v.analysis)
 }
 
+/// Every kind left in the inventory with each of its distinct orientations
+/// (square kinds once) and the extent `(dx, dy)` it covers in that orientation.
+pub fn stocked_orientations(state: &State) -> impl Iterator<Item = (KindIx, u8, (u32, u32))> + '_ {
+    state
+        .library
+        .bricks
+        .iter()
+        .enumerate()
+        .filter(|&(k, _)| state.inventory.count(k) > 0)
+        .flat_map(|(k, kind)| {
+            (0..if kind.is_square() { 1 } else { 2 }).map(move |ori| (k, ori, kind.extent(ori)))
+        })
+}
+
 /// Every placement (any kind left, any orientation) whose footprint contains
 /// `cell` and lies in the workspace. Square kinds appear once.
 pub fn placements_covering(state: &State, cell: Cell) -> Vec<Placement> {
     let dims = state.target.dims();
     let mut out = Vec::new();
-    for (k, kind) in state.library.bricks.iter().enumerate() {
-        if state.inventory.count(k) == 0 {
-            continue;
-        }
-        for ori in 0..if kind.is_square() { 1 } else { 2 } {
-            let (dx, dy) = kind.extent(ori);
-            for ox in 0..dx {
-                for oy in 0..dy {
-                    if cell[0] < ox || cell[1] < oy {
-                        continue;
-                    }
-                    let (x, y) = (cell[0] - ox, cell[1] - oy);
-                    if x + dx > dims.x || y + dy > dims.y {
-                        continue;
-                    }
-                    out.push(Placement {
-                        kind: k,
-                        x,
-                        y,
-                        z: cell[2],
-                        ori,
-                    });
+    for (kind, ori, (dx, dy)) in stocked_orientations(state) {
+        for ox in 0..dx {
+            for oy in 0..dy {
+                if cell[0] < ox || cell[1] < oy {
+                    continue;
                 }
+                let (x, y) = (cell[0] - ox, cell[1] - oy);
+                if x + dx > dims.x || y + dy > dims.y {
+                    continue;
+                }
+                out.push(Placement {
+                    kind,
+                    x,
+                    y,
+                    z: cell[2],
+                    ori,
+                });
             }
         }
     }
