@@ -21,6 +21,7 @@ use super::Rejection;
 use crate::assembly::Assembly;
 use crate::brick::Library;
 use crate::env::State;
+use crate::grid::Cell;
 use crate::placement::Placement;
 use crate::stability::{component_of, Analyzer, TIE_THRESHOLD};
 
@@ -155,36 +156,58 @@ impl fmt::Display for RobotFault {
     }
 }
 
-/// Footprint cells of `p` grown by a volume's margins (clipped at 0; cells
-/// beyond the workspace are free air), on layers `z0..z1` (clipped to the
-/// workspace's top, which is open).
-fn volume_free(state: &State, p: &Placement, v: Volume, z0: i64, z1: i64) -> bool {
-    let asm = &state.assembly;
-    if z0 < 0 {
-        return false; // the base plate
+/// A box of cells, half-open on every axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Cuboid {
+    lo: [u32; 3],
+    hi: [u32; 3],
+}
+
+impl Cuboid {
+    fn contains(&self, c: Cell) -> bool {
+        (0..3).all(|a| self.lo[a] <= c[a] && c[a] < self.hi[a])
     }
-    let dims = asm.dims();
+
+    fn cells(self) -> impl Iterator<Item = Cell> {
+        (self.lo[2]..self.hi[2]).flat_map(move |z| {
+            (self.lo[1]..self.hi[1])
+                .flat_map(move |y| (self.lo[0]..self.hi[0]).map(move |x| [x, y, z]))
+        })
+    }
+}
+
+/// The footprint of `p` grown by a tool volume's margins (clipped at 0) on
+/// layers `z0..z1`, clipped to the workspace (beyond it is free air, and the
+/// top is open); `None` when it would reach into the base plate (`z0 < 0`).
+fn tool_volume(state: &State, p: &Placement, v: Volume, z0: i64, z1: i64) -> Option<Cuboid> {
+    if z0 < 0 {
+        return None;
+    }
+    let dims = state.assembly.dims();
     let (dx, dy) = state.library.kind(p.kind).extent(p.ori);
     let (mx, my) = if dx >= dy {
         (v.margin_long, v.margin_short)
     } else {
         (v.margin_short, v.margin_long)
     };
-    let x0 = p.x.saturating_sub(mx);
-    let y0 = p.y.saturating_sub(my);
-    let x1 = (p.x + dx + mx).min(dims.x);
-    let y1 = (p.y + dy + my).min(dims.y);
-    let z1 = z1.min(i64::from(dims.z));
-    for z in z0..z1 {
-        for y in y0..y1 {
-            for x in x0..x1 {
-                if asm.occupied([x, y, z as u32]) {
-                    return false;
-                }
-            }
-        }
+    Some(Cuboid {
+        lo: [p.x.saturating_sub(mx), p.y.saturating_sub(my), z0 as u32],
+        hi: [
+            (p.x + dx + mx).min(dims.x),
+            (p.y + dy + my).min(dims.y),
+            z1.min(i64::from(dims.z)) as u32,
+        ],
+    })
+}
+
+/// The gripper's volume for `p` grasped from `grasp` (its first layer is `a′`).
+fn gripper_volume(state: &State, p: &Placement, grasp: Grasp) -> Option<Cuboid> {
+    let z = i64::from(p.z);
+    let h = i64::from(state.robot.gripper.height);
+    match grasp {
+        Grasp::Top => tool_volume(state, p, state.robot.gripper, z + 1, z + 1 + h),
+        Grasp::Bottom => tool_volume(state, p, state.robot.gripper, z - h, z),
     }
-    true
 }
 
 /// The built structure with `p` placed, in a workspace one layer taller (room
@@ -256,22 +279,16 @@ pub fn check(state: &State, p: &Placement, analyzer: &Analyzer) -> Result<Manipu
     let mut scratch = Scratch::new(state, p);
     let mut first_break: Option<RobotFault> = None;
     for &grasp in &model.grasps {
-        let h = i64::from(model.gripper.height);
-        let (room, press_z, kg) = match grasp {
-            Grasp::Top => (
-                volume_free(state, p, model.gripper, z + 1, z + 1 + h),
-                z + 1,
-                model.press_kg,
-            ),
-            Grasp::Bottom => (
-                volume_free(state, p, model.gripper, z - h, z),
-                z - 1,
-                -model.press_kg,
-            ),
+        let Some(gripper) = gripper_volume(state, p, grasp) else {
+            continue;
         };
-        if !room {
+        if gripper.cells().any(|c| state.assembly.occupied(c)) {
             continue;
         }
+        let (press_z, kg) = match grasp {
+            Grasp::Top => (z + 1, model.press_kg),
+            Grasp::Bottom => (z - 1, -model.press_kg),
+        };
         let press = Placement {
             z: press_z as u32,
             ..*p
@@ -286,7 +303,7 @@ pub fn check(state: &State, p: &Placement, analyzer: &Analyzer) -> Result<Manipu
         if first_break.is_none() {
             first_break = Some(RobotFault::Breaks { grasp, score });
         }
-        for s in support_candidates(state, p, grasp) {
+        for s in support_candidates(state, p, grasp, gripper) {
             let score =
                 scratch.worst_real_score(&state.library, &[(press, kg), (s, -kg)], analyzer);
             if score <= TIE_THRESHOLD {
@@ -303,23 +320,29 @@ pub fn check(state: &State, p: &Placement, analyzer: &Analyzer) -> Result<Manipu
 }
 
 /// Support positions for a press on `p` from `grasp`, nearest first: the same
-/// kind, in free cells that the gripper does not use, touching the structure
+/// kind, in free cells outside the gripper's volume, touching the structure
 /// (or `p`) on the side opposite to the press, with room for the support tool
-/// behind it.
-fn support_candidates(state: &State, p: &Placement, grasp: Grasp) -> Vec<Placement> {
+/// behind it (clear of the structure, `p` and the gripper).
+fn support_candidates(
+    state: &State,
+    p: &Placement,
+    grasp: Grasp,
+    gripper: Cuboid,
+) -> Vec<Placement> {
     let model = &state.robot;
     let asm = &state.assembly;
     let dims = asm.dims();
     let lib = &state.library;
     let kind = lib.kind(p.kind);
     let pf = p.footprint(lib);
-    let occupied = |c: [u32; 3]| asm.occupied(c) || pf.cells().any(|d| d == c);
+    let occupied = |c: Cell| asm.occupied(c) || pf.cells().any(|d| d == c);
     let mut out: Vec<(u32, Placement)> = Vec::new();
     let centre = |q: &Placement| {
         let f = q.footprint(lib);
         (f.x0 + f.x1, f.y0 + f.y1)
     };
     let (pcx, pcy) = centre(p);
+    let h = i64::from(model.support.height);
     for ori in 0..if kind.is_square() { 1 } else { 2 } {
         let (dx, dy) = kind.extent(ori);
         for zs in 0..dims.z {
@@ -333,7 +356,7 @@ fn support_candidates(state: &State, p: &Placement, grasp: Grasp) -> Vec<Placeme
                         ori,
                     };
                     let f = s.footprint(lib);
-                    if f.cells().any(occupied) {
+                    if f.cells().any(|c| occupied(c) || gripper.contains(c)) {
                         continue;
                     }
                     // Touches what it must push: from below for a top press.
@@ -348,23 +371,13 @@ fn support_candidates(state: &State, p: &Placement, grasp: Grasp) -> Vec<Placeme
                     if !touches {
                         continue;
                     }
-                    // The support stays clear of the gripper's first layer (a′).
-                    let press_z = match grasp {
-                        Grasp::Top => p.z + 1,
-                        Grasp::Bottom => p.z.wrapping_sub(1),
-                    };
-                    if zs == press_z
-                        && f.cells()
-                            .any(|c| pf.cells().any(|d| d[0] == c[0] && d[1] == c[1]))
-                    {
-                        continue;
-                    }
-                    let h = i64::from(model.support.height);
                     let zi = i64::from(zs);
-                    let room = match grasp {
-                        Grasp::Top => volume_free(state, &s, model.support, zi - h, zi),
-                        Grasp::Bottom => volume_free(state, &s, model.support, zi + 1, zi + 1 + h),
+                    let tool = match grasp {
+                        Grasp::Top => tool_volume(state, &s, model.support, zi - h, zi),
+                        Grasp::Bottom => tool_volume(state, &s, model.support, zi + 1, zi + 1 + h),
                     };
+                    let room = tool
+                        .is_some_and(|t| t.cells().all(|c| !occupied(c) && !gripper.contains(c)));
                     if !room {
                         continue;
                     }
@@ -469,5 +482,38 @@ mod tests {
             ..RobotModel::default()
         };
         assert!(bad.validate().unwrap_err().starts_with("press_kg"));
+    }
+
+    #[test]
+    fn supports_stay_out_of_the_gripper_volume() {
+        // A column of 1x2 bricks at x = 0..2 carries a 1x6 at z = 3 that
+        // reaches over x = 2..6. The new 1x2 goes on the plate at x = 2..4,
+        // right under the overhang: its gripper from the top fills x = 2..4 at
+        // z = 1..3, so no support may sit there, although a support at
+        // (2, 0, 2) would touch the 1x6 from below.
+        let d = Dims::new(6, 1, 4, "size").unwrap();
+        let mut cells: Vec<[u32; 3]> = (0..3).flat_map(|z| [[0, 0, z], [1, 0, z]]).collect();
+        cells.extend((0..6).map(|x| [x, 0, 3]));
+        cells.extend([[2, 0, 0], [3, 0, 0]]);
+        let mut s = state(&cells, d);
+        let lib = s.library.clone();
+        let k12 = lib.index_of(9).unwrap();
+        let k16 = lib.index_of(6).unwrap();
+        for z in 0..3 {
+            s.apply(Placement::new(&lib, k12, 0, 0, z, 1));
+        }
+        s.apply(Placement::new(&lib, k16, 0, 0, 3, 1));
+        let p = Placement::new(&lib, k12, 2, 0, 0, 1);
+        let gripper = gripper_volume(&s, &p, Grasp::Top).unwrap();
+        assert!(gripper.contains([2, 0, 2]) && !gripper.contains([4, 0, 2]));
+        let supports = support_candidates(&s, &p, Grasp::Top, gripper);
+        assert!(!supports.is_empty());
+        for q in &supports {
+            assert!(
+                !q.footprint(&lib).cells().any(|c| gripper.contains(c)),
+                "{q:?} sits in the gripper"
+            );
+        }
+        assert!(supports.contains(&Placement::new(&lib, k12, 4, 0, 2, 1)));
     }
 }
