@@ -65,6 +65,11 @@ impl Assembly {
         &self.bricks
     }
 
+    /// The placements in build order (the plan that built this assembly).
+    pub fn placements(&self) -> Vec<Placement> {
+        self.bricks.iter().map(|b| b.placement).collect()
+    }
+
     /// Number of bricks.
     pub fn len(&self) -> usize {
         self.bricks.len()

@@ -66,12 +66,7 @@ pub fn generate(
         state.apply(p);
         last = Some(p);
     }
-    let steps: Vec<Placement> = state
-        .assembly
-        .bricks()
-        .iter()
-        .map(|b| b.placement)
-        .collect();
+    let steps: Vec<Placement> = state.assembly.placements();
     crop(name, library, &steps, scores)
 }
 

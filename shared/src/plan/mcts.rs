@@ -106,7 +106,6 @@ impl Planner for MctsPlanner {
         };
         let mut root = 0usize;
         let mut iterations = 0u64;
-        let taken = |s: &State| s.assembly.bricks().iter().map(|b| b.placement).collect();
         while !state.done() && state.steps() < state.max_steps {
             for _ in 0..self.iterations {
                 iterations += 1;
@@ -115,7 +114,7 @@ impl Planner for MctsPlanner {
                         best_covered: state.built.len(),
                         target: state.target.voxels.len(),
                         nodes: iterations,
-                        best_partial: taken(&state),
+                        best_partial: state.assembly.placements(),
                     });
                 }
                 tree.iterate(&mut state, root);
@@ -141,7 +140,7 @@ impl Planner for MctsPlanner {
             root = child;
         }
         if state.done() {
-            let steps = taken(&state);
+            let steps = state.assembly.placements();
             return Ok(self.outcome(state, steps, iterations, tree.lp_solves));
         }
         Err(PlanError::Exhausted { nodes: iterations })
@@ -207,14 +206,7 @@ impl Tree<'_> {
         let rolled = self.rollout(state);
         let reward = state.built.len() as f64 / state.target.voxels.len() as f64;
         if state.done() {
-            self.solution = Some(
-                state
-                    .assembly
-                    .bricks()
-                    .iter()
-                    .map(|b| b.placement)
-                    .collect(),
-            );
+            self.solution = Some(state.assembly.placements());
         }
         for _ in 0..rolled + applied {
             state.undo();

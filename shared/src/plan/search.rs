@@ -124,13 +124,7 @@ impl Planner for SearchPlanner {
             s.restart = false;
             if s.dfs() {
                 return Ok(PlanOutcome {
-                    steps: s
-                        .state
-                        .assembly
-                        .bricks()
-                        .iter()
-                        .map(|b| b.placement)
-                        .collect(),
+                    steps: s.state.assembly.placements(),
                     step_scores: s.scores,
                     manipulations: s.manipulations,
                     nodes: s.nodes,
@@ -271,13 +265,7 @@ impl Search<'_> {
         }
         if self.state.built.len() > self.best_covered {
             self.best_covered = self.state.built.len();
-            self.best_partial = self
-                .state
-                .assembly
-                .bricks()
-                .iter()
-                .map(|b| b.placement)
-                .collect();
+            self.best_partial = self.state.assembly.placements();
         }
         let left = self.state.max_steps - self.state.steps();
         if left == 0 || steps_lower_bound(&self.state, self.state.remaining()) > left {
