@@ -433,30 +433,21 @@ fn eval_and_plan_reject_bad_arguments() {
         &run(&["plan", stairs, "--planner", "astar"]),
         "unknown planner",
     );
-    let robot = tmp("robot_bad.json", r#"{"press_kg": 1.0, "gripperr": {}}"#);
-    assert_bad_input(
-        &run(&[
-            "plan",
-            stairs,
-            "--mask",
-            "robot",
-            "--robot",
-            robot.to_str().unwrap(),
-        ]),
-        "unknown field",
-    );
-    let robot = tmp("robot_neg.json", r#"{"press_kg": -3}"#);
-    assert_bad_input(
-        &run(&[
-            "plan",
-            stairs,
-            "--mask",
-            "robot",
-            "--robot",
-            robot.to_str().unwrap(),
-        ]),
-        "press_kg",
-    );
+    for (file, text, needle) in [
+        (
+            "robot_bad.json",
+            r#"{"press_kg": 1.0, "gripperr": {}}"#,
+            "unknown field",
+        ),
+        ("robot_neg.json", r#"{"press_kg": -3}"#, "press_kg"),
+    ] {
+        let robot = tmp(file, text);
+        let robot = robot.to_str().unwrap();
+        assert_bad_input(
+            &run(&["plan", stairs, "--mask", "robot", "--robot", robot]),
+            needle,
+        );
+    }
 }
 
 #[test]
