@@ -21,18 +21,27 @@
 //!   will hold) is deferred, and the search branches elsewhere first.
 //! - **Restarts.** Runs get a node cap that doubles; runs after the first add
 //!   seeded noise to the ranking (depth-first search is heavy-tailed).
-//! - **Stability** (mask `full`) is checked lazily, only on the candidate about
-//!   to be tried, on the component the brick joins.
+//! - **Stability** (masks `full`, `robot`) is checked lazily: a step's S (and
+//!   U) check runs once the subtree under it has grown past a few dozen nodes,
+//!   or when the target is complete, on the component the brick joins, always
+//!   on the step's own prefix. Most branches die by the cheap checks, so an LP
+//!   is spent only on the steps that stay; a step that fails sends the search
+//!   back to the frame that placed it.
+//! - **Backjumping** (even runs): when every candidate of a node overloads an
+//!   earlier brick, the search jumps back to the latest of those bricks and
+//!   tries another brick there (the decomposition of the layer that carries a
+//!   cantilever, not the cantilever, is what has to change). Odd runs search
+//!   chronologically, so exhaustion is still proved by a run that ends uncut.
 
 use super::{Budget, Impossibility, PlanError, PlanOutcome, Planner};
 use crate::env::State;
 use crate::grid::{Cell, VoxelSet};
 use crate::mask::robot::Manipulation;
 use crate::mask::stability::StabilityCache;
-use crate::mask::{self, Mask, ScoreBoard};
+use crate::mask::{self, Mask, Rejection, ScoreBoard};
 use crate::placement::Placement;
 use crate::rng::mix;
-use crate::stability::{Analysis, Analyzer};
+use crate::stability::Analyzer;
 
 /// Depth-first search over masked actions.
 #[derive(Debug, Clone)]
@@ -78,6 +87,16 @@ struct Search<'a> {
     /// Per workspace cell, its position in `cells` (`u32::MAX` off the target).
     slot: Vec<u32>,
     deferred: Vec<Cell>,
+    /// Whether steps need the deferred S/U check (masks `full` and `robot`).
+    verifies: bool,
+    /// Steps `..verified` passed S/U (or need no check).
+    verified: usize,
+    /// Per step, `run_nodes` when it was placed.
+    placed_at: Vec<u64>,
+    /// Whether this run backjumps on overloaded bricks.
+    backjumps: bool,
+    /// Whether this run took a backjump (so its failure proves nothing).
+    jumped: bool,
 }
 
 impl Planner for SearchPlanner {
@@ -112,6 +131,11 @@ impl Planner for SearchPlanner {
             cells,
             slot,
             deferred: Vec::new(),
+            verifies: self.mask.runs_stability(),
+            verified: 0,
+            placed_at: Vec::new(),
+            backjumps: false,
+            jumped: false,
         };
         // Restarts: depth-first search is heavy-tailed (an early choice can fail
         // only many steps later), so each run gets a node cap that doubles, and
@@ -121,8 +145,12 @@ impl Planner for SearchPlanner {
             s.noise = if run == 0 { 0 } else { NOISE };
             s.cap = FIRST_RUN_NODES.saturating_mul(1 << run.min(40));
             s.run_nodes = 0;
+            // Even runs backjump over overloaded bricks; odd runs search
+            // chronologically, so an odd run that ends uncut proves exhaustion.
+            s.backjumps = run % 2 == 0;
+            s.jumped = false;
             s.restart = false;
-            if s.dfs() {
+            if s.dfs() == Flow::Found {
                 return Ok(PlanOutcome {
                     steps: s.state.assembly.placements(),
                     step_scores: s.scores,
@@ -139,18 +167,23 @@ impl Planner for SearchPlanner {
                     best_partial: s.best_partial,
                 });
             }
-            if !s.restart {
-                // The run explored its whole tree: no cap cut it short.
+            if !s.restart && !s.jumped {
+                // The run explored its whole tree: no cap or backjump cut it short.
                 break;
             }
             while s.state.undo().is_some() {}
             s.scores.clear();
             s.manipulations.clear();
+            s.placed_at.clear();
+            s.verified = 0;
             s.board = ScoreBoard::default();
         }
         Err(PlanError::Exhausted { nodes: s.nodes })
     }
 }
+
+/// Nodes a step's subtree may grow to before its S/U check runs.
+const LAZY_NODES: u64 = 64;
 
 /// Nodes of the first run; each restart doubles the cap.
 const FIRST_RUN_NODES: u64 = 64;
@@ -258,65 +291,109 @@ fn steps_lower_bound(state: &State, cells: usize) -> usize {
     }
 }
 
+/// How a subtree of the search ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Flow {
+    /// The target is built and every step passed the mask.
+    Found,
+    /// No completion below this node (the node's brick is undone).
+    Failed,
+    /// Budget or restart cap: the search stops (the node's brick is undone).
+    Stop,
+    /// Step `j` failed the deferred S/U check: the state is already back at
+    /// the prefix before step `j`, and the frame that placed it goes on with
+    /// its next candidate. The second field is the earlier brick that S found
+    /// overloaded, if any (the culprit for backjumping).
+    Unwind(usize, Option<usize>),
+    /// Every candidate of a node overloaded some earlier brick, the latest of
+    /// them being step `w`: the frames above step `w` give up at once (their
+    /// bricks are undone) and the frame that placed step `w` tries its next
+    /// candidate. A heuristic cut: a run that takes one cannot prove that no
+    /// plan exists.
+    Backjump(usize),
+}
+
 impl Search<'_> {
-    fn dfs(&mut self) -> bool {
+    fn dfs(&mut self) -> Flow {
         if self.state.done() {
-            return true;
+            // Deferred checks of every step not verified yet, oldest first.
+            while self.verified < self.state.steps() {
+                if let Err((j, w)) = self.verify_next() {
+                    return Flow::Unwind(j, w);
+                }
+            }
+            return Flow::Found;
         }
-        if self.state.built.len() > self.best_covered {
+        if !self.verifies && self.state.built.len() > self.best_covered {
             self.best_covered = self.state.built.len();
             self.best_partial = self.state.assembly.placements();
         }
         let left = self.state.max_steps - self.state.steps();
         if left == 0 || steps_lower_bound(&self.state, self.state.remaining()) > left {
-            return false;
+            return Flow::Failed;
         }
         self.nodes += 1;
         self.run_nodes += 1;
         if self.budget.exhausted() {
             self.aborted = true;
-            return false;
+            return Flow::Failed;
         }
         if self.run_nodes > self.cap {
             self.restart = true;
-            return false;
+            return Flow::Failed;
         }
+        // Lazy S (and U): a step is checked once the subtree under it has
+        // grown past `LAZY_NODES` nodes, or when the target is complete. Most
+        // branches die by the cheap checks first, and an LP is spent only on
+        // the steps that stay.
+        while self.verified < self.state.steps()
+            && self.run_nodes - self.placed_at[self.verified] > LAZY_NODES
+        {
+            if let Err((j, w)) = self.verify_next() {
+                return Flow::Unwind(j, w);
+            }
+        }
+        let depth = self.state.steps();
         let Some((voxel, mut cands, later)) = self.branch() else {
-            return false;
+            return Flow::Failed;
         };
         let salt = mix(self.seed ^ (self.nodes << 20));
         let mut ranked: Vec<(i64, u64, Placement)> = cands
             .drain(..)
             .map(|p| {
-                (
-                    self.rank(&p),
-                    mix(salt ^ p.action_index(self.state.target.dims()) as u64),
-                    p,
-                )
+                let tie = mix(salt ^ p.action_index(self.state.target.dims()) as u64);
+                let jitter = if self.noise > 0 {
+                    (tie % (2 * self.noise as u64 + 1)) as i64 - self.noise
+                } else {
+                    0
+                };
+                (self.rank(&p) + jitter, tie, p)
             })
             .collect();
         ranked.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        // The latest overloaded brick while every candidate so far overloaded
+        // an earlier one (`None` once any failed otherwise).
+        let mut culprit = Some(None);
         for (_, _, p) in ranked {
-            let analysis = if self.mask.runs_stability() {
-                match self.cache.check(&mut self.state, &p, self.analyzer) {
-                    Ok(a) => Some(a),
-                    Err(_) => continue,
+            match self.descend(p) {
+                Flow::Unwind(j, w) if j == depth => {
+                    culprit = match (culprit, w) {
+                        (Some(c), Some(w)) => Some(Some(c.map_or(w, |c: usize| c.max(w)))),
+                        _ => None,
+                    };
                 }
-            } else {
-                None
-            };
-            let manipulation = if self.mask == Mask::Robot {
-                match mask::robot::check(&self.state, &p, self.analyzer) {
-                    Ok(m) => Some(m),
-                    Err(_) => continue,
-                }
-            } else {
-                None
-            };
-            match self.descend(p, analysis, manipulation) {
-                Some(true) => return true,
-                Some(false) => {}
-                None => return false,
+                Flow::Failed => culprit = None,
+                Flow::Backjump(w) if w == depth => culprit = None,
+                other => return other,
+            }
+            if self.aborted || self.restart {
+                return Flow::Stop;
+            }
+        }
+        if let (true, Some(Some(w))) = (self.backjumps, culprit) {
+            if w + 1 < depth {
+                self.jumped = true;
+                return Flow::Backjump(w);
             }
         }
         // Every candidate that can go in now failed. If the voxel could also be
@@ -324,43 +401,93 @@ impl Search<'_> {
         // defer it and branch elsewhere first.
         if later && !self.deferred.contains(&voxel) {
             self.deferred.push(voxel);
-            let found = self.dfs();
+            let flow = self.dfs();
             self.deferred.pop();
-            return found;
+            return flow;
         }
-        false
+        Flow::Failed
     }
 
-    /// Places `p` (whose S analysis is given when the mask runs S) and
-    /// searches on: `Some(true)` when that completes the target, `Some(false)`
-    /// when the branch failed (it is undone), `None` when the search must stop
-    /// (budget or restart).
-    fn descend(
-        &mut self,
-        p: Placement,
-        analysis: Option<Analysis>,
-        manipulation: Option<Manipulation>,
-    ) -> Option<bool> {
-        let score = analysis.map(|a| {
-            self.board.record(self.state.steps(), &a);
-            self.board.max()
-        });
+    /// Places `p` and searches on. On `Failed` and `Stop` the brick is
+    /// undone; on `Unwind` the state is already at the failing step's prefix.
+    fn descend(&mut self, p: Placement) -> Flow {
         self.state.apply(p);
-        self.scores.push(score);
-        self.manipulations.push(manipulation);
-        if self.dfs() {
-            return Some(true);
+        self.placed_at.push(self.run_nodes);
+        if !self.verifies {
+            self.scores.push(None);
+            self.manipulations.push(None);
+            self.verified += 1;
         }
+        let flow = self.dfs();
+        if matches!(flow, Flow::Failed | Flow::Stop | Flow::Backjump(_)) {
+            self.pop_step();
+        }
+        if flow == Flow::Failed && (self.aborted || self.restart) {
+            return Flow::Stop;
+        }
+        flow
+    }
+
+    /// Undoes the last step and its record.
+    fn pop_step(&mut self) {
         self.state.undo();
-        self.scores.pop();
-        self.manipulations.pop();
-        if score.is_some() {
-            self.board.undo();
+        self.placed_at.pop();
+        if self.verified > self.state.steps() {
+            self.verified -= 1;
+            self.scores.pop();
+            self.manipulations.pop();
+            if self.verifies {
+                self.board.undo();
+            }
         }
-        if self.aborted || self.restart {
-            return None;
+    }
+
+    /// Checks S (and U for the robot mask) of the oldest unverified step on
+    /// its own prefix. On failure the state is left at that prefix (the later
+    /// steps are dropped) and the step's index is returned.
+    fn verify_next(&mut self) -> Result<(), (usize, Option<usize>)> {
+        let k = self.verified;
+        let mut tail = Vec::with_capacity(self.state.steps() - k);
+        while self.state.steps() > k {
+            tail.extend(self.state.undo());
         }
-        Some(false)
+        tail.reverse();
+        let p = tail[0];
+        let checked = match self.cache.check(&mut self.state, &p, self.analyzer) {
+            Ok(a) if self.mask == Mask::Robot => {
+                match mask::robot::check(&self.state, &p, self.analyzer) {
+                    Ok(m) => Ok((a, Some(m))),
+                    Err(_) => Err(None),
+                }
+            }
+            Ok(a) => Ok((a, None)),
+            Err(Rejection::Stability { brick, .. }) if brick < k => Err(Some(brick)),
+            Err(_) => Err(None),
+        };
+        let (analysis, manipulation) = match checked {
+            Ok(v) => v,
+            Err(w) => {
+                self.placed_at.truncate(k);
+                return Err((k, w));
+            }
+        };
+        self.board.record(k, &analysis);
+        self.scores.push(Some(self.board.max()));
+        self.manipulations.push(manipulation);
+        self.verified += 1;
+        for q in tail {
+            self.state.apply(q);
+        }
+        // The verified prefix is the best partial build worth reporting.
+        let covered: usize = self.state.assembly.bricks()[..self.verified]
+            .iter()
+            .map(|b| b.footprint.area() as usize)
+            .sum();
+        if covered > self.best_covered {
+            self.best_covered = covered;
+            self.best_partial = self.state.assembly.placements()[..self.verified].to_vec();
+        }
+        Ok(())
     }
 
     /// The voxel to branch on, its candidates, and whether it has viable
