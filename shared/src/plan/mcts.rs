@@ -89,6 +89,8 @@ struct Tree<'a> {
     lp_solves: u64,
     /// A complete sequence found by a rollout, from the start.
     solution: Option<Vec<Placement>>,
+    /// The budget ran out inside an iteration.
+    stopped: bool,
 }
 
 impl Planner for MctsPlanner {
@@ -103,13 +105,17 @@ impl Planner for MctsPlanner {
             exploration: self.exploration,
             lp_solves: 0,
             solution: None,
+            stopped: false,
         };
         let mut root = 0usize;
         let mut iterations = 0u64;
         while !state.done() && state.steps() < state.max_steps {
             for _ in 0..self.iterations {
                 iterations += 1;
-                if budget.exhausted() {
+                if !tree.stopped {
+                    tree.iterate(&mut state, root, budget);
+                }
+                if tree.stopped {
                     return Err(PlanError::TimeLimit {
                         best_covered: state.built.len(),
                         target: state.target.voxels.len(),
@@ -117,7 +123,6 @@ impl Planner for MctsPlanner {
                         best_partial: state.assembly.placements(),
                     });
                 }
-                tree.iterate(&mut state, root);
                 if tree.solution.is_some() {
                     break;
                 }
@@ -171,8 +176,10 @@ impl MctsPlanner {
 }
 
 impl Tree<'_> {
-    /// One iteration from `root` (whose state is `state`); leaves `state` as it was.
-    fn iterate(&mut self, state: &mut State, root: usize) {
+    /// One iteration from `root` (whose state is `state`); leaves `state` as
+    /// it was. The budget is asked before every placement the iteration tries,
+    /// so an iteration stops mid-rollout when it runs out (`stopped`).
+    fn iterate(&mut self, state: &mut State, root: usize, budget: &mut dyn Budget) {
         let mut path = vec![root];
         let mut applied = 0usize;
         let mut node = root;
@@ -186,7 +193,10 @@ impl Tree<'_> {
                 self.rng.shuffle(&mut cheap);
                 self.nodes[node].untried = Some(cheap);
             }
-            if let Some(p) = self.draw_untried(state, node) {
+            if self.out_of_budget(budget) {
+                break;
+            }
+            if let Some(p) = self.draw_untried(state, node, budget) {
                 let child = self.nodes.len();
                 self.nodes.push(Node::new(Some(p)));
                 self.nodes[node].children.push(child);
@@ -203,7 +213,7 @@ impl Tree<'_> {
             node = next;
         }
         // Rollout.
-        let rolled = self.rollout(state);
+        let rolled = self.rollout(state, budget);
         let reward = state.built.len() as f64 / state.target.voxels.len() as f64;
         if state.done() {
             self.solution = Some(state.assembly.placements());
@@ -217,9 +227,24 @@ impl Tree<'_> {
         }
     }
 
-    /// Pops untried actions of `node` until one passes S; `None` when none is left.
-    fn draw_untried(&mut self, state: &mut State, node: usize) -> Option<Placement> {
+    /// Whether the budget is spent (remembered in `stopped`).
+    fn out_of_budget(&mut self, budget: &mut dyn Budget) -> bool {
+        self.stopped = self.stopped || budget.exhausted();
+        self.stopped
+    }
+
+    /// Pops untried actions of `node` until one passes S; `None` when none is
+    /// left or the budget ran out.
+    fn draw_untried(
+        &mut self,
+        state: &mut State,
+        node: usize,
+        budget: &mut dyn Budget,
+    ) -> Option<Placement> {
         loop {
+            if self.out_of_budget(budget) {
+                return None;
+            }
             let p = self.nodes[node].untried.as_mut()?.pop()?;
             if self.passes_s(state, &p) {
                 return Some(p);
@@ -252,12 +277,12 @@ impl Tree<'_> {
     }
 
     /// A random rollout under the mask; returns the steps it applied.
-    fn rollout(&mut self, state: &mut State) -> usize {
+    fn rollout(&mut self, state: &mut State, budget: &mut dyn Budget) -> usize {
         let mut applied = 0;
         while applied < self.lookahead && !state.done() && state.steps() < state.max_steps {
             let mut cands = mask::cheap_actions(state, self.mask);
             let mut chosen = None;
-            while !cands.is_empty() {
+            while !cands.is_empty() && !self.out_of_budget(budget) {
                 let p = cands.swap_remove(self.rng.below(cands.len()));
                 if self.passes_s(state, &p) {
                     chosen = Some(p);

@@ -15,7 +15,8 @@ use crate::placement::Placement;
 
 /// Decides when a search must stop.
 pub trait Budget {
-    /// Called once per search node; `true` stops the search.
+    /// Called once per unit of work (a search node, an MCTS placement try);
+    /// `true` stops the search.
     fn exhausted(&mut self) -> bool;
 }
 
