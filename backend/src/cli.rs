@@ -14,6 +14,7 @@ use brickplan_shared::format::plan::{
 use brickplan_shared::generate::generate as grow;
 use brickplan_shared::grid::{Dims, MAX_SIDE};
 use brickplan_shared::mask::{check_plan, Mask, PlanFault, Rejection};
+use brickplan_shared::plan::explain::why_no_plan;
 use brickplan_shared::plan::mcts::DEFAULT_ITERATIONS;
 use brickplan_shared::plan::PlannerKind;
 use brickplan_shared::rng::{mix, Rng};
@@ -274,17 +275,24 @@ fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, Ve
     let mut clock = Clock::new(limit, bar);
     let mut planner = a.planner.build(a.common.mask, a.seed, a.iterations);
     let started = Instant::now();
-    let result = planner.plan(state, &mut clock);
-    if let Some(b) = clock.bar() {
-        b.finish_and_clear();
-    }
+    let result = planner.plan(state.clone(), &mut clock);
     let outcome = match result {
         Ok(o) => o,
         Err(e) => {
-            writeln!(err, "brickplan: no plan for {}: {e}", a.shape.display())?;
+            if let Some(b) = clock.bar() {
+                b.set_message("explaining");
+            }
+            let why = why_no_plan(&state, &e, a.common.mask, &Analyzer::new());
+            if let Some(b) = clock.bar() {
+                b.finish_and_clear();
+            }
+            writeln!(err, "brickplan: no plan for {}: {why}", a.shape.display())?;
             return Ok(1);
         }
     };
+    if let Some(b) = clock.bar() {
+        b.finish_and_clear();
+    }
     let plan = Plan {
         shape: name,
         steps: outcome.steps.clone(),

@@ -21,6 +21,7 @@ use brickplan_shared::mask::robot::{Manipulation, RobotModel};
 use brickplan_shared::mask::{check_plan, Mask};
 use brickplan_shared::metrics::{complexity, mean_std, Complexity};
 use brickplan_shared::placement::Placement;
+use brickplan_shared::plan::explain::why_no_plan;
 use brickplan_shared::plan::PlannerKind;
 use brickplan_shared::stability::Analyzer;
 use serde_json::{json, Value};
@@ -206,7 +207,7 @@ fn run_one(
     let ms = started.elapsed().as_secs_f64() * 1e3;
     let (status, steps, step_scores, manipulations) = match outcome {
         Err(e) => (
-            Status::NoPlan(e.to_string()),
+            Status::NoPlan(why_no_plan(&state, &e, mask, analyzer)),
             Vec::new(),
             Vec::new(),
             Vec::new(),

@@ -4,6 +4,7 @@
 //! a [`Budget`], so the core stays free of clocks (the CLI passes a wall-clock
 //! budget, tests and the browser may pass a node budget).
 
+pub mod explain;
 pub mod mcts;
 pub mod search;
 

@@ -1,0 +1,214 @@
+//! Why a build cannot go on: the voxel a partial build is stuck at, and what
+//! rejects every brick that could cover it.
+//!
+//! Planners that give up return their deepest partial build; [`blocker`]
+//! replays the mask around its uncovered voxels so the user hears which
+//! voxel is stuck and which constraint blocks it (`robot: no grasp side has
+//! room for the gripper` ×3, `stability: the brick of step 9 scores 1.02` ×2,
+//! …), not only that the time ran out.
+
+use std::fmt;
+
+use super::PlanError;
+use crate::env::State;
+use crate::grid::Cell;
+use crate::mask::{self, Mask, Rejection};
+use crate::placement::Placement;
+use crate::stability::Analyzer;
+
+/// An uncovered voxel that no placement can cover now, with every rejection.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Blocker {
+    /// The stuck voxel.
+    pub cell: Cell,
+    /// Each placement covering it (inside the target) and why it fails.
+    pub rejections: Vec<(Placement, Rejection)>,
+    /// Whether some placement only lacks a link to the plate, so a later
+    /// brick above or below could still free the voxel.
+    pub may_free_later: bool,
+}
+
+impl Blocker {
+    /// The rejections grouped by constraint, most frequent first but
+    /// collisions (the plan's own bricks in the way) last, each with its count
+    /// and first reason.
+    pub fn by_constraint(&self) -> Vec<(&'static str, usize, &Rejection)> {
+        let mut groups: Vec<(&'static str, usize, &Rejection)> = Vec::new();
+        for (_, r) in &self.rejections {
+            match groups.iter_mut().find(|g| g.0 == r.constraint()) {
+                Some(g) => g.1 += 1,
+                None => groups.push((r.constraint(), 1, r)),
+            }
+        }
+        groups.sort_by_key(|g| (g.0 == "collision", std::cmp::Reverse(g.1)));
+        groups
+    }
+}
+
+impl fmt::Display for Blocker {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "voxel {:?} has no valid brick", self.cell)?;
+        if self.rejections.is_empty() {
+            return write!(f, " (no brick left fits it)");
+        }
+        f.write_str(": ")?;
+        for (i, (_, n, r)) in self.by_constraint().into_iter().enumerate() {
+            if i > 0 {
+                f.write_str("; ")?;
+            }
+            write!(f, "{n}× {r}")?;
+        }
+        Ok(())
+    }
+}
+
+/// The first uncovered voxel of `state` (lowest layer first) that no
+/// placement can cover now under `mask`, preferring one that no later brick
+/// can free (none of its placements only lacks a link to the plate).
+/// `max_checks` bounds the stability and robot checks run (each may solve
+/// LPs); `None` when every voxel looked at has a valid brick or the bound is
+/// reached before a stuck voxel is found.
+pub fn blocker(
+    state: &mut State,
+    mask: Mask,
+    analyzer: &Analyzer,
+    max_checks: usize,
+) -> Option<Blocker> {
+    let uncovered: Vec<Cell> = state
+        .target
+        .voxels
+        .iter()
+        .filter(|&c| !state.built.contains(c))
+        .collect();
+    let cheap = if mask.runs_stability() {
+        // Floating bricks are reported as such, not as an unbalanced LP.
+        Mask::Heuristic
+    } else {
+        mask
+    };
+    let mut checks = 0usize;
+    let mut fallback = None;
+    'voxels: for c in uncovered {
+        let mut rejections = Vec::new();
+        for p in mask::placements_covering(state, c) {
+            let r = match mask::check_cheap(state, &p, cheap) {
+                Err(Rejection::Task { .. }) => continue,
+                Err(r) => Err(r),
+                Ok(()) if mask.runs_stability() => {
+                    if checks >= max_checks {
+                        break 'voxels;
+                    }
+                    checks += 1;
+                    mask::check_step(state, &p, mask, analyzer).map(|_| ())
+                }
+                Ok(()) => Ok(()),
+            };
+            match r {
+                Ok(()) => continue 'voxels,
+                Err(r) => rejections.push((p, r)),
+            }
+        }
+        let may_free_later = rejections
+            .iter()
+            .any(|(_, r)| matches!(r, Rejection::Floating));
+        let b = Blocker {
+            cell: c,
+            rejections,
+            may_free_later,
+        };
+        if !may_free_later {
+            return Some(b);
+        }
+        fallback.get_or_insert(b);
+    }
+    fallback
+}
+
+/// Stability and robot checks [`why_no_plan`] may spend.
+pub const EXPLAIN_CHECKS: usize = 200;
+
+/// The planner's error in words, followed for a time limit by where its
+/// deepest partial build is stuck (`start` is the state the planner began
+/// from; the partial build is replayed on a copy).
+pub fn why_no_plan(start: &State, err: &PlanError, mask: Mask, analyzer: &Analyzer) -> String {
+    let PlanError::TimeLimit { best_partial, .. } = err else {
+        return err.to_string();
+    };
+    let mut s = start.clone();
+    for p in best_partial {
+        s.apply(*p);
+    }
+    match blocker(&mut s, mask, analyzer, EXPLAIN_CHECKS) {
+        Some(b) if b.may_free_later => {
+            format!("{err}; there, {b} (yet: some of them only lack a brick to hang from)")
+        }
+        Some(b) => format!("{err}; there, {b}"),
+        None => format!("{err}; there, every uncovered voxel still had a valid brick"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::brick::{Inventory, Library};
+    use crate::grid::{Dims, Shape};
+
+    #[test]
+    fn a_voxel_walled_in_above_and_below_is_blocked_by_operability() {
+        // A 1x1 column of three voxels with the bottom and top built: the
+        // middle one can only take a 1x1, pressed on from neither side.
+        let lib = Library::standard();
+        let d = Dims::new(1, 1, 3, "size").unwrap();
+        let shape = Shape::new("c", d, &[[0, 0, 0], [0, 0, 1], [0, 0, 2]]).unwrap();
+        let mut s = State::new(lib.clone(), shape, Inventory::unlimited(&lib), 10);
+        let one = lib.index_of(10).unwrap();
+        s.apply(Placement::new(&lib, one, 0, 0, 0, 0));
+        // The top brick hangs from nothing in reality, but the state accepts
+        // it: enough to wall the middle voxel in.
+        s.apply(Placement::new(&lib, one, 0, 0, 2, 0));
+        let b = blocker(&mut s, Mask::Operable, &Analyzer::new(), 10).expect("stuck");
+        assert_eq!(b.cell, [0, 0, 1]);
+        assert_eq!(b.by_constraint()[0].0, "operability");
+        assert!(!b.may_free_later);
+        assert!(b.to_string().contains("operability"), "{b}");
+    }
+
+    #[test]
+    fn a_time_limit_is_explained_from_its_partial_build() {
+        let lib = Library::standard();
+        let d = Dims::new(1, 1, 3, "size").unwrap();
+        let shape = Shape::new("c", d, &[[0, 0, 0], [0, 0, 1], [0, 0, 2]]).unwrap();
+        let start = State::new(lib.clone(), shape, Inventory::unlimited(&lib), 10);
+        let one = lib.index_of(10).unwrap();
+        let err = PlanError::TimeLimit {
+            best_covered: 2,
+            target: 3,
+            nodes: 7,
+            best_partial: vec![
+                Placement::new(&lib, one, 0, 0, 0, 0),
+                Placement::new(&lib, one, 0, 0, 2, 0),
+            ],
+        };
+        let why = why_no_plan(&start, &err, Mask::Operable, &Analyzer::new());
+        assert!(why.starts_with("time limit reached after 7"), "{why}");
+        assert!(
+            why.contains("voxel [0, 0, 1] has no valid brick: 1× operability"),
+            "{why}"
+        );
+        // Errors without a partial build are told as they are.
+        let none = PlanError::Exhausted { nodes: 3 };
+        assert_eq!(
+            why_no_plan(&start, &none, Mask::Full, &Analyzer::new()),
+            none.to_string()
+        );
+    }
+
+    #[test]
+    fn a_free_voxel_is_not_a_blocker() {
+        let lib = Library::standard();
+        let d = Dims::new(2, 1, 1, "size").unwrap();
+        let shape = Shape::new("w", d, &[[0, 0, 0], [1, 0, 0]]).unwrap();
+        let mut s = State::new(lib.clone(), shape, Inventory::paper(&lib), 10);
+        assert_eq!(blocker(&mut s, Mask::Full, &Analyzer::new(), 10), None);
+    }
+}
