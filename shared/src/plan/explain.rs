@@ -127,9 +127,9 @@ pub fn blocker(
 /// Stability and robot checks [`why_no_plan`] may spend.
 pub const EXPLAIN_CHECKS: usize = 200;
 
-/// The planner's error in words, followed for a time limit by where its
-/// deepest partial build is stuck (`start` is the state the planner began
-/// from; the partial build is replayed on a copy).
+/// The planner's error in words, followed for a time limit by the voxel its
+/// deepest partial build is stuck at for good, when there is one (`start` is
+/// the state the planner began from; the partial build is replayed on a copy).
 pub fn why_no_plan(start: &State, err: &PlanError, mask: Mask, analyzer: &Analyzer) -> String {
     let PlanError::TimeLimit { best_partial, .. } = err else {
         return err.to_string();
@@ -138,12 +138,11 @@ pub fn why_no_plan(start: &State, err: &PlanError, mask: Mask, analyzer: &Analyz
     for p in best_partial {
         s.apply(*p);
     }
+    // Only a voxel that no later brick can free explains the failure; one
+    // that merely waits for a brick to hang from says nothing.
     match blocker(&mut s, mask, analyzer, EXPLAIN_CHECKS) {
-        Some(b) if b.may_free_later => {
-            format!("{err}; there, {b} (yet: some of them only lack a brick to hang from)")
-        }
-        Some(b) => format!("{err}; there, {b}"),
-        None => format!("{err}; there, every uncovered voxel still had a valid brick"),
+        Some(b) if !b.may_free_later => format!("{err}; there, {b}"),
+        _ => err.to_string(),
     }
 }
 
