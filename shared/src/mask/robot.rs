@@ -345,7 +345,13 @@ fn support_candidates(
     let h = i64::from(model.support.height);
     for ori in 0..if kind.is_square() { 1 } else { 2 } {
         let (dx, dy) = kind.extent(ori);
-        for zs in 0..dims.z {
+        // A support pushing down from above may sit on the top layer, in the
+        // free air over the workspace (the scratch assembly has that layer).
+        let top = match grasp {
+            Grasp::Top => dims.z,
+            Grasp::Bottom => dims.z + 1,
+        };
+        for zs in 0..top {
             for y in 0..dims.y.saturating_sub(dy - 1) {
                 for x in 0..dims.x.saturating_sub(dx - 1) {
                     let s = Placement {
@@ -482,6 +488,32 @@ mod tests {
             ..RobotModel::default()
         };
         assert!(bad.validate().unwrap_err().starts_with("press_kg"));
+    }
+
+    #[test]
+    fn a_brick_hung_under_the_top_layer_is_supported_from_the_air_above() {
+        // A column of 1x2 at x = 0..2, z = 0..3, carries a 1x4 arm on the top
+        // layer (z = 3) out to x = 4; the new 1x2 hangs under the arm's tip at
+        // z = 2. The arm blocks a top grasp, so the gripper comes from below
+        // and pushes up; only a support pressing down on the arm from above
+        // the workspace's top layer (z = 4) balances it.
+        let d = Dims::new(4, 1, 4, "size").unwrap();
+        let mut cells: Vec<[u32; 3]> = (0..3).flat_map(|z| [[0, 0, z], [1, 0, z]]).collect();
+        cells.extend((0..4).map(|x| [x, 0, 3]));
+        cells.extend([[2, 0, 2], [3, 0, 2]]);
+        let mut s = state(&cells, d);
+        let lib = s.library.clone();
+        let k12 = lib.index_of(9).unwrap();
+        let k14 = lib.index_of(5).unwrap();
+        for z in 0..3 {
+            s.apply(Placement::new(&lib, k12, 0, 0, z, 1));
+        }
+        s.apply(Placement::new(&lib, k14, 0, 0, 3, 1));
+        let hung = Placement::new(&lib, k12, 2, 0, 2, 1);
+        let m = check(&s, &hung, &Analyzer::new()).unwrap();
+        assert_eq!(m.grasp, Grasp::Bottom);
+        let support = m.support.expect("the upward press needs a support");
+        assert_eq!((support.x, support.z), (2, 4), "{support:?}");
     }
 
     #[test]
