@@ -2,7 +2,7 @@
 //! the deepest partial build's uncovered voxels with the rejection of every
 //! placement covering each.
 //!
-//! `cargo run --release -p brickplan-shared --example diagnose -- SHAPE.json [SECONDS]`
+//! `cargo run --release -p brickplan-shared --example diagnose -- SHAPE.json [SECONDS] [MASK]`
 
 use std::time::{Duration, Instant};
 
@@ -24,8 +24,14 @@ impl Budget for Deadline {
 
 fn main() {
     let mut args = std::env::args().skip(1);
-    let path = args.next().expect("usage: diagnose SHAPE.json [SECONDS]");
+    let path = args
+        .next()
+        .expect("usage: diagnose SHAPE.json [SECONDS] [MASK]");
     let secs: f64 = args.next().and_then(|v| v.parse().ok()).unwrap_or(5.0);
+    let mask: Mask = args
+        .next()
+        .map_or(Ok(Mask::Full), |m| m.parse())
+        .expect("a mask name");
     let lib = Library::standard();
     let text = std::fs::read_to_string(&path).expect("readable shape");
     let shape = read_shape(&parse(&text).expect("json"), &lib).expect("shape");
@@ -35,7 +41,7 @@ fn main() {
         Inventory::paper(&lib),
         DEFAULT_MAX_STEPS,
     );
-    let mut planner = SearchPlanner::new(Mask::Full, 0);
+    let mut planner = SearchPlanner::new(mask, 0);
     let deadline = Deadline(Instant::now() + Duration::from_secs_f64(secs));
     match planner.plan(state.clone(), &mut { deadline }) {
         Ok(o) => println!("planned: {} steps, {} nodes", o.steps.len(), o.nodes),
@@ -67,7 +73,7 @@ fn main() {
             for c in cells {
                 println!("uncovered {c:?}:");
                 for p in mask::placements_covering(&s, c) {
-                    let r = mask::check(&mut s, &p, Mask::Full, &an);
+                    let r = mask::check(&mut s, &p, mask, &an);
                     if let Err(r) = r {
                         if r.constraint() != "task" {
                             println!(
