@@ -187,6 +187,7 @@ mod tests {
                 Placement::new(&lib, one, 0, 0, 0, 0),
                 Placement::new(&lib, one, 0, 0, 2, 0),
             ],
+            rejected: Default::default(),
         };
         let why = why_no_plan(&start, &err, Mask::Operable, &Analyzer::new());
         assert!(why.starts_with("time limit reached after 7"), "{why}");
@@ -195,7 +196,10 @@ mod tests {
             "{why}"
         );
         // Errors without a partial build are told as they are.
-        let none = PlanError::Exhausted { nodes: 3 };
+        let none = PlanError::Exhausted {
+            nodes: 3,
+            rejected: Default::default(),
+        };
         assert_eq!(
             why_no_plan(&start, &none, Mask::Full, &Analyzer::new()),
             none.to_string()

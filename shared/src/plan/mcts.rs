@@ -15,7 +15,7 @@
 //! to be taken, so a uniform draw among the cheap survivors that S accepts is
 //! a uniform draw among the valid actions.
 
-use super::{Budget, PlanError, PlanOutcome, Planner};
+use super::{Budget, PlanError, PlanOutcome, Planner, Rejected};
 use crate::env::State;
 use crate::mask::{self, Mask};
 use crate::placement::Placement;
@@ -121,6 +121,7 @@ impl Planner for MctsPlanner {
                         target: state.target.voxels.len(),
                         nodes: iterations,
                         best_partial: state.assembly.placements(),
+                        rejected: Rejected::default(),
                     });
                 }
                 if tree.solution.is_some() {
@@ -138,7 +139,10 @@ impl Planner for MctsPlanner {
             });
             let Some(child) = best else {
                 // No valid action is left: the episode is truncated.
-                return Err(PlanError::Exhausted { nodes: iterations });
+                return Err(PlanError::Exhausted {
+                    nodes: iterations,
+                    rejected: Rejected::default(),
+                });
             };
             let p = tree.nodes[child].action.expect("a child has an action");
             state.apply(p);
@@ -148,7 +152,10 @@ impl Planner for MctsPlanner {
             let steps = state.assembly.placements();
             return Ok(self.outcome(state, steps, iterations, tree.lp_solves));
         }
-        Err(PlanError::Exhausted { nodes: iterations })
+        Err(PlanError::Exhausted {
+            nodes: iterations,
+            rejected: Rejected::default(),
+        })
     }
 }
 

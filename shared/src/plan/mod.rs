@@ -63,6 +63,8 @@ pub enum PlanError {
         nodes: u64,
         /// The steps of that deepest partial build (valid under the mask).
         best_partial: Vec<Placement>,
+        /// Steps the mask's expensive checks (S, U) turned down on the way.
+        rejected: Rejected,
     },
     /// No plan exists, for the reason given.
     Impossible(Impossibility),
@@ -70,7 +72,54 @@ pub enum PlanError {
     Exhausted {
         /// Nodes expanded.
         nodes: u64,
+        /// Steps the mask's expensive checks (S, U) turned down on the way.
+        rejected: Rejected,
     },
+}
+
+/// How often the expensive checks turned a step down during a search: the
+/// reason a search that runs out of time kept backing up.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Rejected {
+    /// S: some brick scored 1 or more.
+    pub stability: u64,
+    /// U: no grasp side had room for the gripper.
+    pub robot_no_room: u64,
+    /// U: the press broke the structure and no support held it.
+    pub robot_breaks: u64,
+}
+
+impl Rejected {
+    /// Counts `r` if it is an S or U rejection.
+    pub fn count(&mut self, r: &crate::mask::Rejection) {
+        use crate::mask::robot::RobotFault;
+        use crate::mask::Rejection;
+        match r {
+            Rejection::Stability { .. } => self.stability += 1,
+            Rejection::Robot {
+                fault: RobotFault::NoRoom,
+            } => self.robot_no_room += 1,
+            Rejection::Robot {
+                fault: RobotFault::Breaks { .. },
+            } => self.robot_breaks += 1,
+            _ => {}
+        }
+    }
+}
+
+impl fmt::Display for Rejected {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let parts: Vec<String> = [
+            (self.stability, "stability"),
+            (self.robot_breaks, "robot: the press breaks the structure"),
+            (self.robot_no_room, "robot: no room for the gripper"),
+        ]
+        .iter()
+        .filter(|(n, _)| *n > 0)
+        .map(|(n, what)| format!("{n}× {what}"))
+        .collect();
+        f.write_str(&parts.join(", "))
+    }
 }
 
 /// A proof that no plan exists.
@@ -99,11 +148,18 @@ impl fmt::Display for PlanError {
                 best_covered,
                 target,
                 nodes,
+                rejected,
                 ..
-            } => write!(
-                f,
-                "time limit reached after {nodes} search nodes (best partial build covered {best_covered} of {target} voxels)"
-            ),
+            } => {
+                write!(
+                    f,
+                    "time limit reached after {nodes} search nodes (best partial build covered {best_covered} of {target} voxels)"
+                )?;
+                if *rejected != Rejected::default() {
+                    write!(f, "; steps turned down on the way: {rejected}")?;
+                }
+                Ok(())
+            }
             PlanError::Impossible(Impossibility::UncoverableVoxel(c)) => write!(
                 f,
                 "impossible: no brick in the inventory fits the target around voxel {c:?}"
@@ -120,10 +176,16 @@ impl fmt::Display for PlanError {
                 f,
                 "impossible: the target needs at least {needed} steps, over the limit of {max_steps}"
             ),
-            PlanError::Exhausted { nodes } => write!(
-                f,
-                "no plan found: the search exhausted its {nodes} nodes without a valid sequence"
-            ),
+            PlanError::Exhausted { nodes, rejected } => {
+                write!(
+                    f,
+                    "no plan found: the search exhausted its {nodes} nodes without a valid sequence"
+                )?;
+                if *rejected != Rejected::default() {
+                    write!(f, "; steps turned down on the way: {rejected}")?;
+                }
+                Ok(())
+            }
         }
     }
 }

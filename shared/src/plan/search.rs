@@ -33,7 +33,7 @@
 //!   cantilever, not the cantilever, is what has to change). Odd runs search
 //!   chronologically, so exhaustion is still proved by a run that ends uncut.
 
-use super::{Budget, Impossibility, PlanError, PlanOutcome, Planner};
+use super::{Budget, Impossibility, PlanError, PlanOutcome, Planner, Rejected};
 use crate::env::State;
 use crate::grid::{Cell, VoxelSet};
 use crate::mask::robot::Manipulation;
@@ -97,6 +97,8 @@ struct Search<'a> {
     backjumps: bool,
     /// Whether this run took a backjump (so its failure proves nothing).
     jumped: bool,
+    /// S and U rejections of deferred checks, over all runs.
+    rejected: Rejected,
 }
 
 impl Planner for SearchPlanner {
@@ -136,6 +138,7 @@ impl Planner for SearchPlanner {
             placed_at: Vec::new(),
             backjumps: false,
             jumped: false,
+            rejected: Rejected::default(),
         };
         // Restarts: depth-first search is heavy-tailed (an early choice can fail
         // only many steps later), so each run gets a node cap that doubles, and
@@ -165,6 +168,7 @@ impl Planner for SearchPlanner {
                     target: s.state.target.voxels.len(),
                     nodes: s.nodes,
                     best_partial: s.best_partial,
+                    rejected: s.rejected,
                 });
             }
             if !s.restart && !s.jumped {
@@ -178,7 +182,10 @@ impl Planner for SearchPlanner {
             s.verified = 0;
             s.board = ScoreBoard::default();
         }
-        Err(PlanError::Exhausted { nodes: s.nodes })
+        Err(PlanError::Exhausted {
+            nodes: s.nodes,
+            rejected: s.rejected,
+        })
     }
 }
 
@@ -457,12 +464,20 @@ impl Search<'_> {
             Ok(a) if self.mask == Mask::Robot => {
                 match mask::robot::check(&self.state, &p, self.analyzer) {
                     Ok(m) => Ok((a, Some(m))),
-                    Err(_) => Err(None),
+                    Err(r) => {
+                        self.rejected.count(&r);
+                        Err(None)
+                    }
                 }
             }
             Ok(a) => Ok((a, None)),
-            Err(Rejection::Stability { brick, .. }) if brick < k => Err(Some(brick)),
-            Err(_) => Err(None),
+            Err(r) => {
+                self.rejected.count(&r);
+                match r {
+                    Rejection::Stability { brick, .. } if brick < k => Err(Some(brick)),
+                    _ => Err(None),
+                }
+            }
         };
         let (analysis, manipulation) = match checked {
             Ok(v) => v,
@@ -630,5 +645,36 @@ mod tests {
         assert!(SearchPlanner::new(Mask::Intuitive, 0)
             .plan(state, &mut NodeBudget(10_000))
             .is_ok());
+    }
+
+    #[test]
+    fn a_robot_that_cannot_press_a_cantilever_says_so() {
+        // A 1x2 on the plate carries a four-stud overhang on the layer above.
+        // Every brick that reaches the overhang is pressed on it with 1 kg;
+        // nothing can support it from below (the plate is in the way), so
+        // the robot mask fails, and says that the press breaks it.
+        let d = Dims::new(6, 1, 2, "size").unwrap();
+        let mut cells = vec![[0, 0, 0], [1, 0, 0]];
+        cells.extend((0..6).map(|x| [x, 0, 1]));
+        let lib = Library::standard();
+        let shape = Shape::new("ledge", d, &cells).unwrap();
+        let state = State::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        assert!(SearchPlanner::new(Mask::Full, 0)
+            .plan(state.clone(), &mut NodeBudget(10_000))
+            .is_ok());
+        let err = SearchPlanner::new(Mask::Robot, 0)
+            .plan(state, &mut NodeBudget(10_000))
+            .unwrap_err();
+        let rejected = match &err {
+            PlanError::Exhausted { rejected, .. } | PlanError::TimeLimit { rejected, .. } => {
+                *rejected
+            }
+            other => panic!("{other:?}"),
+        };
+        assert!(rejected.robot_breaks > 0, "{err}");
+        assert!(
+            err.to_string().contains("the press breaks the structure"),
+            "{err}"
+        );
     }
 }
