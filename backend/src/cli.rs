@@ -5,26 +5,23 @@
 use std::ffi::OsString;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
-use brickplan_shared::format::plan::{
-    structure_assembly, write_manipulation, write_plan, write_step, Plan, PlanReport,
-};
+use brickplan_shared::format::plan::{write_plan, Plan, PlanReport};
 use brickplan_shared::generate::generate as grow;
 use brickplan_shared::grid::{Dims, MAX_SIDE};
-use brickplan_shared::mask::{check_plan, Mask, PlanFault, Rejection};
+use brickplan_shared::mask::Mask;
 use brickplan_shared::plan::explain::why_no_plan;
 use brickplan_shared::plan::mcts::DEFAULT_ITERATIONS;
 use brickplan_shared::plan::PlannerKind;
 use brickplan_shared::rng::{mix, Rng};
 use brickplan_shared::stability::Analyzer;
 use clap::{Args, Parser, Subcommand};
-use serde_json::json;
 
 use crate::budget::Clock;
 use crate::eval::{self as evaluation, EvalConfig};
 use crate::io::{self, InputError};
+use crate::ops;
 
 /// Plans physically executable LEGO assembly sequences.
 #[derive(Debug, Parser)]
@@ -46,6 +43,27 @@ enum Command {
     Generate(GenerateArgs),
     /// Plan and check every shape of benchmark sets; write the success table.
     Eval(EvalArgs),
+    /// Serve the REST API and the web app.
+    Serve(ServeArgs),
+}
+
+#[derive(Debug, Args)]
+struct ServeArgs {
+    /// Address to listen on (port 0 picks a free port).
+    #[arg(long, default_value = "127.0.0.1:8080")]
+    addr: std::net::SocketAddr,
+    /// Data folder (the SQLite database; created).
+    #[arg(long, default_value = "brickplan-data", value_name = "DIR")]
+    data: PathBuf,
+    /// Folder of the web app bundle.
+    #[arg(long, default_value = "frontend/dist", value_name = "DIR")]
+    web: PathBuf,
+    /// Concurrent solves (default: all cores).
+    #[arg(long)]
+    workers: Option<usize>,
+    /// Solves that may wait for a worker before requests get 503.
+    #[arg(long, default_value_t = 128)]
+    queue: usize,
 }
 
 #[derive(Debug, Args)]
@@ -231,6 +249,7 @@ pub fn run(args: Vec<OsString>, out: &mut dyn Write, err: &mut dyn Write) -> i32
         Command::Stability(a) => stability(a, out),
         Command::Generate(a) => generate(a, out),
         Command::Eval(a) => eval(a, out),
+        Command::Serve(a) => serve(a),
     };
     match result {
         Ok(code) => code,
@@ -264,25 +283,31 @@ fn start_state(shape: &Path, c: &Common) -> Result<State, InputError> {
 fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, VerbError> {
     let limit = io::time_limit(a.time_limit)?;
     let state = start_state(&a.shape, &a.common)?;
-    let library = state.library.clone();
-    let inventory = state.inventory.clone();
-    let name = state.target.name.clone();
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = indicatif::ProgressBar::new_spinner();
         b.set_message("planning");
         b
     });
     let mut clock = Clock::new(limit, bar);
-    let mut planner = a.planner.build(a.common.mask, a.seed, a.iterations);
-    let started = Instant::now();
-    let result = planner.plan(state.clone(), &mut clock);
-    let outcome = match result {
-        Ok(o) => o,
-        Err(e) => {
+    let settings = ops::PlanSettings {
+        mask: a.common.mask,
+        planner: a.planner,
+        seed: a.seed,
+        iterations: a.iterations,
+    };
+    let result = ops::plan(state, settings, &mut clock);
+    let doc = match result {
+        Ok(doc) => {
+            if let Some(b) = clock.bar() {
+                b.finish_and_clear();
+            }
+            doc
+        }
+        Err(no) => {
             if let Some(b) = clock.bar() {
                 b.set_message("explaining");
             }
-            let why = why_no_plan(&state, &e, a.common.mask, &Analyzer::new());
+            let why = why_no_plan(&no.start, &no.error, a.common.mask, &Analyzer::new());
             if let Some(b) = clock.bar() {
                 b.finish_and_clear();
             }
@@ -290,30 +315,6 @@ fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, Ve
             return Ok(1);
         }
     };
-    if let Some(b) = clock.bar() {
-        b.finish_and_clear();
-    }
-    let plan = Plan {
-        shape: name,
-        steps: outcome.steps.clone(),
-    };
-    let mut doc = write_plan(
-        &PlanReport {
-            plan: &plan,
-            mask: a.common.mask.name(),
-            planner: a.planner.name(),
-            seed: a.seed,
-            inventory: &inventory,
-            step_scores: &outcome.step_scores,
-            manipulations: &outcome.manipulations,
-        },
-        &library,
-    );
-    doc["stats"] = json!({
-        "nodes": outcome.nodes,
-        "lp_solves": outcome.lp_solves,
-        "plan_ms": started.elapsed().as_secs_f64() * 1e3,
-    });
     let text = io::json_text(&doc, true);
     match &a.output {
         Some(path) => io::write(path, &text)?,
@@ -325,61 +326,25 @@ fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, Ve
 fn check(a: CheckArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let state = start_state(&a.shape, &a.common)?;
     let plan = io::plan(&a.plan, &state.library)?;
-    let library = state.library.clone();
-    let report = check_plan(state, &plan.steps, a.common.mask, &Analyzer::new());
-    let valid = report.fault.is_none();
+    let (valid, doc) = ops::check(state, &plan, a.common.mask);
     if a.json {
-        let fault = report.fault.as_ref().map(|f| {
-            let mut v = json!({ "message": f.to_string() });
-            if let PlanFault::Step { step, rejection } = f {
-                v["step"] = json!(step);
-                v["constraint"] = json!(rejection.constraint());
-                v["placement"] = write_step(&plan.steps[*step], &library);
-                match rejection {
-                    Rejection::Stability { brick, score, .. } => {
-                        v["brick"] = json!(brick);
-                        v["score"] = json!(score);
-                    }
-                    Rejection::Collision { brick, cell } => {
-                        v["brick"] = json!(brick);
-                        v["cell"] = json!(cell);
-                    }
-                    Rejection::Task { cell } => v["cell"] = json!(cell),
-                    _ => {}
-                }
-            }
-            v
-        });
-        let steps: Vec<_> = report
-            .steps
-            .iter()
-            .map(|s| {
-                let mut v = json!({ "step": s.step, "max_score": s.max_score });
-                if let Some(m) = &s.manipulation {
-                    write_manipulation(&mut v, m, &library);
-                }
-                v
-            })
-            .collect();
-        let doc =
-            json!({ "valid": valid, "mask": a.common.mask.name(), "steps": steps, "fault": fault });
+        writeln!(out, "{}", io::json_text(&doc, true).trim_end())?;
+    } else if !valid {
         writeln!(
             out,
-            "{}",
-            serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)?
+            "invalid: {}",
+            doc["fault"]["message"].as_str().unwrap_or("")
         )?;
-    } else if let Some(f) = &report.fault {
-        writeln!(out, "invalid: {f}")?;
     } else {
-        write!(
-            out,
-            "valid: {} steps pass the {} mask",
-            report.steps.len(),
-            a.common.mask
-        )?;
-        let scores: Vec<f64> = report.steps.iter().filter_map(|s| s.max_score).collect();
-        if !scores.is_empty() {
-            let worst = scores.iter().copied().fold(0.0, f64::max);
+        let steps = doc["steps"].as_array().map_or(0, Vec::len);
+        write!(out, "valid: {steps} steps pass the {} mask", a.common.mask)?;
+        let worst = doc["steps"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(|s| s["max_score"].as_f64())
+            .reduce(f64::max);
+        if let Some(worst) = worst {
             write!(out, " (weakest brick at any step scores {worst:.4})")?;
         }
         writeln!(out)?;
@@ -390,66 +355,38 @@ fn check(a: CheckArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
 fn stability(a: StabilityArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let (library, _) = io::library(a.library.as_deref())?;
     let plan = io::plan(&a.structure, &library)?;
-    if plan.steps.is_empty() {
-        return Err(InputError(format!(
-            "{}: steps: the structure has no bricks",
-            a.structure.display()
-        ))
-        .into());
-    }
-    let asm = structure_assembly(&plan, &library)
+    let doc = ops::stability(&plan, &library)
         .map_err(|e| InputError(format!("{}: {e}", a.structure.display())))?;
-    let started = Instant::now();
-    let analysis = Analyzer::new().analyse(&asm);
-    let solve_ms = started.elapsed().as_secs_f64() * 1e3;
-    let weakest = analysis.weakest();
     if a.json {
-        let failures: Vec<_> = analysis
-            .failures
-            .iter()
-            .map(|f| f.map(|f| f.to_string()))
-            .collect();
-        let doc = json!({
-            "scores": analysis.scores,
-            "stable": analysis.stable(),
-            "passes_mask": analysis.passes(),
-            "max_score": analysis.max_score(),
-            "weakest": weakest.map(|w| w.0),
-            "weakest_reason": weakest.and_then(|w| analysis.failure_of(w.0)).map(|f| f.to_string()),
-            "failures": failures,
-            "converged": analysis.converged,
-            "ties_broken": analysis.ties_broken,
-            "lp_solves": analysis.lp_solves,
-            "solve_ms": solve_ms,
-        });
+        writeln!(out, "{}", io::json_text(&doc, true).trim_end())?;
+        return Ok(0);
+    }
+    let scores = doc["scores"].as_array().cloned().unwrap_or_default();
+    for (i, s) in scores.iter().enumerate() {
+        let why = doc["failures"][i]
+            .as_str()
+            .map(|f| format!("  {f}"))
+            .unwrap_or_default();
         writeln!(
             out,
-            "{}",
-            serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)?
+            "brick {i:>3} ({}): {:.6}{why}",
+            library.kind(plan.steps[i].kind).name,
+            s.as_f64().unwrap_or(f64::NAN)
         )?;
+    }
+    let verdict = if doc["stable"] == true {
+        "stable"
     } else {
-        for (i, s) in analysis.scores.iter().enumerate() {
-            let why = analysis.failures[i]
-                .map(|f| format!("  {f}"))
-                .unwrap_or_default();
-            writeln!(
-                out,
-                "brick {i:>3} ({}): {s:.6}{why}",
-                library.kind(plan.steps[i].kind).name
-            )?;
-        }
-        let verdict = if analysis.stable() {
-            "stable"
-        } else {
-            "unstable"
-        };
-        match weakest {
-            Some((b, s)) => writeln!(
-                out,
-                "{verdict}: weakest brick {b} scores {s:.6} ({solve_ms:.2} ms)"
-            )?,
-            None => writeln!(out, "{verdict}")?,
-        }
+        "unstable"
+    };
+    let solve_ms = doc["solve_ms"].as_f64().unwrap_or(0.0);
+    match doc["weakest"].as_u64() {
+        Some(b) => writeln!(
+            out,
+            "{verdict}: weakest brick {b} scores {:.6} ({solve_ms:.2} ms)",
+            doc["max_score"].as_f64().unwrap_or(f64::NAN)
+        )?,
+        None => writeln!(out, "{verdict}")?,
     }
     Ok(0)
 }
@@ -498,6 +435,22 @@ fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         a.count,
         a.output.display()
     )?;
+    Ok(0)
+}
+
+fn serve(a: ServeArgs) -> Result<i32, VerbError> {
+    let workers = match a.workers {
+        Some(n) => io::at_least_one(n, "--workers")?,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    crate::server::run(crate::server::ServeConfig {
+        addr: a.addr,
+        data: a.data,
+        web: a.web,
+        workers,
+        queue: a.queue,
+    })
+    .map_err(|e| InputError(format!("serve: {e:#}")))?;
     Ok(0)
 }
 

@@ -1,0 +1,175 @@
+//! The reports both edges answer with: the CLI prints them (`--json`) and the
+//! REST API returns them. Parsed documents enter, `serde_json::Value`s leave;
+//! nothing here reads files or clocks except the planning time it reports.
+
+use std::time::Instant;
+
+use brickplan_shared::brick::{Inventory, Library};
+use brickplan_shared::env::State;
+use brickplan_shared::format::plan::{
+    structure_assembly, write_manipulation, write_plan, write_step, Plan, PlanReport,
+};
+use brickplan_shared::mask::{check_plan, Mask, PlanFault, Rejection};
+use brickplan_shared::plan::{Budget, PlanError, PlanOutcome, PlannerKind};
+use brickplan_shared::stability::Analyzer;
+use serde_json::{json, Value};
+
+/// How a plan was asked for.
+#[derive(Debug, Clone, Copy)]
+pub struct PlanSettings {
+    /// The mask every step must pass.
+    pub mask: Mask,
+    /// The planner.
+    pub planner: PlannerKind,
+    /// Its seed.
+    pub seed: u64,
+    /// MCTS rollouts per decision.
+    pub iterations: u32,
+}
+
+/// A planner's failure with the state it started from (to explain it).
+#[derive(Debug)]
+pub struct NoPlan {
+    /// Why.
+    pub error: PlanError,
+    /// Where the planner began.
+    pub start: State,
+}
+
+/// Plans from `state` within `budget`: the plan document (with `stats`), or
+/// the planner's error.
+pub fn plan(
+    state: State,
+    settings: PlanSettings,
+    budget: &mut dyn Budget,
+) -> Result<Value, Box<NoPlan>> {
+    let started = Instant::now();
+    let mut planner = settings
+        .planner
+        .build(settings.mask, settings.seed, settings.iterations);
+    match planner.plan(state.clone(), budget) {
+        Ok(outcome) => Ok(plan_document(&state, settings, &outcome, started)),
+        Err(error) => Err(Box::new(NoPlan {
+            error,
+            start: state,
+        })),
+    }
+}
+
+fn plan_document(
+    state: &State,
+    settings: PlanSettings,
+    outcome: &PlanOutcome,
+    started: Instant,
+) -> Value {
+    let plan = Plan {
+        shape: state.target.name.clone(),
+        steps: outcome.steps.clone(),
+    };
+    let mut doc = write_plan(
+        &PlanReport {
+            plan: &plan,
+            mask: settings.mask.name(),
+            planner: settings.planner.name(),
+            seed: settings.seed,
+            inventory: &state.inventory,
+            step_scores: &outcome.step_scores,
+            manipulations: &outcome.manipulations,
+        },
+        &state.library,
+    );
+    doc["stats"] = json!({
+        "nodes": outcome.nodes,
+        "lp_solves": outcome.lp_solves,
+        "plan_ms": started.elapsed().as_secs_f64() * 1e3,
+    });
+    doc
+}
+
+/// Replays `plan` on `state` under `mask`: whether it is valid, and the
+/// report (`valid`, `mask`, per-step scores and manipulations, `fault`).
+pub fn check(state: State, plan: &Plan, mask: Mask) -> (bool, Value) {
+    let library = state.library.clone();
+    let report = check_plan(state, &plan.steps, mask, &Analyzer::new());
+    let valid = report.fault.is_none();
+    let fault = report.fault.as_ref().map(|f| {
+        let mut v = json!({ "message": f.to_string() });
+        if let PlanFault::Step { step, rejection } = f {
+            v["step"] = json!(step);
+            v["constraint"] = json!(rejection.constraint());
+            v["placement"] = write_step(&plan.steps[*step], &library);
+            match rejection {
+                Rejection::Stability { brick, score, .. } => {
+                    v["brick"] = json!(brick);
+                    v["score"] = json!(score);
+                }
+                Rejection::Collision { brick, cell } => {
+                    v["brick"] = json!(brick);
+                    v["cell"] = json!(cell);
+                }
+                Rejection::Task { cell } => v["cell"] = json!(cell),
+                _ => {}
+            }
+        }
+        v
+    });
+    let steps: Vec<_> = report
+        .steps
+        .iter()
+        .map(|s| {
+            let mut v = json!({ "step": s.step, "max_score": s.max_score });
+            if let Some(m) = &s.manipulation {
+                write_manipulation(&mut v, m, &library);
+            }
+            v
+        })
+        .collect();
+    (
+        valid,
+        json!({ "valid": valid, "mask": mask.name(), "steps": steps, "fault": fault }),
+    )
+}
+
+/// The stability analysis of a structure (every brick of `plan`, order
+/// irrelevant): per-brick scores, the verdict, the weakest brick and why.
+/// `Err` when the bricks cannot stand together (overlap, outside the grid) or
+/// there are none.
+pub fn stability(plan: &Plan, library: &Library) -> Result<Value, String> {
+    if plan.steps.is_empty() {
+        return Err("steps: the structure has no bricks".into());
+    }
+    let asm = structure_assembly(plan, library).map_err(|e| e.to_string())?;
+    let started = Instant::now();
+    let analysis = Analyzer::new().analyse(&asm);
+    let solve_ms = started.elapsed().as_secs_f64() * 1e3;
+    let weakest = analysis.weakest();
+    let failures: Vec<_> = analysis
+        .failures
+        .iter()
+        .map(|f| f.map(|f| f.to_string()))
+        .collect();
+    Ok(json!({
+        "scores": analysis.scores,
+        "stable": analysis.stable(),
+        "passes_mask": analysis.passes(),
+        "max_score": analysis.max_score(),
+        "weakest": weakest.map(|w| w.0),
+        "weakest_reason": weakest.and_then(|w| analysis.failure_of(w.0)).map(|f| f.to_string()),
+        "failures": failures,
+        "converged": analysis.converged,
+        "ties_broken": analysis.ties_broken,
+        "lp_solves": analysis.lp_solves,
+        "solve_ms": solve_ms,
+    }))
+}
+
+/// A start state; `inventory` defaults to the paper's counts.
+pub fn start_state(
+    library: Library,
+    target: brickplan_shared::grid::Shape,
+    inventory: Option<Inventory>,
+    max_steps: usize,
+) -> State {
+    let inventory = inventory.unwrap_or_else(|| Inventory::paper(&library));
+    State::new(library, target, inventory, max_steps)
+}

@@ -1,0 +1,376 @@
+//! SQLite persistence: designs, their plans, and jobs. One file under the
+//! data folder, WAL journal, schema versions in `PRAGMA user_version`
+//! (migrations run in order at start-up). Documents are stored as JSON text.
+
+use std::path::Path;
+use std::sync::Mutex;
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use rusqlite::{params, Connection, OptionalExtension};
+use serde_json::{json, Value};
+
+/// Schema migrations; entry `i` takes the schema from version `i` to `i + 1`.
+const MIGRATIONS: &[&str] = &["CREATE TABLE designs (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        name TEXT NOT NULL,
+        shape TEXT NOT NULL,
+        notes TEXT NOT NULL DEFAULT '',
+        created TEXT NOT NULL,
+        updated TEXT NOT NULL
+    );
+    CREATE TABLE plans (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        design_id INTEGER NOT NULL REFERENCES designs(id) ON DELETE CASCADE,
+        plan TEXT NOT NULL,
+        created TEXT NOT NULL
+    );
+    CREATE INDEX plans_by_design ON plans(design_id);
+    CREATE TABLE jobs (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        kind TEXT NOT NULL,
+        status TEXT NOT NULL,
+        request TEXT NOT NULL,
+        result TEXT,
+        error TEXT,
+        created TEXT NOT NULL,
+        updated TEXT NOT NULL
+    );"];
+
+/// The database.
+pub struct Db {
+    conn: Mutex<Connection>,
+}
+
+/// Now as RFC 3339 UTC, to the millisecond.
+pub fn now() -> String {
+    let d = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap_or_default();
+    let secs = d.as_secs() as i64;
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}.{:03}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60,
+        d.subsec_millis()
+    )
+}
+
+fn parse_json(text: &str) -> Value {
+    serde_json::from_str(text).unwrap_or(Value::Null)
+}
+
+/// A job as stored.
+#[derive(Debug, Clone)]
+pub struct JobRow {
+    /// Id.
+    pub id: i64,
+    /// `plan`.
+    pub kind: String,
+    /// `queued`, `running`, `done`, `failed`, `cancelled`, `interrupted`.
+    pub status: String,
+    /// The result document (`done`).
+    pub result: Option<Value>,
+    /// The error body (`failed`, `cancelled`, `interrupted`).
+    pub error: Option<Value>,
+    /// RFC 3339.
+    pub created: String,
+    /// RFC 3339.
+    pub updated: String,
+}
+
+impl JobRow {
+    /// The job's JSON view.
+    pub fn to_json(&self) -> Value {
+        json!({
+            "id": self.id, "kind": self.kind, "status": self.status,
+            "result": self.result, "error": self.error,
+            "created": self.created, "updated": self.updated,
+        })
+    }
+}
+
+impl Db {
+    /// Opens (or creates) the database at `path` and migrates it.
+    pub fn open(path: &Path) -> rusqlite::Result<Db> {
+        let conn = Connection::open(path)?;
+        conn.pragma_update(None, "journal_mode", "WAL")?;
+        conn.pragma_update(None, "synchronous", "NORMAL")?;
+        conn.pragma_update(None, "foreign_keys", "ON")?;
+        conn.busy_timeout(std::time::Duration::from_secs(5))?;
+        let version: i64 = conn.pragma_query_value(None, "user_version", |r| r.get(0))?;
+        for (i, m) in MIGRATIONS.iter().enumerate().skip(version.max(0) as usize) {
+            let tx = conn.unchecked_transaction()?;
+            tx.execute_batch(m)?;
+            tx.pragma_update(None, "user_version", (i + 1) as i64)?;
+            tx.commit()?;
+        }
+        Ok(Db {
+            conn: Mutex::new(conn),
+        })
+    }
+
+    fn with<T>(&self, f: impl FnOnce(&Connection) -> rusqlite::Result<T>) -> rusqlite::Result<T> {
+        // A panic while holding the lock leaves the connection usable.
+        let conn = self.conn.lock().unwrap_or_else(|e| e.into_inner());
+        f(&conn)
+    }
+
+    /// Jobs that were queued or running when the server stopped are marked
+    /// `interrupted`; returns how many.
+    pub fn mark_interrupted(&self) -> rusqlite::Result<usize> {
+        let error = json!({
+            "error": "interrupted",
+            "detail": "the server stopped while the job was queued or running",
+        })
+        .to_string();
+        self.with(|c| {
+            c.execute(
+                "UPDATE jobs SET status = 'interrupted', error = ?1, updated = ?2
+                 WHERE status IN ('queued', 'running')",
+                params![error, now()],
+            )
+        })
+    }
+
+    /// Stores a design; returns it.
+    pub fn create_design(&self, name: &str, shape: &Value, notes: &str) -> rusqlite::Result<Value> {
+        let t = now();
+        let id = self.with(|c| {
+            c.execute(
+                "INSERT INTO designs (name, shape, notes, created, updated) VALUES (?1, ?2, ?3, ?4, ?4)",
+                params![name, shape.to_string(), notes, t],
+            )?;
+            Ok(c.last_insert_rowid())
+        })?;
+        Ok(self.design(id)?.unwrap_or(Value::Null))
+    }
+
+    /// One design, with its shape.
+    pub fn design(&self, id: i64) -> rusqlite::Result<Option<Value>> {
+        self.with(|c| {
+            c.query_row(
+                "SELECT id, name, shape, notes, created, updated FROM designs WHERE id = ?1",
+                [id],
+                |r| {
+                    Ok(json!({
+                        "id": r.get::<_, i64>(0)?,
+                        "name": r.get::<_, String>(1)?,
+                        "shape": parse_json(&r.get::<_, String>(2)?),
+                        "notes": r.get::<_, String>(3)?,
+                        "created": r.get::<_, String>(4)?,
+                        "updated": r.get::<_, String>(5)?,
+                    }))
+                },
+            )
+            .optional()
+        })
+    }
+
+    /// Every design, without shapes, oldest first.
+    pub fn designs(&self) -> rusqlite::Result<Vec<Value>> {
+        self.with(|c| {
+            let mut st =
+                c.prepare("SELECT id, name, notes, created, updated FROM designs ORDER BY id")?;
+            let rows = st.query_map([], |r| {
+                Ok(json!({
+                    "id": r.get::<_, i64>(0)?,
+                    "name": r.get::<_, String>(1)?,
+                    "notes": r.get::<_, String>(2)?,
+                    "created": r.get::<_, String>(3)?,
+                    "updated": r.get::<_, String>(4)?,
+                }))
+            })?;
+            rows.collect()
+        })
+    }
+
+    /// Updates the given fields of a design; `false` when it does not exist.
+    pub fn update_design(
+        &self,
+        id: i64,
+        name: Option<&str>,
+        shape: Option<&Value>,
+        notes: Option<&str>,
+    ) -> rusqlite::Result<bool> {
+        let shape = shape.map(Value::to_string);
+        self.with(|c| {
+            let n = c.execute(
+                "UPDATE designs SET name = COALESCE(?2, name), shape = COALESCE(?3, shape),
+                 notes = COALESCE(?4, notes), updated = ?5 WHERE id = ?1",
+                params![id, name, shape, notes, now()],
+            )?;
+            Ok(n > 0)
+        })
+    }
+
+    /// Deletes a design and its plans; `false` when it does not exist.
+    pub fn delete_design(&self, id: i64) -> rusqlite::Result<bool> {
+        self.with(|c| Ok(c.execute("DELETE FROM designs WHERE id = ?1", [id])? > 0))
+    }
+
+    /// Stores a plan of a design; returns it.
+    pub fn create_plan(&self, design: i64, plan: &Value) -> rusqlite::Result<Value> {
+        let t = now();
+        let id = self.with(|c| {
+            c.execute(
+                "INSERT INTO plans (design_id, plan, created) VALUES (?1, ?2, ?3)",
+                params![design, plan.to_string(), t],
+            )?;
+            Ok(c.last_insert_rowid())
+        })?;
+        Ok(json!({ "id": id, "design_id": design, "created": t, "plan": plan }))
+    }
+
+    /// The plans of a design, oldest first.
+    pub fn plans(&self, design: i64) -> rusqlite::Result<Vec<Value>> {
+        self.with(|c| {
+            let mut st =
+                c.prepare("SELECT id, plan, created FROM plans WHERE design_id = ?1 ORDER BY id")?;
+            let rows = st.query_map([design], |r| {
+                Ok(json!({
+                    "id": r.get::<_, i64>(0)?,
+                    "design_id": design,
+                    "plan": parse_json(&r.get::<_, String>(1)?),
+                    "created": r.get::<_, String>(2)?,
+                }))
+            })?;
+            rows.collect()
+        })
+    }
+
+    /// One plan of a design.
+    pub fn plan(&self, design: i64, id: i64) -> rusqlite::Result<Option<Value>> {
+        self.with(|c| {
+            c.query_row(
+                "SELECT plan FROM plans WHERE design_id = ?1 AND id = ?2",
+                [design, id],
+                |r| Ok(parse_json(&r.get::<_, String>(0)?)),
+            )
+            .optional()
+        })
+    }
+
+    /// Records a new job as queued; returns its id.
+    pub fn create_job(&self, kind: &str, request: &Value) -> rusqlite::Result<i64> {
+        let t = now();
+        self.with(|c| {
+            c.execute(
+                "INSERT INTO jobs (kind, status, request, created, updated) VALUES (?1, 'queued', ?2, ?3, ?3)",
+                params![kind, request.to_string(), t],
+            )?;
+            Ok(c.last_insert_rowid())
+        })
+    }
+
+    /// Sets a job's status (and its result or error when given).
+    pub fn set_job(
+        &self,
+        id: i64,
+        status: &str,
+        result: Option<&Value>,
+        error: Option<&Value>,
+    ) -> rusqlite::Result<()> {
+        let result = result.map(Value::to_string);
+        let error = error.map(Value::to_string);
+        self.with(|c| {
+            c.execute(
+                "UPDATE jobs SET status = ?2, result = COALESCE(?3, result),
+                 error = COALESCE(?4, error), updated = ?5 WHERE id = ?1",
+                params![id, status, result, error, now()],
+            )?;
+            Ok(())
+        })
+    }
+
+    fn job_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<JobRow> {
+        Ok(JobRow {
+            id: r.get(0)?,
+            kind: r.get(1)?,
+            status: r.get(2)?,
+            result: r.get::<_, Option<String>>(3)?.map(|t| parse_json(&t)),
+            error: r.get::<_, Option<String>>(4)?.map(|t| parse_json(&t)),
+            created: r.get(5)?,
+            updated: r.get(6)?,
+        })
+    }
+
+    /// One job.
+    pub fn job(&self, id: i64) -> rusqlite::Result<Option<JobRow>> {
+        self.with(|c| {
+            c.query_row(
+                "SELECT id, kind, status, result, error, created, updated FROM jobs WHERE id = ?1",
+                [id],
+                Db::job_row,
+            )
+            .optional()
+        })
+    }
+
+    /// Every job, newest first (without results).
+    pub fn jobs(&self) -> rusqlite::Result<Vec<JobRow>> {
+        self.with(|c| {
+            let mut st = c.prepare(
+                "SELECT id, kind, status, NULL, error, created, updated FROM jobs ORDER BY id DESC",
+            )?;
+            let rows = st.query_map([], Db::job_row)?;
+            rows.collect()
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn timestamps_are_rfc3339() {
+        let t = now();
+        assert_eq!(t.len(), 24, "{t}");
+        assert!(t.starts_with("20") && t.ends_with('Z'), "{t}");
+        assert_eq!(&t[10..11], "T");
+    }
+
+    #[test]
+    fn designs_plans_and_jobs_round_trip_and_survive_a_reopen() {
+        let dir = std::env::temp_dir().join(format!("brickplan-db-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.sqlite3");
+        let _ = std::fs::remove_file(&path);
+        let db = Db::open(&path).unwrap();
+        let d = db
+            .create_design("wall", &json!({"name": "wall"}), "")
+            .unwrap();
+        let id = d["id"].as_i64().unwrap();
+        assert!(db
+            .update_design(id, None, None, Some("two layers"))
+            .unwrap());
+        db.create_plan(id, &json!({"steps": []})).unwrap();
+        let job = db.create_job("plan", &json!({})).unwrap();
+        db.set_job(job, "running", None, None).unwrap();
+        drop(db);
+        let db = Db::open(&path).unwrap();
+        assert_eq!(db.mark_interrupted().unwrap(), 1);
+        assert_eq!(db.job(job).unwrap().unwrap().status, "interrupted");
+        assert_eq!(db.design(id).unwrap().unwrap()["notes"], "two layers");
+        assert_eq!(db.plans(id).unwrap().len(), 1);
+        assert!(db.delete_design(id).unwrap());
+        assert!(
+            db.plans(id).unwrap().is_empty(),
+            "plans go with their design"
+        );
+        assert!(!db.delete_design(id).unwrap());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -1,0 +1,219 @@
+//! `brickplan serve`: the Axum + tokio server. It serves the web app (the
+//! bundle in `frontend/dist`, or a page saying how to build it) at `/` and the
+//! REST API under `/api/v1` ([`api`]). Requests enter as HTTP; solves run on
+//! a bounded worker pool ([`jobs`]); designs, plans and jobs persist in SQLite
+//! under the data folder ([`db`]). Logs go to stderr through `tracing`;
+//! Ctrl+C or SIGTERM shut it down gracefully.
+
+pub mod api;
+pub mod db;
+pub mod error;
+pub mod jobs;
+
+use std::net::SocketAddr;
+use std::path::{Component, Path, PathBuf};
+use std::sync::Arc;
+
+use axum::extract::{DefaultBodyLimit, State};
+use axum::http::{header, StatusCode, Uri};
+use axum::response::{Html, IntoResponse, Response};
+use axum::routing::{get, post};
+use axum::Router;
+use brickplan_shared::brick::Library;
+use tokio::sync::watch;
+
+use self::db::Db;
+use self::error::{ApiError, BODY_LIMIT};
+use self::jobs::{Jobs, Pool};
+
+/// How to run the server.
+#[derive(Debug, Clone)]
+pub struct ServeConfig {
+    /// Address to listen on (port 0: any free port).
+    pub addr: SocketAddr,
+    /// Folder of the database (created).
+    pub data: PathBuf,
+    /// Folder of the web app bundle (`index.html`, JS, `.wasm`).
+    pub web: PathBuf,
+    /// Concurrent solves.
+    pub workers: usize,
+    /// Solves that may wait for a worker.
+    pub queue: usize,
+}
+
+/// What every handler shares.
+pub struct AppState {
+    /// The brick library.
+    pub library: Library,
+    /// Storage.
+    pub db: Db,
+    /// The solver pool.
+    pub pool: Pool,
+    /// Live jobs.
+    pub jobs: Jobs,
+    /// Jobs marked interrupted at start-up.
+    pub interrupted_at_start: usize,
+    /// Flips to `true` on shutdown (ends event streams).
+    pub shutdown: watch::Sender<bool>,
+    web: PathBuf,
+}
+
+/// The router: the API under `/api/v1`, the web app elsewhere.
+pub fn router(state: Arc<AppState>) -> Router {
+    use api::*;
+    let api = Router::new()
+        .route("/health", get(health))
+        .route("/library", get(library))
+        .route("/openapi.json", get(openapi))
+        .route("/plan", post(plan))
+        .route("/check", post(check))
+        .route("/stability", post(stability))
+        .route("/mask", post(mask_actions))
+        .route("/generate", post(generate))
+        .route("/designs", post(create_design).get(list_designs))
+        .route(
+            "/designs/{id}",
+            get(get_design).put(put_design).delete(delete_design),
+        )
+        .route(
+            "/designs/{id}/plans",
+            post(create_design_plan).get(list_design_plans),
+        )
+        .route("/jobs", get(list_jobs))
+        .route("/jobs/{id}", get(get_job).delete(cancel_job))
+        .route("/jobs/{id}/events", get(job_events))
+        .fallback(api_not_found);
+    Router::new()
+        .nest("/api/v1", api)
+        .fallback(web)
+        .layer(DefaultBodyLimit::max(BODY_LIMIT))
+        .with_state(state)
+}
+
+async fn api_not_found(uri: Uri) -> ApiError {
+    let mut e = ApiError::invalid("no such endpoint", uri.path().to_string());
+    e.status = StatusCode::NOT_FOUND;
+    e
+}
+
+/// The web app's files; a page saying how to build it when it is absent.
+async fn web(State(s): State<Arc<AppState>>, uri: Uri) -> Response {
+    let rel = uri.path().trim_start_matches('/');
+    let rel = if rel.is_empty() { "index.html" } else { rel };
+    let safe = Path::new(rel)
+        .components()
+        .all(|c| matches!(c, Component::Normal(_)));
+    if !safe {
+        return (StatusCode::NOT_FOUND, "not found").into_response();
+    }
+    let path = s.web.join(rel);
+    match tokio::fs::read(&path).await {
+        Ok(bytes) => {
+            let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+            let mime = match ext {
+                "html" => "text/html; charset=utf-8",
+                "js" => "text/javascript",
+                "wasm" => "application/wasm",
+                "css" => "text/css",
+                "json" => "application/json",
+                "png" => "image/png",
+                "svg" => "image/svg+xml",
+                "ico" => "image/x-icon",
+                _ => "application/octet-stream",
+            };
+            ([(header::CONTENT_TYPE, mime)], bytes).into_response()
+        }
+        Err(_) if rel == "index.html" => Html(format!(
+            "<!doctype html><title>brickplan</title><h1>brickplan</h1>\
+             <p>The web app is not built in <code>{}</code>. Build it with \
+             <code>frontend/build.sh</code> and reload.</p>\
+             <p>The REST API is served under <a href=\"/api/v1/openapi.json\"><code>/api/v1</code></a>.</p>",
+            s.web.display()
+        ))
+        .into_response(),
+        Err(_) => (StatusCode::NOT_FOUND, "not found").into_response(),
+    }
+}
+
+/// Runs the server until Ctrl+C or SIGTERM; prints the URL on stdout once
+/// it listens.
+pub fn run(cfg: ServeConfig) -> anyhow::Result<()> {
+    let _ = tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .try_init();
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?;
+    rt.block_on(serve(cfg))
+}
+
+async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
+    std::fs::create_dir_all(&cfg.data)
+        .map_err(|e| anyhow::anyhow!("{}: cannot create: {e}", cfg.data.display()))?;
+    let db = Db::open(&cfg.data.join("brickplan.sqlite3"))?;
+    let interrupted = db.mark_interrupted()?;
+    if interrupted > 0 {
+        tracing::warn!(
+            "{interrupted} jobs were running when the server stopped: marked interrupted"
+        );
+    }
+    let listener = tokio::net::TcpListener::bind(cfg.addr)
+        .await
+        .map_err(|e| anyhow::anyhow!("{}: cannot listen: {e}", cfg.addr))?;
+    let local = listener.local_addr()?;
+    let (shutdown, _) = watch::channel(false);
+    let state = Arc::new(AppState {
+        library: Library::standard(),
+        db,
+        pool: Pool::new(cfg.workers, cfg.queue),
+        jobs: Jobs::default(),
+        interrupted_at_start: interrupted,
+        shutdown,
+        web: cfg.web.clone(),
+    });
+    println!(
+        "brickplan serving on http://{local}/ (data in {})",
+        cfg.data.display()
+    );
+    tracing::info!(
+        "listening on {local}; {} workers, queue {}; web app from {}",
+        cfg.workers,
+        cfg.queue,
+        cfg.web.display()
+    );
+    let app = router(state.clone());
+    let signal_state = state.clone();
+    axum::serve(listener, app)
+        .with_graceful_shutdown(async move {
+            shutdown_signal().await;
+            tracing::info!("shutting down");
+            signal_state.shutdown.send_replace(true);
+        })
+        .await?;
+    Ok(())
+}
+
+async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        _ = ctrl_c => {},
+        _ = term => {},
+    }
+}
