@@ -1,0 +1,544 @@
+//! End to end over HTTP: the real `brickplan serve` process on an ephemeral
+//! port with a temporary data folder, driven like a client would: every
+//! endpoint, bad and hostile input, 64 concurrent plans, a job's progress
+//! over Server-Sent Events and its cancellation, and a `kill -9` followed by a
+//! restart on the same data (designs intact, the running job marked
+//! interrupted).
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::{json, Value};
+
+fn assets() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets")
+}
+
+/// The `brickplan` binary next to this test's folder (`cargo test
+/// --workspace` builds it for the backend's own tests).
+fn binary() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let dir = exe.parent().unwrap().parent().unwrap();
+    let bin = dir.join(format!("brickplan{}", std::env::consts::EXE_SUFFIX));
+    assert!(
+        bin.exists(),
+        "{} is missing: run `cargo build -p brickplan-backend` (or `cargo test --workspace`)",
+        bin.display()
+    );
+    bin
+}
+
+struct Server {
+    child: Child,
+    url: String,
+}
+
+impl Server {
+    fn start(data: &Path) -> Server {
+        let mut child = Command::new(binary())
+            .args([
+                "serve",
+                "--addr",
+                "127.0.0.1:0",
+                "--workers",
+                "2",
+                "--queue",
+                "128",
+            ])
+            .arg("--data")
+            .arg(data)
+            .arg("--web")
+            .arg(data.join("no-web-app"))
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap();
+        let mut line = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        // "brickplan serving on http://127.0.0.1:PORT/ (data in …)"
+        let url = line
+            .split_whitespace()
+            .find(|w| w.starts_with("http://"))
+            .unwrap_or_else(|| panic!("no URL in {line:?}"))
+            .trim_end_matches('/')
+            .to_string();
+        Server { child, url }
+    }
+
+    fn kill(&mut self) {
+        let _ = self.child.kill(); // SIGKILL: no shutdown path runs.
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+fn agent() -> ureq::Agent {
+    ureq::Agent::config_builder()
+        .http_status_as_error(false)
+        .timeout_global(Some(Duration::from_secs(120)))
+        .build()
+        .into()
+}
+
+/// (status, JSON body or the text as a string).
+fn answer(r: Result<ureq::http::Response<ureq::Body>, ureq::Error>) -> (u16, Value) {
+    let mut r = r.unwrap();
+    let status = r.status().as_u16();
+    let text = r.body_mut().read_to_string().unwrap_or_default();
+    let v = serde_json::from_str(&text).unwrap_or(Value::String(text));
+    (status, v)
+}
+
+fn get(s: &Server, path: &str) -> (u16, Value) {
+    answer(agent().get(format!("{}{path}", s.url)).call())
+}
+
+fn post_text(s: &Server, path: &str, body: &str) -> (u16, Value) {
+    answer(
+        agent()
+            .post(format!("{}{path}", s.url))
+            .header("content-type", "application/json")
+            .send(body),
+    )
+}
+
+fn post(s: &Server, path: &str, body: &Value) -> (u16, Value) {
+    post_text(s, path, &body.to_string())
+}
+
+/// POSTs `len` bytes of JSON padding over a raw connection; (status, body).
+fn oversize_post(s: &Server, path: &str, len: usize) -> (u16, Value) {
+    use std::io::{Read, Write};
+    let host = s.url.trim_start_matches("http://").to_string();
+    let mut conn = std::net::TcpStream::connect(&host).unwrap();
+    let mut writer = conn.try_clone().unwrap();
+    let head = format!(
+        "POST {path} HTTP/1.1\r\nHost: {host}\r\nContent-Type: application/json\r\nContent-Length: {len}\r\nConnection: close\r\n\r\n"
+    );
+    let sender = std::thread::spawn(move || {
+        let _ = writer.write_all(head.as_bytes());
+        let _ = writer.write_all(&vec![b' '; len]);
+    });
+    let mut text = String::new();
+    let _ = conn.read_to_string(&mut text);
+    let _ = sender.join();
+    let status: u16 = text
+        .split_whitespace()
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0);
+    let body = text.split("\r\n\r\n").nth(1).unwrap_or("");
+    (status, serde_json::from_str(body).unwrap_or(Value::Null))
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("brickplan-rest-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn shape(name: &str) -> Value {
+    let p = assets().join("shapes").join(format!("{name}.json"));
+    serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap()
+}
+
+fn benchmark(set: &str, file: &str) -> Value {
+    let p = assets().join("benchmarks").join(set).join(file);
+    serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap()
+}
+
+fn assert_error(v: &Value, status: u16, want: u16) {
+    assert_eq!(status, want, "{v}");
+    assert!(v["error"].is_string(), "an error body: {v}");
+    assert!(v.get("detail").is_some(), "with detail: {v}");
+}
+
+#[test]
+fn every_endpoint_answers() {
+    let data = temp_dir("endpoints");
+    let s = Server::start(&data);
+    let (st, h) = get(&s, "/api/v1/health");
+    assert_eq!((st, h["status"].as_str()), (200, Some("ok")), "{h}");
+    let (st, lib) = get(&s, "/api/v1/library");
+    assert_eq!(st, 200);
+    assert_eq!(lib["bricks"].as_array().unwrap().len(), 8, "{lib}");
+    let (st, doc) = get(&s, "/api/v1/openapi.json");
+    assert_eq!(st, 200);
+    for p in [
+        "/api/v1/plan",
+        "/api/v1/check",
+        "/api/v1/stability",
+        "/api/v1/mask",
+        "/api/v1/generate",
+        "/api/v1/designs/{id}/plans",
+        "/api/v1/jobs/{id}/events",
+    ] {
+        assert!(doc["paths"].get(p).is_some(), "OpenAPI lists {p}");
+    }
+    assert!(doc["components"]["schemas"].get("PlanRequest").is_some());
+    // The web app: a page saying how to build it when it is absent.
+    let (st, page) = get(&s, "/");
+    assert_eq!(st, 200);
+    assert!(
+        page.as_str().unwrap().contains("frontend/build.sh"),
+        "{page}"
+    );
+
+    // Plan, then check the plan, then break it and check again.
+    let arch = shape("arch");
+    let (st, out) = post(
+        &s,
+        "/api/v1/plan",
+        &json!({ "shape": arch, "time_limit_s": 30 }),
+    );
+    assert_eq!(st, 200, "{out}");
+    let plan = out["plan"].clone();
+    assert!(out["stats"]["nodes"].as_u64().unwrap() > 0);
+    let (st, rep) = post(&s, "/api/v1/check", &json!({ "shape": arch, "plan": plan }));
+    assert_eq!((st, rep["valid"].as_bool()), (200, Some(true)), "{rep}");
+    let mut broken = plan.clone();
+    let steps = broken["steps"].as_array_mut().unwrap();
+    let last = steps.len() - 1;
+    steps.swap(0, last);
+    let (st, rep) = post(
+        &s,
+        "/api/v1/check",
+        &json!({ "shape": arch, "plan": broken }),
+    );
+    assert_eq!((st, rep["valid"].as_bool()), (200, Some(false)), "{rep}");
+    assert!(rep["fault"]["constraint"].is_string(), "{rep}");
+
+    // Stability of the finished structure: a score per brick.
+    let (st, an) = post(&s, "/api/v1/stability", &json!({ "structure": plan }));
+    assert_eq!(st, 200, "{an}");
+    assert_eq!(
+        an["scores"].as_array().unwrap().len(),
+        plan["steps"].as_array().unwrap().len()
+    );
+    assert_eq!(an["stable"], true);
+
+    // The mask after the first step: valid actions, and why others fail.
+    let first = json!({ "steps": [plan["steps"][0]] });
+    let (st, m) = post(
+        &s,
+        "/api/v1/mask",
+        &json!({ "shape": arch, "plan_so_far": first, "reasons": true }),
+    );
+    assert_eq!(st, 200, "{m}");
+    assert!(!m["valid"].as_array().unwrap().is_empty(), "{m}");
+    let rejected = m["rejected"].as_array().unwrap();
+    assert!(
+        rejected.iter().any(|r| r["constraint"] == "collision"),
+        "{m}"
+    );
+
+    // Generated shapes come with witnesses that check.
+    let (st, g) = post(
+        &s,
+        "/api/v1/generate",
+        &json!({ "count": 2, "seed": 5, "max_steps": 6 }),
+    );
+    assert_eq!(st, 200, "{g}");
+    for item in g["shapes"].as_array().unwrap() {
+        let (st, rep) = post(
+            &s,
+            "/api/v1/check",
+            &json!({ "shape": item["shape"], "plan": item["plan"] }),
+        );
+        assert_eq!((st, rep["valid"].as_bool()), (200, Some(true)), "{rep}");
+    }
+
+    // An impossible shape: 422 with the reason.
+    let table = json!({ "name": "float", "size": [2, 1, 3], "voxels": [[0, 0, 2], [1, 0, 2]] });
+    let (st, e) = post(&s, "/api/v1/plan", &json!({ "shape": table }));
+    assert_error(&e, st, 422);
+    assert_eq!(e["detail"]["kind"], "impossible", "{e}");
+    drop(s);
+    let _ = std::fs::remove_dir_all(&data);
+}
+
+#[test]
+fn bad_input_gets_4xx_with_a_json_error() {
+    let data = temp_dir("bad");
+    let s = Server::start(&data);
+    let arch = shape("arch");
+    let (st, e) = post_text(&s, "/api/v1/plan", "{\"shape\": ");
+    assert_error(&e, st, 400);
+    let (st, e) = post(&s, "/api/v1/plan", &json!({ "shape": "stairs" }));
+    assert_error(&e, st, 422);
+    let (st, e) = post(&s, "/api/v1/plan", &json!({ "shape": arch, "seed": "x" }));
+    assert_error(&e, st, 422);
+    let (st, e) = post(
+        &s,
+        "/api/v1/plan",
+        &json!({ "shape": arch, "mask": "strong" }),
+    );
+    assert_error(&e, st, 422);
+    let (st, e) = post(
+        &s,
+        "/api/v1/plan",
+        &json!({ "shape": arch, "time_limit_s": -1 }),
+    );
+    assert_error(&e, st, 422);
+    let (st, e) = post(
+        &s,
+        "/api/v1/plan",
+        &json!({ "shape": arch, "time_limit_s": 1e9 }),
+    );
+    assert_error(&e, st, 422);
+    let (st, e) = post(
+        &s,
+        "/api/v1/plan",
+        &json!({ "shape": { "name": "v", "size": [4, 4, 4], "voxels": [[9, 0, 0]] } }),
+    );
+    assert_error(&e, st, 422);
+    assert!(e["detail"].as_str().unwrap().contains("voxels[0]"), "{e}");
+    // Grids over 64 per side are not solved.
+    let wide = json!({ "name": "w", "size": [100, 2, 2], "voxels": [[0, 0, 0]] });
+    let (st, e) = post(&s, "/api/v1/plan", &json!({ "shape": wide }));
+    assert_error(&e, st, 422);
+    // Bodies over 2 MiB: the server answers 413 (maybe before the client
+    // has sent it all, so the body goes out from another thread).
+    let (st, e) = oversize_post(&s, "/api/v1/plan", 3 << 20);
+    assert_error(&e, st, 413);
+    // Unknown ids and endpoints.
+    for path in [
+        "/api/v1/designs/999",
+        "/api/v1/jobs/999",
+        "/api/v1/designs/999/plans",
+        "/api/v1/nothing",
+    ] {
+        let (st, e) = get(&s, path);
+        assert_error(&e, st, 404);
+    }
+    let (st, e) = post(&s, "/api/v1/designs", &json!({ "name": "", "shape": arch }));
+    assert_error(&e, st, 422);
+    let (st, e) = post(&s, "/api/v1/generate", &json!({ "count": 0 }));
+    assert_error(&e, st, 422);
+    let (st, e) = post(
+        &s,
+        "/api/v1/stability",
+        &json!({ "structure": { "steps": [] } }),
+    );
+    assert_error(&e, st, 422);
+    let (st, e) = post(
+        &s,
+        "/api/v1/mask",
+        &json!({ "shape": arch, "plan_so_far": { "steps": [{ "brick_id": 2, "x": 30, "y": 0, "z": 0, "ori": 0 }] } }),
+    );
+    assert_error(&e, st, 422);
+    // The server is still fine.
+    assert_eq!(get(&s, "/api/v1/health").0, 200);
+    drop(s);
+    let _ = std::fs::remove_dir_all(&data);
+}
+
+#[test]
+fn sixty_four_concurrent_plans_are_all_answered() {
+    let data = temp_dir("load");
+    let s = Server::start(&data);
+    let body = json!({ "shape": shape("arch"), "time_limit_s": 30 }).to_string();
+    let url = format!("{}/api/v1/plan", s.url);
+    let started = Instant::now();
+    let handles: Vec<_> = (0..64)
+        .map(|_| {
+            let (url, body) = (url.clone(), body.clone());
+            std::thread::spawn(move || {
+                let t = Instant::now();
+                let (st, v) = answer(
+                    agent()
+                        .post(&url)
+                        .header("content-type", "application/json")
+                        .send(&body),
+                );
+                (st, v, t.elapsed())
+            })
+        })
+        .collect();
+    let mut ms: Vec<f64> = Vec::new();
+    for h in handles {
+        let (st, v, t) = h.join().unwrap();
+        assert_eq!(st, 200, "{v}");
+        assert!(!v["plan"]["steps"].as_array().unwrap().is_empty());
+        ms.push(t.as_secs_f64() * 1e3);
+    }
+    ms.sort_by(f64::total_cmp);
+    eprintln!(
+        "64 concurrent plans: all answered in {:.0} ms; p50 {:.0} ms, max {:.0} ms",
+        started.elapsed().as_secs_f64() * 1e3,
+        ms[31],
+        ms[63]
+    );
+    drop(s);
+    let _ = std::fs::remove_dir_all(&data);
+}
+
+/// Reads SSE events (name, data) until the stream ends.
+fn events(s: &Server, job: i64) -> Vec<(String, Value)> {
+    let mut r = agent()
+        .get(format!("{}/api/v1/jobs/{job}/events", s.url))
+        .call()
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 200);
+    let reader = BufReader::new(r.body_mut().as_reader());
+    let (mut out, mut name) = (Vec::new(), String::new());
+    for line in reader.lines() {
+        let line = line.unwrap();
+        if let Some(n) = line.strip_prefix("event: ") {
+            name = n.to_string();
+        } else if let Some(d) = line.strip_prefix("data: ") {
+            out.push((name.clone(), serde_json::from_str(d).unwrap()));
+        }
+    }
+    out
+}
+
+#[test]
+fn a_job_streams_progress_and_can_be_cancelled() {
+    let data = temp_dir("jobs");
+    let s = Server::start(&data);
+    // A job that finishes: progress, then done with the plan.
+    let (st, job) = post(
+        &s,
+        "/api/v1/plan?async=true",
+        &json!({ "shape": benchmark("handmade", "gallows.json"), "time_limit_s": 60 }),
+    );
+    assert_eq!(st, 202, "{job}");
+    let id = job["id"].as_i64().unwrap();
+    let ev = events(&s, id);
+    let (last, data_last) = ev.last().unwrap();
+    assert_eq!(last, "done", "{ev:?}");
+    assert!(!data_last["result"]["plan"]["steps"]
+        .as_array()
+        .unwrap()
+        .is_empty());
+    assert!(
+        ev[..ev.len() - 1].iter().all(|e| e.0 == "progress"),
+        "{ev:?}"
+    );
+    let (_, j) = get(&s, &format!("/api/v1/jobs/{id}"));
+    assert_eq!(j["status"], "done", "{j}");
+    // A shape the planner cannot finish: progress events while it searches,
+    // then cancelled once a client asks.
+    let (st, job) = post(
+        &s,
+        "/api/v1/plan?async=true",
+        &json!({ "shape": benchmark("selfsup", "selfsup_125.shape.json"), "time_limit_s": 600 }),
+    );
+    assert_eq!(st, 202, "{job}");
+    let id = job["id"].as_i64().unwrap();
+    let url = s.url.clone();
+    let canceller = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(800));
+        answer(agent().delete(format!("{url}/api/v1/jobs/{id}")).call())
+    });
+    let started = Instant::now();
+    let ev = events(&s, id);
+    let (st, _) = canceller.join().unwrap();
+    assert_eq!(st, 202);
+    assert!(
+        started.elapsed() < Duration::from_secs(60),
+        "cancel stops the solve"
+    );
+    assert_eq!(ev.last().unwrap().0, "cancelled", "{ev:?}");
+    assert!(
+        ev.iter()
+            .any(|e| e.0 == "progress" && e.1["nodes"].as_u64().unwrap_or(0) > 0),
+        "progress with a node count: {ev:?}"
+    );
+    let (st, e) = answer(agent().delete(format!("{}/api/v1/jobs/{id}", s.url)).call());
+    assert_error(&e, st, 409);
+    drop(s);
+    let _ = std::fs::remove_dir_all(&data);
+}
+
+#[test]
+fn designs_survive_kill_9_and_running_jobs_are_marked_interrupted() {
+    let data = temp_dir("restart");
+    let mut s = Server::start(&data);
+    let arch = shape("arch");
+    let (st, d) = post(
+        &s,
+        "/api/v1/designs",
+        &json!({ "name": "arch", "shape": arch, "notes": "two pillars" }),
+    );
+    assert_eq!(st, 201, "{d}");
+    let id = d["id"].as_i64().unwrap();
+    assert_eq!(d["name"], "arch");
+    let (st, d2) = answer(
+        agent()
+            .put(format!("{}/api/v1/designs/{id}", s.url))
+            .header("content-type", "application/json")
+            .send(json!({ "notes": "two pillars and a lintel" }).to_string()),
+    );
+    assert_eq!(st, 200, "{d2}");
+    assert_eq!(d2["notes"], "two pillars and a lintel");
+    let (_, out) = post(&s, "/api/v1/plan", &json!({ "shape": arch }));
+    let (st, p) = post(
+        &s,
+        &format!("/api/v1/designs/{id}/plans"),
+        &json!({ "plan": out["plan"] }),
+    );
+    assert_eq!(st, 201, "{p}");
+    // A plan that does not build the design is refused.
+    let (st, e) = post(
+        &s,
+        &format!("/api/v1/designs/{id}/plans"),
+        &json!({ "plan": { "steps": [] } }),
+    );
+    assert_error(&e, st, 422);
+    let (st, list) = get(&s, "/api/v1/designs");
+    assert_eq!((st, list.as_array().unwrap().len()), (200, 1));
+    // A long job is running when the process dies.
+    let (st, job) = post(
+        &s,
+        "/api/v1/plan?async=true",
+        &json!({ "shape": benchmark("selfsup", "selfsup_125.shape.json"), "time_limit_s": 600 }),
+    );
+    assert_eq!(st, 202);
+    let job = job["id"].as_i64().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    s.kill();
+    let restarted = Instant::now();
+    let s = Server::start(&data);
+    let (st, h) = get(&s, "/api/v1/health");
+    eprintln!(
+        "restart after kill -9: serving again in {:.0} ms",
+        restarted.elapsed().as_secs_f64() * 1e3
+    );
+    assert_eq!(st, 200);
+    assert_eq!(h["interrupted_at_start"], 1, "{h}");
+    let (_, d3) = get(&s, &format!("/api/v1/designs/{id}"));
+    assert_eq!(d3["notes"], "two pillars and a lintel", "{d3}");
+    let sorted = |v: &Value| {
+        let mut cells: Vec<String> = v.as_array().unwrap().iter().map(Value::to_string).collect();
+        cells.sort();
+        cells
+    };
+    assert_eq!(sorted(&d3["shape"]["voxels"]), sorted(&arch["voxels"]));
+    let (_, plans) = get(&s, &format!("/api/v1/designs/{id}/plans"));
+    assert_eq!(plans.as_array().unwrap().len(), 1, "{plans}");
+    let (_, j) = get(&s, &format!("/api/v1/jobs/{job}"));
+    assert_eq!(j["status"], "interrupted", "{j}");
+    // Deleting the design takes its plans.
+    let (st, _) = answer(
+        agent()
+            .delete(format!("{}/api/v1/designs/{id}", s.url))
+            .call(),
+    );
+    assert_eq!(st, 204);
+    assert_eq!(get(&s, &format!("/api/v1/designs/{id}")).0, 404);
+    drop(s);
+    let _ = std::fs::remove_dir_all(&data);
+}
