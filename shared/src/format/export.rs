@@ -1,0 +1,265 @@
+//! Exports of a plan for people and shops: LDraw build instructions (`.ldr`,
+//! one `0 STEP` per placement), a BrickLink wanted list (XML) and a bill of
+//! materials (CSV); and the LDraw reader that takes such a file back to
+//! placements. Strings in, strings out: the browser runs this too.
+//!
+//! LDraw units: 20 LDU per stud horizontally, 24 LDU per brick layer, −Y up.
+//! A brick part's origin is the centre of its top face, its long side along
+//! LDraw X; our x maps to LDraw X, our y to LDraw Z, our layer z to
+//! `Y = −24 (z + 1)`. A brick whose long side runs along our y is turned by
+//! 90° about Y.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use crate::brick::{BrickKind, Library};
+use crate::error::{Error, Result};
+use crate::format::plan::Plan;
+use crate::placement::Placement;
+
+/// LDraw colour code, BrickLink colour id and colour name of a kind (the
+/// paper's figure colours, nearest catalogue colour; grey for other kinds).
+pub fn part_colour(kind: &BrickKind) -> (u32, u32, &'static str) {
+    let key = [
+        kind.size[0].min(kind.size[1]),
+        kind.size[0].max(kind.size[1]),
+    ];
+    match key {
+        [1, 1] => (22, 24, "Purple"),
+        [1, 2] => (25, 4, "Orange"),
+        [1, 4] => (1, 7, "Blue"),
+        [1, 6] => (14, 3, "Yellow"),
+        [1, 8] => (4, 5, "Red"),
+        [2, 2] => (19, 2, "Tan"),
+        [2, 4] => (0, 11, "Black"),
+        [2, 6] => (320, 59, "Dark Red"),
+        _ => (71, 86, "Light Bluish Gray"),
+    }
+}
+
+/// LDU per stud and per layer.
+const STUD: i64 = 20;
+const LAYER: i64 = 24;
+
+/// The plan as an LDraw model with one step per placement.
+pub fn ldraw(plan: &Plan, library: &Library) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "0 {}", plan.shape);
+    let _ = writeln!(out, "0 Name: {}.ldr", plan.shape);
+    let _ = writeln!(out, "0 Author: brickplan");
+    let _ = writeln!(
+        out,
+        "0 // {} steps; each brick is one step, in build order",
+        plan.steps.len()
+    );
+    for (i, p) in plan.steps.iter().enumerate() {
+        let kind = library.kind(p.kind);
+        let (dx, dy) = kind.extent(p.ori);
+        // Centre of the footprint in half-studs keeps it integral.
+        let x = (2 * i64::from(p.x) + i64::from(dx)) * STUD / 2;
+        let z = (2 * i64::from(p.y) + i64::from(dy)) * STUD / 2;
+        let y = -LAYER * (i64::from(p.z) + 1);
+        let turned = dy > dx;
+        let m = if turned {
+            "0 0 1 0 1 0 -1 0 0"
+        } else {
+            "1 0 0 0 1 0 0 0 1"
+        };
+        let (colour, _, _) = part_colour(kind);
+        match &kind.ldraw {
+            Some(part) => {
+                let _ = writeln!(out, "1 {colour} {x} {y} {z} {m} {part}.dat");
+            }
+            None => {
+                let _ = writeln!(
+                    out,
+                    "0 // step {}: kind {} has no LDraw part",
+                    i + 1,
+                    kind.name
+                );
+            }
+        }
+        let _ = writeln!(out, "0 STEP");
+    }
+    out
+}
+
+/// Reads an LDraw model written by [`ldraw`] (or any model of the library's
+/// parts on the grid): the placements of its type-1 lines in order, and the
+/// number of `0 STEP` lines.
+pub fn read_ldraw(text: &str, library: &Library) -> Result<(Vec<Placement>, usize)> {
+    let mut steps = Vec::new();
+    let mut step_marks = 0;
+    for (n, line) in text.lines().enumerate() {
+        let at = |what: &str| Error::format(format!("line {}", n + 1), what);
+        let t: Vec<&str> = line.split_whitespace().collect();
+        match t.first() {
+            Some(&"0") if t.get(1) == Some(&"STEP") => step_marks += 1,
+            Some(&"1") => {
+                if t.len() != 15 {
+                    return Err(at("a type-1 line has 15 fields"));
+                }
+                let num = |i: usize| -> Result<i64> {
+                    t[i].parse::<f64>()
+                        .ok()
+                        .filter(|v| v.is_finite() && v.fract() == 0.0)
+                        .map(|v| v as i64)
+                        .ok_or_else(|| {
+                            at("expected integral coordinates and an axis-aligned rotation")
+                        })
+                };
+                let part = t[14].trim_end_matches(".dat").to_ascii_lowercase();
+                let kind = library
+                    .bricks
+                    .iter()
+                    .position(|k| {
+                        k.ldraw.as_deref().map(str::to_ascii_lowercase) == Some(part.clone())
+                    })
+                    .ok_or_else(|| at(&format!("part {part} is not in the library")))?;
+                let (x, y, z) = (num(2)?, num(3)?, num(4)?);
+                let m: Vec<i64> = (5..14).map(num).collect::<Result<_>>()?;
+                let turned = match m.as_slice() {
+                    [1, 0, 0, 0, 1, 0, 0, 0, 1] | [-1, 0, 0, 0, 1, 0, 0, 0, -1] => false,
+                    [0, 0, 1, 0, 1, 0, -1, 0, 0] | [0, 0, -1, 0, 1, 0, 1, 0, 0] => true,
+                    _ => return Err(at("only turns about the vertical axis are supported")),
+                };
+                let k = library.kind(kind);
+                let (a, b) = (k.size[0].min(k.size[1]), k.size[0].max(k.size[1]));
+                // Long side along LDraw X unless turned.
+                let (dx, dy) = if turned { (a, b) } else { (b, a) };
+                let ori = u8::from(k.extent(0) != (dx, dy) && !k.is_square());
+                let x0 = 2 * x - i64::from(dx) * STUD;
+                let z0 = 2 * z - i64::from(dy) * STUD;
+                if x0 % (2 * STUD) != 0 || z0 % (2 * STUD) != 0 || y % LAYER != 0 || y >= 0 {
+                    return Err(at("the brick is off the stud grid"));
+                }
+                let (gx, gy, gz) = (x0 / (2 * STUD), z0 / (2 * STUD), -y / LAYER - 1);
+                let fits = |v: i64| u32::try_from(v).ok();
+                let (Some(gx), Some(gy), Some(gz)) = (fits(gx), fits(gy), fits(gz)) else {
+                    return Err(at(
+                        "the brick is outside the grid (negative studs or layers)",
+                    ));
+                };
+                steps.push(Placement::new(library, kind, gx, gy, gz, ori));
+            }
+            _ => {}
+        }
+    }
+    Ok((steps, step_marks))
+}
+
+/// Parts needed: (kind index, count), by kind order.
+fn bill(plan: &Plan) -> BTreeMap<usize, usize> {
+    let mut counts = BTreeMap::new();
+    for p in &plan.steps {
+        *counts.entry(p.kind).or_insert(0) += 1;
+    }
+    counts
+}
+
+/// A BrickLink wanted list (XML upload format) of the plan's bricks.
+pub fn bricklink_xml(plan: &Plan, library: &Library) -> String {
+    let mut out = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<INVENTORY>\n");
+    for (k, n) in bill(plan) {
+        let kind = library.kind(k);
+        let (_, colour, _) = part_colour(kind);
+        let part = kind.ldraw.as_deref().unwrap_or(&kind.name);
+        let _ = writeln!(
+            out,
+            "  <ITEM>\n    <ITEMTYPE>P</ITEMTYPE>\n    <ITEMID>{}</ITEMID>\n    <COLOR>{colour}</COLOR>\n    <MINQTY>{n}</MINQTY>\n  </ITEM>",
+            xml_escape(part)
+        );
+    }
+    out.push_str("</INVENTORY>\n");
+    out
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// A bill of materials: one CSV row per kind.
+pub fn bom_csv(plan: &Plan, library: &Library) -> String {
+    let mut out = String::from("part,name,brick_id,colour,count\n");
+    for (k, n) in bill(plan) {
+        let kind = library.kind(k);
+        let (_, _, colour) = part_colour(kind);
+        let _ = writeln!(
+            out,
+            "{},{},{},{colour},{n}",
+            kind.ldraw.as_deref().unwrap_or(""),
+            kind.name,
+            kind.id
+        );
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan() -> (Plan, Library) {
+        let lib = Library::standard();
+        let k = |id| lib.index_of(id).unwrap();
+        let steps = vec![
+            Placement::new(&lib, k(2), 0, 0, 0, 0),
+            Placement::new(&lib, k(2), 2, 1, 0, 1),
+            Placement::new(&lib, k(10), 5, 3, 1, 0),
+            Placement::new(&lib, k(9), 1, 0, 1, 1),
+        ];
+        (
+            Plan {
+                shape: "t".into(),
+                steps,
+            },
+            lib,
+        )
+    }
+
+    #[test]
+    fn ldraw_round_trips_positions_orientations_and_steps() {
+        let (plan, lib) = plan();
+        let text = ldraw(&plan, &lib);
+        assert_eq!(text.lines().filter(|l| l.starts_with("1 ")).count(), 4);
+        // The first 2x4 spans x 0..2, y 0..4: centre (20, 40) LDU, long along
+        // our y = LDraw Z, so turned; top face at -24.
+        assert!(
+            text.contains("1 0 20 -24 40 0 0 1 0 1 0 -1 0 0 3001.dat"),
+            "{text}"
+        );
+        let (back, marks) = read_ldraw(&text, &lib).unwrap();
+        assert_eq!(marks, 4);
+        assert_eq!(back, plan.steps);
+    }
+
+    #[test]
+    fn ldraw_reader_rejects_what_is_off_the_grid() {
+        let lib = Library::standard();
+        for bad in [
+            "1 0 25 -24 40 0 0 1 0 1 0 -1 0 0 3001.dat",
+            "1 0 20 -24 40 0 0 1 0 1 0 -1 0 0 9999.dat",
+            "1 0 20 -24 40 1 0 0 0 0 1 0 1 0 3001.dat",
+            "1 0 20 -24",
+        ] {
+            assert!(read_ldraw(bad, &lib).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn bills_count_each_kind() {
+        let (plan, lib) = plan();
+        let csv = bom_csv(&plan, &lib);
+        assert!(csv.contains("3001,2x4,2,Black,2\n"), "{csv}");
+        assert!(csv.contains("3005,1x1,10,Purple,1\n"), "{csv}");
+        let xml = bricklink_xml(&plan, &lib);
+        assert_eq!(xml.matches("<ITEM>").count(), 3, "{xml}");
+        assert!(
+            xml.contains("<ITEMID>3001</ITEMID>\n    <COLOR>11</COLOR>\n    <MINQTY>2</MINQTY>"),
+            "{xml}"
+        );
+    }
+}

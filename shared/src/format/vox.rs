@@ -1,0 +1,89 @@
+//! MagicaVoxel `.vox` import (through `dot_vox`): the first model's voxels
+//! become the target shape. MagicaVoxel's z is up, as brickplan's layers;
+//! colours are ignored for planning. Bytes in, a [`Shape`] out.
+
+use crate::error::{Error, Result};
+use crate::grid::{Dims, Shape};
+
+/// The shape of the first model in a `.vox` file, named `name`, cropped to
+/// the voxels' bounding box in x and y and starting at layer 0 (the model
+/// stands on the plate).
+pub fn read_vox(bytes: &[u8], name: &str) -> Result<Shape> {
+    let data = dot_vox::load_bytes(bytes).map_err(|e| Error::format("$", e))?;
+    let model = data
+        .models
+        .first()
+        .ok_or_else(|| Error::format("$", "the file has no model"))?;
+    if model.voxels.is_empty() {
+        return Err(Error::format("models[0]", "the model has no voxels"));
+    }
+    let lo = |f: fn(&dot_vox::Voxel) -> u8| model.voxels.iter().map(f).min().unwrap_or(0);
+    let hi = |f: fn(&dot_vox::Voxel) -> u8| model.voxels.iter().map(f).max().unwrap_or(0);
+    let (x0, y0, z0) = (lo(|v| v.x), lo(|v| v.y), lo(|v| v.z));
+    let dims = Dims::new(
+        u32::from(hi(|v| v.x) - x0) + 1,
+        u32::from(hi(|v| v.y) - y0) + 1,
+        u32::from(hi(|v| v.z) - z0) + 1,
+        "models[0].size",
+    )?;
+    let mut cells: Vec<[u32; 3]> = model
+        .voxels
+        .iter()
+        .map(|v| {
+            [
+                u32::from(v.x - x0),
+                u32::from(v.y - y0),
+                u32::from(v.z - z0),
+            ]
+        })
+        .collect();
+    cells.sort_unstable();
+    cells.dedup();
+    Shape::new(name, dims, &cells)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vox(voxels: &[(u8, u8, u8)]) -> Vec<u8> {
+        let data = dot_vox::DotVoxData {
+            version: 150,
+            index_map: Vec::new(),
+            models: vec![dot_vox::Model {
+                size: dot_vox::Size {
+                    x: 16,
+                    y: 16,
+                    z: 16,
+                },
+                voxels: voxels
+                    .iter()
+                    .map(|&(x, y, z)| dot_vox::Voxel { x, y, z, i: 1 })
+                    .collect(),
+            }],
+            palette: Vec::new(),
+            materials: Vec::new(),
+            scenes: Vec::new(),
+            layers: Vec::new(),
+        };
+        let mut bytes = Vec::new();
+        data.write_vox(&mut bytes).unwrap();
+        bytes
+    }
+
+    #[test]
+    fn a_vox_model_becomes_a_shape_standing_on_the_plate() {
+        let bytes = vox(&[(3, 4, 2), (4, 4, 2), (4, 4, 3), (4, 4, 3)]);
+        let s = read_vox(&bytes, "m").unwrap();
+        let d = s.dims();
+        assert_eq!((d.x, d.y, d.z), (2, 1, 2));
+        let cells: Vec<_> = s.voxels.iter().collect();
+        assert_eq!(cells, vec![[0, 0, 0], [1, 0, 0], [1, 0, 1]]);
+    }
+
+    #[test]
+    fn garbage_and_empty_models_are_errors() {
+        assert!(read_vox(b"not a vox file", "m").is_err());
+        assert!(read_vox(&vox(&[]), "m").is_err());
+    }
+}
