@@ -6,6 +6,7 @@ use std::ffi::OsString;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
+use brickplan_shared::brick::Library;
 use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::plan::{write_plan, Plan, PlanReport};
 use brickplan_shared::generate::generate as grow;
@@ -45,6 +46,37 @@ enum Command {
     Eval(EvalArgs),
     /// Serve the REST API and the web app.
     Serve(ServeArgs),
+    /// Export a plan: LDraw build steps, BrickLink wanted list, or CSV bill of materials.
+    Export(ExportArgs),
+    /// Import a MagicaVoxel .vox model or a StableLego task graph as a shape.
+    Import(ImportArgs),
+}
+
+#[derive(Debug, Args)]
+struct ExportArgs {
+    /// The plan.
+    plan: PathBuf,
+    /// `ldraw` (.ldr with one step per brick), `bricklink` (wanted-list XML) or `csv`.
+    #[arg(long, value_parser = ["ldraw", "bricklink", "csv"])]
+    format: String,
+    /// Write here instead of stdout.
+    #[arg(short, long, value_name = "FILE")]
+    output: Option<PathBuf>,
+    /// Brick library (brickplan's or StableLego's form).
+    #[arg(long, value_name = "LIB.json")]
+    library: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+struct ImportArgs {
+    /// A MagicaVoxel `.vox` file or a StableLego task graph (`.json`).
+    model: PathBuf,
+    /// The shape file to write.
+    #[arg(short, long, value_name = "SHAPE.json")]
+    output: PathBuf,
+    /// The shape's name (default: the file's stem).
+    #[arg(long)]
+    name: Option<String>,
 }
 
 #[derive(Debug, Args)]
@@ -250,6 +282,8 @@ pub fn run(args: Vec<OsString>, out: &mut dyn Write, err: &mut dyn Write) -> i32
         Command::Generate(a) => generate(a, out),
         Command::Eval(a) => eval(a, out),
         Command::Serve(a) => serve(a),
+        Command::Export(a) => export(a, out),
+        Command::Import(a) => import(a, out),
     };
     match result {
         Ok(code) => code,
@@ -433,6 +467,52 @@ fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         out,
         "generated {} shapes in {}",
         a.count,
+        a.output.display()
+    )?;
+    Ok(0)
+}
+
+fn export(a: ExportArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
+    let (library, _) = io::library(a.library.as_deref())?;
+    let plan = io::plan(&a.plan, &library)?;
+    let text = ops::export(&plan, &library, &a.format)
+        .map_err(|e| InputError(format!("--format: {e}")))?;
+    match &a.output {
+        Some(path) => io::write(path, &text)?,
+        None => out.write_all(text.as_bytes())?,
+    }
+    Ok(0)
+}
+
+fn import(a: ImportArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
+    let name = a.name.clone().unwrap_or_else(|| {
+        a.model
+            .file_stem()
+            .map_or("model".into(), |s| s.to_string_lossy().into_owned())
+    });
+    let is_vox = a
+        .model
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("vox"));
+    let shape = if is_vox {
+        let bytes = std::fs::read(&a.model)
+            .map_err(|e| InputError(format!("{}: cannot read: {e}", a.model.display())))?;
+        brickplan_shared::format::vox::read_vox(&bytes, &name)
+            .map_err(|e| InputError(format!("{}: {e}", a.model.display())))?
+    } else {
+        let mut s = io::shape(&a.model, &Library::standard())?;
+        s.name = name;
+        s
+    };
+    let doc = brickplan_shared::format::shape::write_shape(&shape);
+    io::write(&a.output, &io::json_text(&doc, false))?;
+    writeln!(
+        out,
+        "imported {} voxels ({}x{}x{}) into {}",
+        shape.voxels.len(),
+        shape.dims().x,
+        shape.dims().y,
+        shape.dims().z,
         a.output.display()
     )?;
     Ok(0)

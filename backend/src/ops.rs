@@ -163,6 +163,19 @@ pub fn stability(plan: &Plan, library: &Library) -> Result<Value, String> {
     }))
 }
 
+/// A plan exported as `ldraw`, `bricklink` or `csv` text.
+pub fn export(plan: &Plan, library: &Library, format: &str) -> Result<String, String> {
+    use brickplan_shared::format::export;
+    match format {
+        "ldraw" => Ok(export::ldraw(plan, library)),
+        "bricklink" => Ok(export::bricklink_xml(plan, library)),
+        "csv" => Ok(export::bom_csv(plan, library)),
+        other => Err(format!(
+            "unknown export format {other:?} (expected ldraw, bricklink or csv)"
+        )),
+    }
+}
+
 /// A start state; `inventory` defaults to the paper's counts.
 pub fn start_state(
     library: Library,

@@ -487,3 +487,72 @@ fn mcts_and_robot_plans_pass_the_full_check() {
         );
     }
 }
+
+#[test]
+fn export_writes_ldraw_bricklink_and_csv_and_rejects_bad_formats() {
+    let witness = assets().join("benchmarks/handmade/arch.plan.json");
+    let w = witness.to_str().unwrap();
+    let steps = {
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&witness).unwrap()).unwrap();
+        doc["steps"].as_array().unwrap().len()
+    };
+    let o = run(&["export", w, "--format", "ldraw"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let ldr = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(ldr.lines().filter(|l| l.starts_with("1 ")).count(), steps);
+    assert_eq!(ldr.lines().filter(|l| *l == "0 STEP").count(), steps);
+    let out = std::env::temp_dir().join(format!("brickplan-cli-{}-bom.xml", std::process::id()));
+    let o = run(&[
+        "export",
+        w,
+        "--format",
+        "bricklink",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let xml = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        xml.starts_with("<?xml") && xml.contains("<INVENTORY>"),
+        "{xml}"
+    );
+    let o = run(&["export", w, "--format", "csv"]);
+    let csv = String::from_utf8_lossy(&o.stdout);
+    let total: usize = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap().parse::<usize>().unwrap())
+        .sum();
+    assert_eq!(total, steps, "{csv}");
+    assert_bad_input(&run(&["export", w, "--format", "pdf"]), "pdf");
+    assert_bad_input(
+        &run(&["export", "/nonexistent.json", "--format", "csv"]),
+        "cannot read",
+    );
+}
+
+#[test]
+fn import_reads_vox_and_task_graphs_and_rejects_garbage() {
+    let out = std::env::temp_dir().join(format!("brickplan-cli-{}-imp.json", std::process::id()));
+    let o_path = out.to_str().unwrap();
+    let graph = assets().join("reference/stablelego_object_3.layout.json");
+    let o = run(&[
+        "import",
+        graph.to_str().unwrap(),
+        "-o",
+        o_path,
+        "--name",
+        "obj3",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(doc["name"], "obj3");
+    assert!(doc["voxels"].as_array().unwrap().len() > 50);
+    let bad = tmp("bad.vox", "VOX but not really");
+    assert_bad_input(
+        &run(&["import", bad.to_str().unwrap(), "-o", o_path]),
+        "bad.vox",
+    );
+}

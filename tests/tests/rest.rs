@@ -491,6 +491,37 @@ fn designs_survive_kill_9_and_running_jobs_are_marked_interrupted() {
         &json!({ "plan": out["plan"] }),
     );
     assert_eq!(st, 201, "{p}");
+    // Its LDraw export parses back to the same placements, one step each.
+    let pid = p["id"].as_i64().unwrap();
+    let (st, ldr) = get(
+        &s,
+        &format!("/api/v1/designs/{id}/plans/{pid}/export?format=ldraw"),
+    );
+    assert_eq!(st, 200);
+    let lib = brickplan_shared::brick::Library::standard();
+    let (placements, marks) =
+        brickplan_shared::format::export::read_ldraw(ldr.as_str().unwrap(), &lib).unwrap();
+    let stored = brickplan_shared::format::plan::read_plan(&out["plan"], &lib).unwrap();
+    assert_eq!(placements, stored.steps);
+    assert_eq!(marks, stored.steps.len());
+    for f in ["bricklink", "csv"] {
+        let (st, text) = get(
+            &s,
+            &format!("/api/v1/designs/{id}/plans/{pid}/export?format={f}"),
+        );
+        assert_eq!(st, 200);
+        assert!(text.as_str().unwrap().contains("3003"), "{f}: {text}");
+    }
+    let (st, e) = get(
+        &s,
+        &format!("/api/v1/designs/{id}/plans/{pid}/export?format=pdf"),
+    );
+    assert_error(&e, st, 422);
+    let (st, e) = get(
+        &s,
+        &format!("/api/v1/designs/{id}/plans/999/export?format=csv"),
+    );
+    assert_error(&e, st, 404);
     // A plan that does not build the design is refused.
     let (st, e) = post(
         &s,

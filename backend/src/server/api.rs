@@ -769,6 +769,47 @@ pub async fn list_design_plans(
     Ok(Json(Value::Array(s.db.plans(id)?)))
 }
 
+/// `?format=` of an export.
+#[derive(Debug, Deserialize)]
+pub struct ExportQuery {
+    /// `ldraw`, `bricklink` or `csv`.
+    pub format: Option<String>,
+}
+
+/// A stored plan as LDraw build steps (`.ldr`), a BrickLink wanted list
+/// (XML) or a CSV bill of materials.
+#[utoipa::path(get, path = "/api/v1/designs/{id}/plans/{pid}/export",
+    params(("id" = i64, Path, description = "Design id"), ("pid" = i64, Path, description = "Plan id"),
+           ("format" = String, Query, description = "ldraw, bricklink or csv")),
+    responses((status = 200, description = "The file"), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
+pub async fn export_design_plan(
+    State(s): State<Arc<AppState>>,
+    Path((id, pid)): Path<(i64, i64)>,
+    Query(q): Query<ExportQuery>,
+) -> Result<Response, ApiError> {
+    let format = q.format.as_deref().unwrap_or("ldraw");
+    let doc =
+        s.db.plan(id, pid)?
+            .ok_or_else(|| ApiError::not_found("plan", pid))?;
+    let plan = plan_of(&doc, &s.library, "plan")?;
+    let text =
+        ops::export(&plan, &s.library, format).map_err(|e| ApiError::invalid("format", e))?;
+    let (mime, ext) = match format {
+        "ldraw" => ("text/plain; charset=utf-8", "ldr"),
+        "bricklink" => ("application/xml", "xml"),
+        _ => ("text/csv", "csv"),
+    };
+    let file = format!("attachment; filename=\"design{id}-plan{pid}.{ext}\"");
+    Ok((
+        [
+            (header::CONTENT_TYPE, mime.to_string()),
+            (header::CONTENT_DISPOSITION, file),
+        ],
+        text,
+    )
+        .into_response())
+}
+
 fn job_json(s: &AppState, id: i64) -> Result<Value, ApiError> {
     let row =
         s.db.job(id)?

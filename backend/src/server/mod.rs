@@ -79,6 +79,7 @@ pub fn router(state: Arc<AppState>) -> Router {
             "/designs/{id}/plans",
             post(create_design_plan).get(list_design_plans),
         )
+        .route("/designs/{id}/plans/{pid}/export", get(export_design_plan))
         .route("/jobs", get(list_jobs))
         .route("/jobs/{id}", get(get_job).delete(cancel_job))
         .route("/jobs/{id}/events", get(job_events))
