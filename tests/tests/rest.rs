@@ -170,6 +170,13 @@ fn every_endpoint_answers() {
     let s = Server::start(&data);
     let (st, h) = get(&s, "/api/v1/health");
     assert_eq!((st, h["status"].as_str()), (200, Some("ok")), "{h}");
+    // CORS is off: no cross-origin grant, even when asked.
+    let r = agent()
+        .get(format!("{}/api/v1/health", s.url))
+        .header("origin", "http://elsewhere.example")
+        .call()
+        .unwrap();
+    assert!(r.headers().get("access-control-allow-origin").is_none());
     let (st, lib) = get(&s, "/api/v1/library");
     assert_eq!(st, 200);
     assert_eq!(lib["bricks"].as_array().unwrap().len(), 8, "{lib}");
@@ -322,6 +329,18 @@ fn bad_input_gets_4xx_with_a_json_error() {
         let (st, e) = get(&s, path);
         assert_error(&e, st, 404);
     }
+    // Errors axum raises itself are JSON too: a non-numeric id, a bad query,
+    // a method the route lacks.
+    let (st, e) = get(&s, "/api/v1/designs/abc");
+    assert_error(&e, st, 400);
+    let (st, e) = post(&s, "/api/v1/plan?async=maybe", &json!({ "shape": arch }));
+    assert_error(&e, st, 400);
+    let (st, e) = answer(
+        agent()
+            .patch(format!("{}/api/v1/designs", s.url))
+            .send("{}"),
+    );
+    assert_error(&e, st, 405);
     let (st, e) = post(&s, "/api/v1/designs", &json!({ "name": "", "shape": arch }));
     assert_error(&e, st, 422);
     let (st, e) = post(&s, "/api/v1/generate", &json!({ "count": 0 }));
@@ -460,6 +479,20 @@ fn a_job_streams_progress_and_can_be_cancelled() {
     let (st, e) = answer(agent().delete(format!("{}/api/v1/jobs/{id}", s.url)).call());
     assert_error(&e, st, 409);
     drop(s);
+    let _ = std::fs::remove_dir_all(&data);
+}
+
+#[cfg(unix)]
+#[test]
+fn sigterm_shuts_down_gracefully() {
+    let data = temp_dir("term");
+    let mut s = Server::start(&data);
+    assert_eq!(get(&s, "/api/v1/health").0, 200);
+    let pid = s.child.id().to_string();
+    let killed = Command::new("kill").args(["-TERM", &pid]).status().unwrap();
+    assert!(killed.success());
+    let status = s.child.wait().unwrap();
+    assert!(status.success(), "exit status {status:?}");
     let _ = std::fs::remove_dir_all(&data);
 }
 
