@@ -1,11 +1,15 @@
 #!/usr/bin/env bash
 # Set up and run brickplan on its embedded defaults: builds the `brickplan`
-# tool, plans the example shape (assets/shapes/stairs.json) with the full mask,
-# prints the plan, and checks it. Pass another shape as the first argument.
+# tool, checks it on the example shape (plans assets/shapes/stairs.json with
+# the full mask and checks the plan), then starts the server with the REST API
+# and the web app (from frontend/dist when it is built) and prints its URL.
+# Data goes to ./brickplan-data. Environment: BRICKPLAN_ADDR (default
+# 127.0.0.1:8080), BRICKPLAN_DATA. Ctrl+C stops it.
 set -euo pipefail
 cd "$(dirname "$0")"
-shape="${1:-assets/shapes/stairs.json}"
 cargo build --release -p brickplan-backend
-./target/release/brickplan plan "$shape" -o target/plan.json
-cat target/plan.json
-./target/release/brickplan check "$shape" target/plan.json
+./target/release/brickplan plan assets/shapes/stairs.json -o target/plan.json
+./target/release/brickplan check assets/shapes/stairs.json target/plan.json
+exec ./target/release/brickplan serve \
+    --addr "${BRICKPLAN_ADDR:-127.0.0.1:8080}" \
+    --data "${BRICKPLAN_DATA:-brickplan-data}"
