@@ -8,14 +8,11 @@ use std::path::{Path, PathBuf};
 
 use brickplan_shared::brick::Library;
 use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
-use brickplan_shared::format::plan::{write_plan, Plan, PlanReport};
-use brickplan_shared::generate::generate as grow;
 use brickplan_shared::grid::{Dims, MAX_SIDE};
 use brickplan_shared::mask::Mask;
 use brickplan_shared::plan::explain::why_no_plan;
 use brickplan_shared::plan::mcts::DEFAULT_ITERATIONS;
 use brickplan_shared::plan::PlannerKind;
-use brickplan_shared::rng::{mix, Rng};
 use brickplan_shared::stability::Analyzer;
 use clap::{Args, Parser, Subcommand};
 
@@ -436,30 +433,18 @@ fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let width = a.count.saturating_sub(1).max(1).to_string().len().max(3);
     for i in 0..a.count {
         let name = format!("{}_{:0width$}", a.prefix, i);
-        let mut rng = Rng::new(mix(a.seed ^ mix(i as u64)));
-        let g = grow(
-            &name, &library, &inventory, dims, max_steps, &mut rng, &analyzer,
+        let (shape, doc) = ops::generate_one(
+            &name,
+            &library,
+            &inventory,
+            dims,
+            max_steps,
+            (a.seed, i),
+            &analyzer,
         )
         .map_err(|e| InputError(format!("{name}: {e}")))?;
         let shape_path = a.output.join(format!("{name}.shape.json"));
-        let doc = brickplan_shared::format::shape::write_shape(&g.shape);
-        io::write(&shape_path, &io::json_text(&doc, false))?;
-        let plan = Plan {
-            shape: name.clone(),
-            steps: g.steps,
-        };
-        let doc = write_plan(
-            &PlanReport {
-                plan: &plan,
-                mask: "full",
-                planner: "generate",
-                seed: a.seed,
-                inventory: &inventory,
-                step_scores: &g.step_scores,
-                manipulations: &[],
-            },
-            &library,
-        );
+        io::write(&shape_path, &io::json_text(&shape, false))?;
         let plan_path = a.output.join(format!("{name}.plan.json"));
         io::write(&plan_path, &io::json_text(&doc, true))?;
     }

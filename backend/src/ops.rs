@@ -163,6 +163,42 @@ pub fn stability(plan: &Plan, library: &Library) -> Result<Value, String> {
     }))
 }
 
+/// Shape `i` of a generated set (seeded by `seed` and `i`): the shape
+/// document and its witness plan document.
+pub fn generate_one(
+    name: &str,
+    library: &Library,
+    inventory: &Inventory,
+    dims: brickplan_shared::grid::Dims,
+    max_steps: usize,
+    (seed, i): (u64, usize),
+    analyzer: &Analyzer,
+) -> brickplan_shared::error::Result<(Value, Value)> {
+    use brickplan_shared::rng::{mix, Rng};
+    let mut rng = Rng::new(mix(seed ^ mix(i as u64)));
+    let g = brickplan_shared::generate::generate(
+        name, library, inventory, dims, max_steps, &mut rng, analyzer,
+    )?;
+    let shape = brickplan_shared::format::shape::write_shape(&g.shape);
+    let plan = Plan {
+        shape: name.to_string(),
+        steps: g.steps,
+    };
+    let doc = write_plan(
+        &PlanReport {
+            plan: &plan,
+            mask: "full",
+            planner: "generate",
+            seed,
+            inventory,
+            step_scores: &g.step_scores,
+            manipulations: &[],
+        },
+        library,
+    );
+    Ok((shape, doc))
+}
+
 /// A plan exported as `ldraw`, `bricklink` or `csv` text.
 pub fn export(plan: &Plan, library: &Library, format: &str) -> Result<String, String> {
     use brickplan_shared::format::export;

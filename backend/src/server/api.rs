@@ -14,15 +14,13 @@ use axum::Json;
 use brickplan_shared::brick::Library;
 use brickplan_shared::env::{State as PlanState, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::library::{read_inventory, write_library};
-use brickplan_shared::format::plan::{read_plan, write_plan, write_step, Plan, PlanReport};
+use brickplan_shared::format::plan::{read_plan, write_step, Plan};
 use brickplan_shared::format::shape::{read_shape, write_shape};
-use brickplan_shared::generate::generate as grow;
 use brickplan_shared::grid::{Dims, Shape, MAX_SIDE};
 use brickplan_shared::mask::robot::RobotModel;
 use brickplan_shared::mask::{self, Mask};
 use brickplan_shared::plan::explain::why_no_plan;
 use brickplan_shared::plan::{PlanError, PlannerKind};
-use brickplan_shared::rng::{mix, Rng};
 use brickplan_shared::stability::Analyzer;
 use futures_util::stream::{self, Stream};
 use serde::Deserialize;
@@ -121,6 +119,15 @@ fn plan_of(v: &Value, library: &Library, field: &str) -> Result<Plan, ApiError> 
     read_plan(v, library).map_err(|e| ApiError::invalid(field.to_string(), format!("{field}.{e}")))
 }
 
+fn inventory_of(
+    v: Option<&Value>,
+    library: &Library,
+) -> Result<Option<brickplan_shared::brick::Inventory>, ApiError> {
+    v.map(|v| read_inventory(v, library))
+        .transpose()
+        .map_err(|e| ApiError::invalid("inventory", format!("inventory.{e}")))
+}
+
 fn time_limit(seconds: Option<f64>, max: f64) -> Result<Duration, ApiError> {
     let s = seconds.unwrap_or(DEFAULT_LIMIT_S);
     if !(s.is_finite() && s > 0.0 && s <= max) {
@@ -214,12 +221,7 @@ fn parse_plan_request(
             .parse()
             .map_err(|e: String| ApiError::invalid("planner", e))?,
     };
-    let inventory = r
-        .inventory
-        .as_ref()
-        .map(|v| read_inventory(v, library))
-        .transpose()
-        .map_err(|e| ApiError::invalid("inventory", format!("inventory.{e}")))?;
+    let inventory = inventory_of(r.inventory.as_ref(), library)?;
     let max_steps = r.max_steps.unwrap_or(DEFAULT_MAX_STEPS);
     if !(1..=10_000).contains(&max_steps) {
         return Err(ApiError::invalid(
@@ -392,12 +394,7 @@ pub async fn check(
     let target = shape_of(&r.shape, &s.library, true)?;
     let plan = plan_of(&r.plan, &s.library, "plan")?;
     let mask = mask_of(r.mask.as_deref())?;
-    let inventory = r
-        .inventory
-        .as_ref()
-        .map(|v| read_inventory(v, &s.library))
-        .transpose()
-        .map_err(|e| ApiError::invalid("inventory", format!("inventory.{e}")))?;
+    let inventory = inventory_of(r.inventory.as_ref(), &s.library)?;
     let state = ops::start_state(
         s.library.clone(),
         target,
@@ -581,28 +578,17 @@ pub async fn generate(
             let mut shapes = Vec::new();
             for i in 0..count {
                 let name = format!("gen_{i:03}");
-                let mut rng = Rng::new(mix(seed ^ mix(i as u64)));
-                let g = grow(
-                    &name, &library, &inventory, dims, max_steps, &mut rng, &analyzer,
+                let (shape, plan) = ops::generate_one(
+                    &name,
+                    &library,
+                    &inventory,
+                    dims,
+                    max_steps,
+                    (seed, i),
+                    &analyzer,
                 )
                 .map_err(|e| ApiError::invalid("generate", e.to_string()))?;
-                let plan = Plan {
-                    shape: name,
-                    steps: g.steps,
-                };
-                let doc = write_plan(
-                    &PlanReport {
-                        plan: &plan,
-                        mask: "full",
-                        planner: "generate",
-                        seed,
-                        inventory: &inventory,
-                        step_scores: &g.step_scores,
-                        manipulations: &[],
-                    },
-                    &library,
-                );
-                shapes.push(json!({ "shape": write_shape(&g.shape), "plan": doc }));
+                shapes.push(json!({ "shape": shape, "plan": plan }));
             }
             Ok(json!({ "shapes": shapes }))
         })
