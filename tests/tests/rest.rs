@@ -351,6 +351,17 @@ fn bad_input_gets_4xx_with_a_json_error() {
         &json!({ "structure": { "steps": [] } }),
     );
     assert_error(&e, st, 422);
+    // Structures and replays are bounded (each step is an LP).
+    let many: Vec<Value> = (0..1025)
+        .map(|i| json!({ "brick_id": 10, "x": i % 64, "y": i / 64, "z": 0, "ori": 0 }))
+        .collect();
+    let (st, e) = post(
+        &s,
+        "/api/v1/stability",
+        &json!({ "structure": { "steps": many } }),
+    );
+    assert_error(&e, st, 422);
+    assert_eq!(e["detail"]["limit"], 1024, "{e}");
     let (st, e) = post(
         &s,
         "/api/v1/mask",

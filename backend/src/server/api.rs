@@ -43,6 +43,21 @@ pub const ASYNC_LIMIT_S: f64 = 600.0;
 pub const DEFAULT_LIMIT_S: f64 = 10.0;
 /// Most shapes one `generate` call makes.
 pub const GENERATE_MAX: usize = 100;
+/// Most bricks a structure (`stability`) or a replayed plan (`check`,
+/// `mask`) may have: each step is a stability LP.
+pub const STEPS_MAX: usize = 1024;
+/// Most target voxels `mask` enumerates actions for.
+pub const MASK_VOXELS_MAX: usize = 4096;
+
+fn at_most_steps(plan: &Plan, field: &str) -> Result<(), ApiError> {
+    if plan.steps.len() > STEPS_MAX {
+        return Err(ApiError::invalid_with(
+            format!("{field} too long"),
+            json!({ "steps": plan.steps.len(), "limit": STEPS_MAX }),
+        ));
+    }
+    Ok(())
+}
 
 #[derive(OpenApi)]
 #[openapi(
@@ -393,6 +408,7 @@ pub async fn check(
 ) -> Result<Json<Value>, ApiError> {
     let target = shape_of(&r.shape, &s.library, true)?;
     let plan = plan_of(&r.plan, &s.library, "plan")?;
+    at_most_steps(&plan, "plan")?;
     let mask = mask_of(r.mask.as_deref())?;
     let inventory = inventory_of(r.inventory.as_ref(), &s.library)?;
     let state = ops::start_state(
@@ -426,12 +442,7 @@ pub async fn stability(
     JsonBody(r): JsonBody<StabilityRequest>,
 ) -> Result<Json<Value>, ApiError> {
     let plan = plan_of(&r.structure, &s.library, "structure")?;
-    if plan.steps.len() > 4096 {
-        return Err(ApiError::invalid(
-            "structure too large",
-            "structure.steps: at most 4096 bricks",
-        ));
-    }
+    at_most_steps(&plan, "structure")?;
     let library = s.library.clone();
     let ticket = s.pool.admit()?;
     let out = s
@@ -469,8 +480,18 @@ pub async fn mask_actions(
 ) -> Result<Json<Value>, ApiError> {
     let target = shape_of(&r.shape, &s.library, true)?;
     let mask = mask_of(r.mask.as_deref())?;
+    if target.voxels.len() > MASK_VOXELS_MAX {
+        return Err(ApiError::invalid_with(
+            "shape too large for the mask",
+            json!({ "voxels": target.voxels.len(), "limit": MASK_VOXELS_MAX }),
+        ));
+    }
     let so_far = match &r.plan_so_far {
-        Some(v) => plan_of(v, &s.library, "plan_so_far")?.steps,
+        Some(v) => {
+            let p = plan_of(v, &s.library, "plan_so_far")?;
+            at_most_steps(&p, "plan_so_far")?;
+            p.steps
+        }
         None => Vec::new(),
     };
     let library = s.library.clone();
