@@ -37,16 +37,14 @@ struct Server {
 
 impl Server {
     fn start(data: &Path) -> Server {
+        Server::start_with(data, 2, 128)
+    }
+
+    fn start_with(data: &Path, workers: usize, queue: usize) -> Server {
+        let (workers, queue) = (workers.to_string(), queue.to_string());
         let mut child = Command::new(binary())
-            .args([
-                "serve",
-                "--addr",
-                "127.0.0.1:0",
-                "--workers",
-                "2",
-                "--queue",
-                "128",
-            ])
+            .args(["serve", "--addr", "127.0.0.1:0"])
+            .args(["--workers", &workers, "--queue", &queue])
             .arg("--data")
             .arg(data)
             .arg("--web")
@@ -489,6 +487,43 @@ fn a_job_streams_progress_and_can_be_cancelled() {
     );
     let (st, e) = answer(agent().delete(format!("{}/api/v1/jobs/{id}", s.url)).call());
     assert_error(&e, st, 409);
+    drop(s);
+    let _ = std::fs::remove_dir_all(&data);
+}
+
+#[test]
+fn a_full_queue_answers_503_with_retry_after() {
+    let data = temp_dir("busy");
+    let s = Server::start_with(&data, 1, 0);
+    // One worker, no queue: a long job holds the only place.
+    let (st, job) = post(
+        &s,
+        "/api/v1/plan?async=true",
+        &json!({ "shape": benchmark("selfsup", "selfsup_125.shape.json"), "time_limit_s": 600 }),
+    );
+    assert_eq!(st, 202, "{job}");
+    let mut r = agent()
+        .post(format!("{}/api/v1/plan", s.url))
+        .header("content-type", "application/json")
+        .send(json!({ "shape": shape("arch") }).to_string())
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 503);
+    assert_eq!(
+        r.headers().get("retry-after").and_then(|v| v.to_str().ok()),
+        Some("1")
+    );
+    let e: Value = serde_json::from_str(&r.body_mut().read_to_string().unwrap()).unwrap();
+    assert!(
+        e["error"].as_str().unwrap().contains("queue is full"),
+        "{e}"
+    );
+    // Cancelling the job frees the place.
+    let id = job["id"].as_i64().unwrap();
+    let (st, _) = answer(agent().delete(format!("{}/api/v1/jobs/{id}", s.url)).call());
+    assert_eq!(st, 202);
+    let _ = events(&s, id);
+    let (st, out) = post(&s, "/api/v1/plan", &json!({ "shape": shape("arch") }));
+    assert_eq!(st, 200, "{out}");
     drop(s);
     let _ = std::fs::remove_dir_all(&data);
 }
