@@ -485,6 +485,11 @@ fn a_job_streams_progress_and_can_be_cancelled() {
             .any(|e| e.0 == "progress" && e.1["nodes"].as_u64().unwrap_or(0) > 0),
         "progress with a node count: {ev:?}"
     );
+    assert!(
+        ev.iter()
+            .any(|e| e.0 == "progress" && e.1["best_covered"].as_u64().unwrap_or(0) > 100),
+        "partial results: the best partial build covers most of the 181 voxels: {ev:?}"
+    );
     let (st, e) = answer(agent().delete(format!("{}/api/v1/jobs/{id}", s.url)).call());
     assert_error(&e, st, 409);
     drop(s);

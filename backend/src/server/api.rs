@@ -825,7 +825,10 @@ fn job_json(s: &AppState, id: i64) -> Result<Value, ApiError> {
     if let Some(ctl) = s.jobs.get(id) {
         let view = ctl.view.borrow().clone();
         v["status"] = json!(view.status);
-        v["progress"] = json!({ "nodes": view.nodes, "elapsed_s": view.elapsed_s });
+        v["progress"] = json!({
+            "nodes": view.nodes, "elapsed_s": view.elapsed_s,
+            "best_covered": view.covered.0, "target": view.covered.1,
+        });
     }
     Ok(v)
 }
@@ -870,7 +873,8 @@ pub async fn cancel_job(
     }
 }
 
-/// Server-Sent Events of a job: `progress` (nodes, seconds) while it runs,
+/// Server-Sent Events of a job: `progress` (nodes, seconds, and the partial
+/// result: voxels the best partial build covers) while it runs,
 /// then one of `done` (with the result), `failed` or `cancelled`; the stream
 /// ends there.
 #[utoipa::path(get, path = "/api/v1/jobs/{id}/events", params(("id" = i64, Path, description = "Job id")),
@@ -892,6 +896,7 @@ pub async fn job_events(
         },
         nodes: 0,
         elapsed_s: 0.0,
+        covered: (0, 0),
         outcome: row.result.clone().or(row.error.clone()),
     };
     let shutdown = s.shutdown.subscribe();

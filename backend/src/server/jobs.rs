@@ -80,6 +80,8 @@ pub struct JobView {
     pub nodes: u64,
     /// Seconds since the solve started.
     pub elapsed_s: f64,
+    /// The best partial build so far: voxels covered, of the target's.
+    pub covered: (usize, usize),
     /// The result (`done`) or error body (`failed`, `cancelled`).
     pub outcome: Option<Value>,
 }
@@ -98,6 +100,7 @@ impl JobView {
         };
         let mut data = json!({
             "status": self.status, "nodes": self.nodes, "elapsed_s": self.elapsed_s,
+            "best_covered": self.covered.0, "target": self.covered.1,
         });
         if let Some(o) = &self.outcome {
             data[if self.status == "done" {
@@ -131,6 +134,7 @@ impl Jobs {
             status: "queued",
             nodes: 0,
             elapsed_s: 0.0,
+            covered: (0, 0),
             outcome: None,
         });
         let ctl = Arc::new(JobCtl {
@@ -200,6 +204,12 @@ impl Budget for SolveBudget {
             }
         }
         now >= self.deadline
+    }
+
+    fn progress(&mut self, covered: usize, target: usize) {
+        if let Some(job) = &self.job {
+            job.view.send_modify(|v| v.covered = (covered, target));
+        }
     }
 }
 

@@ -19,6 +19,12 @@ pub trait Budget {
     /// Called once per unit of work (a search node, an MCTS placement try);
     /// `true` stops the search.
     fn exhausted(&mut self) -> bool;
+
+    /// The planner's best partial build grew to `covered` of `target`
+    /// voxels (valid under the mask): a partial result to show while it runs.
+    fn progress(&mut self, covered: usize, target: usize) {
+        let _ = (covered, target);
+    }
 }
 
 /// A budget of search nodes.

@@ -334,6 +334,8 @@ impl Search<'_> {
         if !self.verifies && self.state.built.len() > self.best_covered {
             self.best_covered = self.state.built.len();
             self.best_partial = self.state.assembly.placements();
+            self.budget
+                .progress(self.best_covered, self.state.target.voxels.len());
         }
         let left = self.state.max_steps - self.state.steps();
         if left == 0 || steps_lower_bound(&self.state, self.state.remaining()) > left {
@@ -501,6 +503,8 @@ impl Search<'_> {
         if covered > self.best_covered {
             self.best_covered = covered;
             self.best_partial = self.state.assembly.placements()[..self.verified].to_vec();
+            self.budget
+                .progress(covered, self.state.target.voxels.len());
         }
         Ok(())
     }
