@@ -28,6 +28,8 @@ cargo clippy -p brickplan-shared -p brickplan-frontend --target wasm32-unknown-u
 cargo build -p brickplan-shared -p brickplan-frontend --target wasm32-unknown-unknown
 
 step "benchmarks compile"
-cargo bench --workspace --no-run
+# Only the shared crate has benchmarks; naming it keeps the server's
+# dependencies out of a second (release) build.
+cargo bench -p brickplan-shared --no-run
 
 printf '\nall checks passed\n'
