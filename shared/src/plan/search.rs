@@ -393,10 +393,8 @@ impl Search<'_> {
                 }
                 Flow::Failed => culprit = None,
                 Flow::Backjump(w) if w == depth => culprit = None,
+                // `Stop` (budget or restart cap) and unwinds to earlier frames.
                 other => return other,
-            }
-            if self.aborted || self.restart {
-                return Flow::Stop;
             }
         }
         if let (true, Some(Some(w))) = (self.backjumps, culprit) {
