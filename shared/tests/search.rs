@@ -57,3 +57,12 @@ fn cantilever_on_a_weak_root_backjumps_to_the_root() {
 fn overloaded_column_plans_within_a_small_budget() {
     plans_within("selfsup", "selfsup_069", 5_000);
 }
+
+/// The underside of a top-layer cantilever has one brick that reaches it from
+/// below and several that hang from the layer above: deferring it first
+/// finds a plan at once, where trying that one brick first spent a million
+/// nodes in its subtree.
+#[test]
+fn a_cantilever_underside_is_left_for_the_layer_above() {
+    plans_within("selfsup", "selfsup_125", 5_000);
+}

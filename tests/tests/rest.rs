@@ -156,6 +156,22 @@ fn benchmark(set: &str, file: &str) -> Value {
     serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap()
 }
 
+/// A shape the planner cannot finish in minutes: a two-layer 8×8 table top
+/// on a single 1×1 leg at its corner. Every brick of the top adds torque on the
+/// leg's one stud, so the search keeps finding partial tops that pass and
+/// later ones that break it, across the many tilings of the top.
+fn unfinishable() -> Value {
+    let mut voxels: Vec<[u32; 3]> = (0..4).map(|z| [0, 0, z]).collect();
+    for z in 4..6 {
+        for x in 0..8 {
+            for y in 0..8 {
+                voxels.push([x, y, z]);
+            }
+        }
+    }
+    json!({ "name": "corner_table", "size": [8, 8, 6], "voxels": voxels })
+}
+
 fn assert_error(v: &Value, status: u16, want: u16) {
     assert_eq!(status, want, "{v}");
     assert!(v["error"].is_string(), "an error body: {v}");
@@ -462,7 +478,7 @@ fn a_job_streams_progress_and_can_be_cancelled() {
     let (st, job) = post(
         &s,
         "/api/v1/plan?async=true",
-        &json!({ "shape": benchmark("selfsup", "selfsup_125.shape.json"), "time_limit_s": 600 }),
+        &json!({ "shape": unfinishable(), "time_limit_s": 600 }),
     );
     assert_eq!(st, 202, "{job}");
     let id = job["id"].as_i64().unwrap();
@@ -487,8 +503,8 @@ fn a_job_streams_progress_and_can_be_cancelled() {
     );
     assert!(
         ev.iter()
-            .any(|e| e.0 == "progress" && e.1["best_covered"].as_u64().unwrap_or(0) > 100),
-        "partial results: the best partial build covers most of the 181 voxels: {ev:?}"
+            .any(|e| e.0 == "progress" && e.1["best_covered"].as_u64().unwrap_or(0) > 12),
+        "partial results: the best partial build covers the leg and part of the top: {ev:?}"
     );
     let (st, e) = answer(agent().delete(format!("{}/api/v1/jobs/{id}", s.url)).call());
     assert_error(&e, st, 409);
@@ -504,7 +520,7 @@ fn a_full_queue_answers_503_with_retry_after() {
     let (st, job) = post(
         &s,
         "/api/v1/plan?async=true",
-        &json!({ "shape": benchmark("selfsup", "selfsup_125.shape.json"), "time_limit_s": 600 }),
+        &json!({ "shape": unfinishable(), "time_limit_s": 600 }),
     );
     assert_eq!(st, 202, "{job}");
     let mut r = agent()
@@ -619,7 +635,7 @@ fn designs_survive_kill_9_and_running_jobs_are_marked_interrupted() {
     let (st, job) = post(
         &s,
         "/api/v1/plan?async=true",
-        &json!({ "shape": benchmark("selfsup", "selfsup_125.shape.json"), "time_limit_s": 600 }),
+        &json!({ "shape": unfinishable(), "time_limit_s": 600 }),
     );
     assert_eq!(st, 202);
     let job = job["id"].as_i64().unwrap();

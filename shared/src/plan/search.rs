@@ -16,9 +16,13 @@
 //!   the masks that need a path to the plate, could ever be linked to it (a
 //!   stud over or under a target voxel, or on the plate); or when the largest
 //!   bricks left cannot finish within the step limit.
-//! - **Deferral.** When every candidate that can go in now fails, a voxel
-//!   that could also be covered later (by a brick that a brick above or below
-//!   will hold) is deferred, and the search branches elsewhere first.
+//! - **Deferral.** A voxel that could also be covered later (by a brick that
+//!   a brick above or below will hold) may be deferred, and the search
+//!   branches elsewhere first: before its current candidates when more than
+//!   three times as many of its viable bricks can go in only later (a
+//!   cantilever's underside hung from the layer above, rather than the one
+//!   brick that reaches it now deciding the region), otherwise once every
+//!   current candidate has failed.
 //! - **Restarts.** Runs get a node cap that doubles; runs after the first add
 //!   seeded noise to the ranking (depth-first search is heavy-tailed).
 //! - **Stability** (masks `full`, `robot`) is checked lazily: a step's S (and
@@ -195,6 +199,10 @@ const LAZY_NODES: u64 = 64;
 /// Nodes of the first run; each restart doubles the cap.
 const FIRST_RUN_NODES: u64 = 64;
 
+/// A voxel with more than this many times as many viable bricks later as
+/// now is deferred before its current candidates are tried.
+const DEFER_FIRST: u32 = 3;
+
 /// Amplitude of the ranking noise in restarts (rank units: one stud of area is 3).
 const NOISE: i64 = 12;
 
@@ -298,6 +306,18 @@ fn steps_lower_bound(state: &State, cells: usize) -> usize {
     }
 }
 
+/// The voxel a node branches on.
+struct Branch {
+    /// The most constrained uncovered voxel of the lowest layer.
+    voxel: Cell,
+    /// The placements covering it that can go in now.
+    cands: Vec<Placement>,
+    /// How many placements covering it can go in now.
+    now: u32,
+    /// How many could ever cover it and be linked to the plate (now or later).
+    alive: u32,
+}
+
 /// How a subtree of the search ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Flow {
@@ -363,9 +383,31 @@ impl Search<'_> {
             }
         }
         let depth = self.state.steps();
-        let Some((voxel, mut cands, later)) = self.branch() else {
+        let Some(Branch {
+            voxel,
+            mut cands,
+            now,
+            alive,
+        }) = self.branch()
+        else {
             return Flow::Failed;
         };
+        // Deferral: if the voxel could also be covered later (by a brick that
+        // some brick above or below will hold), it may be left for later and
+        // the search branches elsewhere. When most of its viable bricks can
+        // go in only later, that comes first: committing the voxel to one of
+        // the few that fit now decides a whole region of the layer too early
+        // (a cantilever's underside is best hung from the layer above).
+        let mut may_defer = now < alive && !self.deferred.contains(&voxel);
+        if may_defer && alive > DEFER_FIRST * now {
+            self.deferred.push(voxel);
+            let flow = self.dfs();
+            self.deferred.pop();
+            if flow != Flow::Failed {
+                return flow;
+            }
+            may_defer = false;
+        }
         let salt = mix(self.seed ^ (self.nodes << 20));
         let mut ranked: Vec<(i64, u64, Placement)> = cands
             .drain(..)
@@ -403,10 +445,9 @@ impl Search<'_> {
                 return Flow::Backjump(w);
             }
         }
-        // Every candidate that can go in now failed. If the voxel could also be
-        // covered later (by a brick that some brick above or below will hold),
-        // defer it and branch elsewhere first.
-        if later && !self.deferred.contains(&voxel) {
+        // Every candidate that can go in now failed: defer the voxel if it
+        // could still be covered later.
+        if may_defer {
             self.deferred.push(voxel);
             let flow = self.dfs();
             self.deferred.pop();
@@ -507,10 +548,9 @@ impl Search<'_> {
         Ok(())
     }
 
-    /// The voxel to branch on, its candidates, and whether it has viable
-    /// candidates that cannot go in yet (it may be covered later); `None` at a
-    /// dead end. Deferred voxels are chosen only when no other voxel can be.
-    fn branch(&self) -> Option<(Cell, Vec<Placement>, bool)> {
+    /// The voxel to branch on and its candidates; `None` at a dead end.
+    /// Deferred voxels are chosen only when no other voxel can be.
+    fn branch(&self) -> Option<Branch> {
         let cheap = match self.mask {
             Mask::Intuitive => Mask::Intuitive,
             // S implies a path to ground (a floating part cannot balance), so
@@ -579,8 +619,12 @@ impl Search<'_> {
             .filter(|(p, &n)| n && p.footprint(lib).cells().any(|d| d == c))
             .map(|(p, _)| *p)
             .collect();
-        let later = valid_now[slot] < alive[slot];
-        Some((c, valid, later))
+        Some(Branch {
+            voxel: c,
+            cands: valid,
+            now: valid_now[slot],
+            alive: alive[slot],
+        })
     }
 
     /// How good a candidate looks: size, studs held from below or above, and
