@@ -1,18 +1,23 @@
-//! What the app shows, independent of the GUI toolkit (so it is tested
-//! natively): the embedded example shapes, a plan made in the page with the
-//! shared crate, and the bricks visible at a given step and layer.
+//! The app's state, independent of the GUI toolkit (so it is tested
+//! natively): the embedded examples, the design being sculpted, the mask and
+//! inventory chosen, the plan being made or stepped through, imports and
+//! exports as text or bytes.
 
-use brickplan_shared::brick::{Inventory, Library, Rgb};
-use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
-use brickplan_shared::format::{parse, shape::read_shape};
-use brickplan_shared::grid::Shape;
+use brickplan_shared::brick::{Inventory, Library};
+use brickplan_shared::format::export::{bom_csv, bricklink_xml, ldraw};
+use brickplan_shared::format::parse;
+use brickplan_shared::format::plan::Plan;
+use brickplan_shared::format::shape::{read_shape, write_shape};
+use brickplan_shared::format::vox::read_vox;
+use brickplan_shared::grid::{Dims, Shape};
 use brickplan_shared::mask::Mask;
-use brickplan_shared::placement::Placement;
-use brickplan_shared::plan::search::SearchPlanner;
-use brickplan_shared::plan::{NodeBudget, Planner};
+
+use crate::request::{self, read_answer};
+use crate::sculpt::{Design, MAX_WORKSPACE};
+use crate::stepper::Stepper;
 
 /// The example shapes compiled into the app.
-pub const EXAMPLES: [(&str, &str); 6] = [
+pub const EXAMPLES: [(&str, &str); 8] = [
     ("stairs", include_str!("../../assets/shapes/stairs.json")),
     ("arch", include_str!("../../assets/shapes/arch.json")),
     ("bridge", include_str!("../../assets/shapes/bridge.json")),
@@ -22,23 +27,50 @@ pub const EXAMPLES: [(&str, &str); 6] = [
     ),
     ("gate", include_str!("../../assets/shapes/gate.json")),
     ("table", include_str!("../../assets/shapes/table.json")),
+    (
+        "lever",
+        include_str!("../../assets/benchmarks/handmade/lever.json"),
+    ),
+    (
+        "chair",
+        include_str!("../../assets/benchmarks/handmade/chair.json"),
+    ),
 ];
 
-/// Search nodes the in-page planner may expand (the browser has no clock in the core).
-pub const NODE_BUDGET: u64 = 20_000;
+/// Shapes up to this many voxels are planned in the page by default; larger
+/// ones go to the server.
+pub const IN_PAGE_VOXELS: usize = 2_000;
 
-/// One cell of a layer view.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum CellView {
-    /// A target voxel not built yet.
-    Todo,
-    /// Built by the brick of this step, drawn in its kind's colour.
-    Brick {
-        /// Step index.
-        step: usize,
-        /// Display colour.
-        colour: Rgb,
+/// Where a plan is being made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Planner {
+    /// In the page (a web worker running the shared crate).
+    Page,
+    /// On the server (`POST /api/v1/plan?async=true`).
+    Server,
+}
+
+/// What planning is doing.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Status {
+    /// Nothing asked yet, or the design changed since.
+    Idle,
+    /// A plan is being made.
+    Planning {
+        /// Where.
+        at: Planner,
+        /// Voxels the best partial build covers.
+        covered: usize,
+        /// Voxels of the target.
+        target: usize,
     },
+    /// A plan is shown.
+    Planned {
+        /// Steps.
+        steps: usize,
+    },
+    /// No plan: why.
+    Failed(String),
 }
 
 /// The app's state.
@@ -47,17 +79,19 @@ pub struct Session {
     /// The library (standard kinds).
     pub library: Library,
     /// The example shapes.
-    pub shapes: Vec<Shape>,
-    /// Index of the shape shown.
-    pub current: usize,
+    pub examples: Vec<Shape>,
+    /// The design being sculpted.
+    pub design: Design,
     /// The mask the planner uses.
     pub mask: Mask,
-    /// The plan of the current shape, once made.
-    pub plan: Option<Vec<Placement>>,
-    /// The weakest brick's score after each step.
-    pub scores: Vec<Option<f64>>,
-    /// Why planning failed, if it did.
-    pub error: Option<String>,
+    /// The inventory the planner may use (editable counts).
+    pub inventory: Inventory,
+    /// Seconds the planner may take.
+    pub time_limit_s: f64,
+    /// The plan shown, once made.
+    pub stepper: Option<Stepper>,
+    /// What planning is doing.
+    pub status: Status,
 }
 
 impl Default for Session {
@@ -67,104 +101,269 @@ impl Default for Session {
 }
 
 impl Session {
-    /// Loads the embedded shapes.
+    /// Loads the embedded shapes and opens the first.
     pub fn new() -> Self {
         let library = Library::standard();
-        let shapes = EXAMPLES
+        let examples: Vec<Shape> = EXAMPLES
             .iter()
             .filter_map(|(_, text)| read_shape(&parse(text).ok()?, &library).ok())
             .collect();
+        let design = match examples.first() {
+            Some(s) => Design::from_shape(s),
+            None => Design::empty("design", default_dims()),
+        };
+        let inventory = Inventory::paper(&library);
         Session {
             library,
-            shapes,
-            current: 0,
+            examples,
+            design,
             mask: Mask::Full,
-            plan: None,
-            scores: Vec::new(),
-            error: None,
+            inventory,
+            time_limit_s: 20.0,
+            stepper: None,
+            status: Status::Idle,
         }
     }
 
-    /// The shape shown.
-    pub fn shape(&self) -> &Shape {
-        &self.shapes[self.current]
-    }
-
-    /// Shows shape `i` (forgetting the plan).
-    pub fn select(&mut self, i: usize) {
-        if i < self.shapes.len() && i != self.current {
-            self.current = i;
-            self.plan = None;
-            self.scores.clear();
-            self.error = None;
+    /// Opens example `i` (undoable).
+    pub fn open_example(&mut self, i: usize) {
+        if let Some(s) = self.examples.get(i).cloned() {
+            self.open(&s);
         }
     }
 
-    /// Plans the current shape in the page.
-    pub fn plan(&mut self) {
-        let state = State::new(
-            self.library.clone(),
-            self.shape().clone(),
-            Inventory::paper(&self.library),
-            DEFAULT_MAX_STEPS,
+    /// Opens `shape` as the design (undoable), forgetting the plan.
+    pub fn open(&mut self, shape: &Shape) {
+        self.design.load(shape);
+        self.forget_plan();
+    }
+
+    /// Drops the plan (the design changed).
+    pub fn forget_plan(&mut self) {
+        self.stepper = None;
+        self.status = Status::Idle;
+    }
+
+    /// Imports a file by its name and bytes: a shape or a StableLego task
+    /// graph as JSON, or a MagicaVoxel `.vox` model.
+    pub fn import(&mut self, name: &str, bytes: &[u8]) -> Result<(), String> {
+        let stem = name
+            .rsplit(['/', '\\'])
+            .next()
+            .unwrap_or(name)
+            .split('.')
+            .next()
+            .unwrap_or("import")
+            .to_string();
+        let shape = if bytes.starts_with(b"VOX ") || name.to_ascii_lowercase().ends_with(".vox") {
+            read_vox(bytes, &stem).map_err(|e| format!("{name}: {e}"))?
+        } else {
+            let text = std::str::from_utf8(bytes).map_err(|_| format!("{name}: not UTF-8 text"))?;
+            let v = parse(text).map_err(|e| format!("{name}: {e}"))?;
+            let mut s = read_shape(&v, &self.library).map_err(|e| format!("{name}: {e}"))?;
+            if s.name.is_empty() || s.name == "task_graph" {
+                s.name = stem;
+            }
+            s
+        };
+        let d = shape.dims();
+        if d.x.max(d.y).max(d.z) > MAX_WORKSPACE {
+            return Err(format!(
+                "{name}: the workspace {}×{}×{} is larger than {MAX_WORKSPACE} per side",
+                d.x, d.y, d.z
+            ));
+        }
+        self.open(&shape);
+        Ok(())
+    }
+
+    /// The design as shape JSON text.
+    pub fn shape_json(&self) -> Result<String, String> {
+        let s = self.design.shape()?;
+        serde_json::to_string_pretty(&write_shape(&s)).map_err(|e| e.to_string())
+    }
+
+    /// Where the design is planned by default.
+    pub fn default_planner(&self) -> Planner {
+        if self.design.voxels().len() <= IN_PAGE_VOXELS {
+            Planner::Page
+        } else {
+            Planner::Server
+        }
+    }
+
+    /// The plan request for the design, and marks planning as started.
+    pub fn start_planning(&mut self, at: Planner) -> Result<String, String> {
+        let shape = self.design.shape()?;
+        let body = request::request(
+            &shape,
+            self.mask,
+            &self.inventory,
+            &self.library,
+            self.time_limit_s,
         );
-        let mut planner = SearchPlanner::new(self.mask, 0);
-        match planner.plan(state, &mut NodeBudget(NODE_BUDGET)) {
-            Ok(o) => {
-                self.plan = Some(o.steps);
-                self.scores = o.step_scores;
-                self.error = None;
+        self.stepper = None;
+        self.status = Status::Planning {
+            at,
+            covered: 0,
+            target: shape.voxels.len(),
+        };
+        Ok(body)
+    }
+
+    /// Progress of the running plan.
+    pub fn progress(&mut self, covered: usize, target: usize) {
+        if let Status::Planning {
+            covered: c,
+            target: t,
+            ..
+        } = &mut self.status
+        {
+            *c = covered.max(*c);
+            *t = target;
+        }
+    }
+
+    /// Takes the planner's answer (a plan document or an error).
+    pub fn finish_planning(&mut self, answer: &str) {
+        let shape = match self.design.shape() {
+            Ok(s) => s,
+            Err(e) => {
+                self.status = Status::Failed(e);
+                return;
+            }
+        };
+        match read_answer(answer, &self.library) {
+            Ok(p) => {
+                let n = p.steps.len();
+                self.stepper = Some(Stepper::new(
+                    shape,
+                    self.inventory.clone(),
+                    self.mask,
+                    p.steps,
+                    p.step_scores,
+                ));
+                self.status = Status::Planned { steps: n };
             }
             Err(e) => {
-                self.plan = None;
-                self.scores.clear();
-                self.error = Some(e.to_string());
+                self.stepper = None;
+                self.status = Status::Failed(e);
             }
         }
     }
 
-    /// Layer `z` after the first `steps` steps, row by row (y outer, x inner).
-    pub fn layer(&self, z: u32, steps: usize) -> Vec<Vec<Option<CellView>>> {
-        let d = self.shape().dims();
-        let mut grid = vec![vec![None; d.x as usize]; d.y as usize];
-        for c in self.shape().voxels.iter().filter(|c| c[2] == z) {
-            grid[c[1] as usize][c[0] as usize] = Some(CellView::Todo);
+    /// Planning stopped by the user.
+    pub fn cancel_planning(&mut self) {
+        if matches!(self.status, Status::Planning { .. }) {
+            self.status = Status::Failed("cancelled".into());
         }
-        for (step, p) in self.plan.iter().flatten().take(steps).enumerate() {
-            let f = p.footprint(&self.library);
-            if f.z != z {
-                continue;
-            }
-            let colour = self.library.kind(p.kind).colour;
-            for c in f.cells() {
-                grid[c[1] as usize][c[0] as usize] = Some(CellView::Brick { step, colour });
-            }
-        }
-        grid
     }
+
+    /// The shown plan exported: `ldraw` (with a step per brick), `csv` (bill
+    /// of materials) or `bricklink` (wanted-list XML); the file name and text.
+    pub fn export(&self, format: &str) -> Result<(String, String), String> {
+        let st = self.stepper.as_ref().ok_or("plan the shape first")?;
+        let plan = Plan {
+            shape: st.shape.name.clone(),
+            steps: st.steps.clone(),
+        };
+        let name = &st.shape.name;
+        match format {
+            "ldraw" => Ok((format!("{name}.ldr"), ldraw(&plan, &self.library))),
+            "csv" => Ok((format!("{name}.bom.csv"), bom_csv(&plan, &self.library))),
+            "bricklink" => Ok((
+                format!("{name}.bricklink.xml"),
+                bricklink_xml(&plan, &self.library),
+            )),
+            other => Err(format!("unknown export format {other}")),
+        }
+    }
+}
+
+/// The workspace of a new empty design.
+pub fn default_dims() -> Dims {
+    Dims::new(16, 16, 12, "size").expect("a valid default size")
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn clock() -> impl Fn() -> f64 {
+        let t = std::cell::Cell::new(0.0);
+        move || {
+            t.set(t.get() + 1e-4);
+            t.get()
+        }
+    }
+
     #[test]
-    fn plans_an_embedded_shape_and_shows_its_layers() {
+    fn every_example_loads() {
+        let s = Session::new();
+        assert_eq!(s.examples.len(), EXAMPLES.len());
+        assert_eq!(s.design.name, s.examples[0].name);
+    }
+
+    #[test]
+    fn plan_an_example_step_through_it_and_export() {
         let mut s = Session::new();
-        assert_eq!(s.shapes.len(), EXAMPLES.len());
-        s.select(1);
-        s.plan();
-        let steps = s.plan.as_ref().expect("the arch plans in the page").len();
-        let top = s.shape().dims().z - 1;
-        let before = s.layer(top, 0);
-        assert!(before
-            .iter()
-            .flatten()
-            .all(|c| !matches!(c, Some(CellView::Brick { .. }))));
-        let after = s.layer(top, steps);
-        assert!(after
-            .iter()
-            .flatten()
-            .all(|c| !matches!(c, Some(CellView::Todo))));
+        s.open_example(1);
+        assert_eq!(s.default_planner(), Planner::Page);
+        let req = s.start_planning(Planner::Page).unwrap();
+        assert!(matches!(s.status, Status::Planning { .. }));
+        let answer = request::plan(&req, &clock(), &mut |_, _| {});
+        s.finish_planning(&answer);
+        let Status::Planned { steps } = s.status else {
+            panic!("{:?}", s.status)
+        };
+        let st = s.stepper.as_mut().unwrap();
+        assert_eq!(st.len(), steps);
+        st.go(1);
+        let (name, ldr) = s.export("ldraw").unwrap();
+        assert!(name.ends_with(".ldr"));
+        assert_eq!(
+            ldr.matches("0 STEP").count(),
+            steps,
+            "every brick is a step"
+        );
+        let (_, csv) = s.export("csv").unwrap();
+        assert!(csv.lines().count() > 1);
+        assert!(s.export("pdf").is_err());
+        // Editing the design forgets nothing by itself; opening another does.
+        s.open_example(0);
+        assert!(s.stepper.is_none() && s.status == Status::Idle);
+    }
+
+    #[test]
+    fn imports_json_task_graphs_and_rejects_junk() {
+        let mut s = Session::new();
+        let json = s.shape_json().unwrap();
+        s.design.clear();
+        s.import("copy.json", json.as_bytes()).unwrap();
+        assert_eq!(s.design.voxels().len(), s.examples[0].voxels.len());
+        let e = s.import("bad.json", b"{\"size\": [2, 2]}").unwrap_err();
+        assert!(e.starts_with("bad.json"), "{e}");
+        let e = s.import("bad.vox", b"VOX junk").unwrap_err();
+        assert!(e.starts_with("bad.vox"), "{e}");
+        assert!(s.import("bin.json", &[0xff, 0xfe]).is_err());
+        // The import is undoable.
+        s.design.clear();
+        s.design.undo();
+        assert!(!s.design.voxels().is_empty());
+    }
+
+    #[test]
+    fn a_failed_plan_says_why() {
+        let mut s = Session::new();
+        s.design.clear();
+        assert!(s.start_planning(Planner::Page).is_err(), "empty design");
+        s.design.add([0, 0, 3]);
+        let req = s.start_planning(Planner::Page).unwrap();
+        s.finish_planning(&request::plan(&req, &clock(), &mut |_, _| {}));
+        let Status::Failed(why) = &s.status else {
+            panic!("{:?}", s.status)
+        };
+        assert!(why.contains("[0, 0, 3]"), "{why}");
+        assert!(s.export("ldraw").is_err());
     }
 }

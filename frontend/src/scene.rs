@@ -1,0 +1,281 @@
+//! What the 3D view draws, as a list of shaded boxes (independent of the GPU):
+//! the base plate, the design's voxels while sculpting, or the bricks of a
+//! plan up to the shown step in their kinds' colours, the current one
+//! highlighted, later ones ghosted, optionally coloured by stress, with studs.
+
+use brickplan_shared::brick::{Library, Rgb};
+use brickplan_shared::grid::{Dims, VoxelSet};
+use brickplan_shared::placement::Placement;
+
+use crate::camera::LAYER_HEIGHT;
+
+/// One box: its lower corner and size in world units and its colour
+/// (linear-ish RGBA, alpha < 1 is drawn as a ghost).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C)]
+pub struct BoxInstance {
+    /// Lower corner (x, y, z) in world space.
+    pub min: [f32; 3],
+    /// Extent along x, y, z.
+    pub size: [f32; 3],
+    /// RGBA in 0..1.
+    pub colour: [f32; 4],
+}
+
+impl BoxInstance {
+    /// Whether it is drawn see-through.
+    pub fn is_ghost(&self) -> bool {
+        self.colour[3] < 0.999
+    }
+}
+
+/// Gap left between neighbouring boxes so that brick outlines show.
+const GAP: f32 = 0.03;
+/// Stud size and height, in studs.
+const STUD: f32 = 0.5;
+const STUD_H: f32 = 0.18;
+
+fn rgba(c: Rgb, a: f32) -> [f32; 4] {
+    [
+        c[0] as f32 / 255.0,
+        c[1] as f32 / 255.0,
+        c[2] as f32 / 255.0,
+        a,
+    ]
+}
+
+/// Stress 0 → 1 as a colour: green, yellow, red.
+pub fn heat(score: f64) -> [f32; 4] {
+    let s = score.clamp(0.0, 1.0) as f32;
+    if s < 0.5 {
+        [2.0 * s, 0.8, 0.1, 1.0]
+    } else {
+        [1.0, 0.8 * (2.0 - 2.0 * s), 0.1, 1.0]
+    }
+}
+
+/// The base plate under `dims` (a thin slab below z = 0), with its studs
+/// when `studs` is set.
+pub fn plate(dims: Dims, studs: bool, out: &mut Vec<BoxInstance>) {
+    let colour = [0.16, 0.42, 0.2, 1.0];
+    out.push(BoxInstance {
+        min: [-0.5, -0.5, -0.3],
+        size: [dims.x as f32 + 1.0, dims.y as f32 + 1.0, 0.3],
+        colour,
+    });
+    if studs {
+        for x in 0..dims.x {
+            for y in 0..dims.y {
+                out.push(stud(x as f32, y as f32, 0.0, [0.2, 0.5, 0.24, 1.0]));
+            }
+        }
+    }
+}
+
+fn stud(x: f32, y: f32, top: f32, colour: [f32; 4]) -> BoxInstance {
+    BoxInstance {
+        min: [x + (1.0 - STUD) / 2.0, y + (1.0 - STUD) / 2.0, top],
+        size: [STUD, STUD, STUD_H],
+        colour,
+    }
+}
+
+/// Whether every face of voxel `c` touches a filled neighbour (or the plate).
+fn hidden(v: &VoxelSet, c: [u32; 3]) -> bool {
+    let d = v.dims();
+    let [x, y, z] = c;
+    x > 0
+        && y > 0
+        && x + 1 < d.x
+        && y + 1 < d.y
+        && z + 1 < d.z
+        && v.contains([x - 1, y, z])
+        && v.contains([x + 1, y, z])
+        && v.contains([x, y - 1, z])
+        && v.contains([x, y + 1, z])
+        && v.contains([x, y, z + 1])
+        && (z == 0 || v.contains([x, y, z - 1]))
+}
+
+/// The design's voxels while sculpting (one box each; voxels hidden on all
+/// sides are left out).
+pub fn voxels(v: &VoxelSet, out: &mut Vec<BoxInstance>) {
+    let colour = [0.62, 0.68, 0.78, 1.0];
+    for c in v.iter().filter(|&c| !hidden(v, c)) {
+        let shade = if c[2] % 2 == 0 { 1.0 } else { 0.9 };
+        out.push(BoxInstance {
+            min: [
+                c[0] as f32 + GAP,
+                c[1] as f32 + GAP,
+                c[2] as f32 * LAYER_HEIGHT,
+            ],
+            size: [1.0 - 2.0 * GAP, 1.0 - 2.0 * GAP, LAYER_HEIGHT - GAP],
+            colour: [colour[0] * shade, colour[1] * shade, colour[2] * shade, 1.0],
+        });
+    }
+}
+
+/// How the bricks of a plan are coloured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BuildLook<'a> {
+    /// Steps built.
+    pub step: usize,
+    /// Per built brick, its stress score (colours by stress when given).
+    pub stress: Option<&'a [f64]>,
+    /// Draw the bricks not built yet as ghosts.
+    pub ghosts: bool,
+    /// Draw studs on top of the bricks.
+    pub studs: bool,
+}
+
+/// The bricks of `steps` as `look` says: built ones solid (the current one
+/// lightened), later ones as ghosts.
+pub fn bricks(
+    steps: &[Placement],
+    library: &Library,
+    look: BuildLook<'_>,
+    out: &mut Vec<BoxInstance>,
+) {
+    for (i, p) in steps.iter().enumerate() {
+        let built = i < look.step;
+        if !built && !look.ghosts {
+            continue;
+        }
+        let f = p.footprint(library);
+        let mut colour = match look.stress {
+            Some(s) if built => heat(s.get(i).copied().unwrap_or(0.0)),
+            _ => rgba(library.kind(p.kind).colour, 1.0),
+        };
+        if !built {
+            colour[3] = 0.18;
+        } else if i + 1 == look.step {
+            // The current brick: lightened towards white.
+            for c in &mut colour[..3] {
+                *c = *c * 0.55 + 0.45;
+            }
+        }
+        let z0 = f.z as f32 * LAYER_HEIGHT;
+        out.push(BoxInstance {
+            min: [f.x0 as f32 + GAP, f.y0 as f32 + GAP, z0],
+            size: [
+                (f.x1 - f.x0) as f32 - 2.0 * GAP,
+                (f.y1 - f.y0) as f32 - 2.0 * GAP,
+                LAYER_HEIGHT - GAP,
+            ],
+            colour,
+        });
+        if look.studs && built {
+            let dark = [colour[0] * 0.9, colour[1] * 0.9, colour[2] * 0.9, 1.0];
+            for x in f.x0..f.x1 {
+                for y in f.y0..f.y1 {
+                    out.push(stud(x as f32, y as f32, z0 + LAYER_HEIGHT - GAP, dark));
+                }
+            }
+        }
+    }
+}
+
+/// Opaque boxes first, then ghosts (drawn without writing depth).
+pub fn order(instances: &mut [BoxInstance]) -> usize {
+    instances.sort_by_key(|b| b.is_ghost());
+    instances.iter().take_while(|b| !b.is_ghost()).count()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use brickplan_shared::grid::Dims;
+
+    #[test]
+    fn built_bricks_are_solid_later_ones_ghosts_and_the_current_one_lighter() {
+        let lib = Library::standard();
+        let two_by_four = lib.bricks.iter().position(|b| b.size == [2, 4]).unwrap();
+        let steps = vec![
+            Placement::new(&lib, two_by_four, 0, 0, 0, 0),
+            Placement::new(&lib, two_by_four, 0, 0, 1, 1),
+            Placement::new(&lib, two_by_four, 0, 0, 2, 0),
+        ];
+        let mut out = Vec::new();
+        let look = BuildLook {
+            step: 2,
+            stress: None,
+            ghosts: true,
+            studs: false,
+        };
+        bricks(&steps, &lib, look, &mut out);
+        assert_eq!(out.len(), 3);
+        let base = rgba(lib.kind(two_by_four).colour, 1.0);
+        assert_eq!(out[0].colour, base);
+        assert!(
+            out[1].colour[0] > base[0] || base[0] >= 1.0,
+            "current is lighter"
+        );
+        assert!(out[2].is_ghost());
+        // Orientation 1 swaps the extent.
+        assert!(out[0].size[0] < out[0].size[1]);
+        assert!(out[1].size[0] > out[1].size[1]);
+        assert!((out[2].min[2] - 2.0 * LAYER_HEIGHT).abs() < 1e-6);
+        // Without ghosts, studs on the built ones: 8 studs each.
+        out.clear();
+        bricks(
+            &steps,
+            &lib,
+            BuildLook {
+                ghosts: false,
+                studs: true,
+                ..look
+            },
+            &mut out,
+        );
+        assert_eq!(out.len(), 2 + 16);
+        let solid = order(&mut out);
+        assert_eq!(solid, out.len());
+    }
+
+    #[test]
+    fn stress_colours_run_from_green_to_red() {
+        assert!(heat(0.0)[1] > heat(0.0)[0]);
+        assert!(heat(1.0)[0] > heat(1.0)[1]);
+        let lib = Library::standard();
+        let p = Placement::new(&lib, 0, 0, 0, 0, 0);
+        let mut out = Vec::new();
+        let scores = [0.95];
+        bricks(
+            &[p],
+            &lib,
+            BuildLook {
+                step: 1,
+                stress: Some(&scores),
+                ghosts: false,
+                studs: false,
+            },
+            &mut out,
+        );
+        // The current brick is lightened, but red still dominates.
+        assert!(out[0].colour[0] > out[0].colour[1]);
+    }
+
+    #[test]
+    fn plate_and_voxels() {
+        let d = Dims::new(3, 2, 2, "size").unwrap();
+        let mut out = Vec::new();
+        plate(d, true, &mut out);
+        assert_eq!(out.len(), 1 + 6);
+        let mut v = VoxelSet::new(d);
+        v.insert([1, 1, 1]);
+        out.clear();
+        voxels(&v, &mut out);
+        assert_eq!(out.len(), 1);
+        assert!((out[0].min[2] - LAYER_HEIGHT).abs() < 1e-6);
+        // A solid 5×5×5 block shows only its shell.
+        let b = Dims::new(5, 5, 5, "size").unwrap();
+        let mut solid = VoxelSet::new(b);
+        for i in 0..b.volume() {
+            solid.insert(b.cell(i));
+        }
+        out.clear();
+        voxels(&solid, &mut out);
+        // Hidden: x, y in 1..4, z in 0..4 (the plate covers z = 0 from below).
+        assert_eq!(out.len(), 125 - 3 * 3 * 4);
+    }
+}

@@ -1,0 +1,294 @@
+//! Sculpting the target shape: voxels added and erased one at a time, by box
+//! or by painting one layer, mirrored in x and y when asked, with undo and
+//! redo. Independent of the GUI (tested natively).
+
+use brickplan_shared::grid::{Cell, Dims, Shape, VoxelSet};
+
+/// Largest workspace side the editor offers (the server plans up to 64).
+pub const MAX_WORKSPACE: u32 = 64;
+
+/// Undo steps kept.
+const HISTORY: usize = 200;
+
+/// Which mirror planes apply to every edit.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Mirror {
+    /// Mirror across the plane x = (dims.x − 1) / 2.
+    pub x: bool,
+    /// Mirror across the plane y = (dims.y − 1) / 2.
+    pub y: bool,
+}
+
+/// The shape being sculpted, with its history.
+#[derive(Debug, Clone)]
+pub struct Design {
+    /// The design's name (the shape's name when planned or saved).
+    pub name: String,
+    voxels: VoxelSet,
+    undo: Vec<VoxelSet>,
+    redo: Vec<VoxelSet>,
+    /// Mirror planes applied to edits.
+    pub mirror: Mirror,
+}
+
+impl Design {
+    /// An empty design of `dims`.
+    pub fn empty(name: impl Into<String>, dims: Dims) -> Self {
+        Design {
+            name: name.into(),
+            voxels: VoxelSet::new(dims),
+            undo: Vec::new(),
+            redo: Vec::new(),
+            mirror: Mirror::default(),
+        }
+    }
+
+    /// A design holding `shape`'s voxels.
+    pub fn from_shape(shape: &Shape) -> Self {
+        Design {
+            name: shape.name.clone(),
+            voxels: shape.voxels.clone(),
+            undo: Vec::new(),
+            redo: Vec::new(),
+            mirror: Mirror::default(),
+        }
+    }
+
+    /// The voxels.
+    pub fn voxels(&self) -> &VoxelSet {
+        &self.voxels
+    }
+
+    /// The workspace.
+    pub fn dims(&self) -> Dims {
+        self.voxels.dims()
+    }
+
+    /// The design as a shape (an error if it is empty).
+    pub fn shape(&self) -> Result<Shape, String> {
+        if self.voxels.is_empty() {
+            return Err("the shape is empty: add voxels first".into());
+        }
+        let cells: Vec<Cell> = self.voxels.iter().collect();
+        Shape::new(self.name.clone(), self.dims(), &cells).map_err(|e| e.to_string())
+    }
+
+    /// Replaces the design by `shape` (undoable).
+    pub fn load(&mut self, shape: &Shape) {
+        self.commit(shape.voxels.clone());
+        self.name = shape.name.clone();
+    }
+
+    fn commit(&mut self, next: VoxelSet) {
+        if next == self.voxels {
+            return;
+        }
+        let prev = std::mem::replace(&mut self.voxels, next);
+        self.undo.push(prev);
+        if self.undo.len() > HISTORY {
+            self.undo.remove(0);
+        }
+        self.redo.clear();
+    }
+
+    /// The cells an edit of `c` touches with the mirror planes on.
+    fn mirrored(&self, c: Cell) -> Vec<Cell> {
+        let d = self.dims();
+        let mut out = vec![c];
+        if self.mirror.x {
+            out.push([d.x - 1 - c[0], c[1], c[2]]);
+        }
+        if self.mirror.y {
+            let n = out.len();
+            for i in 0..n {
+                let m = out[i];
+                out.push([m[0], d.y - 1 - m[1], m[2]]);
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    fn edit(&mut self, cells: impl IntoIterator<Item = Cell>, fill: bool) -> bool {
+        let mut next = self.voxels.clone();
+        let dims = self.dims();
+        for c in cells {
+            if !dims.contains(c) {
+                continue;
+            }
+            for m in self.mirrored(c) {
+                if fill {
+                    next.insert(m);
+                } else {
+                    next.remove(m);
+                }
+            }
+        }
+        let changed = next != self.voxels;
+        self.commit(next);
+        changed
+    }
+
+    /// Adds the voxel `c` (and its mirror images); whether anything changed.
+    pub fn add(&mut self, c: Cell) -> bool {
+        self.edit([c], true)
+    }
+
+    /// Erases the voxel `c` (and its mirror images).
+    pub fn erase(&mut self, c: Cell) -> bool {
+        self.edit([c], false)
+    }
+
+    /// Fills (or, with `fill` false, erases) the box spanned by corners `a`
+    /// and `b`, both included.
+    pub fn fill_box(&mut self, a: Cell, b: Cell, fill: bool) -> bool {
+        let lo = [a[0].min(b[0]), a[1].min(b[1]), a[2].min(b[2])];
+        let hi = [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])];
+        let mut cells = Vec::new();
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                for x in lo[0]..=hi[0] {
+                    cells.push([x, y, z]);
+                }
+            }
+        }
+        self.edit(cells, fill)
+    }
+
+    /// Paints the cells `(x, y)` of layer `z` (filled or erased) as one edit.
+    pub fn paint_layer(&mut self, z: u32, cells: &[(u32, u32)], fill: bool) -> bool {
+        self.edit(cells.iter().map(|&(x, y)| [x, y, z]), fill)
+    }
+
+    /// Erases everything (undoable).
+    pub fn clear(&mut self) {
+        self.commit(VoxelSet::new(self.dims()));
+    }
+
+    /// Changes the workspace to `dims`, dropping voxels outside it (undoable
+    /// only through the voxels: the old size comes back with them).
+    pub fn resize(&mut self, dims: Dims) {
+        let mut next = VoxelSet::new(dims);
+        for c in self.voxels.iter().filter(|&c| dims.contains(c)) {
+            next.insert(c);
+        }
+        self.commit(next);
+    }
+
+    /// Whether there is something to undo.
+    pub fn can_undo(&self) -> bool {
+        !self.undo.is_empty()
+    }
+
+    /// Whether there is something to redo.
+    pub fn can_redo(&self) -> bool {
+        !self.redo.is_empty()
+    }
+
+    /// Undoes the last edit.
+    pub fn undo(&mut self) -> bool {
+        match self.undo.pop() {
+            Some(prev) => {
+                let cur = std::mem::replace(&mut self.voxels, prev);
+                self.redo.push(cur);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Redoes the last undone edit.
+    pub fn redo(&mut self) -> bool {
+        match self.redo.pop() {
+            Some(next) => {
+                let cur = std::mem::replace(&mut self.voxels, next);
+                self.undo.push(cur);
+                true
+            }
+            None => false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn design() -> Design {
+        Design::empty("t", Dims::new(6, 4, 3, "size").unwrap())
+    }
+
+    #[test]
+    fn add_erase_undo_redo() {
+        let mut d = design();
+        assert!(d.add([1, 1, 0]));
+        assert!(!d.add([1, 1, 0]), "adding a filled voxel changes nothing");
+        assert!(d.add([1, 1, 1]));
+        assert!(d.erase([1, 1, 0]));
+        assert_eq!(d.voxels().len(), 1);
+        assert!(d.undo());
+        assert_eq!(d.voxels().len(), 2);
+        assert!(d.undo() && d.undo());
+        assert!(d.voxels().is_empty());
+        assert!(!d.undo(), "nothing left to undo");
+        assert!(d.redo() && d.redo());
+        assert_eq!(d.voxels().len(), 2);
+        // A new edit drops the redo branch.
+        d.add([0, 0, 0]);
+        assert!(!d.can_redo());
+        // Cells outside the workspace are ignored.
+        assert!(!d.add([6, 0, 0]));
+    }
+
+    #[test]
+    fn mirrors_apply_to_every_edit() {
+        let mut d = design();
+        d.mirror = Mirror { x: true, y: true };
+        d.add([0, 0, 0]);
+        let cells: Vec<Cell> = d.voxels().iter().collect();
+        assert_eq!(cells.len(), 4);
+        for c in [[0, 0, 0], [5, 0, 0], [0, 3, 0], [5, 3, 0]] {
+            assert!(d.voxels().contains(c), "{c:?} in {cells:?}");
+        }
+        // One undo takes back all four.
+        d.undo();
+        assert!(d.voxels().is_empty());
+        // On the mirror plane of an odd side the image is the cell itself.
+        let mut odd = Design::empty("o", Dims::new(5, 1, 1, "size").unwrap());
+        odd.mirror.x = true;
+        odd.add([2, 0, 0]);
+        assert_eq!(odd.voxels().len(), 1);
+    }
+
+    #[test]
+    fn box_fill_and_erase_and_layer_painting() {
+        let mut d = design();
+        assert!(d.fill_box([4, 3, 2], [1, 1, 0], true));
+        assert_eq!(d.voxels().len(), 4 * 3 * 3);
+        assert!(d.fill_box([1, 1, 1], [4, 3, 2], false));
+        assert_eq!(d.voxels().len(), 4 * 3);
+        assert!(d.paint_layer(2, &[(0, 0), (5, 3)], true));
+        assert!(d.voxels().contains([5, 3, 2]));
+        d.clear();
+        assert!(d.voxels().is_empty());
+        assert!(d.shape().is_err(), "an empty design is no shape");
+        d.undo();
+        assert_eq!(d.voxels().len(), 14);
+        let s = d.shape().unwrap();
+        assert_eq!(s.voxels.len(), 14);
+    }
+
+    #[test]
+    fn resizing_drops_what_falls_outside() {
+        let mut d = design();
+        d.add([5, 3, 2]);
+        d.add([0, 0, 0]);
+        d.resize(Dims::new(3, 3, 3, "size").unwrap());
+        assert_eq!(d.voxels().len(), 1);
+        assert_eq!(d.dims().x, 3);
+        d.undo();
+        assert_eq!(d.voxels().len(), 2);
+        assert_eq!(d.dims().x, 6);
+    }
+}

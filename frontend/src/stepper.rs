@@ -1,0 +1,305 @@
+//! Stepping through a plan: the build after step k, each brick's stress
+//! score there, the parts of the current step, the running bill of materials,
+//! the inventory left, and why a brick cannot go at a position ("Why not
+//! here?"). Independent of the GUI (tested natively).
+
+use std::collections::BTreeMap;
+
+use brickplan_shared::brick::{Inventory, KindIx, Library};
+use brickplan_shared::env::State;
+use brickplan_shared::grid::{Cell, Shape, VoxelSet};
+use brickplan_shared::mask::{self, Mask};
+use brickplan_shared::placement::Placement;
+use brickplan_shared::stability::Analyzer;
+
+/// A plan being stepped through.
+#[derive(Debug, Clone)]
+pub struct Stepper {
+    /// The shape the plan builds.
+    pub shape: Shape,
+    /// The inventory the plan started from.
+    pub inventory: Inventory,
+    /// The mask the plan was made with.
+    pub mask: Mask,
+    /// The steps.
+    pub steps: Vec<Placement>,
+    /// The weakest brick's score after each step, as the planner reported.
+    pub step_scores: Vec<Option<f64>>,
+    /// Steps shown (0 = nothing built, `steps.len()` = all).
+    pub step: usize,
+    /// Per shown step count, every brick's score (computed on demand).
+    stress: BTreeMap<usize, Vec<f64>>,
+}
+
+/// What "Why not here?" found for one placement.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WhyNot {
+    /// The placement probed.
+    pub placement: Placement,
+    /// `None` when every constraint of the mask accepts it; otherwise the
+    /// constraint's letter (T, C, I, O, S, or U for the robot) and the reason.
+    pub rejection: Option<(char, String)>,
+}
+
+impl Stepper {
+    /// Starts at the complete build.
+    pub fn new(
+        shape: Shape,
+        inventory: Inventory,
+        mask: Mask,
+        steps: Vec<Placement>,
+        step_scores: Vec<Option<f64>>,
+    ) -> Self {
+        let step = steps.len();
+        Stepper {
+            shape,
+            inventory,
+            mask,
+            steps,
+            step_scores,
+            step,
+            stress: BTreeMap::new(),
+        }
+    }
+
+    /// Number of steps.
+    pub fn len(&self) -> usize {
+        self.steps.len()
+    }
+
+    /// Whether the plan has no steps.
+    pub fn is_empty(&self) -> bool {
+        self.steps.is_empty()
+    }
+
+    /// Shows `step` steps (clamped).
+    pub fn go(&mut self, step: usize) {
+        self.step = step.min(self.steps.len());
+    }
+
+    /// One step forward; false at the end.
+    pub fn forward(&mut self) -> bool {
+        let before = self.step;
+        self.go(self.step + 1);
+        self.step != before
+    }
+
+    /// One step back; false at the start.
+    pub fn back(&mut self) -> bool {
+        let before = self.step;
+        self.go(self.step.saturating_sub(1));
+        self.step != before
+    }
+
+    /// The state after the shown steps.
+    pub fn state(&self, library: &Library) -> State {
+        let mut s = State::new(
+            library.clone(),
+            self.shape.clone(),
+            self.inventory.clone(),
+            self.steps.len().max(1) + 1,
+        );
+        for p in &self.steps[..self.step] {
+            s.apply(*p);
+        }
+        s
+    }
+
+    /// The cells the shown steps fill.
+    pub fn built_cells(&self, library: &Library) -> VoxelSet {
+        let mut v = VoxelSet::new(self.shape.dims());
+        for p in &self.steps[..self.step] {
+            for c in p.footprint(library).cells() {
+                v.insert(c);
+            }
+        }
+        v
+    }
+
+    /// The brick placed by the shown step (the last one built).
+    pub fn current(&self) -> Option<(usize, Placement)> {
+        self.step.checked_sub(1).map(|i| (i, self.steps[i]))
+    }
+
+    /// Every built brick's stress score after the shown steps (0 = no load,
+    /// 1 = at the knob capacity), computed once per step.
+    pub fn stress(&mut self, library: &Library, analyzer: &Analyzer) -> &[f64] {
+        let step = self.step;
+        if !self.stress.contains_key(&step) {
+            let s = self.state(library);
+            let a = analyzer.analyse(&s.assembly);
+            let mut scores = vec![0.0; step];
+            for (&b, &v) in a.bricks.iter().zip(&a.scores) {
+                if b < step {
+                    scores[b] = v;
+                }
+            }
+            self.stress.insert(step, scores);
+        }
+        &self.stress[&step]
+    }
+
+    /// Bricks used by the shown steps, per kind, in library order.
+    pub fn bill_of_materials(&self, library: &Library) -> Vec<(KindIx, u32)> {
+        let mut counts = vec![0u32; library.len()];
+        for p in &self.steps[..self.step] {
+            counts[p.kind] += 1;
+        }
+        counts.into_iter().enumerate().filter(|c| c.1 > 0).collect()
+    }
+
+    /// What is left of the inventory after the shown steps, per kind.
+    pub fn inventory_left(&self, library: &Library) -> Vec<(KindIx, u32)> {
+        let used = self.bill_of_materials(library);
+        (0..library.len())
+            .map(|k| {
+                let u = used.iter().find(|e| e.0 == k).map_or(0, |e| e.1);
+                (k, self.inventory.count(k).saturating_sub(u))
+            })
+            .collect()
+    }
+
+    /// Why a brick of `kind` in orientation `ori` with its corner at `cell`
+    /// can or cannot be placed after the shown steps, under the plan's mask.
+    pub fn why_not(
+        &self,
+        library: &Library,
+        analyzer: &Analyzer,
+        cell: Cell,
+        kind: KindIx,
+        ori: u8,
+    ) -> WhyNot {
+        let mut s = self.state(library);
+        let p = Placement::new(library, kind, cell[0], cell[1], cell[2], ori);
+        let rejection = match mask::check_step(&mut s, &p, self.mask, analyzer) {
+            Ok(_) => None,
+            Err(r) => {
+                let letter = match r.constraint() {
+                    "task" => 'T',
+                    "collision" => 'C',
+                    "inventory" => 'I',
+                    "operability" => 'O',
+                    "robot" => 'U',
+                    // A floating brick cannot balance: S in the paper's terms.
+                    _ => 'S',
+                };
+                Some((letter, r.to_string()))
+            }
+        };
+        WhyNot {
+            placement: p,
+            rejection,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use brickplan_shared::format::{parse, shape::read_shape};
+    use brickplan_shared::plan::{search::SearchPlanner, NodeBudget, Planner};
+
+    fn planned(name: &str) -> (Library, Stepper) {
+        let lib = Library::standard();
+        let text = crate::session::EXAMPLES
+            .iter()
+            .find(|e| e.0 == name)
+            .unwrap()
+            .1;
+        let shape = read_shape(&parse(text).unwrap(), &lib).unwrap();
+        let inv = Inventory::paper(&lib);
+        let state = State::new(lib.clone(), shape.clone(), inv.clone(), 60);
+        let o = SearchPlanner::new(Mask::Full, 0)
+            .plan(state, &mut NodeBudget(20_000))
+            .unwrap();
+        (
+            lib,
+            Stepper::new(shape, inv, Mask::Full, o.steps, o.step_scores),
+        )
+    }
+
+    #[test]
+    fn stepping_moves_within_the_plan_and_counts_parts() {
+        let (lib, mut s) = planned("arch");
+        let n = s.len();
+        assert!(n > 2);
+        assert_eq!(s.step, n, "starts at the complete build");
+        assert!(!s.forward());
+        assert!(s.back());
+        assert_eq!(s.current().unwrap().0, n - 2);
+        s.go(0);
+        assert!(s.current().is_none());
+        assert!(!s.back());
+        assert!(s.bill_of_materials(&lib).is_empty());
+        s.go(2);
+        let bom: u32 = s.bill_of_materials(&lib).iter().map(|e| e.1).sum();
+        assert_eq!(bom, 2);
+        let left = s.inventory_left(&lib);
+        let k = s.steps[0].kind;
+        assert_eq!(
+            left[k].1 + s.steps[..2].iter().filter(|p| p.kind == k).count() as u32,
+            s.inventory.count(k)
+        );
+        assert_eq!(
+            s.built_cells(&lib).len() as u32,
+            s.steps[..2]
+                .iter()
+                .map(|p| p.footprint(&lib).area())
+                .sum::<u32>()
+        );
+        s.go(1000);
+        assert_eq!(s.step, n);
+        assert_eq!(
+            s.built_cells(&lib),
+            s.shape.voxels,
+            "the plan builds exactly the shape"
+        );
+    }
+
+    #[test]
+    fn stress_matches_the_planners_weakest_score() {
+        let (lib, mut s) = planned("bridge");
+        let an = Analyzer::new();
+        let n = s.len();
+        let worst = s.stress(&lib, &an).iter().copied().fold(0.0, f64::max);
+        let reported = s.step_scores[n - 1].unwrap();
+        assert!((worst - reported).abs() < 1e-6, "{worst} vs {reported}");
+        s.go(0);
+        assert!(s.stress(&lib, &an).is_empty());
+    }
+
+    #[test]
+    fn why_not_names_the_constraint() {
+        let (lib, mut s) = planned("arch");
+        let an = Analyzer::new();
+        let first = s.steps[0];
+        // After the whole build, the first brick's place is taken.
+        let w = s.why_not(
+            &lib,
+            &an,
+            [first.x, first.y, first.z],
+            first.kind,
+            first.ori,
+        );
+        assert_eq!(w.rejection.as_ref().unwrap().0, 'C', "{w:?}");
+        // Before anything is built, it is valid.
+        s.go(0);
+        let w = s.why_not(
+            &lib,
+            &an,
+            [first.x, first.y, first.z],
+            first.kind,
+            first.ori,
+        );
+        assert_eq!(w.rejection, None);
+        // Outside the target: T.
+        let d = s.shape.dims();
+        let outside = (0..d.volume())
+            .map(|i| d.cell(i))
+            .find(|&c| !s.shape.voxels.contains(c))
+            .expect("the arch leaves cells of its workspace empty");
+        let one = lib.bricks.iter().position(|b| b.size == [1, 1]).unwrap();
+        let w = s.why_not(&lib, &an, outside, one, 0);
+        assert_eq!(w.rejection.unwrap().0, 'T');
+    }
+}

@@ -1,0 +1,441 @@
+//! The browser side of the app (wasm32 only): the planner's web worker, the
+//! server's REST API through `fetch`, file picking and downloads, local
+//! storage, the page's clock, and the status element the browser test reads.
+//!
+//! Everything asynchronous reports into an [`Inbox`] that the app drains once
+//! per frame; nothing here touches the app's state directly.
+
+use std::cell::RefCell;
+use std::rc::Rc;
+
+use eframe::egui;
+use wasm_bindgen::prelude::*;
+use wasm_bindgen::JsCast;
+use wasm_bindgen_futures::JsFuture;
+
+/// Something that happened outside the frame loop.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    /// The planner's best partial build covers `covered` of `target` voxels.
+    Progress {
+        /// Covered voxels.
+        covered: usize,
+        /// Target voxels.
+        target: usize,
+    },
+    /// The planner's answer (a plan document or `{"error", "detail"}`).
+    Answer(String),
+    /// A file the user picked or dropped.
+    File {
+        /// Its name.
+        name: String,
+        /// Its content.
+        bytes: Vec<u8>,
+    },
+    /// The server's designs: `(id, name)`.
+    Designs(Vec<(i64, String)>),
+    /// A design's shape from the server (JSON text).
+    Design(String),
+    /// A message for the user.
+    Notice(String),
+}
+
+/// Events waiting for the next frame.
+#[derive(Clone, Default)]
+pub struct Inbox {
+    queue: Rc<RefCell<Vec<Event>>>,
+    ctx: Rc<RefCell<Option<egui::Context>>>,
+}
+
+impl Inbox {
+    /// Lets pushes wake the frame loop.
+    pub fn attach(&self, ctx: &egui::Context) {
+        *self.ctx.borrow_mut() = Some(ctx.clone());
+    }
+
+    /// Queues `e` and asks for a frame.
+    pub fn push(&self, e: Event) {
+        self.queue.borrow_mut().push(e);
+        if let Some(ctx) = self.ctx.borrow().as_ref() {
+            ctx.request_repaint();
+        }
+    }
+
+    /// Takes every queued event.
+    pub fn drain(&self) -> Vec<Event> {
+        std::mem::take(&mut *self.queue.borrow_mut())
+    }
+}
+
+fn window() -> Option<web_sys::Window> {
+    web_sys::window()
+}
+
+/// Milliseconds since the page loaded.
+pub fn now_ms() -> f64 {
+    window()
+        .and_then(|w| w.performance())
+        .map_or(0.0, |p| p.now())
+}
+
+/// A query parameter of the page's URL.
+pub fn query(name: &str) -> Option<String> {
+    let search = window()?.location().search().ok()?;
+    web_sys::UrlSearchParams::new_with_str(&search)
+        .ok()?
+        .get(name)
+}
+
+/// Writes `text` into the page's `#status` element and, with `title`, the
+/// document title (what the browser test reads).
+pub fn report(text: &str, title: Option<&str>) {
+    let Some(doc) = window().and_then(|w| w.document()) else {
+        return;
+    };
+    if let Some(el) = doc.get_element_by_id("status") {
+        el.set_text_content(Some(text));
+    }
+    if let Some(t) = title {
+        doc.set_title(t);
+    }
+}
+
+/// Offers `text` as a download named `name`.
+pub fn download(name: &str, text: &str, mime: &str) -> Result<(), String> {
+    let err = |e: JsValue| format!("download failed: {e:?}");
+    let parts = js_sys::Array::of1(&JsValue::from_str(text));
+    let opts = web_sys::BlobPropertyBag::new();
+    opts.set_type(mime);
+    let blob = web_sys::Blob::new_with_str_sequence_and_options(&parts, &opts).map_err(err)?;
+    let url = web_sys::Url::create_object_url_with_blob(&blob).map_err(err)?;
+    let doc = window().and_then(|w| w.document()).ok_or("no document")?;
+    let a: web_sys::HtmlAnchorElement = doc
+        .create_element("a")
+        .map_err(err)?
+        .dyn_into()
+        .map_err(|_| "no anchor element".to_string())?;
+    a.set_href(&url);
+    a.set_download(name);
+    a.click();
+    let _ = web_sys::Url::revoke_object_url(&url);
+    Ok(())
+}
+
+/// Opens the browser's file picker; the chosen file arrives as [`Event::File`].
+pub fn pick_file(inbox: &Inbox) {
+    let Some(doc) = window().and_then(|w| w.document()) else {
+        return;
+    };
+    let Ok(input) = doc
+        .create_element("input")
+        .map(|e| e.unchecked_into::<web_sys::HtmlInputElement>())
+    else {
+        return;
+    };
+    input.set_type("file");
+    input.set_accept(".json,.vox");
+    let inbox = inbox.clone();
+    let target = input.clone();
+    let on_change = Closure::<dyn FnMut()>::new(move || {
+        let Some(file) = target.files().and_then(|f| f.get(0)) else {
+            return;
+        };
+        let inbox = inbox.clone();
+        wasm_bindgen_futures::spawn_local(async move {
+            let name = file.name();
+            match JsFuture::from(file.array_buffer()).await {
+                Ok(buf) => inbox.push(Event::File {
+                    name,
+                    bytes: js_sys::Uint8Array::new(&buf).to_vec(),
+                }),
+                Err(e) => inbox.push(Event::Notice(format!("could not read {name}: {e:?}"))),
+            }
+        });
+    });
+    input.set_onchange(Some(on_change.as_ref().unchecked_ref()));
+    on_change.forget();
+    input.click();
+}
+
+const STORE_KEY: &str = "brickplan.designs";
+
+fn storage() -> Option<web_sys::Storage> {
+    window()?.local_storage().ok()?
+}
+
+/// Designs kept in the browser: name → shape JSON.
+pub fn local_designs() -> serde_json::Map<String, serde_json::Value> {
+    storage()
+        .and_then(|s| s.get_item(STORE_KEY).ok().flatten())
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v.as_object().cloned())
+        .unwrap_or_default()
+}
+
+/// Keeps `shape_json` in the browser under `name`.
+pub fn save_local(name: &str, shape_json: &str) -> Result<(), String> {
+    let mut all = local_designs();
+    let v: serde_json::Value = serde_json::from_str(shape_json).map_err(|e| e.to_string())?;
+    all.insert(name.to_string(), v);
+    let s = storage().ok_or("this browser keeps no local storage")?;
+    s.set_item(STORE_KEY, &serde_json::Value::Object(all).to_string())
+        .map_err(|_| "local storage is full or disabled".to_string())
+}
+
+/// The planner running in a web worker (the UI keeps drawing meanwhile).
+pub struct WorkerPlan {
+    worker: web_sys::Worker,
+    _on_message: Closure<dyn FnMut(web_sys::MessageEvent)>,
+}
+
+impl WorkerPlan {
+    /// Starts `worker.js` on `request`; progress and the answer arrive in `inbox`.
+    pub fn start(request: &str, inbox: &Inbox) -> Result<Self, String> {
+        let opts = web_sys::WorkerOptions::new();
+        opts.set_type(web_sys::WorkerType::Module);
+        let worker = web_sys::Worker::new_with_options("./worker.js", &opts)
+            .map_err(|e| format!("could not start the planner's worker: {e:?}"))?;
+        let inbox = inbox.clone();
+        let on_message =
+            Closure::<dyn FnMut(web_sys::MessageEvent)>::new(move |m: web_sys::MessageEvent| {
+                let data = m.data();
+                let field = |k: &str| js_sys::Reflect::get(&data, &JsValue::from_str(k)).ok();
+                if let Some(a) = field("answer").and_then(|v| v.as_string()) {
+                    inbox.push(Event::Answer(a));
+                } else if let (Some(c), Some(t)) = (
+                    field("covered").and_then(|v| v.as_f64()),
+                    field("target").and_then(|v| v.as_f64()),
+                ) {
+                    inbox.push(Event::Progress {
+                        covered: c as usize,
+                        target: t as usize,
+                    });
+                }
+            });
+        worker.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
+        worker
+            .post_message(&JsValue::from_str(request))
+            .map_err(|e| format!("could not reach the planner's worker: {e:?}"))?;
+        Ok(WorkerPlan {
+            worker,
+            _on_message: on_message,
+        })
+    }
+}
+
+impl Drop for WorkerPlan {
+    fn drop(&mut self) {
+        self.worker.terminate();
+    }
+}
+
+/// The worker's entry: plans `request` and posts progress and the answer
+/// back to the page (`worker.js` calls it).
+#[wasm_bindgen]
+pub fn plan_in_worker(request: String) {
+    let scope: web_sys::DedicatedWorkerGlobalScope = js_sys::global().unchecked_into();
+    let clock = scope.performance();
+    let now = move || clock.as_ref().map_or(0.0, |p| p.now()) / 1e3;
+    let post = |v: &JsValue| {
+        let _ = scope.post_message(v);
+    };
+    let mut last = 0usize;
+    let mut progress = |covered: usize, target: usize| {
+        if covered > last {
+            last = covered;
+            let o = js_sys::Object::new();
+            let _ = js_sys::Reflect::set(&o, &"covered".into(), &(covered as f64).into());
+            let _ = js_sys::Reflect::set(&o, &"target".into(), &(target as f64).into());
+            post(&o);
+        }
+    };
+    let answer = crate::request::plan(&request, &now, &mut progress);
+    let o = js_sys::Object::new();
+    let _ = js_sys::Reflect::set(&o, &"answer".into(), &answer.into());
+    post(&o);
+}
+
+async fn fetch(method: &str, url: &str, body: Option<&str>) -> Result<(u16, String), String> {
+    let err = |e: JsValue| format!("{method} {url}: {e:?}");
+    let init = web_sys::RequestInit::new();
+    init.set_method(method);
+    if let Some(b) = body {
+        init.set_body(&JsValue::from_str(b));
+        let h = web_sys::Headers::new().map_err(err)?;
+        h.set("content-type", "application/json").map_err(err)?;
+        init.set_headers(&h);
+    }
+    let req = web_sys::Request::new_with_str_and_init(url, &init).map_err(err)?;
+    let w = window().ok_or("no window")?;
+    let resp: web_sys::Response = JsFuture::from(w.fetch_with_request(&req))
+        .await
+        .map_err(|_| format!("the server at {url} cannot be reached"))?
+        .dyn_into()
+        .map_err(err)?;
+    let text = JsFuture::from(resp.text().map_err(err)?)
+        .await
+        .map_err(err)?
+        .as_string()
+        .unwrap_or_default();
+    Ok((resp.status(), text))
+}
+
+async fn sleep_ms(ms: i32) {
+    let p = js_sys::Promise::new(&mut |resolve, _| {
+        if let Some(w) = window() {
+            let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(&resolve, ms);
+        }
+    });
+    let _ = JsFuture::from(p).await;
+}
+
+fn error_text(status: u16, body: &str) -> String {
+    let v: serde_json::Value = serde_json::from_str(body).unwrap_or_default();
+    match (v["error"].as_str(), v["detail"].as_str()) {
+        (Some(e), Some(d)) if !d.is_empty() => format!("{e}: {d}"),
+        (Some(e), _) => e.to_string(),
+        _ => format!("the server answered {status}"),
+    }
+}
+
+/// A plan being made on the server: an async job, polled until it ends.
+pub struct ServerPlan {
+    cancelled: Rc<RefCell<bool>>,
+    job: Rc<RefCell<Option<i64>>>,
+}
+
+impl ServerPlan {
+    /// Posts `request` as a job and follows it.
+    pub fn start(request: String, inbox: &Inbox) -> Self {
+        let cancelled = Rc::new(RefCell::new(false));
+        let job = Rc::new(RefCell::new(None));
+        let (c, j, inbox) = (cancelled.clone(), job.clone(), inbox.clone());
+        wasm_bindgen_futures::spawn_local(async move {
+            let answer = follow(&request, &c, &j, &inbox).await;
+            if !*c.borrow() {
+                inbox.push(Event::Answer(answer));
+            }
+        });
+        ServerPlan { cancelled, job }
+    }
+
+    /// Asks the server to stop the job.
+    pub fn cancel(&self) {
+        *self.cancelled.borrow_mut() = true;
+        if let Some(id) = *self.job.borrow() {
+            wasm_bindgen_futures::spawn_local(async move {
+                let _ = fetch("DELETE", &format!("/api/v1/jobs/{id}"), None).await;
+            });
+        }
+    }
+}
+
+async fn follow(
+    request: &str,
+    cancelled: &Rc<RefCell<bool>>,
+    job: &Rc<RefCell<Option<i64>>>,
+    inbox: &Inbox,
+) -> String {
+    let fail = |e: String| serde_json::json!({ "error": "no plan", "detail": e }).to_string();
+    let (status, body) = match fetch("POST", "/api/v1/plan?async=true", Some(request)).await {
+        Ok(r) => r,
+        Err(e) => return fail(e),
+    };
+    if status != 202 {
+        return fail(error_text(status, &body));
+    }
+    let v: serde_json::Value = serde_json::from_str(&body).unwrap_or_default();
+    let Some(id) = v["id"].as_i64() else {
+        return fail("the server started no job".into());
+    };
+    *job.borrow_mut() = Some(id);
+    loop {
+        sleep_ms(400).await;
+        if *cancelled.borrow() {
+            return fail("cancelled".into());
+        }
+        let (status, body) = match fetch("GET", &format!("/api/v1/jobs/{id}"), None).await {
+            Ok(r) => r,
+            Err(e) => return fail(e),
+        };
+        if status != 200 {
+            return fail(error_text(status, &body));
+        }
+        let j: serde_json::Value = serde_json::from_str(&body).unwrap_or_default();
+        match j["status"].as_str() {
+            Some("done") => return j["result"].to_string(),
+            Some("queued") | Some("running") => {
+                if let (Some(c), Some(t)) = (
+                    j["progress"]["best_covered"].as_u64(),
+                    j["progress"]["target"].as_u64(),
+                ) {
+                    inbox.push(Event::Progress {
+                        covered: c as usize,
+                        target: t as usize,
+                    });
+                }
+            }
+            _ => {
+                let why = j["error"]
+                    .as_str()
+                    .unwrap_or("the job ended without a plan");
+                return fail(why.to_string());
+            }
+        }
+    }
+}
+
+/// Saves a design on the server.
+pub fn save_on_server(name: String, shape_json: String, inbox: &Inbox) {
+    let inbox = inbox.clone();
+    wasm_bindgen_futures::spawn_local(async move {
+        let shape: serde_json::Value = serde_json::from_str(&shape_json).unwrap_or_default();
+        let body = serde_json::json!({ "name": name, "shape": shape }).to_string();
+        let msg = match fetch("POST", "/api/v1/designs", Some(&body)).await {
+            Ok((201, _)) | Ok((200, _)) => format!("saved {name} on the server"),
+            Ok((s, b)) => format!("not saved: {}", error_text(s, &b)),
+            Err(e) => format!("not saved ({e}); keep it in the browser instead"),
+        };
+        inbox.push(Event::Notice(msg));
+    });
+}
+
+/// Lists the server's designs.
+pub fn list_server_designs(inbox: &Inbox) {
+    let inbox = inbox.clone();
+    wasm_bindgen_futures::spawn_local(async move {
+        match fetch("GET", "/api/v1/designs", None).await {
+            Ok((200, body)) => {
+                let v: serde_json::Value = serde_json::from_str(&body).unwrap_or_default();
+                let list = v
+                    .as_array()
+                    .map(|a| {
+                        a.iter()
+                            .filter_map(|d| {
+                                Some((d["id"].as_i64()?, d["name"].as_str()?.to_string()))
+                            })
+                            .collect()
+                    })
+                    .unwrap_or_default();
+                inbox.push(Event::Designs(list));
+            }
+            Ok((s, b)) => inbox.push(Event::Notice(error_text(s, &b))),
+            Err(e) => inbox.push(Event::Notice(format!("{e}: working offline"))),
+        }
+    });
+}
+
+/// Opens a design from the server.
+pub fn open_server_design(id: i64, inbox: &Inbox) {
+    let inbox = inbox.clone();
+    wasm_bindgen_futures::spawn_local(async move {
+        match fetch("GET", &format!("/api/v1/designs/{id}"), None).await {
+            Ok((200, body)) => {
+                let v: serde_json::Value = serde_json::from_str(&body).unwrap_or_default();
+                inbox.push(Event::Design(v["shape"].to_string()));
+            }
+            Ok((s, b)) => inbox.push(Event::Notice(error_text(s, &b))),
+            Err(e) => inbox.push(Event::Notice(e)),
+        }
+    });
+}
