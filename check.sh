@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The one gate, run by CI (through .ci/run) and by developers before they push:
-# formatting, lints, every test, and the wasm32 builds of the shared crate and
-# the web app. It installs what it needs (rustfmt, clippy, the wasm32 target).
+# formatting, lints, every test, the wasm32 builds of the shared crate and the
+# web app, and the web app in headless Chromium. It installs what it needs
+# (rustfmt, clippy, the wasm32 target, wasm-bindgen-cli, Chromium).
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -23,9 +24,15 @@ cargo clippy --workspace --all-targets -- -D warnings
 step "cargo test"
 cargo test --workspace
 
-step "cargo clippy + build (wasm32: shared and the web app)"
+step "cargo clippy (wasm32: shared and the web app)"
 cargo clippy -p brickplan-shared -p brickplan-frontend --target wasm32-unknown-unknown -- -D warnings
-cargo build -p brickplan-shared -p brickplan-frontend --target wasm32-unknown-unknown
+cargo build -p brickplan-shared --target wasm32-unknown-unknown
+
+step "web app bundle (dev profile) and the browser test"
+# build.sh installs wasm-bindgen-cli at the locked version when missing.
+frontend/build.sh --dev
+tests/scripts/browser-deps.sh
+cargo test -p brickplan-e2e --test browser -- --ignored
 
 step "benchmarks compile"
 # Only the shared crate has benchmarks; naming it keeps the server's

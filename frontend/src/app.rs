@@ -1,6 +1,10 @@
 //! The egui app: sculpt a shape in 3D (or one layer at a time), plan it in the
 //! page or on the server, and step through the build brick by brick.
 //!
+//! Test hooks in the URL: `?example=NAME` opens an example, `?shape=JSON` a
+//! shape, `&plan=1` plans it at once, `?bench=N` measures the frame time of an
+//! N-voxel scene; the page reports in its title and `#status` element.
+//!
 //! Input: mouse and touch on the 3D view (left drag orbits, right or middle
 //! drag pans, wheel or pinch zooms, a click sculpts), keyboard shortcuts
 //! (Ctrl+Z undo, Ctrl+Shift+Z or Ctrl+Y redo, ←/→ step, Space play,
@@ -84,6 +88,8 @@ pub struct App {
     bench: Option<Bench>,
     frame_ms: f64,
     last_update_ms: f64,
+    /// Milliseconds from navigation start to the end of the first frame's update (0 before).
+    first_frame_ms: f64,
 }
 
 /// What the drawn boxes depend on (rebuilt when it changes).
@@ -109,13 +115,18 @@ impl App {
         let inbox = Inbox::default();
         inbox.attach(&cc.egui_ctx);
         let mut session = Session::new();
-        let mut auto_plan = false;
         if let Some(name) = web::query("example") {
             if let Some(i) = session.examples.iter().position(|s| s.name == name) {
                 session.open_example(i);
             }
-            auto_plan = web::query("plan").is_some();
         }
+        let mut notice = None;
+        if let Some(text) = web::query("shape") {
+            if let Err(e) = session.import("shape.json", text.as_bytes()) {
+                notice = Some(e);
+            }
+        }
+        let auto_plan = web::query("plan").is_some();
         let mut bench = None;
         if let Some(n) = web::query("bench").and_then(|v| v.parse::<usize>().ok()) {
             let n = n.clamp(1, 60 * 60 * 60);
@@ -151,7 +162,6 @@ impl App {
             .iter()
             .position(|b| b.size == [1, 2])
             .unwrap_or(0);
-        web::report("{\"initialised\": true}", Some("brickplan: ready"));
         App {
             session,
             inbox,
@@ -172,7 +182,7 @@ impl App {
             hover: None,
             why: None,
             running: None,
-            notice: None,
+            notice,
             size: [d.x, d.y, d.z],
             server_designs: Vec::new(),
             frame: None,
@@ -182,7 +192,16 @@ impl App {
             bench,
             frame_ms: 0.0,
             last_update_ms: 0.0,
+            first_frame_ms: 0.0,
         }
+    }
+
+    /// Reports `fields` (with `initialised` and the first frame's time) to
+    /// the page's `#status` element, and `title` as the document title.
+    fn report(&self, mut fields: serde_json::Value, title: Option<&str>) {
+        fields["initialised"] = true.into();
+        fields["first_frame_ms"] = self.first_frame_ms.into();
+        web::report(&fields.to_string(), title);
     }
 
     fn start_plan(&mut self, at: Planner) {
@@ -223,13 +242,14 @@ impl App {
                     if let Status::Planned { steps } = self.session.status {
                         self.mode = Mode::Build;
                         let name = self.session.design.name.clone();
-                        web::report(
-                            &serde_json::json!({ "initialised": true, "planned": true, "shape": name, "steps": steps }).to_string(),
+                        self.report(
+                            serde_json::json!({ "planned": true, "shape": name, "steps": steps }),
                             Some(&format!("brickplan: planned {name}: {steps} steps")),
                         );
                     } else if let Status::Failed(why) = &self.session.status {
-                        web::report(
-                            &serde_json::json!({ "initialised": true, "planned": false, "error": why }).to_string(),
+                        let why = why.clone();
+                        self.report(
+                            serde_json::json!({ "planned": false, "error": why }),
                             Some("brickplan: no plan"),
                         );
                     }
@@ -1016,11 +1036,12 @@ impl App {
             if b.frames == 121 {
                 self.frame_ms = (now - b.start) / 120.0;
                 let cpu_ms = b.cpu / 120.0;
-                web::report(
-                    &serde_json::json!({ "initialised": true, "bench_voxels": b.voxels, "frame_ms": self.frame_ms, "update_ms": cpu_ms }).to_string(),
-                    Some(&format!("brickplan: {} voxels at {:.2} ms/frame", b.voxels, self.frame_ms)),
-                );
+                let (voxels, frame_ms) = (b.voxels, self.frame_ms);
                 self.bench = None;
+                self.report(
+                    serde_json::json!({ "bench_voxels": voxels, "frame_ms": frame_ms, "update_ms": cpu_ms }),
+                    Some(&format!("brickplan: {voxels} voxels at {frame_ms:.2} ms/frame")),
+                );
             } else {
                 // Keep the camera turning so every frame redraws the scene.
                 self.camera.orbit(0.01, 0.0);
@@ -1107,6 +1128,11 @@ impl eframe::App for App {
                     self.view_3d(ui);
                 }
             });
-        self.last_update_ms = web::now_ms() - began;
+        let end = web::now_ms();
+        self.last_update_ms = end - began;
+        if self.first_frame_ms == 0.0 {
+            self.first_frame_ms = end;
+            self.report(serde_json::json!({}), Some("brickplan: ready"));
+        }
     }
 }

@@ -138,13 +138,13 @@ fn plan_inner(
 pub fn read_answer(text: &str, library: &Library) -> Result<Planned, String> {
     let v = parse(text).map_err(|e| format!("unreadable answer: {e}"))?;
     if let Some(err) = v.get("error").and_then(Value::as_str) {
-        let detail = v.get("detail").and_then(Value::as_str).unwrap_or("");
-        return Err(if detail.is_empty() {
-            err.to_string()
-        } else {
-            format!("{err}: {detail}")
-        });
+        return Err(error_line(err, v.get("detail")));
     }
+    // The server wraps the document: `{"plan": {...}, "stats": {...}}`.
+    let v = match v.get("plan") {
+        Some(p) if p.is_object() => p.clone(),
+        _ => v,
+    };
     let plan = read_plan(&v, library).map_err(|e| format!("unreadable plan: {e}"))?;
     let step_scores = v["steps"]
         .as_array()
@@ -154,6 +154,25 @@ pub fn read_answer(text: &str, library: &Library) -> Result<Planned, String> {
         steps: plan.steps,
         step_scores,
     })
+}
+
+/// `error: detail` from an error body; the detail is text, or (from the
+/// server's planner) an object whose `reason` says it in words.
+pub fn error_line(error: &str, detail: Option<&Value>) -> String {
+    let detail = match detail {
+        Some(Value::String(d)) => d.clone(),
+        Some(d @ Value::Object(_)) => d
+            .get("reason")
+            .or_else(|| d.get("message"))
+            .and_then(Value::as_str)
+            .map_or_else(|| d.to_string(), str::to_string),
+        _ => String::new(),
+    };
+    if detail.is_empty() {
+        error.to_string()
+    } else {
+        format!("{error}: {detail}")
+    }
 }
 
 #[cfg(test)]
@@ -181,6 +200,16 @@ mod tests {
         assert_eq!(planned.steps.len(), 2, "{answer}");
         assert_eq!(planned.step_scores.len(), 2);
         assert!(heard.iter().all(|&(c, t)| c <= t && t == 4), "{heard:?}");
+        // The server's answer wraps the same document.
+        let doc: Value = serde_json::from_str(&answer).unwrap();
+        let wrapped = json!({ "plan": doc, "stats": doc["stats"] }).to_string();
+        assert_eq!(read_answer(&wrapped, &lib).unwrap(), planned);
+        // Its errors carry the reason in an object.
+        let e = json!({ "error": "no plan", "detail": { "kind": "time_limit", "reason": "time limit reached" } });
+        assert_eq!(
+            read_answer(&e.to_string(), &lib).unwrap_err(),
+            "no plan: time limit reached"
+        );
     }
 
     #[test]

@@ -291,10 +291,9 @@ async fn sleep_ms(ms: i32) {
 
 fn error_text(status: u16, body: &str) -> String {
     let v: serde_json::Value = serde_json::from_str(body).unwrap_or_default();
-    match (v["error"].as_str(), v["detail"].as_str()) {
-        (Some(e), Some(d)) if !d.is_empty() => format!("{e}: {d}"),
-        (Some(e), _) => e.to_string(),
-        _ => format!("the server answered {status}"),
+    match v["error"].as_str() {
+        Some(e) => crate::request::error_line(e, v.get("detail")),
+        None => format!("the server answered {status}"),
     }
 }
 
@@ -376,10 +375,15 @@ async fn follow(
                 }
             }
             _ => {
-                let why = j["error"]
-                    .as_str()
-                    .unwrap_or("the job ended without a plan");
-                return fail(why.to_string());
+                // `error` is the body the synchronous call would have answered.
+                return match &j["error"] {
+                    e @ serde_json::Value::Object(_) => e.to_string(),
+                    e => fail(
+                        e.as_str()
+                            .unwrap_or("the job ended without a plan")
+                            .to_string(),
+                    ),
+                };
             }
         }
     }

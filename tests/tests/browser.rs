@@ -1,0 +1,332 @@
+//! The web app in a real browser: `brickplan serve` on an ephemeral port
+//! serves the bundle that `frontend/build.sh` wrote to `frontend/dist`;
+//! headless Chromium (software WebGL2 through SwiftShader, no GPU) opens it
+//! through ChromeDriver (WebDriver over HTTP), and the test reads what the
+//! page reports about itself (its title and `#status` element).
+//!
+//! Needs the bundle and Debian's `chromium` + `chromium-driver`, so it is
+//! ignored by a plain `cargo test`; `./check.sh` installs both, builds the
+//! bundle and runs it with `--ignored`.
+
+use std::io::{BufRead, BufReader};
+use std::net::TcpListener;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use base64::Engine;
+use serde_json::{json, Value};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn binary() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let dir = exe.parent().unwrap().parent().unwrap();
+    dir.join(format!("brickplan{}", std::env::consts::EXE_SUFFIX))
+}
+
+/// A child process killed on drop.
+struct Proc(Child);
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn serve(data: &Path, web: &Path) -> (Proc, String) {
+    let mut child = Command::new(binary())
+        .args(["serve", "--addr", "127.0.0.1:0"])
+        .arg("--data")
+        .arg(data)
+        .arg("--web")
+        .arg(web)
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("the brickplan binary runs");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("http://"))
+        .unwrap_or_else(|| panic!("no URL in {line:?}"))
+        .trim_end_matches('/')
+        .to_string();
+    (Proc(child), url)
+}
+
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn agent() -> ureq::Agent {
+    ureq::Agent::config_builder()
+        .http_status_as_error(false)
+        .timeout_global(Some(Duration::from_secs(120)))
+        .build()
+        .into()
+}
+
+/// A WebDriver session on a ChromeDriver child.
+struct Browser {
+    _driver: Proc,
+    base: String,
+    session: String,
+}
+
+impl Browser {
+    fn start(profile: &Path) -> Browser {
+        let port = free_port();
+        let driver = Proc(
+            Command::new("chromedriver")
+                .arg(format!("--port={port}"))
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .expect("chromedriver is installed (Debian: chromium-driver)"),
+        );
+        let base = format!("http://127.0.0.1:{port}");
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while agent().get(format!("{base}/status")).call().is_err() {
+            assert!(Instant::now() < deadline, "chromedriver did not start");
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        let args = [
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--enable-unsafe-swiftshader",
+            "--window-size=1280,800",
+        ];
+        let mut args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
+        args.push(format!("--user-data-dir={}", profile.display()));
+        let caps = json!({ "capabilities": { "alwaysMatch": {
+            "browserName": "chrome",
+            "goog:chromeOptions": { "binary": "/usr/bin/chromium", "args": args },
+        }}});
+        let mut b = Browser {
+            _driver: driver,
+            base,
+            session: String::new(),
+        };
+        let v = b.call("POST", "/session", Some(caps));
+        b.session = v["sessionId"]
+            .as_str()
+            .unwrap_or_else(|| panic!("no WebDriver session: {v}"))
+            .to_string();
+        b
+    }
+
+    fn call(&self, method: &str, path: &str, body: Option<Value>) -> Value {
+        let url = format!("{}{path}", self.base);
+        let r = match (method, body) {
+            ("GET", _) => agent().get(&url).call(),
+            ("DELETE", _) => agent().delete(&url).call(),
+            (_, b) => agent()
+                .post(&url)
+                .header("content-type", "application/json")
+                .send(b.unwrap_or(json!({})).to_string()),
+        };
+        let text = r.unwrap().body_mut().read_to_string().unwrap();
+        let v: Value = serde_json::from_str(&text).unwrap();
+        v["value"].clone()
+    }
+
+    fn at(&self, what: &str) -> String {
+        format!("/session/{}/{what}", self.session)
+    }
+
+    fn open(&self, url: &str) {
+        self.call("POST", &self.at("url"), Some(json!({ "url": url })));
+    }
+
+    fn title(&self) -> String {
+        self.call("GET", &self.at("title"), None)
+            .as_str()
+            .unwrap_or_default()
+            .to_string()
+    }
+
+    fn status(&self) -> Value {
+        let v = self.call(
+            "POST",
+            &self.at("execute/sync"),
+            Some(json!({ "script": "return document.getElementById('status').textContent", "args": [] })),
+        );
+        serde_json::from_str(v.as_str().unwrap_or("{}")).unwrap_or(Value::Null)
+    }
+
+    /// Waits until the title contains one of `any`.
+    fn wait_title(&self, any: &[&str], secs: u64) -> String {
+        let deadline = Instant::now() + Duration::from_secs(secs);
+        loop {
+            let t = self.title();
+            if any.iter().any(|a| t.contains(a)) {
+                return t;
+            }
+            assert!(Instant::now() < deadline, "title stayed {t:?}");
+            std::thread::sleep(Duration::from_millis(200));
+        }
+    }
+
+    fn screenshot(&self) -> Vec<u8> {
+        let b64 = self.call("GET", &self.at("screenshot"), None);
+        base64::engine::general_purpose::STANDARD
+            .decode(b64.as_str().unwrap())
+            .unwrap()
+    }
+}
+
+impl Drop for Browser {
+    fn drop(&mut self) {
+        if !self.session.is_empty() {
+            let _ = agent()
+                .delete(format!("{}/session/{}", self.base, self.session))
+                .call();
+        }
+    }
+}
+
+/// Distinct colours and the share of pixels that are neither the view's
+/// background nor panel grey, in the middle of the picture (the 3D view).
+fn picture_stats(png_bytes: &[u8]) -> (usize, f64) {
+    let decoder = png::Decoder::new(std::io::Cursor::new(png_bytes));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let (w, h) = (info.width as usize, info.height as usize);
+    let channels = info.color_type.samples();
+    let mut colours = std::collections::HashSet::new();
+    let (mut coloured, mut total) = (0usize, 0usize);
+    for y in h / 4..3 * h / 4 {
+        for x in w / 3..2 * w / 3 {
+            let i = (y * w + x) * channels;
+            let (r, g, b) = (buf[i], buf[i + 1], buf[i + 2]);
+            colours.insert((r, g, b));
+            total += 1;
+            // The view's background is (32, 34, 40).
+            let background = r.abs_diff(32) < 8 && g.abs_diff(34) < 8 && b.abs_diff(40) < 8;
+            let saturated = r.max(g).max(b) - r.min(g).min(b) > 24;
+            if !background && saturated {
+                coloured += 1;
+            }
+        }
+    }
+    (colours.len(), coloured as f64 / total as f64)
+}
+
+fn percent(s: &str) -> String {
+    s.bytes()
+        .map(|b| match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' => (b as char).to_string(),
+            _ => format!("%{b:02X}"),
+        })
+        .collect()
+}
+
+#[test]
+#[ignore = "needs frontend/dist and Chromium: ./check.sh builds and runs it"]
+fn the_page_plans_an_example_and_draws_it() {
+    let dist = root().join("frontend/dist");
+    assert!(
+        dist.join("index.html").exists() && dist.join("brickplan_frontend_bg.wasm").exists(),
+        "build the bundle first: frontend/build.sh"
+    );
+    let tmp = std::env::temp_dir().join(format!("brickplan-browser-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir_all(&tmp).unwrap();
+    let (_server, url) = serve(&tmp.join("data"), &dist);
+    // What the server plans for the same example, to compare with the page.
+    let arch: Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("assets/shapes/arch.json")).unwrap(),
+    )
+    .unwrap();
+    let mut r = agent()
+        .post(format!("{url}/api/v1/plan"))
+        .header("content-type", "application/json")
+        .send(json!({ "shape": arch }).to_string())
+        .unwrap();
+    let server_plan: Value = serde_json::from_str(&r.body_mut().read_to_string().unwrap()).unwrap();
+    let server_steps = server_plan["plan"]["steps"].as_array().map_or(0, Vec::len);
+    assert!(server_steps > 0, "{server_plan}");
+
+    let browser = Browser::start(&tmp.join("profile"));
+    let started = Instant::now();
+    browser.open(&format!("{url}/?example=arch&plan=1"));
+    let title = browser.wait_title(&["planned", "no plan", "failed"], 90);
+    eprintln!(
+        "page initialised and planned in {:.0} ms: {title}",
+        started.elapsed().as_secs_f64() * 1e3
+    );
+    let status = browser.status();
+    assert_eq!(status["initialised"], true, "{status}");
+    let first_frame = status["first_frame_ms"].as_f64().unwrap_or(0.0);
+    assert!(first_frame > 0.0, "{status}");
+    eprintln!("time to first frame: {first_frame:.0} ms after navigation start");
+    assert_eq!(status["planned"], true, "{status}");
+    assert_eq!(status["shape"], "arch", "{status}");
+    // The page's planner (the shared crate in a web worker) and the server's
+    // are the same code with the same defaults: the same plan length.
+    assert_eq!(
+        status["steps"].as_u64(),
+        Some(server_steps as u64),
+        "{status}"
+    );
+    // The build is drawn: many colours and the bricks' saturated kind colours
+    // fill a good part of the 3D view.
+    let shot = browser.screenshot();
+    std::fs::write(tmp.join("arch.png"), &shot).unwrap();
+    let (colours, share) = picture_stats(&shot);
+    eprintln!(
+        "screenshot: {colours} colours, {:.0} % brick-coloured",
+        share * 100.0
+    );
+    assert!(colours > 8, "a blank canvas: {colours} colours");
+    assert!(share > 0.1, "too little of the view shows bricks: {share}");
+
+    // A shape with a voxel that nothing can hold: the page says which.
+    let floating =
+        json!({ "name": "floating", "size": [2, 1, 3], "voxels": [[0, 0, 0], [1, 0, 2]] });
+    browser.open(&format!(
+        "{url}/?shape={}&plan=1",
+        percent(&floating.to_string())
+    ));
+    let title = browser.wait_title(&["planned", "no plan", "failed"], 60);
+    assert!(title.contains("no plan"), "{title}");
+    let status = browser.status();
+    assert_eq!(status["planned"], false, "{status}");
+    let why = status["error"].as_str().unwrap_or_default();
+    assert!(why.contains("[1, 0, 2]"), "names the voxel: {why}");
+
+    // The 10,000-voxel scene: the page measures its own frame time.
+    browser.open(&format!("{url}/?bench=10000"));
+    let title = browser.wait_title(&["ms/frame"], 180);
+    let status = browser.status();
+    assert_eq!(status["bench_voxels"], 10_000, "{status}");
+    let frame_ms = status["frame_ms"].as_f64().unwrap();
+    let update_ms = status["update_ms"].as_f64().unwrap();
+    assert!(frame_ms > 0.0 && update_ms > 0.0, "{status}");
+    eprintln!(
+        "10,000 voxels, software WebGL2 (SwiftShader): {frame_ms:.1} ms per frame, {update_ms:.2} ms of it in the app's update ({title})"
+    );
+    let (colours, _) = picture_stats(&browser.screenshot());
+    assert!(colours > 3, "the bench scene is drawn: {colours} colours");
+    drop(browser);
+    let _ = std::fs::remove_dir_all(&tmp);
+}
