@@ -2,7 +2,8 @@
 # Builds the web app into frontend/dist/ (index.html, worker.js, the JS glue
 # and the .wasm), which `brickplan serve` serves at /.
 #
-#   frontend/build.sh           release build (what users get)
+#   frontend/build.sh           release build (what users get: the `web`
+#                               profile, optimised for size with LTO)
 #   frontend/build.sh --dev     the dev profile's build (what check.sh has
 #                               already compiled; used by the browser test)
 #
@@ -11,11 +12,13 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-profile=release
-flag=(--release)
+profile=web
+flag=(--profile web)
+bindgen=(--remove-name-section)
 if [[ "${1:-}" == "--dev" ]]; then
     profile=debug
     flag=()
+    bindgen=()
 fi
 
 if command -v rustup >/dev/null 2>&1; then
@@ -36,7 +39,7 @@ cargo build -p brickplan-frontend --lib --target wasm32-unknown-unknown "${flag[
 out=frontend/dist
 rm -rf "$out"
 mkdir -p "$out"
-wasm-bindgen --target web --no-typescript --out-dir "$out" \
+wasm-bindgen --target web --no-typescript "${bindgen[@]}" --out-dir "$out" \
     "target/wasm32-unknown-unknown/$profile/brickplan_frontend.wasm"
 cp frontend/index.html frontend/worker.js "$out/"
 

@@ -90,6 +90,10 @@ pub struct App {
     last_update_ms: f64,
     /// Milliseconds from navigation start to the end of the first frame's update (0 before).
     first_frame_ms: f64,
+    /// What the page reports about itself (`#status`).
+    status: serde_json::Map<String, serde_json::Value>,
+    /// Where the 3D view was drawn last (CSS pixels).
+    view_rect: Option<egui::Rect>,
 }
 
 /// What the drawn boxes depend on (rebuilt when it changes).
@@ -193,15 +197,37 @@ impl App {
             frame_ms: 0.0,
             last_update_ms: 0.0,
             first_frame_ms: 0.0,
+            status: serde_json::Map::new(),
+            view_rect: None,
         }
     }
 
     /// Reports `fields` (with `initialised` and the first frame's time) to
     /// the page's `#status` element, and `title` as the document title.
-    fn report(&self, mut fields: serde_json::Value, title: Option<&str>) {
-        fields["initialised"] = true.into();
-        fields["first_frame_ms"] = self.first_frame_ms.into();
-        web::report(&fields.to_string(), title);
+    fn report(&mut self, fields: serde_json::Value, title: Option<&str>) {
+        if let serde_json::Value::Object(m) = fields {
+            self.status.extend(m);
+        }
+        self.status.insert("initialised".into(), true.into());
+        self.status
+            .insert("first_frame_ms".into(), self.first_frame_ms.into());
+        web::report(
+            &serde_json::Value::Object(self.status.clone()).to_string(),
+            title,
+        );
+    }
+
+    /// Reports the design's size and the 3D view's place when they change.
+    fn report_changes(&mut self) {
+        let voxels = self.session.design.voxels().len();
+        let view = self
+            .view_rect
+            .map(|r| [r.left(), r.top(), r.right(), r.bottom()]);
+        let changed = self.status.get("voxels").and_then(|v| v.as_u64()) != Some(voxels as u64)
+            || self.status.get("view") != Some(&serde_json::json!(view));
+        if changed {
+            self.report(serde_json::json!({ "voxels": voxels, "view": view }), None);
+        }
     }
 
     fn start_plan(&mut self, at: Planner) {
@@ -788,6 +814,7 @@ impl App {
             solid,
             generation: self.generation,
             view_proj: self.camera.view_proj(1.0),
+            overlay: Vec::new(),
         });
         self.scene_key = Some(key);
     }
@@ -796,6 +823,7 @@ impl App {
         let (rect, response) =
             ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
         let aspect = rect.width() / rect.height().max(1.0);
+        self.view_rect = Some(rect);
         // Camera: left drag orbits, right/middle drag pans, wheel/pinch zooms.
         if response.dragged_by(egui::PointerButton::Primary) {
             let d = response.drag_delta();
@@ -839,27 +867,29 @@ impl App {
         }
         self.update_why();
         self.rebuild_scene();
-        let mut boxes_extra: Vec<BoxInstance> = Vec::new();
+        let mut overlay: Vec<BoxInstance> = Vec::new();
         if let Some(c) = self.hover_target() {
-            boxes_extra.push(BoxInstance {
+            overlay.push(BoxInstance {
                 min: [c[0] as f32, c[1] as f32, c[2] as f32 * LAYER_HEIGHT],
                 size: [1.0, 1.0, LAYER_HEIGHT],
                 colour: [1.0, 1.0, 0.3, 0.45],
             });
         }
+        if let Some(a) = self.box_corner {
+            overlay.push(BoxInstance {
+                min: [a[0] as f32, a[1] as f32, a[2] as f32 * LAYER_HEIGHT],
+                size: [1.0, 1.0, LAYER_HEIGHT],
+                colour: [0.3, 0.9, 1.0, 0.5],
+            });
+        }
         if let Some(frame) = self.frame.as_mut() {
             frame.view_proj = self.camera.view_proj(aspect);
-            let mut f = frame.clone();
-            if !boxes_extra.is_empty() {
-                let mut all: Vec<BoxInstance> = f.boxes.as_ref().clone();
-                all.extend(boxes_extra);
-                f.boxes = Arc::new(all);
-                f.generation = u64::MAX - self.generation;
-                // The scene without the hover box is uploaded again next frame.
-                frame.generation = self.generation;
-            }
+            frame.overlay = overlay;
             ui.painter()
-                .add(eframe::egui_wgpu::Callback::new_paint_callback(rect, f));
+                .add(eframe::egui_wgpu::Callback::new_paint_callback(
+                    rect,
+                    frame.clone(),
+                ));
         }
         self.gizmo(ui, rect, aspect);
     }
@@ -1134,5 +1164,6 @@ impl eframe::App for App {
             self.first_frame_ms = end;
             self.report(serde_json::json!({}), Some("brickplan: ready"));
         }
+        self.report_changes();
     }
 }

@@ -105,7 +105,12 @@ pub struct Renderer {
     generation: u64,
     solid: u32,
     total: u32,
+    overlay: wgpu::Buffer,
+    overlay_count: u32,
 }
+
+/// Boxes drawn over the scene each frame (the hover marker), at most this many.
+pub const MAX_OVERLAY: usize = 64;
 
 impl Renderer {
     /// Creates the pipelines for the surface format `target`, and registers
@@ -209,6 +214,7 @@ impl Renderer {
         });
         let capacity = 1024;
         let instances = Self::instance_buffer(device, capacity);
+        let overlay = Self::instance_buffer(device, MAX_OVERLAY);
         rs.renderer.write().callback_resources.insert(Renderer {
             opaque,
             ghost,
@@ -220,6 +226,8 @@ impl Renderer {
             generation: u64::MAX,
             solid: 0,
             total: 0,
+            overlay,
+            overlay_count: 0,
         });
     }
 
@@ -244,6 +252,8 @@ pub struct Frame {
     pub generation: u64,
     /// The camera's view-projection matrix.
     pub view_proj: Mat4,
+    /// See-through boxes drawn on top this frame (uploaded every frame).
+    pub overlay: Vec<BoxInstance>,
 }
 
 impl egui_wgpu::CallbackTrait for Frame {
@@ -276,6 +286,11 @@ impl egui_wgpu::CallbackTrait for Frame {
             r.solid = self.solid as u32;
             r.total = self.boxes.len() as u32;
         }
+        let overlay = &self.overlay[..self.overlay.len().min(MAX_OVERLAY)];
+        if !overlay.is_empty() {
+            queue.write_buffer(&r.overlay, 0, bytes(overlay));
+        }
+        r.overlay_count = overlay.len() as u32;
         Vec::new()
     }
 
@@ -288,17 +303,21 @@ impl egui_wgpu::CallbackTrait for Frame {
         let Some(r) = resources.get::<Renderer>() else {
             return;
         };
-        if r.total == 0 {
-            return;
-        }
         pass.set_bind_group(0, &r.bind_group, &[]);
         pass.set_vertex_buffer(0, r.vertices.slice(..));
-        pass.set_vertex_buffer(1, r.instances.slice(..));
-        pass.set_pipeline(&r.opaque);
-        pass.draw(0..36, 0..r.solid);
-        if r.total > r.solid {
+        if r.total > 0 {
+            pass.set_vertex_buffer(1, r.instances.slice(..));
+            pass.set_pipeline(&r.opaque);
+            pass.draw(0..36, 0..r.solid);
+            if r.total > r.solid {
+                pass.set_pipeline(&r.ghost);
+                pass.draw(0..36, r.solid..r.total);
+            }
+        }
+        if r.overlay_count > 0 {
+            pass.set_vertex_buffer(1, r.overlay.slice(..));
             pass.set_pipeline(&r.ghost);
-            pass.draw(0..36, r.solid..r.total);
+            pass.draw(0..36, 0..r.overlay_count);
         }
     }
 }

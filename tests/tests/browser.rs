@@ -8,24 +8,17 @@
 //! ignored by a plain `cargo test`; `./check.sh` installs both, builds the
 //! bundle and runs it with `--ignored`.
 
-use std::io::{BufRead, BufReader};
+mod common;
+
 use std::net::TcpListener;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use common::{agent, root};
+
 use base64::Engine;
 use serde_json::{json, Value};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn binary() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().unwrap().parent().unwrap();
-    dir.join(format!("brickplan{}", std::env::consts::EXE_SUFFIX))
-}
 
 /// A child process killed on drop.
 struct Proc(Child);
@@ -37,45 +30,12 @@ impl Drop for Proc {
     }
 }
 
-fn serve(data: &Path, web: &Path) -> (Proc, String) {
-    let mut child = Command::new(binary())
-        .args(["serve", "--addr", "127.0.0.1:0"])
-        .arg("--data")
-        .arg(data)
-        .arg("--web")
-        .arg(web)
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .expect("the brickplan binary runs");
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let url = line
-        .split_whitespace()
-        .find(|w| w.starts_with("http://"))
-        .unwrap_or_else(|| panic!("no URL in {line:?}"))
-        .trim_end_matches('/')
-        .to_string();
-    (Proc(child), url)
-}
-
 fn free_port() -> u16 {
     TcpListener::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()
         .unwrap()
         .port()
-}
-
-fn agent() -> ureq::Agent {
-    ureq::Agent::config_builder()
-        .http_status_as_error(false)
-        .timeout_global(Some(Duration::from_secs(120)))
-        .build()
-        .into()
 }
 
 /// A WebDriver session on a ChromeDriver child.
@@ -185,6 +145,49 @@ impl Browser {
         }
     }
 
+    /// A left click at `(x, y)` CSS pixels of the viewport.
+    fn click(&self, x: f64, y: f64) {
+        let actions = json!({ "actions": [{
+            "type": "pointer", "id": "mouse", "parameters": { "pointerType": "mouse" },
+            "actions": [
+                { "type": "pointerMove", "duration": 0, "x": x as i64, "y": y as i64, "origin": "viewport" },
+                { "type": "pause", "duration": 100 },
+                { "type": "pointerDown", "button": 0 },
+                { "type": "pause", "duration": 50 },
+                { "type": "pointerUp", "button": 0 },
+            ],
+        }]});
+        self.call("POST", &self.at("actions"), Some(actions));
+    }
+
+    /// Ctrl + `key`.
+    fn ctrl(&self, key: &str) {
+        const CONTROL: &str = "\u{E009}";
+        let actions = json!({ "actions": [{
+            "type": "key", "id": "keyboard",
+            "actions": [
+                { "type": "keyDown", "value": CONTROL },
+                { "type": "keyDown", "value": key },
+                { "type": "keyUp", "value": key },
+                { "type": "keyUp", "value": CONTROL },
+            ],
+        }]});
+        self.call("POST", &self.at("actions"), Some(actions));
+    }
+
+    /// Waits until `#status` satisfies `ok`.
+    fn wait_status(&self, what: &str, secs: u64, ok: impl Fn(&Value) -> bool) -> Value {
+        let deadline = Instant::now() + Duration::from_secs(secs);
+        loop {
+            let s = self.status();
+            if ok(&s) {
+                return s;
+            }
+            assert!(Instant::now() < deadline, "waiting for {what}: status {s}");
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+
     fn screenshot(&self) -> Vec<u8> {
         let b64 = self.call("GET", &self.at("screenshot"), None);
         base64::engine::general_purpose::STANDARD
@@ -251,7 +254,8 @@ fn the_page_plans_an_example_and_draws_it() {
     let tmp = std::env::temp_dir().join(format!("brickplan-browser-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     std::fs::create_dir_all(&tmp).unwrap();
-    let (_server, url) = serve(&tmp.join("data"), &dist);
+    let (server, url) = common::serve(&tmp.join("data"), &dist, &[]);
+    let _server = Proc(server);
     // What the server plans for the same example, to compare with the page.
     let arch: Value = serde_json::from_str(
         &std::fs::read_to_string(root().join("assets/shapes/arch.json")).unwrap(),
@@ -313,6 +317,25 @@ fn the_page_plans_an_example_and_draws_it() {
     assert_eq!(status["planned"], false, "{status}");
     let why = status["error"].as_str().unwrap_or_default();
     assert!(why.contains("[1, 0, 2]"), "names the voxel: {why}");
+
+    // Sculpting with the mouse: a click in the middle of the 3D view adds a
+    // voxel (on the plate or on the face hit), Ctrl+Z takes it back, Ctrl+Y
+    // brings it again.
+    let one = json!({ "name": "one", "size": [8, 8, 4], "voxels": [[0, 0, 0]] });
+    browser.open(&format!("{url}/?shape={}", percent(&one.to_string())));
+    let status = browser.wait_status("the view", 60, |s| s["voxels"] == 1 && s["view"].is_array());
+    let v: Vec<f64> = status["view"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    browser.click((v[0] + v[2]) / 2.0, (v[1] + v[3]) / 2.0);
+    browser.wait_status("a voxel added by a click", 20, |s| s["voxels"] == 2);
+    browser.ctrl("z");
+    browser.wait_status("undo", 20, |s| s["voxels"] == 1);
+    browser.ctrl("y");
+    browser.wait_status("redo", 20, |s| s["voxels"] == 2);
 
     // The 10,000-voxel scene: the page measures its own frame time.
     browser.open(&format!("{url}/?bench=10000"));

@@ -5,29 +5,18 @@
 //! restart on the same data (designs intact, the running job marked
 //! interrupted).
 
-use std::io::{BufRead, BufReader};
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
+use common::agent;
 use serde_json::{json, Value};
 
 fn assets() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets")
-}
-
-/// The `brickplan` binary next to this test's folder (`cargo test
-/// --workspace` builds it for the backend's own tests).
-fn binary() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().unwrap().parent().unwrap();
-    let bin = dir.join(format!("brickplan{}", std::env::consts::EXE_SUFFIX));
-    assert!(
-        bin.exists(),
-        "{} is missing: run `cargo build -p brickplan-backend` (or `cargo test --workspace`)",
-        bin.display()
-    );
-    bin
 }
 
 struct Server {
@@ -42,29 +31,11 @@ impl Server {
 
     fn start_with(data: &Path, workers: usize, queue: usize) -> Server {
         let (workers, queue) = (workers.to_string(), queue.to_string());
-        let mut child = Command::new(binary())
-            .args(["serve", "--addr", "127.0.0.1:0"])
-            .args(["--workers", &workers, "--queue", &queue])
-            .arg("--data")
-            .arg(data)
-            .arg("--web")
-            .arg(data.join("no-web-app"))
-            .env("RUST_LOG", "warn")
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .unwrap();
-        let mut line = String::new();
-        BufReader::new(child.stdout.take().unwrap())
-            .read_line(&mut line)
-            .unwrap();
-        // "brickplan serving on http://127.0.0.1:PORT/ (data in …)"
-        let url = line
-            .split_whitespace()
-            .find(|w| w.starts_with("http://"))
-            .unwrap_or_else(|| panic!("no URL in {line:?}"))
-            .trim_end_matches('/')
-            .to_string();
+        let (child, url) = common::serve(
+            data,
+            &data.join("no-web-app"),
+            &["--workers", &workers, "--queue", &queue],
+        );
         Server { child, url }
     }
 
@@ -80,15 +51,6 @@ impl Drop for Server {
     }
 }
 
-fn agent() -> ureq::Agent {
-    ureq::Agent::config_builder()
-        .http_status_as_error(false)
-        .timeout_global(Some(Duration::from_secs(120)))
-        .build()
-        .into()
-}
-
-/// (status, JSON body or the text as a string).
 fn answer(r: Result<ureq::http::Response<ureq::Body>, ureq::Error>) -> (u16, Value) {
     let mut r = r.unwrap();
     let status = r.status().as_u16();
