@@ -2,7 +2,7 @@
 //! page or on the server, and step through the build brick by brick.
 //!
 //! Test hooks in the URL: `?example=NAME` opens an example, `?shape=JSON` a
-//! shape, `&plan=1` plans it at once, `?bench=N` measures the frame time of an
+//! shape, `&plan=1` plans it at once in the page (`&plan=server` on the server), `?bench=N` measures the frame time of an
 //! N-voxel scene; the page reports in its title and `#status` element.
 //!
 //! Input: mouse and touch on the 3D view (left drag orbits, right or middle
@@ -84,7 +84,7 @@ pub struct App {
     generation: u64,
     scene_key: Option<SceneKey>,
     // Test hook state.
-    auto_plan: bool,
+    auto_plan: Option<Planner>,
     bench: Option<Bench>,
     frame_ms: f64,
     last_update_ms: f64,
@@ -130,7 +130,10 @@ impl App {
                 notice = Some(e);
             }
         }
-        let auto_plan = web::query("plan").is_some();
+        let auto_plan = web::query("plan").map(|p| match p.as_str() {
+            "server" => Planner::Server,
+            _ => Planner::Page,
+        });
         let mut bench = None;
         if let Some(n) = web::query("bench").and_then(|v| v.parse::<usize>().ok()) {
             let n = n.clamp(1, 60 * 60 * 60);
@@ -1122,9 +1125,8 @@ impl eframe::App for App {
         let began = web::now_ms();
         self.handle_events();
         self.shortcuts(ctx);
-        if self.auto_plan {
-            self.auto_plan = false;
-            self.start_plan(Planner::Page);
+        if let Some(at) = self.auto_plan.take() {
+            self.start_plan(at);
         }
         self.tick(ctx);
         egui::TopBottomPanel::top("top").show(ctx, |ui| self.top_bar(ui));

@@ -304,6 +304,20 @@ fn the_page_plans_an_example_and_draws_it() {
     assert!(colours > 8, "a blank canvas: {colours} colours");
     assert!(share > 0.1, "too little of the view shows bricks: {share}");
 
+    // The same example planned by the server's job API, followed by the page.
+    browser.open(&format!("{url}/?example=arch&plan=server"));
+    let title = browser.wait_title(&["planned", "no plan", "failed"], 90);
+    let status = browser.status();
+    assert_eq!(status["planned"], true, "{title}: {status}");
+    assert_eq!(
+        status["steps"].as_u64(),
+        Some(server_steps as u64),
+        "{status}"
+    );
+    let mut r = agent().get(format!("{url}/api/v1/jobs")).call().unwrap();
+    let jobs: Value = serde_json::from_str(&r.body_mut().read_to_string().unwrap()).unwrap();
+    assert_eq!(jobs[0]["status"], "done", "the page's job: {jobs}");
+
     // A shape with a voxel that nothing can hold: the page says which.
     let floating =
         json!({ "name": "floating", "size": [2, 1, 3], "voxels": [[0, 0, 0], [1, 0, 2]] });
