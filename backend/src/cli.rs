@@ -12,6 +12,7 @@ use brickplan_shared::grid::{Dims, MAX_SIDE};
 use brickplan_shared::mask::Mask;
 use brickplan_shared::plan::explain::why_no_plan;
 use brickplan_shared::plan::mcts::DEFAULT_ITERATIONS;
+use brickplan_shared::plan::policy::PolicyPlanner;
 use brickplan_shared::plan::PlannerKind;
 use brickplan_shared::stability::Analyzer;
 use clap::{Args, Parser, Subcommand};
@@ -47,6 +48,48 @@ enum Command {
     Export(ExportArgs),
     /// Import a MagicaVoxel .vox model or a StableLego task graph as a shape.
     Import(ImportArgs),
+    /// Train a policy with PPO and the action mask on a shape.
+    Train(TrainArgs),
+}
+
+#[derive(Debug, Args)]
+struct TrainArgs {
+    /// The target shape.
+    shape: PathBuf,
+    /// Write the policy here.
+    #[arg(short, long, value_name = "POLICY.json")]
+    output: PathBuf,
+    /// Mask filtering the policy: intuitive, operable, heuristic, full, robot, or
+    /// `none` (vanilla RL: a step the full mask rejects ends the episode with a penalty).
+    #[arg(long, default_value = "full")]
+    mask: String,
+    /// Environment steps at most.
+    #[arg(long, default_value_t = 200_000)]
+    steps: u64,
+    /// Seed of the initial weights and the sampling.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// The network: `paper` (the paper's convolutional network over the workspace).
+    #[arg(long, default_value = "paper", value_parser = ["paper"])]
+    network: String,
+    /// Environments stepped in parallel (default: all cores).
+    #[arg(long)]
+    envs: Option<usize>,
+    /// Keep training after deployment first builds the shape.
+    #[arg(long)]
+    no_early_stop: bool,
+    /// Write the reward curve (one row per update) here.
+    #[arg(long, value_name = "CURVE.csv")]
+    curve: Option<PathBuf>,
+    /// Brick library (brickplan's or StableLego's form).
+    #[arg(long, value_name = "LIB.json")]
+    library: Option<PathBuf>,
+    /// Inventory `{"<id>": count}`; the paper's counts by default.
+    #[arg(long, value_name = "INV.json")]
+    inventory: Option<PathBuf>,
+    /// Step limit of an episode.
+    #[arg(long, default_value_t = DEFAULT_MAX_STEPS)]
+    max_steps: usize,
 }
 
 #[derive(Debug, Args)]
@@ -129,9 +172,13 @@ struct PlanArgs {
     /// Give up after this many seconds.
     #[arg(long, default_value_t = 60.0, value_name = "SECONDS")]
     time_limit: f64,
-    /// Planner: `search` (training-free) or `mcts` (the paper's baseline).
-    #[arg(long, default_value = "search", value_parser = parse_planner)]
-    planner: PlannerKind,
+    /// Planner: `search` (training-free), `mcts` (the paper's baseline) or
+    /// `policy` (a trained policy, `--policy`).
+    #[arg(long, default_value = "search", value_parser = ["search", "mcts", "policy"])]
+    planner: String,
+    /// The policy file for `--planner policy` (written by `brickplan train`).
+    #[arg(long, value_name = "POLICY.json")]
+    policy: Option<PathBuf>,
     /// MCTS rollouts per decision.
     #[arg(long, default_value_t = DEFAULT_ITERATIONS)]
     iterations: u32,
@@ -281,6 +328,7 @@ pub fn run(args: Vec<OsString>, out: &mut dyn Write, err: &mut dyn Write) -> i32
         Command::Serve(a) => serve(a),
         Command::Export(a) => export(a, out),
         Command::Import(a) => import(a, out),
+        Command::Train(a) => train(a, out, err),
     };
     match result {
         Ok(code) => code,
@@ -320,13 +368,32 @@ fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, Ve
         b
     });
     let mut clock = Clock::new(limit, bar);
-    let settings = ops::PlanSettings {
-        mask: a.common.mask,
-        planner: a.planner,
-        seed: a.seed,
-        iterations: a.iterations,
+    let result = if a.planner == "policy" {
+        let path = a.policy.as_deref().ok_or_else(|| {
+            InputError("--planner policy needs --policy POLICY.json (from brickplan train)".into())
+        })?;
+        let net = io::policy(path, &state)?;
+        let mut planner = PolicyPlanner {
+            net,
+            mask: a.common.mask,
+        };
+        ops::plan_with(
+            state,
+            &mut planner,
+            "policy",
+            a.common.mask,
+            a.seed,
+            &mut clock,
+        )
+    } else {
+        let settings = ops::PlanSettings {
+            mask: a.common.mask,
+            planner: parse_planner(&a.planner).map_err(InputError)?,
+            seed: a.seed,
+            iterations: a.iterations,
+        };
+        ops::plan(state, settings, &mut clock)
     };
-    let result = ops::plan(state, settings, &mut clock);
     let doc = match result {
         Ok(doc) => {
             if let Some(b) = clock.bar() {
@@ -350,6 +417,104 @@ fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, Ve
     match &a.output {
         Some(path) => io::write(path, &text)?,
         None => out.write_all(text.as_bytes())?,
+    }
+    Ok(0)
+}
+
+fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, VerbError> {
+    let mask = match a.mask.as_str() {
+        "none" => None,
+        m => Some(parse_mask(m).map_err(|e| InputError(format!("--mask: {e}")))?),
+    };
+    let common = Common {
+        library: a.library.clone(),
+        inventory: a.inventory.clone(),
+        mask: mask.unwrap_or(Mask::Full),
+        max_steps: a.max_steps,
+        robot: None,
+    };
+    let start = start_state(&a.shape, &common)?;
+    let steps = io::at_least_one(a.steps as usize, "--steps")? as u64;
+    let envs = match a.envs {
+        Some(n) => io::at_least_one(n, "--envs")?,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let settings = crate::train::TrainSettings {
+        mask,
+        max_steps: steps,
+        seed: a.seed,
+        ppo: brickplan_shared::learn::ppo::PpoConfig {
+            envs,
+            ..Default::default()
+        },
+        stop_when_built: !a.no_early_stop,
+    };
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let b = indicatif::ProgressBar::new(steps);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {pos}/{len} steps  {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    });
+    let trained = crate::train::train(&start, &settings, &mut |p| {
+        if let Some(b) = &bar {
+            b.set_position(p.env_steps);
+            b.set_message(format!(
+                "update {} return {:.3} built {}/{}{}",
+                p.update,
+                p.mean_return,
+                p.completed,
+                p.episodes,
+                if p.deploys { " — deploys" } else { "" }
+            ));
+        }
+        true
+    });
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let mut net = trained.net;
+    let meta = brickplan_shared::format::policy::PolicyMeta {
+        shape: start.target.name.clone(),
+        library: start.library.bricks.iter().map(|b| b.id).collect(),
+        mask: mask.map_or("none", Mask::name).to_string(),
+        trained_steps: trained.env_steps,
+    };
+    let doc = brickplan_shared::format::policy::write_policy(&mut net, &meta);
+    io::write(&a.output, &doc.to_string())?;
+    if let Some(path) = &a.curve {
+        let mut text = String::from(crate::train::CURVE_HEADER);
+        text.push('\n');
+        for p in &trained.curve {
+            text.push_str(&p.csv());
+            text.push('\n');
+        }
+        io::write(path, &text)?;
+    }
+    let last = trained.curve.last();
+    writeln!(
+        out,
+        "{}: {} updates, {} environment steps in {:.1} s; deployment {}",
+        a.output.display(),
+        trained.curve.len(),
+        trained.env_steps,
+        last.map_or(0.0, |p| p.seconds),
+        if trained.builds {
+            "builds the shape"
+        } else {
+            "does not build the shape yet"
+        }
+    )?;
+    if !trained.builds {
+        writeln!(
+            err,
+            "brickplan: the policy does not build {} yet: train longer (--steps)",
+            a.shape.display()
+        )?;
+        return Ok(1);
     }
     Ok(0)
 }

@@ -14,3 +14,4 @@ pub mod eval;
 pub mod io;
 pub mod ops;
 pub mod server;
+pub mod train;

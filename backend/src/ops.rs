@@ -10,7 +10,7 @@ use brickplan_shared::format::plan::{
     structure_assembly, write_manipulation, write_plan, write_step, Plan, PlanReport,
 };
 use brickplan_shared::mask::{check_plan, Mask, PlanFault, Rejection};
-use brickplan_shared::plan::{Budget, PlanError, PlanOutcome, PlannerKind};
+use brickplan_shared::plan::{Budget, PlanError, PlanOutcome, Planner, PlannerKind};
 use brickplan_shared::stability::Analyzer;
 use serde_json::{json, Value};
 
@@ -43,12 +43,31 @@ pub fn plan(
     settings: PlanSettings,
     budget: &mut dyn Budget,
 ) -> Result<Value, Box<NoPlan>> {
-    let started = Instant::now();
     let mut planner = settings
         .planner
         .build(settings.mask, settings.seed, settings.iterations);
+    plan_with(
+        state,
+        planner.as_mut(),
+        settings.planner.name(),
+        settings.mask,
+        settings.seed,
+        budget,
+    )
+}
+
+/// Plans from `state` with `planner` (named `name` in the document).
+pub fn plan_with(
+    state: State,
+    planner: &mut dyn Planner,
+    name: &str,
+    mask: Mask,
+    seed: u64,
+    budget: &mut dyn Budget,
+) -> Result<Value, Box<NoPlan>> {
+    let started = Instant::now();
     match planner.plan(state.clone(), budget) {
-        Ok(outcome) => Ok(plan_document(&state, settings, &outcome, started)),
+        Ok(outcome) => Ok(plan_document(&state, name, mask, seed, &outcome, started)),
         Err(error) => Err(Box::new(NoPlan {
             error,
             start: state,
@@ -58,7 +77,9 @@ pub fn plan(
 
 fn plan_document(
     state: &State,
-    settings: PlanSettings,
+    planner: &str,
+    mask: Mask,
+    seed: u64,
     outcome: &PlanOutcome,
     started: Instant,
 ) -> Value {
@@ -69,9 +90,9 @@ fn plan_document(
     let mut doc = write_plan(
         &PlanReport {
             plan: &plan,
-            mask: settings.mask.name(),
-            planner: settings.planner.name(),
-            seed: settings.seed,
+            mask: mask.name(),
+            planner,
+            seed,
             inventory: &state.inventory,
             step_scores: &outcome.step_scores,
             manipulations: &outcome.manipulations,

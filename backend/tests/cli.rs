@@ -556,3 +556,91 @@ fn import_reads_vox_and_task_graphs_and_rejects_garbage() {
         "bad.vox",
     );
 }
+
+/// `train` then `plan --planner policy` then `check`: the policy's plan is
+/// valid; and the policy's bad uses exit 2.
+#[test]
+fn train_a_policy_deploy_it_and_check_the_plan() {
+    let cube = tmp(
+        "cube.json",
+        r#"{"name": "cube", "size": [2, 2, 2], "voxels": [[0,0,0],[1,0,0],[0,1,0],[1,1,0],[0,0,1],[1,0,1],[0,1,1],[1,1,1]]}"#,
+    );
+    let dir = cube.parent().unwrap().to_path_buf();
+    let policy = dir.join("cube.policy.json");
+    let curve = dir.join("cube.curve.csv");
+    let o = run(&[
+        "train",
+        cube.to_str().unwrap(),
+        "-o",
+        policy.to_str().unwrap(),
+        "--curve",
+        curve.to_str().unwrap(),
+        "--steps",
+        "20480",
+        "--seed",
+        "3",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&curve).unwrap();
+    let rows: Vec<&str> = text.lines().collect();
+    assert!(rows[0].starts_with("update,env_steps"));
+    assert!(rows.len() >= 2);
+    assert!(
+        rows.last().unwrap().ends_with(",1"),
+        "the last update deploys: {text}"
+    );
+    let plan = dir.join("cube.policy-plan.json");
+    let o = run(&[
+        "plan",
+        cube.to_str().unwrap(),
+        "--planner",
+        "policy",
+        "--policy",
+        policy.to_str().unwrap(),
+        "-o",
+        plan.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = run(&["check", cube.to_str().unwrap(), plan.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // Bad uses.
+    let o = run(&["plan", cube.to_str().unwrap(), "--planner", "policy"]);
+    assert_bad_input(&o, "needs --policy");
+    let arch = assets().join("shapes/arch.json");
+    let o = run(&[
+        "plan",
+        arch.to_str().unwrap(),
+        "--planner",
+        "policy",
+        "--policy",
+        policy.to_str().unwrap(),
+    ]);
+    assert_bad_input(&o, "trained on a 2×2×2 workspace");
+    let o = run(&[
+        "plan",
+        arch.to_str().unwrap(),
+        "--planner",
+        "policy",
+        "--policy",
+        cube.to_str().unwrap(),
+    ]);
+    assert_bad_input(&o, "format");
+    let o = run(&[
+        "train",
+        cube.to_str().unwrap(),
+        "-o",
+        policy.to_str().unwrap(),
+        "--mask",
+        "bogus",
+    ]);
+    assert_bad_input(&o, "--mask");
+    let o = run(&[
+        "train",
+        cube.to_str().unwrap(),
+        "-o",
+        policy.to_str().unwrap(),
+        "--steps",
+        "0",
+    ]);
+    assert_bad_input(&o, "--steps");
+}

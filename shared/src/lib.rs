@@ -24,6 +24,7 @@ pub mod error;
 pub mod format;
 pub mod generate;
 pub mod grid;
+pub mod learn;
 pub mod mask;
 pub mod metrics;
 pub mod placement;

@@ -273,6 +273,7 @@ fn no_plan(e: &PlanError, start: &PlanState, mask: Mask) -> Value {
         PlanError::TimeLimit { .. } => "time_limit",
         PlanError::Impossible(_) => "impossible",
         PlanError::Exhausted { .. } => "exhausted",
+        PlanError::PolicyStuck(_) => "policy_stuck",
     };
     let mut detail =
         json!({ "kind": kind, "reason": why_no_plan(start, e, mask, &Analyzer::new()) });

@@ -10,6 +10,7 @@ pub mod export;
 mod json;
 pub mod library;
 pub mod plan;
+pub mod policy;
 pub mod shape;
 pub mod vox;
 

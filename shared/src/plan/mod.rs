@@ -6,6 +6,7 @@
 
 pub mod explain;
 pub mod mcts;
+pub mod policy;
 pub mod search;
 
 use std::fmt;
@@ -74,6 +75,9 @@ pub enum PlanError {
     },
     /// No plan exists, for the reason given.
     Impossible(Impossibility),
+    /// A trained policy reached a state where the mask allows nothing, or
+    /// ran out of steps (the reason, with how much it built).
+    PolicyStuck(String),
     /// The search tried every branch its rules allow without success.
     Exhausted {
         /// Nodes expanded.
@@ -182,6 +186,7 @@ impl fmt::Display for PlanError {
                 f,
                 "impossible: the target needs at least {needed} steps, over the limit of {max_steps}"
             ),
+            PlanError::PolicyStuck(why) => write!(f, "the policy got stuck: {why}"),
             PlanError::Exhausted { nodes, rejected } => {
                 write!(
                     f,

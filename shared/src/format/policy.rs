@@ -1,0 +1,195 @@
+//! The policy file: a trained network with what it was trained for.
+//!
+//! ```json
+//! {"format": "brickplan-policy", "version": 1, "network": "paper",
+//!  "shape": "lever", "size": [8, 3, 5], "library": [2, 3, …], "mask": "full",
+//!  "actions": 1920, "trained_steps": 51200,
+//!  "params": [{"name": "conv1.w", "len": 2000, "f32le_base64": "…"}, …]}
+//! ```
+//!
+//! Weights are little-endian f32 in base64 (a JSON number per weight would
+//! triple the size). A reader rejects another format or version, a network
+//! it does not know, and tensors of the wrong length, naming the field.
+
+use base64::Engine;
+use serde_json::{json, Value};
+
+use crate::error::{Error, Result};
+use crate::grid::Dims;
+use crate::learn::policy::PaperNet;
+
+/// The format tag.
+pub const FORMAT: &str = "brickplan-policy";
+/// The version this build writes and reads.
+pub const VERSION: u64 = 1;
+
+/// The parameter names, in [`PaperNet::params`] order.
+pub const PARAM_NAMES: [&str; 12] = [
+    "conv1.w", "conv1.b", "conv2.w", "conv2.b", "fc1.w", "fc1.b", "fc2.w", "fc2.b", "pi.w", "pi.b",
+    "v.w", "v.b",
+];
+
+/// What a policy was trained for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PolicyMeta {
+    /// The shape's name.
+    pub shape: String,
+    /// The library's brick ids, in library order (the action space's kinds).
+    pub library: Vec<u32>,
+    /// The mask used in training (`none` for vanilla RL).
+    pub mask: String,
+    /// Environment steps trained.
+    pub trained_steps: u64,
+}
+
+/// The policy document of `net`.
+pub fn write_policy(net: &mut PaperNet, meta: &PolicyMeta) -> Value {
+    let b64 = base64::engine::general_purpose::STANDARD;
+    let dims = net.dims;
+    let actions = net.actions;
+    let params: Vec<Value> = net
+        .params()
+        .iter()
+        .zip(PARAM_NAMES)
+        .map(|(p, name)| {
+            let bytes: Vec<u8> = p.w.iter().flat_map(|v| v.to_le_bytes()).collect();
+            json!({ "name": name, "len": p.w.len(), "f32le_base64": b64.encode(bytes) })
+        })
+        .collect();
+    json!({
+        "format": FORMAT,
+        "version": VERSION,
+        "network": "paper",
+        "shape": meta.shape,
+        "size": [dims.x, dims.y, dims.z],
+        "library": meta.library,
+        "mask": meta.mask,
+        "actions": actions,
+        "trained_steps": meta.trained_steps,
+        "params": params,
+    })
+}
+
+/// Reads a policy document.
+pub fn read_policy(v: &Value) -> Result<(PaperNet, PolicyMeta)> {
+    let field = |k: &str| v.get(k).ok_or_else(|| Error::format(k, "missing"));
+    if field("format")?.as_str() != Some(FORMAT) {
+        return Err(Error::format("format", format!("not a {FORMAT} file")));
+    }
+    let version = field("version")?.as_u64().unwrap_or(0);
+    if version != VERSION {
+        return Err(Error::format(
+            "version",
+            format!("version {version}; this build reads version {VERSION}"),
+        ));
+    }
+    if field("network")?.as_str() != Some("paper") {
+        return Err(Error::format("network", "only the paper network is known"));
+    }
+    let size: Vec<u32> = field("size")?
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(|x| x.as_u64().map(|x| x as u32))
+                .collect()
+        })
+        .unwrap_or_default();
+    if size.len() != 3 {
+        return Err(Error::format("size", "three numbers expected"));
+    }
+    let dims = Dims::new(size[0], size[1], size[2], "size")?;
+    let actions = field("actions")?
+        .as_u64()
+        .ok_or_else(|| Error::format("actions", "a count expected"))? as usize;
+    let library: Vec<u32> = field("library")?
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(|x| x.as_u64().map(|x| x as u32))
+                .collect()
+        })
+        .unwrap_or_default();
+    let meta = PolicyMeta {
+        shape: v["shape"].as_str().unwrap_or_default().to_string(),
+        library,
+        mask: v["mask"].as_str().unwrap_or("full").to_string(),
+        trained_steps: v["trained_steps"].as_u64().unwrap_or(0),
+    };
+    let mut net = PaperNet::new(dims, actions, 0);
+    let params = field("params")?
+        .as_array()
+        .ok_or_else(|| Error::format("params", "a list expected"))?;
+    let b64 = base64::engine::general_purpose::STANDARD;
+    let mut slots = net.params();
+    if params.len() != slots.len() {
+        return Err(Error::format(
+            "params",
+            format!(
+                "{} tensors; the paper network has {}",
+                params.len(),
+                slots.len()
+            ),
+        ));
+    }
+    for (i, (p, slot)) in params.iter().zip(slots.iter_mut()).enumerate() {
+        let path = format!("params[{i}]");
+        if p["name"].as_str() != Some(PARAM_NAMES[i]) {
+            return Err(Error::format(
+                path.as_str(),
+                format!("expected {}", PARAM_NAMES[i]),
+            ));
+        }
+        let bytes = b64
+            .decode(p["f32le_base64"].as_str().unwrap_or_default())
+            .map_err(|e| Error::format(path.as_str(), format!("bad base64: {e}")))?;
+        if bytes.len() != slot.w.len() * 4 {
+            return Err(Error::format(
+                &path,
+                format!(
+                    "{} values for a tensor of {} (size and actions must match the network)",
+                    bytes.len() / 4,
+                    slot.w.len()
+                ),
+            ));
+        }
+        for (w, b) in slot.w.iter_mut().zip(bytes.chunks_exact(4)) {
+            *w = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+        }
+    }
+    drop(slots);
+    Ok((net, meta))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_policy_round_trips_and_bad_files_are_named() {
+        let d = Dims::new(3, 2, 2, "size").unwrap();
+        let mut net = PaperNet::new(d, 40, 9);
+        let meta = PolicyMeta {
+            shape: "s".into(),
+            library: vec![2, 3],
+            mask: "full".into(),
+            trained_steps: 512,
+        };
+        let doc = write_policy(&mut net, &meta);
+        let (back, m) = read_policy(&doc).unwrap();
+        assert_eq!(m, meta);
+        assert_eq!(back, net);
+        let mut wrong = doc.clone();
+        wrong["version"] = json!(2);
+        assert!(read_policy(&wrong)
+            .unwrap_err()
+            .to_string()
+            .contains("version"));
+        let mut wrong = doc.clone();
+        wrong["actions"] = json!(41);
+        let e = read_policy(&wrong).unwrap_err().to_string();
+        assert!(e.contains("params[8]"), "{e}");
+        let mut wrong = doc;
+        wrong["format"] = json!("other");
+        assert!(read_policy(&wrong).is_err());
+    }
+}

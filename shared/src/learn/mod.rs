@@ -1,0 +1,23 @@
+//! Learning to plan: the paper's PPO with the physics-aware action mask.
+//!
+//! - [`nn`] — dense and convolution layers, tanh, Adam (sgemm through
+//!   `matrixmultiply`; runs on wasm32 too, so a trained policy deploys in the
+//!   page).
+//! - [`policy`] — the paper's network over the built and target voxels, the
+//!   masked softmax, sampling and greedy (maximum-likelihood) choice.
+//! - [`ppo`] — the rollout buffer, GAE, and the clipped-surrogate update with
+//!   value loss and entropy bonus; [`ppo::PpoConfig`] holds the paper's
+//!   hyper-parameters.
+//! - [`rollout`] — an environment the policy steps (masked, or vanilla RL
+//!   with its terminal penalty), S memoised across episodes, and deployment
+//!   by maximum likelihood.
+//!
+//! Data enters as observations and valid-action lists that the caller builds
+//! from a [`crate::env::State`] and a mask; it leaves as updated weights.
+//! The network sits behind plain forward/backward calls, so another backend
+//! (a GPU one) can stand in for [`nn`] without touching [`ppo`].
+
+pub mod nn;
+pub mod policy;
+pub mod ppo;
+pub mod rollout;

@@ -1,0 +1,279 @@
+//! The paper's MDP for learning: one environment that a policy steps, the
+//! valid-action lists the mask gives (memoising S across episodes, which
+//! revisit the same partial builds), vanilla RL's terminal penalty, and
+//! deployment by maximum likelihood over the masked distribution.
+
+use crate::env::State;
+use crate::mask::stability::StabilityCache;
+use crate::mask::{self, connectivity, Mask};
+use crate::placement::Placement;
+use crate::rng::Rng;
+use crate::stability::Analyzer;
+
+use super::policy::{greedy, observe, sample, PaperNet};
+use super::ppo::{Step, Trajectory};
+
+/// Reward of a step that breaks the mask without one (vanilla RL); the
+/// episode ends with it.
+pub const INVALID_PENALTY: f32 = -1.0;
+
+/// The valid actions of `state` under `mask` as flat indices, ascending; S
+/// goes through `cache`.
+pub fn valid_actions(
+    state: &mut State,
+    mask: Mask,
+    cache: &mut StabilityCache,
+    analyzer: &Analyzer,
+) -> Vec<u32> {
+    let dims = state.target.dims();
+    let mut cheap = mask::cheap_actions(state, mask);
+    if mask.runs_stability() {
+        cheap.retain(|p| {
+            connectivity::check(state, p).is_ok() && cache.check(state, p, analyzer).is_ok()
+        });
+    }
+    if mask == Mask::Robot {
+        cheap.retain(|p| mask::robot::check(state, p, analyzer).is_ok());
+    }
+    cheap.iter().map(|p| p.action_index(dims) as u32).collect()
+}
+
+/// One environment: the start state, the current episode, and what the
+/// finished episodes returned.
+#[derive(Debug)]
+pub struct Env {
+    start: State,
+    state: State,
+    /// The mask that filters the policy (`None`: vanilla RL, every action
+    /// allowed and a rejected one ends the episode with a penalty).
+    pub mask: Option<Mask>,
+    analyzer: Analyzer,
+    cache: StabilityCache,
+    actions: u32,
+    obs: Vec<f32>,
+    valid: Vec<u32>,
+    episode_return: f32,
+    /// Returns of the episodes finished so far (drained by the caller).
+    pub returns: Vec<f32>,
+    /// Episodes that built the whole target.
+    pub completed: u32,
+}
+
+impl Env {
+    /// An environment that starts every episode from `start`.
+    pub fn new(start: State, mask: Option<Mask>) -> Self {
+        let actions = Placement::action_count(&start.library, start.target.dims()) as u32;
+        let mut e = Env {
+            state: start.clone(),
+            start,
+            mask,
+            analyzer: Analyzer::new(),
+            cache: StabilityCache::new(),
+            actions,
+            obs: Vec::new(),
+            valid: Vec::new(),
+            episode_return: 0.0,
+            returns: Vec::new(),
+            completed: 0,
+        };
+        e.refresh();
+        e
+    }
+
+    fn refresh(&mut self) {
+        observe(&self.state, &mut self.obs);
+        self.valid = match self.mask {
+            Some(m) => valid_actions(&mut self.state, m, &mut self.cache, &self.analyzer),
+            None => (0..self.actions).collect(),
+        };
+    }
+
+    fn reset(&mut self) {
+        self.returns.push(self.episode_return);
+        self.episode_return = 0.0;
+        self.state = self.start.clone();
+        self.refresh();
+    }
+
+    /// Steps the policy `net` for `steps` steps (sampling from the masked
+    /// distribution), resetting at each episode's end.
+    pub fn collect(&mut self, net: &PaperNet, steps: usize, rng: &mut Rng) -> Trajectory {
+        let mut t = Trajectory::default();
+        while t.steps.len() < steps {
+            if self.valid.is_empty() {
+                // A dead end (say, a voxel shut in between two bricks): the
+                // episode is over.
+                if let Some(last) = t.steps.last_mut() {
+                    last.done = true;
+                }
+                self.reset();
+                continue;
+            }
+            let (logits, value, _) = net.forward(&self.obs, 1);
+            let (action, logp) = sample(&logits, &self.valid, rng.unit());
+            let p = Placement::from_action_index(action as usize, self.state.target.dims());
+            let p = Placement::new(&self.state.library, p.kind, p.x, p.y, p.z, p.ori);
+            let (reward, done) = match self.mask {
+                Some(_) => {
+                    let tr = self.state.apply(p);
+                    (tr.reward as f32, tr.done || tr.truncated)
+                }
+                None => {
+                    // Vanilla RL: the environment, not the policy, applies the
+                    // full mask.
+                    match mask::check(&mut self.state, &p, Mask::Full, &self.analyzer) {
+                        Ok(_) => {
+                            let tr = self.state.apply(p);
+                            (tr.reward as f32, tr.done || tr.truncated)
+                        }
+                        Err(_) => (INVALID_PENALTY, true),
+                    }
+                }
+            };
+            if self.state.done() {
+                self.completed += 1;
+            }
+            self.episode_return += reward;
+            t.steps.push(Step {
+                obs: std::mem::take(&mut self.obs),
+                valid: std::mem::take(&mut self.valid),
+                action,
+                logp,
+                value: value[0],
+                reward,
+                done,
+            });
+            if done {
+                self.reset();
+            } else {
+                self.refresh();
+            }
+        }
+        t.bootstrap = match t.steps.last() {
+            Some(s) if !s.done && !self.valid.is_empty() => net.forward(&self.obs, 1).1[0],
+            _ => 0.0,
+        };
+        t
+    }
+}
+
+/// Deployment by maximum likelihood: from `start`, the most likely action the
+/// mask allows, until the target is built. The placements, or why not.
+pub fn deploy(net: &PaperNet, start: &State, mask: Mask) -> Result<Vec<Placement>, String> {
+    let analyzer = Analyzer::new();
+    let mut cache = StabilityCache::new();
+    let mut state = start.clone();
+    let mut obs = Vec::new();
+    let dims = state.target.dims();
+    while !state.done() {
+        if state.steps() >= state.max_steps {
+            return Err(format!(
+                "the policy used all {} steps without finishing ({} of {} voxels)",
+                state.max_steps,
+                state.built.len(),
+                state.target.voxels.len()
+            ));
+        }
+        let valid = valid_actions(&mut state, mask, &mut cache, &analyzer);
+        observe(&state, &mut obs);
+        let (logits, _, _) = net.forward(&obs, 1);
+        let Some(a) = greedy(&logits, &valid) else {
+            return Err(format!(
+                "no valid action after {} steps ({} of {} voxels built)",
+                state.steps(),
+                state.built.len(),
+                state.target.voxels.len()
+            ));
+        };
+        let p = Placement::from_action_index(a as usize, dims);
+        state.apply(Placement::new(&state.library, p.kind, p.x, p.y, p.z, p.ori));
+    }
+    Ok(state.assembly.placements())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::brick::{Inventory, Library};
+    use crate::grid::{Dims, Shape};
+    use crate::learn::nn::Adam;
+    use crate::learn::ppo::{update, PpoConfig};
+
+    fn pillar() -> State {
+        let lib = Library::standard();
+        let d = Dims::new(2, 2, 2, "size").unwrap();
+        let cells: Vec<[u32; 3]> = (0..8).map(|i| d.cell(i)).collect();
+        State::new(
+            lib.clone(),
+            Shape::new("cube", d, &cells).unwrap(),
+            Inventory::paper(&lib),
+            8,
+        )
+    }
+
+    #[test]
+    fn masked_rollouts_take_only_valid_actions() {
+        let start = pillar();
+        let net = PaperNet::new(
+            start.target.dims(),
+            Placement::action_count(&start.library, start.target.dims()),
+            1,
+        );
+        let mut env = Env::new(start.clone(), Some(Mask::Full));
+        let t = env.collect(&net, 40, &mut Rng::new(2));
+        assert_eq!(t.steps.len(), 40);
+        assert!(t.steps.iter().all(|s| s.valid.contains(&s.action)));
+        assert!(
+            t.steps.iter().all(|s| s.reward > 0.0),
+            "every masked step builds"
+        );
+        // Episodes ended and restarted; some built the cube, others reached
+        // a dead end (a voxel shut in between a brick and the plate).
+        assert!(env.completed > 0, "{} episodes", env.returns.len());
+        assert!(env.returns.len() >= env.completed as usize);
+        assert!(env.returns.iter().all(|&r| r > 0.0 && r <= 1.0 + 1e-6));
+        // Vanilla RL: any action; a bad one ends the episode with the penalty.
+        let mut vanilla = Env::new(start, None);
+        let t = vanilla.collect(&net, 40, &mut Rng::new(3));
+        assert!(t
+            .steps
+            .iter()
+            .any(|s| s.reward == INVALID_PENALTY && s.done));
+    }
+
+    /// The cube has dead ends (a 1×2 laid over an empty cell shuts it in):
+    /// an untrained policy's most likely actions reach one, and PPO learns
+    /// to avoid them until deployment builds the cube.
+    #[test]
+    fn ppo_learns_to_build_the_cube_without_dead_ends() {
+        let start = pillar();
+        let dims = start.target.dims();
+        let actions = Placement::action_count(&start.library, dims);
+        // A start whose most likely actions lead into a dead end.
+        let mut net = (0..100)
+            .map(|seed| PaperNet::new(dims, actions, seed))
+            .find(|n| deploy(n, &start, Mask::Full).is_err())
+            .expect("some initialisation gets stuck");
+        let cfg = PpoConfig::default();
+        let mut opt = Adam::new(cfg.lr);
+        let mut envs = [
+            Env::new(start.clone(), Some(Mask::Full)),
+            Env::new(start.clone(), Some(Mask::Full)),
+        ];
+        let mut rng = Rng::new(5);
+        let mut updates = 0;
+        while deploy(&net, &start, Mask::Full).is_err() {
+            updates += 1;
+            assert!(updates <= 60, "not learnt in 60 updates");
+            let rollout: Vec<Trajectory> = envs
+                .iter_mut()
+                .map(|e| e.collect(&net, cfg.steps_per_update / 2, &mut rng))
+                .collect();
+            update(&mut net, &mut opt, &cfg, &rollout, &mut rng);
+        }
+        let plan = deploy(&net, &start, Mask::Full).unwrap();
+        let report = mask::check_plan(start, &plan, Mask::Full, &Analyzer::new());
+        assert!(report.fault.is_none(), "{:?}", report.fault);
+        eprintln!("built after {updates} updates");
+    }
+}
