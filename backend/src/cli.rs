@@ -78,6 +78,10 @@ struct TrainArgs {
     /// Keep training after deployment first builds the shape.
     #[arg(long)]
     no_early_stop: bool,
+    /// Run S on every candidate before the policy chooses (the paper's mask,
+    /// an LP per candidate), instead of on the drawn action only.
+    #[arg(long)]
+    exact_mask: bool,
     /// Write the reward curve (one row per update) here.
     #[arg(long, value_name = "CURVE.csv")]
     curve: Option<PathBuf>,
@@ -448,6 +452,11 @@ fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, 
             ..Default::default()
         },
         stop_when_built: !a.no_early_stop,
+        mode: if a.exact_mask {
+            brickplan_shared::learn::rollout::MaskMode::Exact
+        } else {
+            brickplan_shared::learn::rollout::MaskMode::Lazy
+        },
     };
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = indicatif::ProgressBar::new(steps);

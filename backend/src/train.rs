@@ -10,7 +10,7 @@ use brickplan_shared::env::State;
 use brickplan_shared::learn::nn::Adam;
 use brickplan_shared::learn::policy::PaperNet;
 use brickplan_shared::learn::ppo::{update, PpoConfig, Trajectory, UpdateStats};
-use brickplan_shared::learn::rollout::{deploy, Env};
+use brickplan_shared::learn::rollout::{deploy, Env, MaskMode};
 use brickplan_shared::mask::Mask;
 use brickplan_shared::placement::Placement;
 use brickplan_shared::rng::{mix, Rng};
@@ -28,6 +28,8 @@ pub struct TrainSettings {
     pub ppo: PpoConfig,
     /// Stop once deployment builds the shape.
     pub stop_when_built: bool,
+    /// S on every candidate (`Exact`) or on the drawn action (`Lazy`).
+    pub mode: MaskMode,
 }
 
 /// One row of the reward curve.
@@ -49,17 +51,20 @@ pub struct CurvePoint {
     pub stats: UpdateStats,
     /// Whether deployment (greedy) builds the shape after this update.
     pub deploys: bool,
+    /// Seconds of this update spent stepping the environments, in the PPO
+    /// update, and deploying.
+    pub timing: [f64; 3],
 }
 
 /// The CSV header of the reward curve.
 pub const CURVE_HEADER: &str =
-    "update,env_steps,seconds,mean_return,episodes,completed,policy_loss,value_loss,entropy,clip_fraction,deploys";
+    "update,env_steps,seconds,mean_return,episodes,completed,policy_loss,value_loss,entropy,clip_fraction,deploys,rollout_s,update_s,deploy_s";
 
 impl CurvePoint {
     /// The point as a CSV row.
     pub fn csv(&self) -> String {
         format!(
-            "{},{},{:.3},{:.5},{},{},{:.5},{:.5},{:.5},{:.4},{}",
+            "{},{},{:.3},{:.5},{},{},{:.5},{:.5},{:.5},{:.4},{},{:.3},{:.3},{:.3}",
             self.update,
             self.env_steps,
             self.seconds,
@@ -70,7 +75,10 @@ impl CurvePoint {
             self.stats.value_loss,
             self.stats.entropy,
             self.stats.clip_fraction,
-            u8::from(self.deploys)
+            u8::from(self.deploys),
+            self.timing[0],
+            self.timing[1],
+            self.timing[2]
         )
     }
 }
@@ -118,6 +126,7 @@ pub fn train(
         if env_steps >= s.max_steps {
             break;
         }
+        let t0 = Instant::now();
         let rollout: Vec<Trajectory> = std::thread::scope(|scope| {
             let net = &net;
             let handles: Vec<_> = envs
@@ -131,7 +140,9 @@ pub fn train(
                 .collect()
         });
         env_steps += rollout.iter().map(|t| t.steps.len() as u64).sum::<u64>();
+        let t1 = Instant::now();
         let stats = update(&mut net, &mut opt, &s.ppo, &rollout, &mut update_rng);
+        let t2 = Instant::now();
         let mut returns = Vec::new();
         let mut completed = 0;
         for e in &mut envs {
@@ -139,6 +150,7 @@ pub fn train(
             completed += std::mem::take(&mut e.completed);
         }
         builds = deploy(&net, start, deploy_mask).is_ok();
+        let t3 = Instant::now();
         let point = CurvePoint {
             update: u,
             env_steps,
@@ -152,6 +164,11 @@ pub fn train(
             completed,
             stats,
             deploys: builds,
+            timing: [
+                (t1 - t0).as_secs_f64(),
+                (t2 - t1).as_secs_f64(),
+                (t3 - t2).as_secs_f64(),
+            ],
         };
         curve.push(point);
         if !on_point(&point) || (builds && s.stop_when_built) {
@@ -189,6 +206,7 @@ mod tests {
             seed: 1,
             ppo: PpoConfig::default(),
             stop_when_built: true,
+            mode: MaskMode::Lazy,
         };
         let mut heard = 0;
         let t = train(&start, &s, &mut |_| {

@@ -1,7 +1,16 @@
 //! The paper's MDP for learning: one environment that a policy steps, the
-//! valid-action lists the mask gives (memoising S across episodes, which
-//! revisit the same partial builds), vanilla RL's terminal penalty, and
+//! valid-action lists the mask gives, vanilla RL's terminal penalty, and
 //! deployment by maximum likelihood over the masked distribution.
+//!
+//! S (and U) are expensive: an LP per candidate. With [`MaskMode::Lazy`] the
+//! cheap constraints (T, C, I, O and the path to the plate) mask the logits,
+//! and S runs only on the action drawn: a rejected one is masked out (logit
+//! −∞) and the draw repeats. Every action taken is valid under the full mask,
+//! exactly as with the eager mask, and the greedy choice of deployment is the
+//! same; only the normaliser of the log-probabilities may still count actions
+//! that S would reject but that were never drawn. [`MaskMode::Exact`] runs S
+//! on every candidate (the paper's mask, at an LP per candidate). S results
+//! are memoised across episodes, which revisit the same partial builds.
 
 use crate::env::State;
 use crate::mask::stability::StabilityCache;
@@ -17,6 +26,47 @@ use super::ppo::{Step, Trajectory};
 /// episode ends with it.
 pub const INVALID_PENALTY: f32 = -1.0;
 
+/// How S (and U) enter the mask while learning.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MaskMode {
+    /// S on every candidate before the policy chooses.
+    Exact,
+    /// S only on the action drawn (redrawn while S rejects it).
+    Lazy,
+}
+
+/// The actions of `state` that pass `mask`'s cheap constraints (and, for
+/// masks with S, the path to the plate) as flat indices, ascending.
+pub fn cheap_valid(state: &State, mask: Mask) -> Vec<u32> {
+    let dims = state.target.dims();
+    let mut cheap = mask::cheap_actions(state, mask);
+    if mask.runs_stability() {
+        cheap.retain(|p| connectivity::check(state, p).is_ok());
+    }
+    cheap.iter().map(|p| p.action_index(dims) as u32).collect()
+}
+
+/// Whether action `a` passes S (and U) on `state`.
+fn passes_expensive(
+    state: &mut State,
+    mask: Mask,
+    a: u32,
+    cache: &mut StabilityCache,
+    analyzer: &Analyzer,
+) -> bool {
+    let p = placement(state, a);
+    if mask.runs_stability() && cache.check(state, &p, analyzer).is_err() {
+        return false;
+    }
+    mask != Mask::Robot || mask::robot::check(state, &p, analyzer).is_ok()
+}
+
+/// The placement of flat action `a` in `state`'s workspace.
+fn placement(state: &State, a: u32) -> Placement {
+    let p = Placement::from_action_index(a as usize, state.target.dims());
+    Placement::new(&state.library, p.kind, p.x, p.y, p.z, p.ori)
+}
+
 /// The valid actions of `state` under `mask` as flat indices, ascending; S
 /// goes through `cache`.
 pub fn valid_actions(
@@ -25,17 +75,11 @@ pub fn valid_actions(
     cache: &mut StabilityCache,
     analyzer: &Analyzer,
 ) -> Vec<u32> {
-    let dims = state.target.dims();
-    let mut cheap = mask::cheap_actions(state, mask);
+    let mut valid = cheap_valid(state, mask);
     if mask.runs_stability() {
-        cheap.retain(|p| {
-            connectivity::check(state, p).is_ok() && cache.check(state, p, analyzer).is_ok()
-        });
+        valid.retain(|&a| passes_expensive(state, mask, a, cache, analyzer));
     }
-    if mask == Mask::Robot {
-        cheap.retain(|p| mask::robot::check(state, p, analyzer).is_ok());
-    }
-    cheap.iter().map(|p| p.action_index(dims) as u32).collect()
+    valid
 }
 
 /// One environment: the start state, the current episode, and what the
@@ -47,6 +91,8 @@ pub struct Env {
     /// The mask that filters the policy (`None`: vanilla RL, every action
     /// allowed and a rejected one ends the episode with a penalty).
     pub mask: Option<Mask>,
+    /// How S enters the mask.
+    pub mode: MaskMode,
     analyzer: Analyzer,
     cache: StabilityCache,
     actions: u32,
@@ -60,13 +106,20 @@ pub struct Env {
 }
 
 impl Env {
-    /// An environment that starts every episode from `start`.
+    /// An environment that starts every episode from `start`, with S
+    /// checked lazily.
     pub fn new(start: State, mask: Option<Mask>) -> Self {
+        Env::with_mode(start, mask, MaskMode::Lazy)
+    }
+
+    /// An environment with the mask's S checked as `mode` says.
+    pub fn with_mode(start: State, mask: Option<Mask>, mode: MaskMode) -> Self {
         let actions = Placement::action_count(&start.library, start.target.dims()) as u32;
         let mut e = Env {
             state: start.clone(),
             start,
             mask,
+            mode,
             analyzer: Analyzer::new(),
             cache: StabilityCache::new(),
             actions,
@@ -82,9 +135,12 @@ impl Env {
 
     fn refresh(&mut self) {
         observe(&self.state, &mut self.obs);
-        self.valid = match self.mask {
-            Some(m) => valid_actions(&mut self.state, m, &mut self.cache, &self.analyzer),
-            None => (0..self.actions).collect(),
+        self.valid = match (self.mask, self.mode) {
+            (Some(m), MaskMode::Exact) => {
+                valid_actions(&mut self.state, m, &mut self.cache, &self.analyzer)
+            }
+            (Some(m), MaskMode::Lazy) => cheap_valid(&self.state, m),
+            (None, _) => (0..self.actions).collect(),
         };
     }
 
@@ -93,6 +149,27 @@ impl Env {
         self.episode_return = 0.0;
         self.state = self.start.clone();
         self.refresh();
+    }
+
+    /// Draws an action from the masked distribution; lazily, S checks the
+    /// draw and a rejected action is masked out before drawing again.
+    /// `None` when nothing is left.
+    fn draw(&mut self, logits: &[f32], rng: &mut Rng) -> Option<(u32, f32)> {
+        loop {
+            if self.valid.is_empty() {
+                return None;
+            }
+            let (a, logp) = sample(logits, &self.valid, rng.unit());
+            let lazy = self.mode == MaskMode::Lazy && self.mask.is_some_and(Mask::runs_stability);
+            if !lazy {
+                return Some((a, logp));
+            }
+            let m = self.mask.unwrap_or(Mask::Full);
+            if passes_expensive(&mut self.state, m, a, &mut self.cache, &self.analyzer) {
+                return Some((a, logp));
+            }
+            self.valid.retain(|&v| v != a);
+        }
     }
 
     /// Steps the policy `net` for `steps` steps (sampling from the masked
@@ -110,9 +187,11 @@ impl Env {
                 continue;
             }
             let (logits, value, _) = net.forward(&self.obs, 1);
-            let (action, logp) = sample(&logits, &self.valid, rng.unit());
-            let p = Placement::from_action_index(action as usize, self.state.target.dims());
-            let p = Placement::new(&self.state.library, p.kind, p.x, p.y, p.z, p.ori);
+            let Some((action, logp)) = self.draw(&logits, rng) else {
+                // S rejected every candidate: a dead end too.
+                continue;
+            };
+            let p = placement(&self.state, action);
             let (reward, done) = match self.mask {
                 Some(_) => {
                     let tr = self.state.apply(p);
@@ -164,7 +243,6 @@ pub fn deploy(net: &PaperNet, start: &State, mask: Mask) -> Result<Vec<Placement
     let mut cache = StabilityCache::new();
     let mut state = start.clone();
     let mut obs = Vec::new();
-    let dims = state.target.dims();
     while !state.done() {
         if state.steps() >= state.max_steps {
             return Err(format!(
@@ -174,10 +252,21 @@ pub fn deploy(net: &PaperNet, start: &State, mask: Mask) -> Result<Vec<Placement
                 state.target.voxels.len()
             ));
         }
-        let valid = valid_actions(&mut state, mask, &mut cache, &analyzer);
+        // The most likely action that passes every constraint: the cheap
+        // ones mask the logits, S (and U) check the best until one passes.
+        let mut valid = cheap_valid(&state, mask);
         observe(&state, &mut obs);
         let (logits, _, _) = net.forward(&obs, 1);
-        let Some(a) = greedy(&logits, &valid) else {
+        let choice = loop {
+            let Some(a) = greedy(&logits, &valid) else {
+                break None;
+            };
+            if passes_expensive(&mut state, mask, a, &mut cache, &analyzer) {
+                break Some(a);
+            }
+            valid.retain(|&v| v != a);
+        };
+        let Some(a) = choice else {
             return Err(format!(
                 "no valid action after {} steps ({} of {} voxels built)",
                 state.steps(),
@@ -185,8 +274,8 @@ pub fn deploy(net: &PaperNet, start: &State, mask: Mask) -> Result<Vec<Placement
                 state.target.voxels.len()
             ));
         };
-        let p = Placement::from_action_index(a as usize, dims);
-        state.apply(Placement::new(&state.library, p.kind, p.x, p.y, p.z, p.ori));
+        let p = placement(&state, a);
+        state.apply(p);
     }
     Ok(state.assembly.placements())
 }
@@ -239,6 +328,46 @@ mod tests {
             .steps
             .iter()
             .any(|s| s.reward == INVALID_PENALTY && s.done));
+    }
+
+    /// Greedy deployment with S checked on the best candidates only makes
+    /// the same choices as greedy over the eagerly computed full mask.
+    #[test]
+    fn lazy_s_deploys_exactly_like_the_eager_mask() {
+        let lib = Library::standard();
+        let text = include_str!("../../../assets/benchmarks/selfsup/selfsup_045.shape.json");
+        let shape =
+            crate::format::shape::read_shape(&crate::format::parse(text).unwrap(), &lib).unwrap();
+        let start = State::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        let dims = start.target.dims();
+        let actions = Placement::action_count(&lib, dims);
+        let analyzer = Analyzer::new();
+        let mut rejected_somewhere = false;
+        for seed in 0..3 {
+            let net = PaperNet::new(dims, actions, seed);
+            let lazy = deploy(&net, &start, Mask::Full);
+            // The eager version of the same loop.
+            let mut state = start.clone();
+            let mut cache = StabilityCache::new();
+            let mut obs = Vec::new();
+            let mut eager = Vec::new();
+            while !state.done() && state.steps() < state.max_steps {
+                let valid = valid_actions(&mut state, Mask::Full, &mut cache, &analyzer);
+                rejected_somewhere |= valid.len() < cheap_valid(&state, Mask::Full).len();
+                observe(&state, &mut obs);
+                let Some(a) = greedy(&net.forward(&obs, 1).0, &valid) else {
+                    break;
+                };
+                let p = placement(&state, a);
+                eager.push(p);
+                state.apply(p);
+            }
+            match lazy {
+                Ok(steps) => assert_eq!(steps, eager, "seed {seed}"),
+                Err(_) => assert!(!state.done(), "seed {seed}: eager built it"),
+            }
+        }
+        assert!(rejected_somewhere, "S turned some cheap candidate down");
     }
 
     /// The cube has dead ends (a 1×2 laid over an empty cell shuts it in):
