@@ -585,10 +585,9 @@ fn train_a_policy_deploy_it_and_check_the_plan() {
     let rows: Vec<&str> = text.lines().collect();
     assert!(rows[0].starts_with("update,env_steps"));
     assert!(rows.len() >= 2);
-    assert!(
-        rows.last().unwrap().ends_with(",1"),
-        "the last update deploys: {text}"
-    );
+    let deploys = rows[0].split(',').position(|c| c == "deploys").unwrap();
+    let last: Vec<&str> = rows.last().unwrap().split(',').collect();
+    assert_eq!(last[deploys], "1", "the last update deploys: {text}");
     let plan = dir.join("cube.policy-plan.json");
     let o = run(&[
         "plan",
