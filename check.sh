@@ -26,10 +26,10 @@ cargo test --workspace
 
 step "cargo clippy (wasm32: shared and the web app)"
 cargo clippy -p brickplan-shared -p brickplan-frontend --target wasm32-unknown-unknown -- -D warnings
-cargo build -p brickplan-shared --target wasm32-unknown-unknown
 
-step "web app bundle (dev profile) and the browser test"
-# build.sh installs wasm-bindgen-cli at the locked version when missing.
+step "web app bundle (wasm32 build, dev profile) and the browser test"
+# build.sh installs wasm-bindgen-cli at the locked version when missing; its
+# wasm32 build of the web app compiles the shared crate for wasm32 too.
 frontend/build.sh --dev
 tests/scripts/browser-deps.sh
 cargo test -p brickplan-e2e --test browser -- --ignored

@@ -31,7 +31,8 @@ have=$(wasm-bindgen --version 2>/dev/null | awk '{print $2}' || true)
 if [[ "$have" != "$want" ]]; then
     echo "installing wasm-bindgen-cli $want (found: ${have:-none})"
     # Without --locked: its lock file asks for crates this registry lacks.
-    cargo install wasm-bindgen-cli --version "=$want"
+    # --force: cargo may still list a binary that is gone or another version.
+    cargo install --force wasm-bindgen-cli --version "=$want"
 fi
 
 cargo build -p brickplan-frontend --lib --target wasm32-unknown-unknown "${flag[@]}"
