@@ -72,9 +72,9 @@ struct TrainArgs {
     /// The network: `paper` (the paper's convolutional network over the workspace).
     #[arg(long, default_value = "paper", value_parser = ["paper"])]
     network: String,
-    /// Environments stepped in parallel (default: all cores).
-    #[arg(long)]
-    envs: Option<usize>,
+    /// Environments stepped in parallel (in lockstep on one thread per core).
+    #[arg(long, default_value_t = 16)]
+    envs: usize,
     /// Keep training after deployment first builds the shape.
     #[arg(long)]
     no_early_stop: bool,
@@ -439,10 +439,8 @@ fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, 
     };
     let start = start_state(&a.shape, &common)?;
     let steps = io::at_least_one(a.steps as usize, "--steps")? as u64;
-    let envs = match a.envs {
-        Some(n) => io::at_least_one(n, "--envs")?,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+    let envs = io::at_least_one(a.envs, "--envs")?;
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let settings = crate::train::TrainSettings {
         mask,
         max_steps: steps,
@@ -452,6 +450,7 @@ fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, 
             ..Default::default()
         },
         stop_when_built: !a.no_early_stop,
+        threads,
         mode: if a.exact_mask {
             brickplan_shared::learn::rollout::MaskMode::Exact
         } else {

@@ -10,7 +10,7 @@ use brickplan_shared::env::State;
 use brickplan_shared::learn::nn::Adam;
 use brickplan_shared::learn::policy::PaperNet;
 use brickplan_shared::learn::ppo::{update, PpoConfig, Trajectory, UpdateStats};
-use brickplan_shared::learn::rollout::{deploy, Env, MaskMode};
+use brickplan_shared::learn::rollout::{collect_batch, deploy, Env, MaskMode};
 use brickplan_shared::mask::Mask;
 use brickplan_shared::placement::Placement;
 use brickplan_shared::rng::{mix, Rng};
@@ -30,6 +30,8 @@ pub struct TrainSettings {
     pub stop_when_built: bool,
     /// S on every candidate (`Exact`) or on the drawn action (`Lazy`).
     pub mode: MaskMode,
+    /// Threads stepping the environments.
+    pub threads: usize,
 }
 
 /// One row of the reward curve.
@@ -112,7 +114,10 @@ pub fn train(
     let mut envs: Vec<Env> = (0..envs_n)
         .map(|_| Env::new(start.clone(), s.mask))
         .collect();
-    let mut rngs: Vec<Rng> = (0..envs_n)
+    // One thread per core, each stepping its share of the environments in
+    // lockstep (batched forward passes).
+    let threads = s.threads.clamp(1, envs_n);
+    let mut rngs: Vec<Rng> = (0..threads)
         .map(|i| Rng::new(mix(s.seed ^ (i as u64 + 1))))
         .collect();
     let mut update_rng = Rng::new(mix(s.seed ^ 0xA5A5));
@@ -129,14 +134,15 @@ pub fn train(
         let t0 = Instant::now();
         let rollout: Vec<Trajectory> = std::thread::scope(|scope| {
             let net = &net;
+            let per_thread = envs.len().div_ceil(rngs.len());
             let handles: Vec<_> = envs
-                .iter_mut()
+                .chunks_mut(per_thread)
                 .zip(rngs.iter_mut())
-                .map(|(env, rng)| scope.spawn(move || env.collect(net, per_env, rng)))
+                .map(|(group, rng)| scope.spawn(move || collect_batch(group, net, per_env, rng)))
                 .collect();
             handles
                 .into_iter()
-                .map(|h| h.join().expect("an environment thread panicked"))
+                .flat_map(|h| h.join().expect("an environment thread panicked"))
                 .collect()
         });
         env_steps += rollout.iter().map(|t| t.steps.len() as u64).sum::<u64>();
@@ -207,6 +213,7 @@ mod tests {
             ppo: PpoConfig::default(),
             stop_when_built: true,
             mode: MaskMode::Lazy,
+            threads: 2,
         };
         let mut heard = 0;
         let t = train(&start, &s, &mut |_| {

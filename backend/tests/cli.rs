@@ -431,7 +431,7 @@ fn eval_and_plan_reject_bad_arguments() {
     let stairs = stairs.to_str().unwrap();
     assert_bad_input(
         &run(&["plan", stairs, "--planner", "astar"]),
-        "unknown planner",
+        "invalid value 'astar' for '--planner",
     );
     for (file, text, needle) in [
         (

@@ -53,7 +53,7 @@ impl Default for PpoConfig {
             value_coef: 1.0,
             lr: 3e-4,
             max_grad_norm: 0.5,
-            envs: 2,
+            envs: 16,
         }
     }
 }

@@ -175,65 +175,125 @@ impl Env {
     /// Steps the policy `net` for `steps` steps (sampling from the masked
     /// distribution), resetting at each episode's end.
     pub fn collect(&mut self, net: &PaperNet, steps: usize, rng: &mut Rng) -> Trajectory {
-        let mut t = Trajectory::default();
-        while t.steps.len() < steps {
-            if self.valid.is_empty() {
-                // A dead end (say, a voxel shut in between two bricks): the
-                // episode is over.
-                if let Some(last) = t.steps.last_mut() {
-                    last.done = true;
-                }
-                self.reset();
-                continue;
+        collect_batch(std::slice::from_mut(self), net, steps, rng)
+            .pop()
+            .unwrap_or_default()
+    }
+
+    /// Ends a dead-end episode (nothing valid is left) until the state has a
+    /// valid action; false when even the start has none.
+    fn skip_dead_ends(&mut self, t: &mut Trajectory) -> bool {
+        let mut resets = 0;
+        while self.valid.is_empty() {
+            if let Some(last) = t.steps.last_mut() {
+                last.done = true;
             }
-            let (logits, value, _) = net.forward(&self.obs, 1);
-            let Some((action, logp)) = self.draw(&logits, rng) else {
-                // S rejected every candidate: a dead end too.
-                continue;
-            };
-            let p = placement(&self.state, action);
-            let (reward, done) = match self.mask {
-                Some(_) => {
-                    let tr = self.state.apply(p);
-                    (tr.reward as f32, tr.done || tr.truncated)
-                }
-                None => {
-                    // Vanilla RL: the environment, not the policy, applies the
-                    // full mask.
-                    match mask::check(&mut self.state, &p, Mask::Full, &self.analyzer) {
-                        Ok(_) => {
-                            let tr = self.state.apply(p);
-                            (tr.reward as f32, tr.done || tr.truncated)
-                        }
-                        Err(_) => (INVALID_PENALTY, true),
-                    }
-                }
-            };
-            if self.state.done() {
-                self.completed += 1;
-            }
-            self.episode_return += reward;
-            t.steps.push(Step {
-                obs: std::mem::take(&mut self.obs),
-                valid: std::mem::take(&mut self.valid),
-                action,
-                logp,
-                value: value[0],
-                reward,
-                done,
-            });
-            if done {
-                self.reset();
-            } else {
-                self.refresh();
+            self.reset();
+            resets += 1;
+            if resets > 1 && self.state.steps() == 0 && self.valid.is_empty() {
+                return false;
             }
         }
-        t.bootstrap = match t.steps.last() {
-            Some(s) if !s.done && !self.valid.is_empty() => net.forward(&self.obs, 1).1[0],
-            _ => 0.0,
-        };
-        t
+        true
     }
+
+    /// Takes one step with the policy's `logits` and `value` for the current
+    /// observation; pushes it onto `t`.
+    fn act(&mut self, logits: &[f32], value: f32, rng: &mut Rng, t: &mut Trajectory) {
+        let Some((action, logp)) = self.draw(logits, rng) else {
+            // S rejected every candidate: a dead end, ended by the next
+            // `skip_dead_ends`.
+            return;
+        };
+        let p = placement(&self.state, action);
+        let (reward, done) = match self.mask {
+            Some(_) => {
+                let tr = self.state.apply(p);
+                (tr.reward as f32, tr.done || tr.truncated)
+            }
+            None => {
+                // Vanilla RL: the environment, not the policy, applies the
+                // full mask.
+                match mask::check(&mut self.state, &p, Mask::Full, &self.analyzer) {
+                    Ok(_) => {
+                        let tr = self.state.apply(p);
+                        (tr.reward as f32, tr.done || tr.truncated)
+                    }
+                    Err(_) => (INVALID_PENALTY, true),
+                }
+            }
+        };
+        if self.state.done() {
+            self.completed += 1;
+        }
+        self.episode_return += reward;
+        t.steps.push(Step {
+            obs: std::mem::take(&mut self.obs),
+            valid: std::mem::take(&mut self.valid),
+            action,
+            logp,
+            value,
+            reward,
+            done,
+        });
+        if done {
+            self.reset();
+        } else {
+            self.refresh();
+        }
+    }
+}
+
+/// Steps every environment of `envs` for `steps` steps in lockstep, with one
+/// batched forward pass of `net` per step (a batch of 8 costs a fifth per
+/// sample of eight single passes); one trajectory per environment.
+pub fn collect_batch(
+    envs: &mut [Env],
+    net: &PaperNet,
+    steps: usize,
+    rng: &mut Rng,
+) -> Vec<Trajectory> {
+    let mut out: Vec<Trajectory> = envs.iter().map(|_| Trajectory::default()).collect();
+    let mut stuck = vec![false; envs.len()];
+    let a = net.actions;
+    loop {
+        let mut active = Vec::new();
+        for (i, e) in envs.iter_mut().enumerate() {
+            if out[i].steps.len() < steps && !stuck[i] {
+                if e.skip_dead_ends(&mut out[i]) {
+                    active.push(i);
+                } else {
+                    stuck[i] = true;
+                }
+            }
+        }
+        if active.is_empty() {
+            break;
+        }
+        let mut x = Vec::with_capacity(active.len() * envs[active[0]].obs.len());
+        for &i in &active {
+            x.extend_from_slice(&envs[i].obs);
+        }
+        let (logits, values, _) = net.forward(&x, active.len());
+        for (j, &i) in active.iter().enumerate() {
+            envs[i].act(&logits[j * a..(j + 1) * a], values[j], rng, &mut out[i]);
+        }
+    }
+    // The value after each trajectory's last step, where the episode goes on.
+    let open: Vec<usize> = (0..envs.len())
+        .filter(|&i| out[i].steps.last().is_some_and(|s| !s.done) && !envs[i].valid.is_empty())
+        .collect();
+    if !open.is_empty() {
+        let mut x = Vec::new();
+        for &i in &open {
+            x.extend_from_slice(&envs[i].obs);
+        }
+        let (_, values, _) = net.forward(&x, open.len());
+        for (j, &i) in open.iter().enumerate() {
+            out[i].bootstrap = values[j];
+        }
+    }
+    out
 }
 
 /// Deployment by maximum likelihood: from `start`, the most likely action the
