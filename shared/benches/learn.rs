@@ -2,7 +2,8 @@
 //! (`selfsup_045`, a 9×7×6 workspace): environment steps with the full mask
 //! (S on the drawn action only, and S on every candidate), and one PPO
 //! update of the paper network on a 256-step rollout. Throughput is in
-//! environment steps, on one core (the trainer runs one environment per core).
+//! environment steps, on one core (the trainer runs a batch of environments
+//! per core).
 
 use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
@@ -10,7 +11,7 @@ use brickplan_shared::format::{parse, shape::read_shape};
 use brickplan_shared::learn::nn::Adam;
 use brickplan_shared::learn::policy::PaperNet;
 use brickplan_shared::learn::ppo::{update, PpoConfig};
-use brickplan_shared::learn::rollout::{Env, MaskMode};
+use brickplan_shared::learn::rollout::{collect_batch, Env, MaskMode};
 use brickplan_shared::mask::Mask;
 use brickplan_shared::placement::Placement;
 use brickplan_shared::rng::Rng;
@@ -47,6 +48,15 @@ fn bench(c: &mut Criterion) {
         let mut rng = Rng::new(2);
         g.bench_function(name, |b| b.iter(|| env.collect(&net, steps, &mut rng)));
     }
+    // What the trainer does on each core: 8 environments in lockstep, one
+    // batched forward pass per step (32 steps each = 256 steps).
+    let mut envs: Vec<Env> = (0..8)
+        .map(|_| Env::new(start.clone(), Some(Mask::Full)))
+        .collect();
+    let mut rng = Rng::new(5);
+    g.bench_function("env_steps_full_mask_lazy_s_8_envs_batched", |b| {
+        b.iter(|| collect_batch(&mut envs, &net, steps / 8, &mut rng))
+    });
     let mut env = Env::new(start.clone(), Some(Mask::Full));
     let rollout = vec![env.collect(&net, steps, &mut Rng::new(3))];
     let cfg = PpoConfig::default();
