@@ -186,6 +186,7 @@ pub fn save_local(name: &str, shape_json: &str) -> Result<(), String> {
 pub struct WorkerPlan {
     worker: web_sys::Worker,
     _on_message: Closure<dyn FnMut(web_sys::MessageEvent)>,
+    _on_error: Closure<dyn FnMut(web_sys::Event)>,
 }
 
 impl WorkerPlan {
@@ -195,6 +196,7 @@ impl WorkerPlan {
         opts.set_type(web_sys::WorkerType::Module);
         let worker = web_sys::Worker::new_with_options("./worker.js", &opts)
             .map_err(|e| format!("could not start the planner's worker: {e:?}"))?;
+        let errors = inbox.clone();
         let inbox = inbox.clone();
         let on_message =
             Closure::<dyn FnMut(web_sys::MessageEvent)>::new(move |m: web_sys::MessageEvent| {
@@ -213,12 +215,25 @@ impl WorkerPlan {
                 }
             });
         worker.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
+        // A worker that cannot load (or panics) answers with an error, so the
+        // page never waits for it forever.
+        let on_error = Closure::<dyn FnMut(web_sys::Event)>::new(move |_e: web_sys::Event| {
+            errors.push(Event::Answer(
+                serde_json::json!({
+                    "error": "no plan",
+                    "detail": "the planner's worker failed (see the browser console)",
+                })
+                .to_string(),
+            ));
+        });
+        worker.set_onerror(Some(on_error.as_ref().unchecked_ref()));
         worker
             .post_message(&JsValue::from_str(request))
             .map_err(|e| format!("could not reach the planner's worker: {e:?}"))?;
         Ok(WorkerPlan {
             worker,
             _on_message: on_message,
+            _on_error: on_error,
         })
     }
 }

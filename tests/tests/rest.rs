@@ -635,3 +635,96 @@ fn designs_survive_kill_9_and_running_jobs_are_marked_interrupted() {
     drop(s);
     let _ = std::fs::remove_dir_all(&data);
 }
+
+/// A training job: PPO on a small shape; its events carry the reward curve
+/// point of each update, the result names the stored policy, and that policy
+/// file reads back and plans the shape.
+#[test]
+fn a_training_job_streams_its_curve_and_stores_the_policy() {
+    let data = temp_dir("train");
+    let s = Server::start(&data);
+    let cube = json!({ "name": "cube", "size": [2, 2, 2],
+        "voxels": [[0,0,0],[1,0,0],[0,1,0],[1,1,0],[0,0,1],[1,0,1],[0,1,1],[1,1,1]] });
+    let (st, job) = post(
+        &s,
+        "/api/v1/jobs",
+        &json!({ "kind": "train", "shape": cube, "steps": 20480, "seed": 3 }),
+    );
+    assert_eq!(st, 202, "{job}");
+    assert_eq!(job["kind"], "train");
+    let id = job["id"].as_i64().unwrap();
+    let ev = events(&s, id);
+    let (last, data_) = ev.last().unwrap();
+    assert_eq!(last, "done", "{ev:?}");
+    let points: Vec<&Value> = ev
+        .iter()
+        .filter(|e| e.0 == "progress")
+        .filter_map(|e| e.1.get("point"))
+        .collect();
+    assert!(
+        !points.is_empty(),
+        "progress events carry curve points: {ev:?}"
+    );
+    assert!(points
+        .iter()
+        .all(|p| p["env_steps"].as_u64().unwrap() >= 256));
+    let result = &data_["result"];
+    assert_eq!(result["builds"], true, "{result}");
+    let curve = result["curve"].as_array().unwrap();
+    assert_eq!(curve.len() as u64, result["updates"].as_u64().unwrap());
+    assert_eq!(curve.last().unwrap()["deploys"], true);
+    // The stored policy.
+    let pid = result["policy_id"].as_i64().unwrap();
+    let (st, list) = get(&s, "/api/v1/policies");
+    assert_eq!(st, 200);
+    assert_eq!(list[0]["id"].as_i64(), Some(pid), "{list}");
+    assert_eq!(list[0]["builds"], true);
+    assert!(list[0].get("doc").is_none(), "the list has no weights");
+    let (st, doc) = get(&s, &format!("/api/v1/policies/{pid}"));
+    assert_eq!(st, 200);
+    let (net, meta) = brickplan_shared::format::policy::read_policy(&doc).unwrap();
+    assert_eq!(meta.shape, "cube");
+    assert_eq!(meta.mask, "full");
+    let lib = brickplan_shared::brick::Library::standard();
+    let shape = brickplan_shared::format::shape::read_shape(&cube, &lib).unwrap();
+    let start = brickplan_shared::env::State::new(
+        lib.clone(),
+        shape,
+        brickplan_shared::brick::Inventory::paper(&lib),
+        60,
+    );
+    let full = brickplan_shared::mask::Mask::Full;
+    let plan = brickplan_shared::learn::rollout::deploy(&net, &start, full)
+        .expect("the stored policy builds the cube");
+    let report = brickplan_shared::mask::check_plan(
+        start,
+        &plan,
+        full,
+        &brickplan_shared::stability::Analyzer::new(),
+    );
+    assert!(report.fault.is_none(), "{:?}", report.fault);
+    // Bad requests.
+    for (body, field) in [
+        (json!({ "kind": "dance", "shape": cube }), "kind"),
+        (
+            json!({ "kind": "train", "shape": cube, "steps": 0 }),
+            "steps",
+        ),
+        (
+            json!({ "kind": "train", "shape": cube, "mask": "sometimes" }),
+            "mask",
+        ),
+        (
+            json!({ "kind": "train", "shape": { "size": [20, 20, 20], "voxels": [[0, 0, 0]] } }),
+            "shape",
+        ),
+    ] {
+        let (st, e) = post(&s, "/api/v1/jobs", &body);
+        assert_error(&e, st, 422);
+        assert!(e["detail"].to_string().contains(field), "{field}: {e}");
+    }
+    let (st, e) = get(&s, "/api/v1/policies/999");
+    assert_error(&e, st, 404);
+    drop(s);
+    let _ = std::fs::remove_dir_all(&data);
+}

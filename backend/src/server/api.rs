@@ -11,7 +11,7 @@ use axum::http::{header, StatusCode};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use brickplan_shared::brick::Library;
+use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::{State as PlanState, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::library::{read_inventory, write_library};
 use brickplan_shared::format::plan::{read_plan, write_step, Plan};
@@ -82,9 +82,12 @@ fn at_most_steps(plan: &Plan, field: &str) -> Result<(), ApiError> {
         create_design_plan,
         list_design_plans,
         list_jobs,
+        create_job,
         get_job,
         cancel_job,
         job_events,
+        list_policies,
+        get_policy,
     ),
     components(schemas(
         PlanRequest,
@@ -95,6 +98,7 @@ fn at_most_steps(plan: &Plan, field: &str) -> Result<(), ApiError> {
         DesignRequest,
         DesignUpdate,
         DesignPlanRequest,
+        JobRequest,
         ErrorBody
     ))
 )]
@@ -834,6 +838,214 @@ fn job_json(s: &AppState, id: i64) -> Result<Value, ApiError> {
     Ok(v)
 }
 
+/// Largest workspace a training job may ask for: the paper network's
+/// layers grow with it (32·X·Y inputs to its first dense layer, a logit per
+/// placement of the workspace).
+pub const TRAIN_CELLS: usize = 4096;
+/// Most environment steps a training job may ask for.
+pub const TRAIN_STEPS_MAX: u64 = 2_000_000;
+
+/// `POST /jobs` body: a training job.
+#[derive(Debug, Deserialize, ToSchema)]
+pub struct JobRequest {
+    /// `train` (plans run as jobs through `POST /plan?async=true`).
+    pub kind: String,
+    /// The shape to train on.
+    #[schema(value_type = Object)]
+    pub shape: Value,
+    /// The mask filtering the policy (default `full`), or `none` for vanilla RL.
+    pub mask: Option<String>,
+    /// Environment steps at most (default 100000).
+    pub steps: Option<u64>,
+    /// Seed (default 0).
+    pub seed: Option<u64>,
+}
+
+/// Starts a training job: PPO with the action mask on one shape. Its events
+/// carry each update's reward-curve point; the result names the stored
+/// policy (`GET /policies/{id}`) and holds the whole curve.
+#[utoipa::path(post, path = "/api/v1/jobs", request_body = JobRequest,
+    responses(
+        (status = 202, description = "The job; follow `/jobs/{id}/events`"),
+        (status = 422, description = "Invalid request", body = ErrorBody),
+        (status = 503, description = "Solver queue full (Retry-After)", body = ErrorBody),
+    ))]
+pub async fn create_job(
+    State(s): State<Arc<AppState>>,
+    JsonBody(r): JsonBody<JobRequest>,
+) -> Result<Response, ApiError> {
+    if r.kind != "train" {
+        return Err(ApiError::invalid(
+            "kind",
+            format!(
+                "kind: {:?} is not a job kind here; `train` is (plans: POST /api/v1/plan?async=true)",
+                r.kind
+            ),
+        ));
+    }
+    let target = shape_of(&r.shape, &s.library, true)?;
+    let d = target.dims();
+    if d.volume() > TRAIN_CELLS {
+        return Err(ApiError::invalid(
+            "shape",
+            format!(
+                "shape: a {}×{}×{} workspace has {} cells; training takes at most {TRAIN_CELLS}",
+                d.x,
+                d.y,
+                d.z,
+                d.volume()
+            ),
+        ));
+    }
+    let mask = match r.mask.as_deref() {
+        Some("none") => None,
+        m => Some(mask_of(m)?),
+    };
+    let steps = r.steps.unwrap_or(100_000);
+    if !(1..=TRAIN_STEPS_MAX).contains(&steps) {
+        return Err(ApiError::invalid(
+            "steps",
+            format!("steps: expected 1..={TRAIN_STEPS_MAX}"),
+        ));
+    }
+    let ticket = s.pool.admit()?;
+    let start = ops::start_state(
+        s.library.clone(),
+        target,
+        Some(Inventory::paper(&s.library)),
+        DEFAULT_MAX_STEPS,
+    );
+    let request = json!({ "kind": "train", "shape": r.shape, "mask": mask.map_or("none", Mask::name),
+        "steps": steps, "seed": r.seed.unwrap_or(0) });
+    let id = s.db.create_job("train", &request)?;
+    let ctl = s.jobs.start(id);
+    let state = s.clone();
+    let settings = crate::train::TrainSettings {
+        mask,
+        max_steps: steps,
+        seed: r.seed.unwrap_or(0),
+        ppo: Default::default(),
+        stop_when_built: true,
+        mode: brickplan_shared::learn::rollout::MaskMode::Lazy,
+        threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    tokio::spawn(async move {
+        let ctl2 = ctl.clone();
+        let worker_state = state.clone();
+        let out = state
+            .pool
+            .run(ticket, move || {
+                ctl2.view.send_modify(|v| v.status = "running");
+                run_training(&start, &settings, &ctl2, &worker_state.db, id)
+            })
+            .await;
+        let cancelled = ctl.cancel.load(Ordering::Relaxed);
+        let (status, result, error) = match out {
+            Ok(Ok(doc)) if cancelled => (
+                "cancelled",
+                Some(doc),
+                Some(json!({ "error": "cancelled", "detail": "cancelled by a client" })),
+            ),
+            Ok(Ok(doc)) => ("done", Some(doc), None),
+            Ok(Err(e)) => (
+                "failed",
+                None,
+                Some(json!({ "error": "training failed", "detail": e })),
+            ),
+            Err(e) => (
+                "failed",
+                None,
+                Some(json!({ "error": e.error, "detail": e.detail })),
+            ),
+        };
+        if let Err(e) = state
+            .db
+            .set_job(id, status, result.as_ref(), error.as_ref())
+        {
+            tracing::error!("job {id}: cannot store its end: {e}");
+        }
+        ctl.view.send_modify(|v| {
+            v.status = status;
+            v.outcome = if status == "done" { result } else { error };
+        });
+        state.jobs.end(id);
+        tracing::info!("training job {id} {status}");
+    });
+    let row =
+        s.db.job(id)?
+            .ok_or_else(|| ApiError::internal("job vanished"))?;
+    Ok((
+        StatusCode::ACCEPTED,
+        [(header::LOCATION, format!("/api/v1/jobs/{id}"))],
+        Json(row.to_json()),
+    )
+        .into_response())
+}
+
+/// Trains on the calling (blocking) thread, publishing each curve point;
+/// stores the policy and returns `{policy_id, builds, env_steps, updates, curve}`.
+fn run_training(
+    start: &PlanState,
+    settings: &crate::train::TrainSettings,
+    ctl: &super::jobs::JobCtl,
+    db: &super::db::Db,
+    job: i64,
+) -> Result<Value, String> {
+    let began = std::time::Instant::now();
+    let trained = crate::train::train(start, settings, &mut |p| {
+        ctl.view.send_modify(|v| {
+            v.elapsed_s = began.elapsed().as_secs_f64();
+            v.nodes = p.env_steps;
+            v.point = Some(p.json());
+        });
+        !ctl.cancel.load(Ordering::Relaxed)
+    });
+    let mut net = trained.net;
+    let mask = settings.mask.map_or("none", Mask::name);
+    let meta = brickplan_shared::format::policy::PolicyMeta {
+        shape: start.target.name.clone(),
+        library: start.library.bricks.iter().map(|b| b.id).collect(),
+        mask: mask.to_string(),
+        trained_steps: trained.env_steps,
+    };
+    let doc = brickplan_shared::format::policy::write_policy(&mut net, &meta);
+    let policy_id = db
+        .create_policy(
+            Some(job),
+            &start.target.name,
+            mask,
+            trained.env_steps,
+            trained.builds,
+            &doc,
+        )
+        .map_err(|e| format!("cannot store the policy: {e}"))?;
+    Ok(json!({
+        "policy_id": policy_id,
+        "builds": trained.builds,
+        "env_steps": trained.env_steps,
+        "updates": trained.curve.len(),
+        "curve": trained.curve.iter().map(|p| p.json()).collect::<Vec<_>>(),
+    }))
+}
+
+/// Every stored policy, newest first (without weights).
+#[utoipa::path(get, path = "/api/v1/policies", responses((status = 200, description = "`[{id, job_id, shape, mask, trained_steps, builds, created}]`")))]
+pub async fn list_policies(State(s): State<Arc<AppState>>) -> Result<Json<Value>, ApiError> {
+    Ok(Json(Value::Array(s.db.policies()?)))
+}
+
+/// One policy file (`brickplan-policy`), for `brickplan plan --planner policy`.
+#[utoipa::path(get, path = "/api/v1/policies/{id}", params(("id" = i64, Path, description = "Policy id")),
+    responses((status = 200, description = "The policy document"), (status = 404, body = ErrorBody)))]
+pub async fn get_policy(
+    State(s): State<Arc<AppState>>,
+    Path(id): Path<i64>,
+) -> Result<Json<Value>, ApiError> {
+    s.db.policy(id)?
+        .map(Json)
+        .ok_or_else(|| ApiError::not_found("policy", id))
+}
+
 /// Every job, newest first (without results).
 #[utoipa::path(get, path = "/api/v1/jobs", responses((status = 200, description = "`[{id, kind, status, error, created, updated}]`")))]
 pub async fn list_jobs(State(s): State<Arc<AppState>>) -> Result<Json<Value>, ApiError> {
@@ -899,6 +1111,7 @@ pub async fn job_events(
         elapsed_s: 0.0,
         covered: (0, 0),
         outcome: row.result.clone().or(row.error.clone()),
+        point: None,
     };
     let shutdown = s.shutdown.subscribe();
     // State: the live job's receiver (or its stored end), whether an event

@@ -10,7 +10,8 @@ use rusqlite::{params, Connection, OptionalExtension};
 use serde_json::{json, Value};
 
 /// Schema migrations; entry `i` takes the schema from version `i` to `i + 1`.
-const MIGRATIONS: &[&str] = &["CREATE TABLE designs (
+const MIGRATIONS: &[&str] = &[
+    "CREATE TABLE designs (
         id INTEGER PRIMARY KEY AUTOINCREMENT,
         name TEXT NOT NULL,
         shape TEXT NOT NULL,
@@ -34,7 +35,18 @@ const MIGRATIONS: &[&str] = &["CREATE TABLE designs (
         error TEXT,
         created TEXT NOT NULL,
         updated TEXT NOT NULL
-    );"];
+    );",
+    "CREATE TABLE policies (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        job_id INTEGER,
+        shape TEXT NOT NULL,
+        mask TEXT NOT NULL,
+        trained_steps INTEGER NOT NULL,
+        builds INTEGER NOT NULL,
+        doc TEXT NOT NULL,
+        created TEXT NOT NULL
+    );",
+];
 
 /// The database.
 pub struct Db {
@@ -260,6 +272,67 @@ impl Db {
             )
             .optional()
         })
+    }
+
+    /// Stores a trained policy document; returns its id.
+    pub fn create_policy(
+        &self,
+        job: Option<i64>,
+        shape: &str,
+        mask: &str,
+        trained_steps: u64,
+        builds: bool,
+        doc: &Value,
+    ) -> rusqlite::Result<i64> {
+        let t = now();
+        self.with(|c| {
+            c.execute(
+                "INSERT INTO policies (job_id, shape, mask, trained_steps, builds, doc, created)
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+                params![
+                    job,
+                    shape,
+                    mask,
+                    trained_steps as i64,
+                    builds,
+                    doc.to_string(),
+                    t
+                ],
+            )?;
+            Ok(c.last_insert_rowid())
+        })
+    }
+
+    /// Every policy, newest first, without its weights.
+    pub fn policies(&self) -> rusqlite::Result<Vec<Value>> {
+        self.with(|c| {
+            let mut st = c.prepare(
+                "SELECT id, job_id, shape, mask, trained_steps, builds, created FROM policies ORDER BY id DESC",
+            )?;
+            let rows = st.query_map([], |r| {
+                Ok(json!({
+                    "id": r.get::<_, i64>(0)?,
+                    "job_id": r.get::<_, Option<i64>>(1)?,
+                    "shape": r.get::<_, String>(2)?,
+                    "mask": r.get::<_, String>(3)?,
+                    "trained_steps": r.get::<_, i64>(4)?,
+                    "builds": r.get::<_, bool>(5)?,
+                    "created": r.get::<_, String>(6)?,
+                }))
+            })?;
+            rows.collect()
+        })
+    }
+
+    /// One policy's document.
+    pub fn policy(&self, id: i64) -> rusqlite::Result<Option<Value>> {
+        self.with(|c| {
+            c.query_row("SELECT doc FROM policies WHERE id = ?1", [id], |r| {
+                r.get::<_, String>(0)
+            })
+            .optional()
+        })
+        .map(|d| d.map(|t| parse_json(&t)))
     }
 
     /// Records a new job as queued; returns its id.

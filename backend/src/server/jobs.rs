@@ -84,6 +84,8 @@ pub struct JobView {
     pub covered: (usize, usize),
     /// The result (`done`) or error body (`failed`, `cancelled`).
     pub outcome: Option<Value>,
+    /// Training jobs: the latest point of the reward curve.
+    pub point: Option<Value>,
 }
 
 impl JobView {
@@ -102,6 +104,9 @@ impl JobView {
             "status": self.status, "nodes": self.nodes, "elapsed_s": self.elapsed_s,
             "best_covered": self.covered.0, "target": self.covered.1,
         });
+        if let Some(p) = &self.point {
+            data["point"] = p.clone();
+        }
         if let Some(o) = &self.outcome {
             data[if self.status == "done" {
                 "result"
@@ -136,6 +141,7 @@ impl Jobs {
             elapsed_s: 0.0,
             covered: (0, 0),
             outcome: None,
+            point: None,
         });
         let ctl = Arc::new(JobCtl {
             cancel: AtomicBool::new(false),

@@ -80,9 +80,11 @@ pub fn router(state: Arc<AppState>) -> Router {
             post(create_design_plan).get(list_design_plans),
         )
         .route("/designs/{id}/plans/{pid}/export", get(export_design_plan))
-        .route("/jobs", get(list_jobs))
+        .route("/jobs", get(list_jobs).post(create_job))
         .route("/jobs/{id}", get(get_job).delete(cancel_job))
         .route("/jobs/{id}/events", get(job_events))
+        .route("/policies", get(list_policies))
+        .route("/policies/{id}", get(get_policy))
         .fallback(api_not_found)
         .layer(axum::middleware::map_response(json_errors));
     Router::new()

@@ -70,6 +70,21 @@ pub fn write_policy(net: &mut PaperNet, meta: &PolicyMeta) -> Value {
     })
 }
 
+/// A list of unsigned 32-bit numbers; an error names the first bad entry.
+fn u32_list(v: &Value, path: &str) -> Result<Vec<u32>> {
+    let a = v
+        .as_array()
+        .ok_or_else(|| Error::format(path, "a list of numbers expected"))?;
+    a.iter()
+        .enumerate()
+        .map(|(i, x)| {
+            x.as_u64()
+                .and_then(|x| u32::try_from(x).ok())
+                .ok_or_else(|| Error::format(format!("{path}[{i}]"), "an unsigned number expected"))
+        })
+        .collect()
+}
+
 /// Reads a policy document.
 pub fn read_policy(v: &Value) -> Result<(PaperNet, PolicyMeta)> {
     let field = |k: &str| v.get(k).ok_or_else(|| Error::format(k, "missing"));
@@ -86,14 +101,7 @@ pub fn read_policy(v: &Value) -> Result<(PaperNet, PolicyMeta)> {
     if field("network")?.as_str() != Some("paper") {
         return Err(Error::format("network", "only the paper network is known"));
     }
-    let size: Vec<u32> = field("size")?
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .filter_map(|x| x.as_u64().map(|x| x as u32))
-                .collect()
-        })
-        .unwrap_or_default();
+    let size = u32_list(field("size")?, "size")?;
     if size.len() != 3 {
         return Err(Error::format("size", "three numbers expected"));
     }
@@ -101,14 +109,7 @@ pub fn read_policy(v: &Value) -> Result<(PaperNet, PolicyMeta)> {
     let actions = field("actions")?
         .as_u64()
         .ok_or_else(|| Error::format("actions", "a count expected"))? as usize;
-    let library: Vec<u32> = field("library")?
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .filter_map(|x| x.as_u64().map(|x| x as u32))
-                .collect()
-        })
-        .unwrap_or_default();
+    let library = u32_list(field("library")?, "library")?;
     let meta = PolicyMeta {
         shape: v["shape"].as_str().unwrap_or_default().to_string(),
         library,
@@ -188,6 +189,10 @@ mod tests {
         wrong["actions"] = json!(41);
         let e = read_policy(&wrong).unwrap_err().to_string();
         assert!(e.contains("params[8]"), "{e}");
+        let mut wrong = doc.clone();
+        wrong["size"] = json!([3, "two", 2]);
+        let e = read_policy(&wrong).unwrap_err().to_string();
+        assert!(e.contains("size[1]"), "{e}");
         let mut wrong = doc;
         wrong["format"] = json!("other");
         assert!(read_policy(&wrong).is_err());
