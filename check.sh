@@ -32,7 +32,9 @@ step "web app bundle (wasm32 build, dev profile) and the browser test"
 # wasm32 build of the web app compiles the shared crate for wasm32 too.
 frontend/build.sh --dev
 tests/scripts/browser-deps.sh
-cargo test -p brickplan-e2e --test browser -- --ignored
+# --workspace: the same feature set as `cargo test --workspace`, so nothing is
+# compiled again but the test itself.
+cargo test --workspace --test browser -- --ignored
 
 step "benchmarks compile"
 # Only the shared crate has benchmarks; naming it keeps the server's
