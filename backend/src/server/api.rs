@@ -357,28 +357,9 @@ pub async fn plan(
                     Some(json!({ "error": e.error, "detail": e.detail })),
                 ),
             };
-            if let Err(e) = state
-                .db
-                .set_job(id, status, result.as_ref(), error.as_ref())
-            {
-                tracing::error!("job {id}: cannot store its end: {e}");
-            }
-            ctl.view.send_modify(|v| {
-                v.status = status;
-                v.outcome = result.or(error);
-            });
-            state.jobs.end(id);
-            tracing::info!("job {id} {status}");
+            finish_job(&state, &ctl, id, status, result, error);
         });
-        let row =
-            s.db.job(id)?
-                .ok_or_else(|| ApiError::internal("job vanished"))?;
-        return Ok((
-            StatusCode::ACCEPTED,
-            [(header::LOCATION, format!("/api/v1/jobs/{id}"))],
-            Json(row.to_json()),
-        )
-            .into_response());
+        return accepted(&s, id);
     }
     match s.pool.run(ticket, move || solve_plan(job, None)).await? {
         Ok(doc) => Ok(Json(doc).into_response()),
@@ -958,19 +939,37 @@ pub async fn create_job(
                 Some(json!({ "error": e.error, "detail": e.detail })),
             ),
         };
-        if let Err(e) = state
-            .db
-            .set_job(id, status, result.as_ref(), error.as_ref())
-        {
-            tracing::error!("job {id}: cannot store its end: {e}");
-        }
-        ctl.view.send_modify(|v| {
-            v.status = status;
-            v.outcome = if status == "done" { result } else { error };
-        });
-        state.jobs.end(id);
-        tracing::info!("training job {id} {status}");
+        finish_job(&state, &ctl, id, status, result, error);
     });
+    accepted(&s, id)
+}
+
+/// Records a job's end (status, result, error) in the database and tells its
+/// watchers; the job leaves the live registry.
+fn finish_job(
+    state: &AppState,
+    ctl: &super::jobs::JobCtl,
+    id: i64,
+    status: &'static str,
+    result: Option<Value>,
+    error: Option<Value>,
+) {
+    if let Err(e) = state
+        .db
+        .set_job(id, status, result.as_ref(), error.as_ref())
+    {
+        tracing::error!("job {id}: cannot store its end: {e}");
+    }
+    ctl.view.send_modify(|v| {
+        v.status = status;
+        v.outcome = if status == "done" { result } else { error };
+    });
+    state.jobs.end(id);
+    tracing::info!("job {id} {status}");
+}
+
+/// `202 Accepted` with the job row and its location.
+fn accepted(s: &AppState, id: i64) -> Result<Response, ApiError> {
     let row =
         s.db.job(id)?
             .ok_or_else(|| ApiError::internal("job vanished"))?;
