@@ -7,10 +7,10 @@ use std::time::Instant;
 use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::State;
 use brickplan_shared::format::plan::{
-    structure_assembly, write_manipulation, write_plan, write_step, Plan, PlanReport,
+    structure_assembly, write_manipulation, write_outcome, write_plan, write_step, Plan, PlanReport,
 };
 use brickplan_shared::mask::{check_plan, Mask, PlanFault, Rejection};
-use brickplan_shared::plan::{Budget, PlanError, PlanOutcome, Planner, PlannerKind};
+use brickplan_shared::plan::{Budget, PlanError, Planner, PlannerKind};
 use brickplan_shared::stability::Analyzer;
 use serde_json::{json, Value};
 
@@ -67,44 +67,19 @@ pub fn plan_with(
 ) -> Result<Value, Box<NoPlan>> {
     let started = Instant::now();
     match planner.plan(state.clone(), budget) {
-        Ok(outcome) => Ok(plan_document(&state, name, mask, seed, &outcome, started)),
+        Ok(outcome) => Ok(write_outcome(
+            &state,
+            &outcome,
+            mask.name(),
+            name,
+            seed,
+            started.elapsed().as_secs_f64() * 1e3,
+        )),
         Err(error) => Err(Box::new(NoPlan {
             error,
             start: state,
         })),
     }
-}
-
-fn plan_document(
-    state: &State,
-    planner: &str,
-    mask: Mask,
-    seed: u64,
-    outcome: &PlanOutcome,
-    started: Instant,
-) -> Value {
-    let plan = Plan {
-        shape: state.target.name.clone(),
-        steps: outcome.steps.clone(),
-    };
-    let mut doc = write_plan(
-        &PlanReport {
-            plan: &plan,
-            mask: mask.name(),
-            planner,
-            seed,
-            inventory: &state.inventory,
-            step_scores: &outcome.step_scores,
-            manipulations: &outcome.manipulations,
-        },
-        &state.library,
-    );
-    doc["stats"] = json!({
-        "nodes": outcome.nodes,
-        "lp_solves": outcome.lp_solves,
-        "plan_ms": started.elapsed().as_secs_f64() * 1e3,
-    });
-    doc
 }
 
 /// Replays `plan` on `state` under `mask`: whether it is valid, and the

@@ -7,7 +7,7 @@ use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::library::{read_inventory, write_inventory};
 use brickplan_shared::format::parse;
-use brickplan_shared::format::plan::{read_plan, write_plan, Plan, PlanReport};
+use brickplan_shared::format::plan::{read_plan, write_outcome};
 use brickplan_shared::format::shape::{read_shape, write_shape};
 use brickplan_shared::grid::Shape;
 use brickplan_shared::mask::Mask;
@@ -103,30 +103,14 @@ fn plan_inner(
     };
     let mut planner = SearchPlanner::new(mask, 0);
     match planner.plan(state.clone(), &mut clock) {
-        Ok(o) => {
-            let plan = Plan {
-                shape: state.target.name.clone(),
-                steps: o.steps.clone(),
-            };
-            let mut doc = write_plan(
-                &PlanReport {
-                    plan: &plan,
-                    mask: mask.name(),
-                    planner: "search",
-                    seed: 0,
-                    inventory: &inventory,
-                    step_scores: &o.step_scores,
-                    manipulations: &o.manipulations,
-                },
-                &library,
-            );
-            doc["stats"] = json!({
-                "nodes": o.nodes,
-                "lp_solves": o.lp_solves,
-                "plan_ms": (now() - started) * 1e3,
-            });
-            Ok(doc)
-        }
+        Ok(o) => Ok(write_outcome(
+            &state,
+            &o,
+            mask.name(),
+            "search",
+            0,
+            (now() - started) * 1e3,
+        )),
         Err(e) => Err((
             "no plan".to_string(),
             why_no_plan(&state, &e, mask, &Analyzer::new()),

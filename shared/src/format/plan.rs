@@ -169,6 +169,40 @@ pub fn write_plan(r: &PlanReport<'_>, library: &Library) -> Value {
     })
 }
 
+/// The plan document of a planner's outcome from `start` (the shape's name,
+/// its inventory and library), with `stats` `{nodes, lp_solves, plan_ms}`.
+pub fn write_outcome(
+    start: &crate::env::State,
+    outcome: &crate::plan::PlanOutcome,
+    mask: &str,
+    planner: &str,
+    seed: u64,
+    plan_ms: f64,
+) -> Value {
+    let plan = Plan {
+        shape: start.target.name.clone(),
+        steps: outcome.steps.clone(),
+    };
+    let mut doc = write_plan(
+        &PlanReport {
+            plan: &plan,
+            mask,
+            planner,
+            seed,
+            inventory: &start.inventory,
+            step_scores: &outcome.step_scores,
+            manipulations: &outcome.manipulations,
+        },
+        &start.library,
+    );
+    doc["stats"] = json!({
+        "nodes": outcome.nodes,
+        "lp_solves": outcome.lp_solves,
+        "plan_ms": plan_ms,
+    });
+    doc
+}
+
 /// Adds `"grasp": "top"|"bottom"` and `"support": placement|null` to a step.
 pub fn write_manipulation(step: &mut Value, m: &Manipulation, library: &Library) {
     step["grasp"] = json!(m.grasp.name());
