@@ -76,6 +76,8 @@ pub struct App {
     probe_ori: u8,
     hover: Option<Hit>,
     why: Option<String>,
+    /// What `why` was computed for: (step, cell, kind, orientation).
+    why_key: Option<(usize, Cell, KindIx, u8)>,
     running: Option<Running>,
     notice: Option<String>,
     size: [u32; 3],
@@ -188,6 +190,7 @@ impl App {
             probe_ori: 0,
             hover: None,
             why: None,
+            why_key: None,
             running: None,
             notice,
             size: [d.x, d.y, d.z],
@@ -267,6 +270,8 @@ impl App {
                 Event::Progress { covered, target } => self.session.progress(covered, target),
                 Event::Answer(a) => {
                     self.running = None;
+                    // A new plan: the probe's last answer no longer holds.
+                    self.why_key = None;
                     self.session.finish_planning(&a);
                     if let Status::Planned { steps } = self.session.status {
                         self.mode = Mode::Build;
@@ -934,12 +939,26 @@ impl App {
         }
     }
 
+    /// "Why not here?" for the hovered cell; recomputed only when the cell,
+    /// the step or the probed brick changes (it replays the plan and may
+    /// solve an LP, too much for every frame).
     fn update_why(&mut self) {
-        self.why = None;
-        if self.mode != Mode::Build {
+        let key = match (
+            self.mode,
+            self.session.stepper.as_ref(),
+            self.hover_target(),
+        ) {
+            (Mode::Build, Some(st), Some(cell)) => {
+                Some((st.step, cell, self.probe_kind, self.probe_ori))
+            }
+            _ => None,
+        };
+        if key == self.why_key {
             return;
         }
-        let Some(cell) = self.hover_target() else {
+        self.why_key = key;
+        self.why = None;
+        let Some((_, cell, _, _)) = key else {
             return;
         };
         let lib = self.session.library.clone();
