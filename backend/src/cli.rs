@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use brickplan_shared::brick::Library;
 use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
 use brickplan_shared::grid::{Dims, MAX_SIDE};
+use brickplan_shared::learn::network::Policy;
 use brickplan_shared::mask::Mask;
 use brickplan_shared::plan::explain::why_no_plan;
 use brickplan_shared::plan::mcts::DEFAULT_ITERATIONS;
@@ -48,13 +49,14 @@ enum Command {
     Export(ExportArgs),
     /// Import a MagicaVoxel .vox model or a StableLego task graph as a shape.
     Import(ImportArgs),
-    /// Train a policy with PPO and the action mask on a shape.
+    /// Train a policy with PPO and the action mask on a shape or a set of shapes.
     Train(TrainArgs),
 }
 
 #[derive(Debug, Args)]
 struct TrainArgs {
-    /// The target shape.
+    /// The target shape, or a set folder of shapes (each episode on one drawn
+    /// at random; the generalist, or the paper network on shapes of one size).
     shape: PathBuf,
     /// Write the policy here.
     #[arg(short, long, value_name = "POLICY.json")]
@@ -69,15 +71,33 @@ struct TrainArgs {
     /// Seed of the initial weights and the sampling.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// The network: `paper` (the paper's convolutional network over the workspace).
-    #[arg(long, default_value = "paper", value_parser = ["paper"])]
+    /// The network: `paper` (the paper's convolutional network over the
+    /// workspace: one shape's size) or `generalist` (scores each candidate
+    /// from its features: any shape).
+    #[arg(long, default_value = "paper", value_parser = ["paper", "generalist"])]
     network: String,
     /// Environments stepped in parallel (in lockstep on one thread per core).
     #[arg(long, default_value_t = 16)]
     envs: usize,
+    /// Before PPO, imitate the search planner's plans of the shapes (under
+    /// the same mask) for this many epochs (beyond the paper; 0: none).
+    #[arg(long, default_value_t = 0, value_name = "EPOCHS")]
+    warm_start: usize,
+    /// PPO's entropy bonus coefficient (default: the paper's 0.1 for the paper
+    /// network, 0.01 for the generalist).
+    #[arg(long)]
+    entropy: Option<f32>,
+    /// Adam's learning rate (the paper's 3e-4 by default).
+    #[arg(long)]
+    lr: Option<f32>,
     /// Keep training after deployment first builds the shape.
     #[arg(long)]
     no_early_stop: bool,
+    /// Extra reward for the step that completes a shape (default 0 for the
+    /// paper network, as in the paper; 1 for the generalist, so that avoiding
+    /// a dead end one brick before the end is worth learning).
+    #[arg(long, value_name = "REWARD")]
+    completion_bonus: Option<f32>,
     /// Run S on every candidate before the policy chooses (the paper's mask,
     /// an LP per candidate), instead of on the drawn action only.
     #[arg(long)]
@@ -221,9 +241,15 @@ struct EvalArgs {
     /// Set folders (each a folder of shape files).
     #[arg(required = true, value_name = "SET_DIR")]
     sets: Vec<PathBuf>,
-    /// Planners, comma-separated: search, mcts.
-    #[arg(long, default_value = "search", value_delimiter = ',', value_parser = parse_planner)]
+    /// Planners, comma-separated: search, mcts (default search, or none when
+    /// `--policy` is given).
+    #[arg(long, value_delimiter = ',', value_parser = parse_planner)]
     planner: Vec<PlannerKind>,
+    /// A trained generalist policy (from `brickplan train --network
+    /// generalist`) as a row, deployed under the mask it was trained with;
+    /// repeat for several.
+    #[arg(long, value_name = "POLICY.json")]
+    policy: Vec<PathBuf>,
     /// Masks, comma-separated (intuitive, operable, heuristic, full, robot), or
     /// `all` (the paper's four).
     #[arg(long, default_value = "full")]
@@ -376,11 +402,10 @@ fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, Ve
         let path = a.policy.as_deref().ok_or_else(|| {
             InputError("--planner policy needs --policy POLICY.json (from brickplan train)".into())
         })?;
-        let net = io::policy(path, &state)?;
-        let mut planner = PolicyPlanner {
-            net,
-            mask: a.common.mask,
-        };
+        let (net, meta) = io::policy(path, &state)?;
+        // A vanilla-RL policy learnt without a mask and deploys without one.
+        let mask = (meta.mask != "none").then_some(a.common.mask);
+        let mut planner = PolicyPlanner { net, mask };
         ops::plan_with(
             state,
             &mut planner,
@@ -437,17 +462,67 @@ fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, 
         max_steps: a.max_steps,
         robot: None,
     };
-    let start = start_state(&a.shape, &common)?;
+    let (starts, name) = if a.shape.is_dir() {
+        let (library, lib_inv) = io::library(common.library.as_deref())?;
+        let inventory = io::inventory(common.inventory.as_deref(), &library, lib_inv)?;
+        let max_steps = io::at_least_one(common.max_steps, "--max-steps")?;
+        let set = evaluation::read_set(&a.shape, &library)?;
+        let starts: Vec<State> = set
+            .shapes
+            .into_iter()
+            .map(|(_, shape)| State::new(library.clone(), shape, inventory.clone(), max_steps))
+            .collect();
+        (starts, set.name)
+    } else {
+        let start = start_state(&a.shape, &common)?;
+        let name = start.target.name.clone();
+        (vec![start], name)
+    };
+    let network = crate::train::NetworkKind::parse(&a.network)
+        .ok_or_else(|| InputError(format!("--network: unknown network {:?}", a.network)))?;
     let steps = io::at_least_one(a.steps as usize, "--steps")? as u64;
     let envs = io::at_least_one(a.envs, "--envs")?;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let completion_bonus = match a.completion_bonus {
+        Some(b) if !b.is_finite() || !(0.0..=100.0).contains(&b) => {
+            return Err(InputError("--completion-bonus: expected 0..=100".into()).into())
+        }
+        Some(b) => b,
+        None => network.default_completion_bonus(),
+    };
+    if a.warm_start > 0 && mask.is_none() {
+        return Err(InputError(
+            "--warm-start imitates a planner under a mask; vanilla RL (--mask none) has none"
+                .into(),
+        )
+        .into());
+    }
+    if a.warm_start > 1000 {
+        return Err(InputError("--warm-start: at most 1000 epochs".into()).into());
+    }
     let settings = crate::train::TrainSettings {
+        network,
+        completion_bonus,
+        warm_start_epochs: a.warm_start,
         mask,
         max_steps: steps,
         seed: a.seed,
-        ppo: brickplan_shared::learn::ppo::PpoConfig {
-            envs,
-            ..Default::default()
+        ppo: {
+            let d = brickplan_shared::learn::ppo::PpoConfig::default();
+            let entropy = a.entropy.unwrap_or(network.default_entropy());
+            let lr = a.lr.unwrap_or(d.lr);
+            if !(entropy.is_finite() && (0.0..=10.0).contains(&entropy)) {
+                return Err(InputError("--entropy: expected 0..=10".into()).into());
+            }
+            if !(lr.is_finite() && lr > 0.0 && lr <= 1.0) {
+                return Err(InputError("--lr: expected a rate in (0, 1]".into()).into());
+            }
+            brickplan_shared::learn::ppo::PpoConfig {
+                envs,
+                entropy,
+                lr,
+                ..d
+            }
         },
         stop_when_built: !a.no_early_stop,
         threads,
@@ -467,27 +542,24 @@ fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, 
         );
         b
     });
-    let trained = crate::train::train(&start, &settings, &mut |p| {
+    let trained = crate::train::train(&starts, &settings, &mut |p| {
         if let Some(b) = &bar {
             b.set_position(p.env_steps);
             b.set_message(format!(
-                "update {} return {:.3} built {}/{}{}",
-                p.update,
-                p.mean_return,
-                p.completed,
-                p.episodes,
-                if p.deploys { " — deploys" } else { "" }
+                "update {} return {:.3} built {}/{}, deploys {}/{}",
+                p.update, p.mean_return, p.completed, p.episodes, p.deployed[0], p.deployed[1]
             ));
         }
         true
-    });
+    })
+    .map_err(|e| InputError(format!("{}: {e}", a.shape.display())))?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
     let mut net = trained.net;
     let meta = brickplan_shared::format::policy::PolicyMeta {
-        shape: start.target.name.clone(),
-        library: start.library.bricks.iter().map(|b| b.id).collect(),
+        shape: name,
+        library: starts[0].library.bricks.iter().map(|b| b.id).collect(),
         mask: mask.map_or("none", Mask::name).to_string(),
         trained_steps: trained.env_steps,
     };
@@ -502,7 +574,15 @@ fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, 
         }
         io::write(path, &text)?;
     }
+    if let Some(w) = trained.warm {
+        writeln!(
+            out,
+            "warm start: the search planner planned {} of {} shapes, {} decisions imitated; loss {:.3} → {:.3} in {:.1} s",
+            w.planned[0], w.planned[1], w.demos, w.loss[0], w.loss[1], w.seconds
+        )?;
+    }
     let last = trained.curve.last();
+    let [built, probes] = last.map_or([0, 0], |p| p.deployed);
     writeln!(
         out,
         "{}: {} updates, {} environment steps in {:.1} s; deployment {}",
@@ -510,13 +590,16 @@ fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, 
         trained.curve.len(),
         trained.env_steps,
         last.map_or(0.0, |p| p.seconds),
-        if trained.builds {
-            "builds the shape"
+        if starts.len() > 1 {
+            format!("builds {built} of the {probes} probe shapes")
+        } else if trained.builds {
+            "builds the shape".to_string()
         } else {
-            "does not build the shape yet"
+            "does not build the shape yet".to_string()
         }
     )?;
-    if !trained.builds {
+    // A set trains for its steps; a single shape is trained to be built.
+    if !trained.builds && starts.len() == 1 {
         writeln!(
             err,
             "brickplan: the policy does not build {} yet: train longer (--steps)",
@@ -709,6 +792,34 @@ fn parse_masks(s: &str) -> Result<Vec<Mask>, InputError> {
     Ok(masks)
 }
 
+/// A policy file as a row of `eval`: a generalist, named after its file.
+fn eval_policy(path: &Path) -> Result<evaluation::EvalPolicy, InputError> {
+    let at = |e: String| InputError(format!("{}: {e}", path.display()));
+    let (policy, meta) = io::policy_file(path)?;
+    if !matches!(policy, Policy::Generalist(_)) {
+        return Err(at(
+            "a paper-network policy serves the one workspace it was trained on; eval takes              generalist policies (brickplan train --network generalist), or plan the shape with              plan --planner policy"
+                .into(),
+        ));
+    }
+    let mask = match meta.mask.as_str() {
+        "none" => None,
+        m => Some(parse_mask(m).map_err(|e| at(format!("mask: {e}")))?),
+    };
+    let stem = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("policy")
+        .trim_end_matches(".json")
+        .trim_end_matches(".policy")
+        .to_string();
+    Ok(evaluation::EvalPolicy {
+        name: format!("policy:{stem}"),
+        policy,
+        mask,
+    })
+}
+
 fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let time_limit = io::time_limit(a.time_limit)?;
     let max_steps = io::at_least_one(a.max_steps, "--max-steps")?;
@@ -737,9 +848,22 @@ fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     }
     let mut planners = a.planner.clone();
     planners.dedup();
+    if planners.is_empty() && a.policy.is_empty() {
+        planners.push(PlannerKind::Search);
+    }
+    let mut policies = Vec::new();
+    for path in &a.policy {
+        policies.push(eval_policy(path)?);
+    }
+    let masks = if planners.is_empty() {
+        Vec::new()
+    } else {
+        masks
+    };
     let cfg = EvalConfig {
         planners,
         masks,
+        policies,
         time_limit,
         jobs,
         seed: a.seed,
@@ -749,8 +873,7 @@ fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         inventory,
         robot: io::robot(a.robot.as_deref())?,
     };
-    let total =
-        cfg.planners.len() * cfg.masks.len() * sets.iter().map(|s| s.shapes.len()).sum::<usize>();
+    let total = cfg.row_count() * sets.iter().map(|s| s.shapes.len()).sum::<usize>();
     let bar = indicatif::ProgressBar::new(total as u64);
     if !std::io::stderr().is_terminal() {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());

@@ -17,12 +17,14 @@ use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::State;
 use brickplan_shared::format::plan::{write_plan, Plan, PlanReport};
 use brickplan_shared::grid::Shape;
+use brickplan_shared::learn::network::Policy;
 use brickplan_shared::mask::robot::{Manipulation, RobotModel};
 use brickplan_shared::mask::{check_plan, Mask};
 use brickplan_shared::metrics::{complexity, mean_std, Complexity};
 use brickplan_shared::placement::Placement;
 use brickplan_shared::plan::explain::why_no_plan;
-use brickplan_shared::plan::PlannerKind;
+use brickplan_shared::plan::policy::PolicyPlanner;
+use brickplan_shared::plan::{Planner, PlannerKind};
 use brickplan_shared::stability::Analyzer;
 use serde_json::{json, Value};
 
@@ -78,6 +80,43 @@ pub fn read_set(dir: &Path, library: &Library) -> Result<BenchSet, InputError> {
     Ok(BenchSet { name, shapes })
 }
 
+/// A trained policy as a row of the table: deployed under the mask it was
+/// trained with (`None`: vanilla RL, unmasked).
+#[derive(Debug, Clone)]
+pub struct EvalPolicy {
+    /// The row's name (`policy:` and the file's stem).
+    pub name: String,
+    /// The network (a generalist: it serves every shape).
+    pub policy: Policy,
+    /// Its training mask.
+    pub mask: Option<Mask>,
+}
+
+/// One row of the table.
+#[derive(Debug, Clone, Copy)]
+enum Row<'a> {
+    /// A planner under a mask.
+    Plan(PlannerKind, Mask),
+    /// A trained policy.
+    Policy(&'a EvalPolicy),
+}
+
+impl Row<'_> {
+    fn planner(&self) -> String {
+        match self {
+            Row::Plan(p, _) => p.name().to_string(),
+            Row::Policy(p) => p.name.clone(),
+        }
+    }
+
+    fn mask(&self) -> &'static str {
+        match self {
+            Row::Plan(_, m) => m.name(),
+            Row::Policy(p) => p.mask.map_or("none", Mask::name),
+        }
+    }
+}
+
 /// What to evaluate.
 #[derive(Debug, Clone)]
 pub struct EvalConfig {
@@ -85,6 +124,8 @@ pub struct EvalConfig {
     pub planners: Vec<PlannerKind>,
     /// Masks (rows, inner).
     pub masks: Vec<Mask>,
+    /// Trained policies (rows after the planners').
+    pub policies: Vec<EvalPolicy>,
     /// Wall-clock limit per shape and row.
     pub time_limit: Duration,
     /// Worker threads.
@@ -101,6 +142,24 @@ pub struct EvalConfig {
     pub inventory: Inventory,
     /// The robot (mask `robot`).
     pub robot: RobotModel,
+}
+
+impl EvalConfig {
+    fn rows(&self) -> Vec<Row<'_>> {
+        let mut rows = Vec::new();
+        for &p in &self.planners {
+            for &m in &self.masks {
+                rows.push(Row::Plan(p, m));
+            }
+        }
+        rows.extend(self.policies.iter().map(Row::Policy));
+        rows
+    }
+
+    /// Number of rows.
+    pub fn row_count(&self) -> usize {
+        self.planners.len() * self.masks.len() + self.policies.len()
+    }
 }
 
 /// How one shape went under one row.
@@ -121,10 +180,12 @@ pub struct ShapeResult {
     pub set: String,
     /// Shape name.
     pub shape: String,
-    /// Planner.
-    pub planner: PlannerKind,
-    /// Mask the planner used.
-    pub mask: Mask,
+    /// The row (position in the table).
+    pub row: usize,
+    /// Planner (or policy) name.
+    pub planner: String,
+    /// Mask the planner used (`none` for vanilla RL).
+    pub mask: &'static str,
     /// C_v and C_s of the shape.
     pub complexity: Complexity,
     /// Outcome.
@@ -147,12 +208,10 @@ pub fn evaluate(
     progress: &(dyn Fn(&ShapeResult) + Sync),
 ) -> Vec<ShapeResult> {
     let mut work = Vec::new();
-    for &planner in &cfg.planners {
-        for &mask in &cfg.masks {
-            for set in sets {
-                for (name, shape) in &set.shapes {
-                    work.push((planner, mask, set.name.as_str(), name.as_str(), shape));
-                }
+    for (row, r) in cfg.rows().into_iter().enumerate() {
+        for set in sets {
+            for (name, shape) in &set.shapes {
+                work.push((row, r, set.name.as_str(), name.as_str(), shape));
             }
         }
     }
@@ -164,10 +223,10 @@ pub fn evaluate(
                 let analyzer = Analyzer::new();
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(&(planner, mask, set, name, shape)) = work.get(i) else {
+                    let Some(&(row, r, set, name, shape)) = work.get(i) else {
                         break;
                     };
-                    let r = run_one(cfg, &analyzer, planner, mask, set, name, shape);
+                    let r = run_one(cfg, &analyzer, (row, r), set, name, shape);
                     progress(&r);
                     if let Ok(mut all) = results.lock() {
                         all[i] = Some(r);
@@ -187,8 +246,7 @@ pub fn evaluate(
 fn run_one(
     cfg: &EvalConfig,
     analyzer: &Analyzer,
-    planner: PlannerKind,
-    mask: Mask,
+    (row, r): (usize, Row<'_>),
     set: &str,
     name: &str,
     shape: &Shape,
@@ -201,7 +259,16 @@ fn run_one(
     );
     let mut state = state;
     state.robot = cfg.robot.clone();
-    let mut p = planner.build(mask, cfg.seed, cfg.iterations);
+    let (mut p, mask): (Box<dyn Planner>, Mask) = match r {
+        Row::Plan(planner, mask) => (planner.build(mask, cfg.seed, cfg.iterations), mask),
+        Row::Policy(p) => (
+            Box::new(PolicyPlanner {
+                net: p.policy.clone(),
+                mask: p.mask,
+            }),
+            p.mask.unwrap_or(Mask::Full),
+        ),
+    };
     let started = Instant::now();
     let outcome = p.plan(state.clone(), &mut Clock::new(cfg.time_limit, None));
     let ms = started.elapsed().as_secs_f64() * 1e3;
@@ -224,8 +291,9 @@ fn run_one(
     ShapeResult {
         set: set.to_string(),
         shape: name.to_string(),
-        planner,
-        mask,
+        row,
+        planner: r.planner(),
+        mask: r.mask(),
         complexity: complexity(shape),
         status,
         ms,
@@ -245,26 +313,22 @@ struct Cell {
     max_ms: f64,
 }
 
-fn cells(sets: &[BenchSet], results: &[ShapeResult]) -> BTreeMap<(usize, usize), Vec<Cell>> {
-    // Keyed by (planner position, mask position) to keep the row order.
-    let mut rows: BTreeMap<(usize, usize), Vec<Vec<&ShapeResult>>> = BTreeMap::new();
+/// The cells of each row, keyed by the row's position, with the row's
+/// planner and mask names.
+type Table = BTreeMap<usize, (String, &'static str, Vec<Cell>)>;
+
+fn cells(sets: &[BenchSet], results: &[ShapeResult]) -> Table {
+    let mut rows: BTreeMap<usize, (String, &'static str, Vec<Vec<&ShapeResult>>)> = BTreeMap::new();
     for r in results {
-        let key = (
-            PlannerKind::ALL
-                .iter()
-                .position(|&p| p == r.planner)
-                .unwrap_or(0),
-            Mask::PRESETS.iter().position(|&m| m == r.mask).unwrap_or(0),
-        );
-        let row = rows
-            .entry(key)
-            .or_insert_with(|| vec![Vec::new(); sets.len()]);
+        let (_, _, row) = rows
+            .entry(r.row)
+            .or_insert_with(|| (r.planner.clone(), r.mask, vec![Vec::new(); sets.len()]));
         if let Some(s) = sets.iter().position(|s| s.name == r.set) {
             row[s].push(r);
         }
     }
     rows.into_iter()
-        .map(|(k, per_set)| {
+        .map(|(k, (planner, mask, per_set))| {
             let cells = per_set
                 .into_iter()
                 .map(|rs| {
@@ -282,7 +346,7 @@ fn cells(sets: &[BenchSet], results: &[ShapeResult]) -> BTreeMap<(usize, usize),
                     }
                 })
                 .collect();
-            (k, cells)
+            (k, (planner, mask, cells))
         })
         .collect()
 }
@@ -322,7 +386,7 @@ pub fn report_json(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult])
         .collect();
     let rows: Vec<Value> = cells(sets, results)
         .into_iter()
-        .map(|((p, m), cells)| {
+        .map(|(_, (planner, mask, cells))| {
             let per_set: serde_json::Map<String, Value> = sets
                 .iter()
                 .zip(&cells)
@@ -336,7 +400,7 @@ pub fn report_json(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult])
                     )
                 })
                 .collect();
-            json!({ "planner": PlannerKind::ALL[p].name(), "mask": Mask::PRESETS[m].name(), "sets": per_set })
+            json!({ "planner": planner, "mask": mask, "sets": per_set })
         })
         .collect();
     let shapes: Vec<Value> = results
@@ -347,7 +411,7 @@ pub fn report_json(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult])
                 Status::FailsFullCheck(d) => ("fails_full_check", Some(d.clone())),
                 Status::NoPlan(d) => ("no_plan", Some(d.clone())),
             };
-            json!({ "set": r.set, "shape": r.shape, "planner": r.planner.name(), "mask": r.mask.name(),
+            json!({ "set": r.set, "shape": r.shape, "planner": r.planner, "mask": r.mask,
                     "c_v": r.complexity.voxels, "c_s": r.complexity.unsupported_share,
                     "status": status, "detail": detail, "steps": r.steps.len(), "ms": r.ms })
         })
@@ -405,8 +469,8 @@ pub fn report_md(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult]) -
     let _ = writeln!(md, "\n\n## Success (%)\n");
     let table = cells(sets, results);
     header(&mut md, "planner + mask");
-    for (&(p, m), cs) in &table {
-        let _ = write!(md, "| {} + {} |", PlannerKind::ALL[p], Mask::PRESETS[m]);
+    for (planner, mask, cs) in table.values() {
+        let _ = write!(md, "| {planner} + {mask} |");
         for c in cs {
             let _ = write!(
                 md,
@@ -419,8 +483,8 @@ pub fn report_md(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult]) -
     }
     let _ = writeln!(md, "\n## Time per shape (median / max, ms)\n");
     header(&mut md, "planner + mask");
-    for (&(p, m), cs) in &table {
-        let _ = write!(md, "| {} + {} |", PlannerKind::ALL[p], Mask::PRESETS[m]);
+    for (planner, mask, cs) in table.values() {
+        let _ = write!(md, "| {planner} + {mask} |");
         for c in cs {
             let _ = write!(md, " {:.1} / {:.1} |", c.median_ms, c.max_ms);
         }
@@ -469,7 +533,7 @@ pub fn write_outputs(
     results: &[ShapeResult],
 ) -> Result<String, InputError> {
     io::create_dir(out)?;
-    let single_row = cfg.planners.len() * cfg.masks.len() == 1;
+    let single_row = cfg.row_count() == 1;
     for r in results {
         if r.steps.is_empty() {
             continue;
@@ -479,7 +543,12 @@ pub fn write_outputs(
         let file = if single_row {
             format!("{}.plan.json", r.shape)
         } else {
-            format!("{}.{}-{}.plan.json", r.shape, r.planner, r.mask)
+            format!(
+                "{}.{}-{}.plan.json",
+                r.shape,
+                r.planner.replace(':', "_"),
+                r.mask
+            )
         };
         let plan = Plan {
             shape: r.shape.clone(),
@@ -488,8 +557,8 @@ pub fn write_outputs(
         let mut doc = write_plan(
             &PlanReport {
                 plan: &plan,
-                mask: r.mask.name(),
-                planner: r.planner.name(),
+                mask: r.mask,
+                planner: &r.planner,
                 seed: cfg.seed,
                 inventory: &cfg.inventory,
                 step_scores: &r.step_scores,

@@ -1,23 +1,76 @@
-//! `brickplan train`: PPO with the action mask on one shape, environments
-//! stepped on threads (one per environment, sharing the network read-only),
-//! the update on the calling thread. After each update the policy is
-//! deployed by maximum likelihood; training stops early once that builds the
-//! shape. The reward curve is one row per update.
+//! `brickplan train`: PPO with the action mask on one shape (the paper
+//! network) or a set of shapes (the generalist, each episode on a shape
+//! drawn at random), environments stepped in lockstep batches on threads
+//! (sharing the network read-only), the update on the calling thread. After
+//! each update the policy is deployed by maximum likelihood on the probe
+//! shapes (the first few of the set); training stops early once that builds
+//! them all. The reward curve is one row per update.
 
 use std::time::Instant;
 
 use brickplan_shared::env::State;
+use brickplan_shared::learn::imitate::{demonstrations, imitate_epoch, imitation_loss};
+use brickplan_shared::learn::network::{GeneralistNet, Policy};
 use brickplan_shared::learn::nn::Adam;
 use brickplan_shared::learn::policy::PaperNet;
 use brickplan_shared::learn::ppo::{update, PpoConfig, Trajectory, UpdateStats};
 use brickplan_shared::learn::rollout::{collect_batch, deploy, Env, MaskMode};
 use brickplan_shared::mask::Mask;
 use brickplan_shared::placement::Placement;
+use brickplan_shared::plan::search::SearchPlanner;
+use brickplan_shared::plan::{NodeBudget, Planner};
 use brickplan_shared::rng::{mix, Rng};
+
+/// Shapes deployment is tried on after each update (the first of the set).
+pub const PROBES: usize = 8;
+/// Updates between deployments on a set's probes.
+pub const PROBE_EVERY: u32 = 5;
+
+/// Which network to train.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NetworkKind {
+    /// The paper's, for one workspace.
+    Paper,
+    /// The generalist, for any shape.
+    Generalist,
+}
+
+impl NetworkKind {
+    /// By name (`paper`, `generalist`).
+    pub fn parse(name: &str) -> Option<NetworkKind> {
+        match name {
+            "paper" => Some(NetworkKind::Paper),
+            "generalist" => Some(NetworkKind::Generalist),
+            _ => None,
+        }
+    }
+
+    /// The entropy coefficient it trains with unless told otherwise: the
+    /// paper's 0.1 for the paper network; 0.01 for the generalist, whose
+    /// candidates are scored by shared weights (0.1 kept its greedy choice
+    /// from improving in our runs).
+    pub fn default_entropy(self) -> f32 {
+        match self {
+            NetworkKind::Paper => PpoConfig::default().entropy,
+            NetworkKind::Generalist => 0.01,
+        }
+    }
+
+    /// The completion bonus it trains with unless told otherwise: none for
+    /// the paper network (the paper's reward), 1 for the generalist.
+    pub fn default_completion_bonus(self) -> f32 {
+        match self {
+            NetworkKind::Paper => 0.0,
+            NetworkKind::Generalist => 1.0,
+        }
+    }
+}
 
 /// What to train.
 #[derive(Debug, Clone)]
 pub struct TrainSettings {
+    /// The network.
+    pub network: NetworkKind,
     /// The mask filtering the policy; `None` is vanilla RL.
     pub mask: Option<Mask>,
     /// Environment steps at most.
@@ -32,6 +85,27 @@ pub struct TrainSettings {
     pub mode: MaskMode,
     /// Threads stepping the environments.
     pub threads: usize,
+    /// Extra reward for completing a shape (0: the paper's reward).
+    pub completion_bonus: f32,
+    /// Epochs of imitating the search planner's plans before PPO (0: none;
+    /// needs a mask, the teacher's).
+    pub warm_start_epochs: usize,
+}
+
+/// Search nodes the teacher may spend per shape of a warm start.
+pub const TEACHER_NODES: u64 = 200_000;
+
+/// What the warm start did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WarmStart {
+    /// Shapes the teacher planned, of all.
+    pub planned: [usize; 2],
+    /// Demonstrated decisions.
+    pub demos: usize,
+    /// Imitation loss before and after.
+    pub loss: [f32; 2],
+    /// Seconds spent (teacher and imitation).
+    pub seconds: f64,
 }
 
 /// One row of the reward curve.
@@ -51,8 +125,10 @@ pub struct CurvePoint {
     pub completed: u32,
     /// The update's losses and entropy.
     pub stats: UpdateStats,
-    /// Whether deployment (greedy) builds the shape after this update.
+    /// Whether deployment (greedy) builds every probe shape after this update.
     pub deploys: bool,
+    /// Probe shapes deployment builds, and probe shapes.
+    pub deployed: [u32; 2],
     /// Seconds of this update spent stepping the environments, in the PPO
     /// update, and deploying.
     pub timing: [f64; 3],
@@ -60,7 +136,7 @@ pub struct CurvePoint {
 
 /// The CSV header of the reward curve.
 pub const CURVE_HEADER: &str =
-    "update,env_steps,seconds,mean_return,episodes,completed,policy_loss,value_loss,entropy,clip_fraction,deploys,rollout_s,update_s,deploy_s";
+    "update,env_steps,seconds,mean_return,episodes,completed,policy_loss,value_loss,entropy,clip_fraction,deploys,deployed,probes,rollout_s,update_s,deploy_s";
 
 impl CurvePoint {
     /// The point as JSON (for job events).
@@ -76,13 +152,15 @@ impl CurvePoint {
             "value_loss": self.stats.value_loss,
             "entropy": self.stats.entropy,
             "deploys": self.deploys,
+            "deployed": self.deployed[0],
+            "probes": self.deployed[1],
         })
     }
 
     /// The point as a CSV row.
     pub fn csv(&self) -> String {
         format!(
-            "{},{},{:.3},{:.5},{},{},{:.5},{:.5},{:.5},{:.4},{},{:.3},{:.3},{:.3}",
+            "{},{},{:.3},{:.5},{},{},{:.5},{:.5},{:.5},{:.4},{},{},{},{:.3},{:.3},{:.3}",
             self.update,
             self.env_steps,
             self.seconds,
@@ -94,6 +172,8 @@ impl CurvePoint {
             self.stats.entropy,
             self.stats.clip_fraction,
             u8::from(self.deploys),
+            self.deployed[0],
+            self.deployed[1],
             self.timing[0],
             self.timing[1],
             self.timing[2]
@@ -105,31 +185,73 @@ impl CurvePoint {
 #[derive(Debug)]
 pub struct Trained {
     /// The network.
-    pub net: PaperNet,
+    pub net: Policy,
     /// One point per update.
     pub curve: Vec<CurvePoint>,
     /// Environment steps taken.
     pub env_steps: u64,
-    /// Whether deployment builds the shape.
+    /// Whether deployment builds every probe shape.
     pub builds: bool,
+    /// The warm start, when there was one.
+    pub warm: Option<WarmStart>,
 }
 
-/// Trains a paper network on `start`; `on_point` hears every curve point
-/// (for a progress bar or an event stream) and may stop training by
-/// returning `false`.
+/// Why training cannot start.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum TrainError {
+    /// No shape to train on.
+    #[error("no shape to train on")]
+    NoShapes,
+    /// The paper network is built for one workspace.
+    #[error("the paper network serves one workspace: {0} has size {1:?}, the first shape {2:?} (train the generalist on sets of mixed sizes)")]
+    MixedSizes(String, [u32; 3], [u32; 3]),
+}
+
+/// Trains a network on `starts` (one shape for the paper network, or
+/// shapes of one workspace size; any set for the generalist); `on_point`
+/// hears every curve point (for a progress bar or an event stream) and may
+/// stop training by returning `false`.
 pub fn train(
-    start: &State,
+    starts: &[State],
     s: &TrainSettings,
     on_point: &mut dyn FnMut(&CurvePoint) -> bool,
-) -> Trained {
-    let dims = start.target.dims();
-    let actions = Placement::action_count(&start.library, dims);
-    let mut net = PaperNet::new(dims, actions, s.seed);
+) -> Result<Trained, TrainError> {
+    let first = starts.first().ok_or(TrainError::NoShapes)?;
+    let dims = first.target.dims();
+    let mut net = match s.network {
+        NetworkKind::Paper => {
+            if let Some(o) = starts.iter().find(|o| o.target.dims() != dims) {
+                let d = o.target.dims();
+                return Err(TrainError::MixedSizes(
+                    o.target.name.clone(),
+                    [d.x, d.y, d.z],
+                    [dims.x, dims.y, dims.z],
+                ));
+            }
+            let actions = Placement::action_count(&first.library, dims);
+            Policy::Paper(PaperNet::new(dims, actions, s.seed))
+        }
+        NetworkKind::Generalist => Policy::Generalist(GeneralistNet::new(s.seed)),
+    };
+    let probes = &starts[..starts.len().min(PROBES)];
     let mut opt = Adam::new(s.ppo.lr);
     let envs_n = s.ppo.envs.max(1);
     let mut envs: Vec<Env> = (0..envs_n)
-        .map(|_| Env::new(start.clone(), s.mask))
+        .map(|i| {
+            let mut e = Env::over(
+                starts.to_vec(),
+                s.mask,
+                s.mode,
+                mix(s.seed ^ (0xE0 + i as u64)),
+            );
+            e.completion_bonus = s.completion_bonus;
+            e
+        })
         .collect();
+    // One shape is deployed after every update (training stops as soon as
+    // it builds); a set's probes every few updates and after the last.
+    let probe_every = if starts.len() == 1 { 1 } else { PROBE_EVERY };
+    let mut built = 0u32;
     // One thread per core, each stepping its share of the environments in
     // lockstep (batched forward passes).
     let threads = s.threads.clamp(1, envs_n);
@@ -137,9 +259,20 @@ pub fn train(
         .map(|i| Rng::new(mix(s.seed ^ (i as u64 + 1))))
         .collect();
     let mut update_rng = Rng::new(mix(s.seed ^ 0xA5A5));
-    let deploy_mask = s.mask.unwrap_or(Mask::Full);
     let per_env = s.ppo.steps_per_update.div_ceil(envs_n).max(1);
     let began = Instant::now();
+    let warm = match s.mask {
+        Some(mask) if s.warm_start_epochs > 0 => Some(warm_start(
+            &mut net,
+            &mut opt,
+            starts,
+            mask,
+            s.warm_start_epochs,
+            s.ppo.batch,
+            &mut update_rng,
+        )),
+        _ => None,
+    };
     let mut curve = Vec::new();
     let mut env_steps = 0u64;
     let mut builds = false;
@@ -171,7 +304,14 @@ pub fn train(
             returns.append(&mut e.returns);
             completed += std::mem::take(&mut e.completed);
         }
-        builds = deploy(&net, start, deploy_mask).is_ok();
+        let last = env_steps >= s.max_steps;
+        if u % probe_every == 0 || last {
+            built = probes
+                .iter()
+                .filter(|p| deploy(&net, p, s.mask).is_ok())
+                .count() as u32;
+            builds = built as usize == probes.len();
+        }
         let t3 = Instant::now();
         let point = CurvePoint {
             update: u,
@@ -186,6 +326,7 @@ pub fn train(
             completed,
             stats,
             deploys: builds,
+            deployed: [built, probes.len() as u32],
             timing: [
                 (t1 - t0).as_secs_f64(),
                 (t2 - t1).as_secs_f64(),
@@ -197,11 +338,47 @@ pub fn train(
             break;
         }
     }
-    Trained {
+    Ok(Trained {
         net,
         curve,
         env_steps,
         builds,
+        warm,
+    })
+}
+
+/// Imitates the search planner's plans of `starts` (under `mask`) for
+/// `epochs` epochs.
+fn warm_start(
+    net: &mut Policy,
+    opt: &mut Adam,
+    starts: &[State],
+    mask: Mask,
+    epochs: usize,
+    batch: usize,
+    rng: &mut Rng,
+) -> WarmStart {
+    let t0 = Instant::now();
+    let mut demos = Vec::new();
+    let mut planned = 0;
+    for (i, s) in starts.iter().enumerate() {
+        let mut teacher = SearchPlanner::new(mask, i as u64);
+        if let Ok(o) = teacher.plan(s.clone(), &mut NodeBudget(TEACHER_NODES)) {
+            planned += 1;
+            demos.extend(demonstrations(net, s, &o.steps, mask));
+        }
+    }
+    let before = imitation_loss(net, &demos);
+    // Imitation takes a larger step than PPO's fine-tuning.
+    let mut imitation_opt = Adam::new(opt.lr * 10.0);
+    for _ in 0..epochs {
+        imitate_epoch(net, &mut imitation_opt, &demos, batch, 0.5, rng);
+    }
+    WarmStart {
+        planned: [planned, starts.len()],
+        demos: demos.len(),
+        loss: [before, imitation_loss(net, &demos)],
+        seconds: t0.elapsed().as_secs_f64(),
     }
 }
 
@@ -223,6 +400,7 @@ mod tests {
             8,
         );
         let s = TrainSettings {
+            network: NetworkKind::Paper,
             mask: Some(Mask::Full),
             max_steps: 256 * 40,
             seed: 1,
@@ -230,12 +408,15 @@ mod tests {
             stop_when_built: true,
             mode: MaskMode::Lazy,
             threads: 2,
+            completion_bonus: 0.0,
+            warm_start_epochs: 0,
         };
         let mut heard = 0;
-        let t = train(&start, &s, &mut |_| {
+        let t = train(std::slice::from_ref(&start), &s, &mut |_| {
             heard += 1;
             true
-        });
+        })
+        .unwrap();
         assert!(t.builds, "{:?}", t.curve.last());
         assert_eq!(heard, t.curve.len());
         assert_eq!(t.curve.last().unwrap().env_steps, t.env_steps);
@@ -246,13 +427,20 @@ mod tests {
         );
         // Asked to stop, it stops after the first update.
         let t = train(
-            &start,
+            std::slice::from_ref(&start),
             &TrainSettings {
                 stop_when_built: false,
-                ..s
+                ..s.clone()
             },
             &mut |_| false,
-        );
+        )
+        .unwrap();
         assert_eq!(t.curve.len(), 1);
+        // The paper network is built for one workspace.
+        let mut wide = start.clone();
+        let d3 = Dims::new(3, 2, 2, "size").unwrap();
+        wide.target = Shape::new("wide", d3, &[[0, 0, 0]]).unwrap();
+        let e = train(&[start, wide], &s, &mut |_| true).unwrap_err();
+        assert!(matches!(e, TrainError::MixedSizes(..)), "{e}");
     }
 }

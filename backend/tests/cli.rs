@@ -643,3 +643,120 @@ fn train_a_policy_deploy_it_and_check_the_plan() {
     ]);
     assert_bad_input(&o, "--steps");
 }
+
+/// The generalist: trained on a set (warm start, then PPO), evaluated as a
+/// row of `eval`, and deployed on a shape of another size; its bad uses
+/// exit 2.
+#[test]
+fn train_a_generalist_on_a_set_evaluate_it_and_plan_any_shape() {
+    let set = out_dir("generalist-set");
+    std::fs::create_dir_all(&set).unwrap();
+    for name in ["selfsup_045", "selfsup_004", "selfsup_011"] {
+        let from = assets().join(format!("benchmarks/selfsup/{name}.shape.json"));
+        std::fs::copy(&from, set.join(format!("{name}.shape.json"))).unwrap();
+    }
+    let work = out_dir("generalist-out");
+    std::fs::create_dir_all(&work).unwrap();
+    let policy = work.join("g.json");
+    let o = run(&[
+        "train",
+        set.to_str().unwrap(),
+        "--network",
+        "generalist",
+        "--warm-start",
+        "60",
+        "--steps",
+        "256",
+        "-o",
+        policy.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let said = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(
+        said.contains("warm start: the search planner planned 3 of 3 shapes"),
+        "{said}"
+    );
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&policy).unwrap()).unwrap();
+    assert_eq!(doc["network"], "generalist");
+    assert!(doc.get("size").is_none(), "no workspace: {}", doc["shape"]);
+    // A row of the table, deployed under the mask it learnt with and
+    // checked under the full mask.
+    let report = work.join("eval");
+    let o = run(&[
+        "eval",
+        set.to_str().unwrap(),
+        "--policy",
+        policy.to_str().unwrap(),
+        "--out",
+        report.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report.join("report.json")).unwrap())
+            .unwrap();
+    let rows = rep["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 1, "only the policy's row: {rows:?}");
+    assert_eq!(rows[0]["planner"], "policy:g");
+    assert_eq!(rows[0]["mask"], "full");
+    let set_name = rep["sets"][0]["name"].as_str().unwrap();
+    let cell = &rows[0]["sets"][set_name];
+    assert!(
+        cell["valid"].as_u64().unwrap() >= 2,
+        "the imitated shapes are built: {cell}"
+    );
+    // Any workspace: the arch is another size.
+    let arch = assets().join("shapes/arch.json");
+    let o = run(&[
+        "plan",
+        arch.to_str().unwrap(),
+        "--planner",
+        "policy",
+        "--policy",
+        policy.to_str().unwrap(),
+    ]);
+    assert_ne!(o.status.code(), Some(2), "{}", stderr(&o));
+    // Bad uses.
+    let o = run(&[
+        "train",
+        set.to_str().unwrap(),
+        "--network",
+        "generalist",
+        "--mask",
+        "none",
+        "--warm-start",
+        "5",
+        "-o",
+        policy.to_str().unwrap(),
+    ]);
+    assert_bad_input(&o, "--warm-start");
+    let o = run(&[
+        "train",
+        set.to_str().unwrap(),
+        "-o",
+        work.join("p.json").to_str().unwrap(),
+    ]);
+    assert_bad_input(&o, "one workspace");
+    let paper = work.join("paper.json");
+    let cube = tmp(
+        "gcube.json",
+        r#"{"name": "gcube", "size": [1, 1, 1], "voxels": [[0,0,0]]}"#,
+    );
+    run(&[
+        "train",
+        cube.to_str().unwrap(),
+        "--steps",
+        "1",
+        "-o",
+        paper.to_str().unwrap(),
+    ]);
+    let o = run(&[
+        "eval",
+        set.to_str().unwrap(),
+        "--policy",
+        paper.to_str().unwrap(),
+        "--out",
+        report.to_str().unwrap(),
+    ]);
+    assert_bad_input(&o, "generalist");
+}

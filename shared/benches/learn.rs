@@ -1,13 +1,14 @@
 //! Criterion benchmarks of learning on a 10-step generated shape
 //! (`selfsup_045`, a 9×7×6 workspace): environment steps with the full mask
 //! (S on the drawn action only, and S on every candidate), and one PPO
-//! update of the paper network on a 256-step rollout. Throughput is in
-//! environment steps, on one core (the trainer runs a batch of environments
-//! per core).
+//! update of the paper network on a 256-step rollout; the same for the
+//! generalist network. Throughput is in environment steps, on one core (the
+//! trainer runs a batch of environments per core).
 
 use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::{parse, shape::read_shape};
+use brickplan_shared::learn::network::GeneralistNet;
 use brickplan_shared::learn::nn::Adam;
 use brickplan_shared::learn::policy::PaperNet;
 use brickplan_shared::learn::ppo::{update, PpoConfig};
@@ -64,6 +65,24 @@ fn bench(c: &mut Criterion) {
     let mut opt = Adam::new(cfg.lr);
     let mut rng = Rng::new(4);
     g.bench_function("ppo_update_256_steps_4_epochs", |b| {
+        b.iter(|| update(&mut trained, &mut opt, &cfg, &rollout, &mut rng))
+    });
+    // The generalist: features of every candidate, a shared scoring MLP.
+    let general = GeneralistNet::new(1);
+    let mut envs: Vec<Env> = (0..8)
+        .map(|_| Env::new(start.clone(), Some(Mask::Full)))
+        .collect();
+    let mut rng = Rng::new(6);
+    g.bench_function(
+        "generalist_env_steps_full_mask_lazy_s_8_envs_batched",
+        |b| b.iter(|| collect_batch(&mut envs, &general, steps / 8, &mut rng)),
+    );
+    let mut env = Env::new(start.clone(), Some(Mask::Full));
+    let rollout = vec![env.collect(&general, steps, &mut Rng::new(3))];
+    let mut trained = general.clone();
+    let mut opt = Adam::new(cfg.lr);
+    let mut rng = Rng::new(4);
+    g.bench_function("generalist_ppo_update_256_steps_4_epochs", |b| {
         b.iter(|| update(&mut trained, &mut opt, &cfg, &rollout, &mut rng))
     });
     g.finish();

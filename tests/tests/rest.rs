@@ -694,7 +694,7 @@ fn a_training_job_streams_its_curve_and_stores_the_policy() {
         60,
     );
     let full = brickplan_shared::mask::Mask::Full;
-    let plan = brickplan_shared::learn::rollout::deploy(&net, &start, full)
+    let plan = brickplan_shared::learn::rollout::deploy(&net, &start, Some(full))
         .expect("the stored policy builds the cube");
     let report = brickplan_shared::mask::check_plan(
         start,
@@ -713,6 +713,10 @@ fn a_training_job_streams_its_curve_and_stores_the_policy() {
         (
             json!({ "kind": "train", "shape": cube, "mask": "sometimes" }),
             "mask",
+        ),
+        (
+            json!({ "kind": "train", "shape": cube, "network": "transformer" }),
+            "network",
         ),
         (
             json!({ "kind": "train", "shape": { "size": [20, 20, 20], "voxels": [[0, 0, 0]] } }),

@@ -815,6 +815,10 @@ fn job_json(s: &AppState, id: i64) -> Result<Value, ApiError> {
             "nodes": view.nodes, "elapsed_s": view.elapsed_s,
             "best_covered": view.covered.0, "target": view.covered.1,
         });
+        if !view.curve.is_empty() {
+            // A training job's reward curve so far (its result holds all of it).
+            v["progress"]["curve"] = Value::Array(view.curve);
+        }
     }
     Ok(v)
 }
@@ -840,6 +844,9 @@ pub struct JobRequest {
     pub steps: Option<u64>,
     /// Seed (default 0).
     pub seed: Option<u64>,
+    /// `paper` (default: the paper's network for this shape's workspace) or
+    /// `generalist` (scores candidates from their features; serves any shape).
+    pub network: Option<String>,
 }
 
 /// Starts a training job: PPO with the action mask on one shape. Its events
@@ -889,6 +896,15 @@ pub async fn create_job(
             format!("steps: expected 1..={TRAIN_STEPS_MAX}"),
         ));
     }
+    let network = match r.network.as_deref() {
+        None => crate::train::NetworkKind::Paper,
+        Some(n) => crate::train::NetworkKind::parse(n).ok_or_else(|| {
+            ApiError::invalid(
+                "network",
+                format!("network: {n:?} is not a network; `paper` or `generalist`"),
+            )
+        })?,
+    };
     let ticket = s.pool.admit()?;
     let start = ops::start_state(
         s.library.clone(),
@@ -897,15 +913,22 @@ pub async fn create_job(
         DEFAULT_MAX_STEPS,
     );
     let request = json!({ "kind": "train", "shape": r.shape, "mask": mask.map_or("none", Mask::name),
-        "steps": steps, "seed": r.seed.unwrap_or(0) });
+        "steps": steps, "seed": r.seed.unwrap_or(0),
+        "network": if network == crate::train::NetworkKind::Paper { "paper" } else { "generalist" } });
     let id = s.db.create_job("train", &request)?;
     let ctl = s.jobs.start(id);
     let state = s.clone();
     let settings = crate::train::TrainSettings {
+        network,
+        completion_bonus: network.default_completion_bonus(),
+        warm_start_epochs: 0,
         mask,
         max_steps: steps,
         seed: r.seed.unwrap_or(0),
-        ppo: Default::default(),
+        ppo: brickplan_shared::learn::ppo::PpoConfig {
+            entropy: network.default_entropy(),
+            ..Default::default()
+        },
         stop_when_built: true,
         mode: brickplan_shared::learn::rollout::MaskMode::Lazy,
         threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
@@ -991,14 +1014,16 @@ fn run_training(
     job: i64,
 ) -> Result<Value, String> {
     let began = std::time::Instant::now();
-    let trained = crate::train::train(start, settings, &mut |p| {
+    let trained = crate::train::train(std::slice::from_ref(start), settings, &mut |p| {
         ctl.view.send_modify(|v| {
             v.elapsed_s = began.elapsed().as_secs_f64();
             v.nodes = p.env_steps;
             v.point = Some(p.json());
+            v.curve.push(p.json());
         });
         !ctl.cancel.load(Ordering::Relaxed)
-    });
+    })
+    .map_err(|e| e.to_string())?;
     let mut net = trained.net;
     let mask = settings.mask.map_or("none", Mask::name);
     let meta = brickplan_shared::format::policy::PolicyMeta {
@@ -1111,6 +1136,7 @@ pub async fn job_events(
         covered: (0, 0),
         outcome: row.result.clone().or(row.error.clone()),
         point: None,
+        curve: Vec::new(),
     };
     let shutdown = s.shutdown.subscribe();
     // State: the live job's receiver (or its stored end), whether an event

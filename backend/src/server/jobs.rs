@@ -86,6 +86,8 @@ pub struct JobView {
     pub outcome: Option<Value>,
     /// Training jobs: the latest point of the reward curve.
     pub point: Option<Value>,
+    /// Training jobs: every point of the reward curve so far.
+    pub curve: Vec<Value>,
 }
 
 impl JobView {
@@ -142,6 +144,7 @@ impl Jobs {
             covered: (0, 0),
             outcome: None,
             point: None,
+            curve: Vec::new(),
         });
         let ctl = Arc::new(JobCtl {
             cancel: AtomicBool::new(false),

@@ -7,6 +7,10 @@
 //!  "params": [{"name": "conv1.w", "len": 2000, "f32le_base64": "…"}, …]}
 //! ```
 //!
+//! The generalist (`"network": "generalist"`) has no `size` or `actions`: it
+//! serves any workspace; instead `"features"` names its input width, and
+//! `shape` names the training set.
+//!
 //! Weights are little-endian f32 in base64 (a JSON number per weight would
 //! triple the size). A reader rejects another format or version, a network
 //! it does not know, and tensors of the wrong length, naming the field.
@@ -16,6 +20,8 @@ use serde_json::{json, Value};
 
 use crate::error::{Error, Result};
 use crate::grid::Dims;
+use crate::learn::features::FEATURES;
+use crate::learn::network::{GeneralistNet, Network, Policy};
 use crate::learn::policy::PaperNet;
 
 /// The format tag.
@@ -23,16 +29,21 @@ pub const FORMAT: &str = "brickplan-policy";
 /// The version this build writes and reads.
 pub const VERSION: u64 = 1;
 
-/// The parameter names, in [`PaperNet::params`] order.
+/// The paper network's parameter names, in [`PaperNet::params`] order.
 pub const PARAM_NAMES: [&str; 12] = [
     "conv1.w", "conv1.b", "conv2.w", "conv2.b", "fc1.w", "fc1.b", "fc2.w", "fc2.b", "pi.w", "pi.b",
     "v.w", "v.b",
 ];
 
+/// The generalist's parameter names, in its `params` order.
+pub const GENERALIST_PARAM_NAMES: [&str; 8] = [
+    "fc1.w", "fc1.b", "fc2.w", "fc2.b", "pi.w", "pi.b", "v.w", "v.b",
+];
+
 /// What a policy was trained for.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PolicyMeta {
-    /// The shape's name.
+    /// The shape's name (the training set's, for the generalist).
     pub shape: String,
     /// The library's brick ids, in library order (the action space's kinds).
     pub library: Vec<u32>,
@@ -42,32 +53,44 @@ pub struct PolicyMeta {
     pub trained_steps: u64,
 }
 
-/// The policy document of `net`.
-pub fn write_policy(net: &mut PaperNet, meta: &PolicyMeta) -> Value {
+fn names(policy: &Policy) -> &'static [&'static str] {
+    match policy {
+        Policy::Paper(_) => &PARAM_NAMES,
+        Policy::Generalist(_) => &GENERALIST_PARAM_NAMES,
+    }
+}
+
+/// The policy document of `policy`.
+pub fn write_policy(policy: &mut Policy, meta: &PolicyMeta) -> Value {
     let b64 = base64::engine::general_purpose::STANDARD;
-    let dims = net.dims;
-    let actions = net.actions;
-    let params: Vec<Value> = net
+    let names = names(policy);
+    let mut doc = json!({
+        "format": FORMAT,
+        "version": VERSION,
+        "network": policy.name(),
+        "shape": meta.shape,
+        "library": meta.library,
+        "mask": meta.mask,
+        "trained_steps": meta.trained_steps,
+    });
+    match policy {
+        Policy::Paper(net) => {
+            doc["size"] = json!([net.dims.x, net.dims.y, net.dims.z]);
+            doc["actions"] = json!(net.actions);
+        }
+        Policy::Generalist(_) => doc["features"] = json!(FEATURES),
+    }
+    let params: Vec<Value> = policy
         .params()
         .iter()
-        .zip(PARAM_NAMES)
+        .zip(names)
         .map(|(p, name)| {
             let bytes: Vec<u8> = p.w.iter().flat_map(|v| v.to_le_bytes()).collect();
             json!({ "name": name, "len": p.w.len(), "f32le_base64": b64.encode(bytes) })
         })
         .collect();
-    json!({
-        "format": FORMAT,
-        "version": VERSION,
-        "network": "paper",
-        "shape": meta.shape,
-        "size": [dims.x, dims.y, dims.z],
-        "library": meta.library,
-        "mask": meta.mask,
-        "actions": actions,
-        "trained_steps": meta.trained_steps,
-        "params": params,
-    })
+    doc["params"] = Value::Array(params);
+    doc
 }
 
 /// A list of unsigned 32-bit numbers; an error names the first bad entry.
@@ -86,7 +109,7 @@ fn u32_list(v: &Value, path: &str) -> Result<Vec<u32>> {
 }
 
 /// Reads a policy document.
-pub fn read_policy(v: &Value) -> Result<(PaperNet, PolicyMeta)> {
+pub fn read_policy(v: &Value) -> Result<(Policy, PolicyMeta)> {
     let field = |k: &str| v.get(k).ok_or_else(|| Error::format(k, "missing"));
     if field("format")?.as_str() != Some(FORMAT) {
         return Err(Error::format("format", format!("not a {FORMAT} file")));
@@ -98,17 +121,30 @@ pub fn read_policy(v: &Value) -> Result<(PaperNet, PolicyMeta)> {
             format!("version {version}; this build reads version {VERSION}"),
         ));
     }
-    if field("network")?.as_str() != Some("paper") {
-        return Err(Error::format("network", "only the paper network is known"));
-    }
-    let size = u32_list(field("size")?, "size")?;
-    if size.len() != 3 {
-        return Err(Error::format("size", "three numbers expected"));
-    }
-    let dims = Dims::new(size[0], size[1], size[2], "size")?;
-    let actions = field("actions")?
-        .as_u64()
-        .ok_or_else(|| Error::format("actions", "a count expected"))? as usize;
+    let mut policy = match field("network")?.as_str() {
+        Some("paper") => {
+            let size = u32_list(field("size")?, "size")?;
+            if size.len() != 3 {
+                return Err(Error::format("size", "three numbers expected"));
+            }
+            let dims = Dims::new(size[0], size[1], size[2], "size")?;
+            let actions = field("actions")?
+                .as_u64()
+                .ok_or_else(|| Error::format("actions", "a count expected"))?
+                as usize;
+            Policy::Paper(PaperNet::new(dims, actions, 0))
+        }
+        Some("generalist") => {
+            if field("features")?.as_u64() != Some(FEATURES as u64) {
+                return Err(Error::format(
+                    "features",
+                    format!("this build's generalist reads {FEATURES} features per action"),
+                ));
+            }
+            Policy::Generalist(GeneralistNet::new(0))
+        }
+        _ => return Err(Error::format("network", "`paper` or `generalist` expected")),
+    };
     let library = u32_list(field("library")?, "library")?;
     let meta = PolicyMeta {
         shape: v["shape"].as_str().unwrap_or_default().to_string(),
@@ -116,17 +152,18 @@ pub fn read_policy(v: &Value) -> Result<(PaperNet, PolicyMeta)> {
         mask: v["mask"].as_str().unwrap_or("full").to_string(),
         trained_steps: v["trained_steps"].as_u64().unwrap_or(0),
     };
-    let mut net = PaperNet::new(dims, actions, 0);
     let params = field("params")?
         .as_array()
         .ok_or_else(|| Error::format("params", "a list expected"))?;
     let b64 = base64::engine::general_purpose::STANDARD;
-    let mut slots = net.params();
+    let names = names(&policy);
+    let network = policy.name();
+    let mut slots = policy.params();
     if params.len() != slots.len() {
         return Err(Error::format(
             "params",
             format!(
-                "{} tensors; the paper network has {}",
+                "{} tensors; the {network} network has {}",
                 params.len(),
                 slots.len()
             ),
@@ -134,10 +171,10 @@ pub fn read_policy(v: &Value) -> Result<(PaperNet, PolicyMeta)> {
     }
     for (i, (p, slot)) in params.iter().zip(slots.iter_mut()).enumerate() {
         let path = format!("params[{i}]");
-        if p["name"].as_str() != Some(PARAM_NAMES[i]) {
+        if p["name"].as_str() != Some(names[i]) {
             return Err(Error::format(
                 path.as_str(),
-                format!("expected {}", PARAM_NAMES[i]),
+                format!("expected {}", names[i]),
             ));
         }
         let bytes = b64
@@ -158,7 +195,7 @@ pub fn read_policy(v: &Value) -> Result<(PaperNet, PolicyMeta)> {
         }
     }
     drop(slots);
-    Ok((net, meta))
+    Ok((policy, meta))
 }
 
 #[cfg(test)]
@@ -168,7 +205,7 @@ mod tests {
     #[test]
     fn a_policy_round_trips_and_bad_files_are_named() {
         let d = Dims::new(3, 2, 2, "size").unwrap();
-        let mut net = PaperNet::new(d, 40, 9);
+        let mut net = Policy::Paper(PaperNet::new(d, 40, 9));
         let meta = PolicyMeta {
             shape: "s".into(),
             library: vec![2, 3],
@@ -196,5 +233,28 @@ mod tests {
         let mut wrong = doc;
         wrong["format"] = json!("other");
         assert!(read_policy(&wrong).is_err());
+    }
+
+    #[test]
+    fn a_generalist_round_trips_without_a_workspace() {
+        let mut net = Policy::Generalist(GeneralistNet::new(4));
+        let meta = PolicyMeta {
+            shape: "train".into(),
+            library: vec![10, 9],
+            mask: "none".into(),
+            trained_steps: 3,
+        };
+        let doc = write_policy(&mut net, &meta);
+        assert!(doc.get("size").is_none());
+        let (back, m) = read_policy(&doc).unwrap();
+        assert_eq!((back, m), (net, meta));
+        let mut wrong = doc.clone();
+        wrong["features"] = json!(FEATURES + 1);
+        let e = read_policy(&wrong).unwrap_err().to_string();
+        assert!(e.contains("features"), "{e}");
+        let mut wrong = doc;
+        wrong["network"] = json!("transformer");
+        let e = read_policy(&wrong).unwrap_err().to_string();
+        assert!(e.contains("network"), "{e}");
     }
 }

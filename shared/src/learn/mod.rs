@@ -3,6 +3,12 @@
 //! - [`nn`] — dense and convolution layers, tanh, Adam (sgemm through
 //!   `matrixmultiply`; runs on wasm32 too, so a trained policy deploys in the
 //!   page).
+//! - [`features`] — workspace-independent features of a candidate action.
+//! - [`imitate`] — warm start by imitating the search planner's plans
+//!   (cross-entropy over the mask's candidates) before PPO.
+//! - [`network`] — what PPO asks of a network ([`network::Network`]), the
+//!   generalist network (one policy for any shape) and [`network::Policy`],
+//!   either network as a policy file holds it.
 //! - [`policy`] — the paper's network over the built and target voxels, the
 //!   masked softmax, sampling and greedy (maximum-likelihood) choice.
 //! - [`ppo`] — the rollout buffer, GAE, and the clipped-surrogate update with
@@ -17,6 +23,9 @@
 //! The network sits behind plain forward/backward calls, so another backend
 //! (a GPU one) can stand in for [`nn`] without touching [`ppo`].
 
+pub mod features;
+pub mod imitate;
+pub mod network;
 pub mod nn;
 pub mod policy;
 pub mod ppo;

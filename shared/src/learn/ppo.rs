@@ -10,8 +10,9 @@
 
 use crate::rng::Rng;
 
+use super::network::Network;
 use super::nn::Adam;
-use super::policy::{masked_softmax, PaperNet};
+use super::policy::masked_softmax;
 
 /// The paper's hyper-parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -124,8 +125,8 @@ pub struct UpdateStats {
 
 /// One PPO update of `net` on `rollout` (several epochs of shuffled
 /// minibatches).
-pub fn update(
-    net: &mut PaperNet,
+pub fn update<N: Network>(
+    net: &mut N,
     opt: &mut Adam,
     cfg: &PpoConfig,
     rollout: &[Trajectory],
@@ -142,7 +143,6 @@ pub fn update(
     if n == 0 {
         return UpdateStats::default();
     }
-    let obs_len = samples[0].0.obs.len();
     let mut order: Vec<usize> = (0..n).collect();
     let mut stats = UpdateStats::default();
     let mut counted = 0usize;
@@ -150,19 +150,15 @@ pub fn update(
         rng.shuffle(&mut order);
         for chunk in order.chunks(cfg.batch.max(1)) {
             let b = chunk.len();
-            let mut x = Vec::with_capacity(b * obs_len);
-            for &i in chunk {
-                x.extend_from_slice(&samples[i].0.obs);
-            }
-            let (logits, values, acts) = net.forward(&x, b);
+            let obs: Vec<&[f32]> = chunk.iter().map(|&i| &samples[i].0.obs[..]).collect();
+            let f = net.forward(&obs);
             // Advantages normalised within the minibatch.
             let advs: Vec<f32> = chunk.iter().map(|&i| samples[i].1).collect();
             let mean = advs.iter().sum::<f32>() / b as f32;
             let var = advs.iter().map(|a| (a - mean) * (a - mean)).sum::<f32>() / b as f32;
             let std = var.sqrt().max(1e-6);
-            let mut dlogits = vec![0.0f32; logits.len()];
+            let mut dlogits = vec![0.0f32; f.logits.len()];
             let mut dvalues = vec![0.0f32; b];
-            let a_count = net.actions;
             for (j, &i) in chunk.iter().enumerate() {
                 let (s, _, ret) = samples[i];
                 let adv = if b > 1 {
@@ -170,7 +166,7 @@ pub fn update(
                 } else {
                     advs[j]
                 };
-                let l = &logits[j * a_count..(j + 1) * a_count];
+                let l = f.logits_of(j);
                 let (p, lse) = masked_softmax(l, &s.valid);
                 let logp = l[s.action as usize] - lse;
                 let ratio = (logp - s.logp).exp();
@@ -184,7 +180,7 @@ pub fn update(
                     .filter(|&&q| q > 0.0)
                     .map(|&q| q * q.ln())
                     .sum::<f32>();
-                let dl = &mut dlogits[j * a_count..(j + 1) * a_count];
+                let dl = &mut dlogits[f.offsets[j]..f.offsets[j + 1]];
                 for (k, &a) in s.valid.iter().enumerate() {
                     let pk = p[k];
                     let onehot = if a == s.action { 1.0 } else { 0.0 };
@@ -195,7 +191,7 @@ pub fn update(
                     }
                     dl[a as usize] = g / b as f32;
                 }
-                let dv = values[j] - ret;
+                let dv = f.values[j] - ret;
                 dvalues[j] = cfg.value_coef * dv / b as f32;
                 stats.policy_loss += -surr1.min(surr2);
                 stats.value_loss += 0.5 * dv * dv;
@@ -203,7 +199,7 @@ pub fn update(
                 stats.clip_fraction += f32::from(u8::from((ratio - 1.0).abs() > cfg.clip));
                 counted += 1;
             }
-            net.backward(&acts, &dlogits, &dvalues);
+            net.backward(&f.acts, &dlogits, &dvalues);
             let mut params = net.params();
             opt.step(&mut params, cfg.max_grad_norm);
         }
@@ -221,7 +217,7 @@ pub fn update(
 mod tests {
     use super::*;
     use crate::grid::Dims;
-    use crate::learn::policy::sample;
+    use crate::learn::policy::{sample, PaperNet};
 
     fn step(reward: f32, value: f32, done: bool) -> Step {
         Step {

@@ -19,7 +19,8 @@ use crate::placement::Placement;
 use crate::rng::Rng;
 use crate::stability::Analyzer;
 
-use super::policy::{greedy, observe, sample, PaperNet};
+use super::network::Network;
+use super::policy::{greedy, sample};
 use super::ppo::{Step, Trajectory};
 
 /// Reward of a step that breaks the mask without one (vanilla RL); the
@@ -35,36 +36,52 @@ pub enum MaskMode {
     Lazy,
 }
 
-/// The actions of `state` that pass `mask`'s cheap constraints (and, for
-/// masks with S, the path to the plate) as flat indices, ascending.
-pub fn cheap_valid(state: &State, mask: Mask) -> Vec<u32> {
-    let dims = state.target.dims();
+/// The placements of `state` that pass `mask`'s cheap constraints (and, for
+/// masks with S, the path to the plate).
+pub fn cheap_candidates(state: &State, mask: Mask) -> Vec<Placement> {
     let mut cheap = mask::cheap_actions(state, mask);
     if mask.runs_stability() {
         cheap.retain(|p| connectivity::check(state, p).is_ok());
     }
-    cheap.iter().map(|p| p.action_index(dims) as u32).collect()
+    cheap
 }
 
-/// Whether action `a` passes S (and U) on `state`.
+/// Every placement inside `state`'s workspace (vanilla RL's action space;
+/// square kinds once, not once per orientation).
+pub fn all_placements(state: &State) -> Vec<Placement> {
+    let dims = state.target.dims();
+    let lib = &state.library;
+    (0..Placement::action_count(lib, dims))
+        .map(|a| Placement::from_action_index(a, dims))
+        .filter(|p| !(p.ori == 1 && lib.kind(p.kind).is_square()))
+        .filter(|p| p.footprint(lib).inside(dims))
+        .collect()
+}
+
+/// The actions of `state` that pass `mask`'s cheap constraints (and, for
+/// masks with S, the path to the plate) as flat indices, ascending.
+pub fn cheap_valid(state: &State, mask: Mask) -> Vec<u32> {
+    let dims = state.target.dims();
+    let mut v: Vec<u32> = cheap_candidates(state, mask)
+        .iter()
+        .map(|p| p.action_index(dims) as u32)
+        .collect();
+    v.sort_unstable();
+    v
+}
+
+/// Whether `p` passes S (and U) on `state`.
 fn passes_expensive(
     state: &mut State,
     mask: Mask,
-    a: u32,
+    p: &Placement,
     cache: &mut StabilityCache,
     analyzer: &Analyzer,
 ) -> bool {
-    let p = placement(state, a);
-    if mask.runs_stability() && cache.check(state, &p, analyzer).is_err() {
+    if mask.runs_stability() && cache.check(state, p, analyzer).is_err() {
         return false;
     }
-    mask != Mask::Robot || mask::robot::check(state, &p, analyzer).is_ok()
-}
-
-/// The placement of flat action `a` in `state`'s workspace.
-fn placement(state: &State, a: u32) -> Placement {
-    let p = Placement::from_action_index(a as usize, state.target.dims());
-    Placement::new(&state.library, p.kind, p.x, p.y, p.z, p.ori)
+    mask != Mask::Robot || mask::robot::check(state, p, analyzer).is_ok()
 }
 
 /// The valid actions of `state` under `mask` as flat indices, ascending; S
@@ -75,19 +92,37 @@ pub fn valid_actions(
     cache: &mut StabilityCache,
     analyzer: &Analyzer,
 ) -> Vec<u32> {
-    let mut valid = cheap_valid(state, mask);
-    if mask.runs_stability() {
-        valid.retain(|&a| passes_expensive(state, mask, a, cache, analyzer));
-    }
-    valid
+    let dims = state.target.dims();
+    let mut v: Vec<u32> = valid_candidates(state, mask, cache, analyzer)
+        .iter()
+        .map(|p| p.action_index(dims) as u32)
+        .collect();
+    v.sort_unstable();
+    v
 }
 
-/// One environment: the start state, the current episode, and what the
-/// finished episodes returned.
+/// The placements of `state` valid under `mask`; S goes through `cache`.
+fn valid_candidates(
+    state: &mut State,
+    mask: Mask,
+    cache: &mut StabilityCache,
+    analyzer: &Analyzer,
+) -> Vec<Placement> {
+    let mut cands = cheap_candidates(state, mask);
+    if mask.runs_stability() {
+        cands.retain(|p| passes_expensive(state, mask, p, cache, analyzer));
+    }
+    cands
+}
+
+/// One environment: the start states (an episode begins from one of them,
+/// drawn at random), the current episode, and what the finished episodes
+/// returned.
 #[derive(Debug)]
 pub struct Env {
-    start: State,
+    starts: Vec<State>,
     state: State,
+    pick: Rng,
     /// The mask that filters the policy (`None`: vanilla RL, every action
     /// allowed and a rejected one ends the episode with a penalty).
     pub mask: Option<Mask>,
@@ -95,7 +130,7 @@ pub struct Env {
     pub mode: MaskMode,
     analyzer: Analyzer,
     cache: StabilityCache,
-    actions: u32,
+    cands: Vec<Placement>,
     obs: Vec<f32>,
     valid: Vec<u32>,
     episode_return: f32,
@@ -103,6 +138,11 @@ pub struct Env {
     pub returns: Vec<f32>,
     /// Episodes that built the whole target.
     pub completed: u32,
+    /// Extra reward for the step that completes the target (0 in the
+    /// paper). The paper's reward is the share of voxels a step builds, so a
+    /// dead end one brick short of the end costs little; a bonus makes
+    /// finishing worth learning across many shapes.
+    pub completion_bonus: f32,
 }
 
 impl Env {
@@ -114,83 +154,111 @@ impl Env {
 
     /// An environment with the mask's S checked as `mode` says.
     pub fn with_mode(start: State, mask: Option<Mask>, mode: MaskMode) -> Self {
-        let actions = Placement::action_count(&start.library, start.target.dims()) as u32;
+        Env::over(vec![start], mask, mode, 0)
+    }
+
+    /// An environment whose episodes start from one of `starts` (not empty),
+    /// drawn with a stream seeded by `seed`.
+    pub fn over(starts: Vec<State>, mask: Option<Mask>, mode: MaskMode, seed: u64) -> Self {
+        let mut pick = Rng::new(seed);
+        let state = starts[pick.below(starts.len())].clone();
         let mut e = Env {
-            state: start.clone(),
-            start,
+            starts,
+            state,
+            pick,
             mask,
             mode,
             analyzer: Analyzer::new(),
             cache: StabilityCache::new(),
-            actions,
+            cands: Vec::new(),
             obs: Vec::new(),
             valid: Vec::new(),
             episode_return: 0.0,
             returns: Vec::new(),
             completed: 0,
+            completion_bonus: 0.0,
         };
         e.refresh();
         e
     }
 
+    /// The candidates of the current state.
     fn refresh(&mut self) {
-        observe(&self.state, &mut self.obs);
-        self.valid = match (self.mask, self.mode) {
+        self.cands = match (self.mask, self.mode) {
             (Some(m), MaskMode::Exact) => {
-                valid_actions(&mut self.state, m, &mut self.cache, &self.analyzer)
+                valid_candidates(&mut self.state, m, &mut self.cache, &self.analyzer)
             }
-            (Some(m), MaskMode::Lazy) => cheap_valid(&self.state, m),
-            (None, _) => (0..self.actions).collect(),
+            (Some(m), MaskMode::Lazy) => cheap_candidates(&self.state, m),
+            (None, _) => all_placements(&self.state),
         };
+        self.valid.clear();
+    }
+
+    /// The observation and action ids of the current state for `net`.
+    fn prepare<N: Network>(&mut self, net: &N) {
+        net.observe(&self.state, &self.cands, &mut self.obs);
+        self.valid = self
+            .cands
+            .iter()
+            .enumerate()
+            .map(|(i, p)| net.action_id(&self.state, i, p))
+            .collect();
     }
 
     fn reset(&mut self) {
         self.returns.push(self.episode_return);
         self.episode_return = 0.0;
-        self.state = self.start.clone();
+        // A new cache per start shape would forget what S learnt; one cache
+        // keyed by the placements serves them all.
+        let i = self.pick.below(self.starts.len());
+        self.state = self.starts[i].clone();
         self.refresh();
     }
 
     /// Draws an action from the masked distribution; lazily, S checks the
     /// draw and a rejected action is masked out before drawing again.
+    /// The candidate's position, the action id and its log-probability;
     /// `None` when nothing is left.
-    fn draw(&mut self, logits: &[f32], rng: &mut Rng) -> Option<(u32, f32)> {
+    fn draw(&mut self, logits: &[f32], rng: &mut Rng) -> Option<(usize, u32, f32)> {
         loop {
             if self.valid.is_empty() {
                 return None;
             }
             let (a, logp) = sample(logits, &self.valid, rng.unit());
+            let k = self.valid.iter().position(|&v| v == a)?;
             let lazy = self.mode == MaskMode::Lazy && self.mask.is_some_and(Mask::runs_stability);
             if !lazy {
-                return Some((a, logp));
+                return Some((k, a, logp));
             }
             let m = self.mask.unwrap_or(Mask::Full);
-            if passes_expensive(&mut self.state, m, a, &mut self.cache, &self.analyzer) {
-                return Some((a, logp));
+            let p = self.cands[k];
+            if passes_expensive(&mut self.state, m, &p, &mut self.cache, &self.analyzer) {
+                return Some((k, a, logp));
             }
-            self.valid.retain(|&v| v != a);
+            self.valid.remove(k);
+            self.cands.remove(k);
         }
     }
 
     /// Steps the policy `net` for `steps` steps (sampling from the masked
     /// distribution), resetting at each episode's end.
-    pub fn collect(&mut self, net: &PaperNet, steps: usize, rng: &mut Rng) -> Trajectory {
+    pub fn collect<N: Network>(&mut self, net: &N, steps: usize, rng: &mut Rng) -> Trajectory {
         collect_batch(std::slice::from_mut(self), net, steps, rng)
             .pop()
             .unwrap_or_default()
     }
 
     /// Ends a dead-end episode (nothing valid is left) until the state has a
-    /// valid action; false when even the start has none.
+    /// valid action; false when even the starts have none.
     fn skip_dead_ends(&mut self, t: &mut Trajectory) -> bool {
         let mut resets = 0;
-        while self.valid.is_empty() {
+        while self.cands.is_empty() {
             if let Some(last) = t.steps.last_mut() {
                 last.done = true;
             }
             self.reset();
             resets += 1;
-            if resets > 1 && self.state.steps() == 0 && self.valid.is_empty() {
+            if resets > 4 * self.starts.len() + 4 {
                 return false;
             }
         }
@@ -200,12 +268,13 @@ impl Env {
     /// Takes one step with the policy's `logits` and `value` for the current
     /// observation; pushes it onto `t`.
     fn act(&mut self, logits: &[f32], value: f32, rng: &mut Rng, t: &mut Trajectory) {
-        let Some((action, logp)) = self.draw(logits, rng) else {
+        let Some((k, action, logp)) = self.draw(logits, rng) else {
             // S rejected every candidate: a dead end, ended by the next
             // `skip_dead_ends`.
+            self.cands.clear();
             return;
         };
-        let p = placement(&self.state, action);
+        let p = self.cands[k];
         let (reward, done) = match self.mask {
             Some(_) => {
                 let tr = self.state.apply(p);
@@ -223,8 +292,10 @@ impl Env {
                 }
             }
         };
+        let mut reward = reward;
         if self.state.done() {
             self.completed += 1;
+            reward += self.completion_bonus;
         }
         self.episode_return += reward;
         t.steps.push(Step {
@@ -247,20 +318,20 @@ impl Env {
 /// Steps every environment of `envs` for `steps` steps in lockstep, with one
 /// batched forward pass of `net` per step (a batch of 8 costs a fifth per
 /// sample of eight single passes); one trajectory per environment.
-pub fn collect_batch(
+pub fn collect_batch<N: Network>(
     envs: &mut [Env],
-    net: &PaperNet,
+    net: &N,
     steps: usize,
     rng: &mut Rng,
 ) -> Vec<Trajectory> {
     let mut out: Vec<Trajectory> = envs.iter().map(|_| Trajectory::default()).collect();
     let mut stuck = vec![false; envs.len()];
-    let a = net.actions;
     loop {
         let mut active = Vec::new();
         for (i, e) in envs.iter_mut().enumerate() {
             if out[i].steps.len() < steps && !stuck[i] {
                 if e.skip_dead_ends(&mut out[i]) {
+                    e.prepare(net);
                     active.push(i);
                 } else {
                     stuck[i] = true;
@@ -270,27 +341,26 @@ pub fn collect_batch(
         if active.is_empty() {
             break;
         }
-        let mut x = Vec::with_capacity(active.len() * envs[active[0]].obs.len());
-        for &i in &active {
-            x.extend_from_slice(&envs[i].obs);
-        }
-        let (logits, values, _) = net.forward(&x, active.len());
+        let f = {
+            let obs: Vec<&[f32]> = active.iter().map(|&i| &envs[i].obs[..]).collect();
+            net.forward(&obs)
+        };
         for (j, &i) in active.iter().enumerate() {
-            envs[i].act(&logits[j * a..(j + 1) * a], values[j], rng, &mut out[i]);
+            envs[i].act(f.logits_of(j), f.values[j], rng, &mut out[i]);
         }
     }
     // The value after each trajectory's last step, where the episode goes on.
     let open: Vec<usize> = (0..envs.len())
-        .filter(|&i| out[i].steps.last().is_some_and(|s| !s.done) && !envs[i].valid.is_empty())
+        .filter(|&i| out[i].steps.last().is_some_and(|s| !s.done) && !envs[i].cands.is_empty())
         .collect();
     if !open.is_empty() {
-        let mut x = Vec::new();
         for &i in &open {
-            x.extend_from_slice(&envs[i].obs);
+            envs[i].prepare(net);
         }
-        let (_, values, _) = net.forward(&x, open.len());
+        let obs: Vec<&[f32]> = open.iter().map(|&i| &envs[i].obs[..]).collect();
+        let f = net.forward(&obs);
         for (j, &i) in open.iter().enumerate() {
-            out[i].bootstrap = values[j];
+            out[i].bootstrap = f.values[j];
         }
     }
     out
@@ -298,7 +368,14 @@ pub fn collect_batch(
 
 /// Deployment by maximum likelihood: from `start`, the most likely action the
 /// mask allows, until the target is built. The placements, or why not.
-pub fn deploy(net: &PaperNet, start: &State, mask: Mask) -> Result<Vec<Placement>, String> {
+///
+/// Without a mask (vanilla RL's policy) the most likely of every placement
+/// is taken, and deployment fails at the first one the full mask rejects.
+pub fn deploy<N: Network>(
+    net: &N,
+    start: &State,
+    mask: Option<Mask>,
+) -> Result<Vec<Placement>, String> {
     let analyzer = Analyzer::new();
     let mut cache = StabilityCache::new();
     let mut state = start.clone();
@@ -314,19 +391,45 @@ pub fn deploy(net: &PaperNet, start: &State, mask: Mask) -> Result<Vec<Placement
         }
         // The most likely action that passes every constraint: the cheap
         // ones mask the logits, S (and U) check the best until one passes.
-        let mut valid = cheap_valid(&state, mask);
-        observe(&state, &mut obs);
-        let (logits, _, _) = net.forward(&obs, 1);
+        let mut cands = match mask {
+            Some(m) => cheap_candidates(&state, m),
+            None => all_placements(&state),
+        };
+        net.observe(&state, &cands, &mut obs);
+        let mut valid: Vec<u32> = cands
+            .iter()
+            .enumerate()
+            .map(|(i, p)| net.action_id(&state, i, p))
+            .collect();
+        let f = net.forward(&[&obs]);
+        let logits = f.logits_of(0);
         let choice = loop {
-            let Some(a) = greedy(&logits, &valid) else {
+            let Some(a) = greedy(logits, &valid) else {
                 break None;
             };
-            if passes_expensive(&mut state, mask, a, &mut cache, &analyzer) {
-                break Some(a);
+            let Some(k) = valid.iter().position(|&v| v == a) else {
+                break None;
+            };
+            let p = cands[k];
+            match mask {
+                Some(m) if !passes_expensive(&mut state, m, &p, &mut cache, &analyzer) => {
+                    valid.remove(k);
+                    cands.remove(k);
+                }
+                Some(_) => break Some(p),
+                None => match mask::check(&mut state, &p, Mask::Full, &analyzer) {
+                    Ok(_) => break Some(p),
+                    Err(r) => {
+                        return Err(format!(
+                            "step {}: the policy's choice breaks {}",
+                            state.steps() + 1,
+                            r
+                        ))
+                    }
+                },
             }
-            valid.retain(|&v| v != a);
         };
-        let Some(a) = choice else {
+        let Some(p) = choice else {
             return Err(format!(
                 "no valid action after {} steps ({} of {} voxels built)",
                 state.steps(),
@@ -334,7 +437,6 @@ pub fn deploy(net: &PaperNet, start: &State, mask: Mask) -> Result<Vec<Placement
                 state.target.voxels.len()
             ));
         };
-        let p = placement(&state, a);
         state.apply(p);
     }
     Ok(state.assembly.placements())
@@ -346,6 +448,7 @@ mod tests {
     use crate::brick::{Inventory, Library};
     use crate::grid::{Dims, Shape};
     use crate::learn::nn::Adam;
+    use crate::learn::policy::{observe, PaperNet};
     use crate::learn::ppo::{update, PpoConfig};
 
     fn pillar() -> State {
@@ -405,7 +508,7 @@ mod tests {
         let mut rejected_somewhere = false;
         for seed in 0..3 {
             let net = PaperNet::new(dims, actions, seed);
-            let lazy = deploy(&net, &start, Mask::Full);
+            let lazy = deploy(&net, &start, Some(Mask::Full));
             // The eager version of the same loop.
             let mut state = start.clone();
             let mut cache = StabilityCache::new();
@@ -418,7 +521,8 @@ mod tests {
                 let Some(a) = greedy(&net.forward(&obs, 1).0, &valid) else {
                     break;
                 };
-                let p = placement(&state, a);
+                let p = Placement::from_action_index(a as usize, dims);
+                let p = Placement::new(&lib, p.kind, p.x, p.y, p.z, p.ori);
                 eager.push(p);
                 state.apply(p);
             }
@@ -441,7 +545,7 @@ mod tests {
         // A start whose most likely actions lead into a dead end.
         let mut net = (0..100)
             .map(|seed| PaperNet::new(dims, actions, seed))
-            .find(|n| deploy(n, &start, Mask::Full).is_err())
+            .find(|n| deploy(n, &start, Some(Mask::Full)).is_err())
             .expect("some initialisation gets stuck");
         let cfg = PpoConfig::default();
         let mut opt = Adam::new(cfg.lr);
@@ -451,7 +555,7 @@ mod tests {
         ];
         let mut rng = Rng::new(5);
         let mut updates = 0;
-        while deploy(&net, &start, Mask::Full).is_err() {
+        while deploy(&net, &start, Some(Mask::Full)).is_err() {
             updates += 1;
             assert!(updates <= 60, "not learnt in 60 updates");
             let rollout: Vec<Trajectory> = envs
@@ -460,7 +564,7 @@ mod tests {
                 .collect();
             update(&mut net, &mut opt, &cfg, &rollout, &mut rng);
         }
-        let plan = deploy(&net, &start, Mask::Full).unwrap();
+        let plan = deploy(&net, &start, Some(Mask::Full)).unwrap();
         let report = mask::check_plan(start, &plan, Mask::Full, &Analyzer::new());
         assert!(report.fault.is_none(), "{:?}", report.fault);
         eprintln!("built after {updates} updates");

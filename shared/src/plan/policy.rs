@@ -3,7 +3,7 @@
 
 use super::{Budget, PlanError, PlanOutcome, Planner};
 use crate::env::State;
-use crate::learn::policy::PaperNet;
+use crate::learn::network::Policy;
 use crate::learn::rollout::deploy;
 use crate::mask::{check_plan, Mask};
 use crate::stability::Analyzer;
@@ -11,10 +11,11 @@ use crate::stability::Analyzer;
 /// Plans by following a trained network's most likely valid action.
 #[derive(Debug, Clone)]
 pub struct PolicyPlanner {
-    /// The network (built for the shape's workspace).
-    pub net: PaperNet,
-    /// The mask that filters its actions.
-    pub mask: Mask,
+    /// The network (the paper's is built for the shape's workspace).
+    pub net: Policy,
+    /// The mask that filters its actions; `None` deploys a vanilla-RL policy
+    /// unfiltered (it fails at the first action the full mask rejects).
+    pub mask: Option<Mask>,
 }
 
 impl Planner for PolicyPlanner {
@@ -24,7 +25,12 @@ impl Planner for PolicyPlanner {
         let steps = deploy(&self.net, &start, self.mask).map_err(PlanError::PolicyStuck)?;
         let n = steps.len();
         // The replay gives each step's weakest score (and the robot's grasp).
-        let report = check_plan(start, &steps, self.mask, &Analyzer::new());
+        let report = check_plan(
+            start,
+            &steps,
+            self.mask.unwrap_or(Mask::Full),
+            &Analyzer::new(),
+        );
         let step_scores = report.steps.iter().map(|s| s.max_score).collect();
         let manipulations = report.steps.iter().map(|s| s.manipulation).collect();
         Ok(PlanOutcome {
