@@ -66,3 +66,39 @@ fn overloaded_column_plans_within_a_small_budget() {
 fn a_cantilever_underside_is_left_for_the_layer_above() {
     plans_within("selfsup", "selfsup_125", 5_000);
 }
+
+/// A prior orders the candidates instead of the hand-made rank (which
+/// prefers large bricks): one that scores small bricks highest yields a
+/// plan of more, smaller bricks, and the plan still passes the full mask.
+#[test]
+fn a_learnt_prior_orders_the_candidates() {
+    use brickplan_shared::learn::features::FEATURES;
+    use brickplan_shared::learn::network::{GeneralistNet, GENERALIST_HIDDEN};
+    let start = state("selfsup", "selfsup_045");
+    let plain = SearchPlanner::new(Mask::Full, 0)
+        .plan(start.clone(), &mut NodeBudget(100_000))
+        .unwrap();
+    // logit = 10·tanh(2·tanh(−4·area/16)): the smaller, the better.
+    let mut net = GeneralistNet::new(0);
+    net.fc1.w.w.iter_mut().for_each(|w| *w = 0.0);
+    net.fc2.w.w.iter_mut().for_each(|w| *w = 0.0);
+    net.pi.w.w.iter_mut().for_each(|w| *w = 0.0);
+    net.fc1.w.w[2] = -4.0;
+    net.fc2.w.w[0] = 2.0;
+    net.pi.w.w[0] = 10.0;
+    assert_eq!(net.fc1.inputs, FEATURES);
+    assert_eq!(net.fc2.inputs, GENERALIST_HIDDEN[0]);
+    let mut planner = SearchPlanner::new(Mask::Full, 0);
+    planner.prior = Some(net);
+    let small = planner
+        .plan(start.clone(), &mut NodeBudget(100_000))
+        .unwrap();
+    let check = check_plan(start, &small.steps, Mask::Full, &Analyzer::new());
+    assert!(check.fault.is_none(), "{:?}", check.fault);
+    assert!(
+        small.steps.len() > plain.steps.len(),
+        "{} bricks with the prior, {} without",
+        small.steps.len(),
+        plain.steps.len()
+    );
+}

@@ -9,7 +9,8 @@
 //!   (those hanging under a later layer) wait until something above links them.
 //! - **Ordering.** Candidates are ranked by size and by how firmly they are
 //!   held: studs resting on or hanging from built bricks, and the number of
-//!   distinct bricks they interlock with. Ties are broken by the seed.
+//!   distinct bricks they interlock with. Ties are broken by the seed. With
+//!   a prior (a trained generalist policy), its logits rank them instead.
 //! - **Dead ends.** A node is abandoned when some uncovered voxel has no
 //!   placement left that passes T∧C∧I∧O (occupancy only grows and the
 //!   inventory only shrinks, so such a voxel can never be covered) and, for
@@ -40,6 +41,7 @@
 use super::{Budget, Impossibility, PlanError, PlanOutcome, Planner, Rejected};
 use crate::env::State;
 use crate::grid::{Cell, VoxelSet};
+use crate::learn::network::{GeneralistNet, Network};
 use crate::mask::robot::Manipulation;
 use crate::mask::stability::StabilityCache;
 use crate::mask::{self, Mask, Rejection, ScoreBoard};
@@ -56,6 +58,9 @@ pub struct SearchPlanner {
     pub seed: u64,
     /// The stability analysis (used by the `full` mask).
     pub analyzer: Analyzer,
+    /// A trained generalist that orders the candidates instead of the
+    /// hand-made rank (`None`: the hand-made rank).
+    pub prior: Option<GeneralistNet>,
 }
 
 impl SearchPlanner {
@@ -65,14 +70,20 @@ impl SearchPlanner {
             mask,
             seed,
             analyzer: Analyzer::new(),
+            prior: None,
         }
     }
 }
+
+/// Rank units per logit of the prior (the hand-made rank gives 3 per stud
+/// of area; restarts jitter by [`NOISE`]).
+const PRIOR_SCALE: f32 = 30.0;
 
 struct Search<'a> {
     state: State,
     mask: Mask,
     analyzer: &'a Analyzer,
+    prior: Option<&'a GeneralistNet>,
     budget: &'a mut dyn Budget,
     seed: u64,
     noise: i64,
@@ -120,6 +131,7 @@ impl Planner for SearchPlanner {
             state: start,
             mask: self.mask,
             analyzer: &self.analyzer,
+            prior: self.prior.as_ref(),
             budget,
             seed: self.seed,
             noise: 0,
@@ -409,16 +421,26 @@ impl Search<'_> {
             may_defer = false;
         }
         let salt = mix(self.seed ^ (self.nodes << 20));
+        let learnt: Option<Vec<f32>> = self.prior.map(|net| {
+            let mut obs = Vec::new();
+            net.observe(&self.state, &cands, &mut obs);
+            net.forward(&[&obs]).logits
+        });
         let mut ranked: Vec<(i64, u64, Placement)> = cands
             .drain(..)
-            .map(|p| {
+            .enumerate()
+            .map(|(i, p)| {
                 let tie = mix(salt ^ p.action_index(self.state.target.dims()) as u64);
                 let jitter = if self.noise > 0 {
                     (tie % (2 * self.noise as u64 + 1)) as i64 - self.noise
                 } else {
                     0
                 };
-                (self.rank(&p) + jitter, tie, p)
+                let rank = match &learnt {
+                    Some(l) => (l[i] * PRIOR_SCALE) as i64,
+                    None => self.rank(&p),
+                };
+                (rank + jitter, tie, p)
             })
             .collect();
         ranked.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
