@@ -23,7 +23,8 @@ use crate::camera::{pick, project, Camera, Hit, LAYER_HEIGHT};
 use crate::render::Frame;
 use crate::scene::{self, BoxInstance, BuildLook};
 use crate::session::{Planner, Session, Status};
-use crate::web::{self, Event, Inbox, ServerPlan, WorkerPlan};
+use crate::training::{self, Curve, TrainStatus};
+use crate::web::{self, Event, Inbox, ServerJob, ServerPlan, WorkerPlan};
 
 /// What a click in the 3D view does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -79,6 +80,13 @@ pub struct App {
     /// What `why` was computed for: (step, cell, kind, orientation).
     why_key: Option<(usize, Cell, KindIx, u8)>,
     running: Option<Running>,
+    /// A training job on the server, its status and curve, and the form.
+    training: Option<ServerJob>,
+    train_status: TrainStatus,
+    curve: Curve,
+    train_steps: u64,
+    train_network: usize,
+    train_vanilla: bool,
     notice: Option<String>,
     size: [u32; 3],
     server_designs: Vec<(i64, String)>,
@@ -87,6 +95,8 @@ pub struct App {
     scene_key: Option<SceneKey>,
     // Test hook state.
     auto_plan: Option<Planner>,
+    /// `?train=STEPS`: start a training job on the server.
+    auto_train: Option<u64>,
     bench: Option<Bench>,
     frame_ms: f64,
     last_update_ms: f64,
@@ -136,6 +146,7 @@ impl App {
             "server" => Planner::Server,
             _ => Planner::Page,
         });
+        let auto_train = web::query("train").and_then(|v| v.parse::<u64>().ok());
         let mut bench = None;
         if let Some(n) = web::query("bench").and_then(|v| v.parse::<usize>().ok()) {
             let n = n.clamp(1, 60 * 60 * 60);
@@ -192,6 +203,12 @@ impl App {
             why: None,
             why_key: None,
             running: None,
+            training: None,
+            train_status: TrainStatus::Idle,
+            curve: Curve::default(),
+            train_steps: 20_000,
+            train_network: 0,
+            train_vanilla: false,
             notice,
             size: [d.x, d.y, d.z],
             server_designs: Vec::new(),
@@ -199,6 +216,7 @@ impl App {
             generation: 0,
             scene_key: None,
             auto_plan,
+            auto_train,
             bench,
             frame_ms: 0.0,
             last_update_ms: 0.0,
@@ -301,6 +319,34 @@ impl App {
                     Err(e) => self.notice = Some(e),
                 },
                 Event::Notice(n) => self.notice = Some(n),
+                Event::Curve(points) => {
+                    if self.training.is_some() {
+                        self.curve = Curve::read(&points);
+                    }
+                }
+                Event::Trained(answer) => {
+                    self.training = None;
+                    let (status, curve) = training::read_end(&answer);
+                    if !curve.points.is_empty() {
+                        self.curve = curve;
+                    }
+                    if let TrainStatus::Done {
+                        policy_id, builds, ..
+                    } = status
+                    {
+                        self.report(
+                            serde_json::json!({ "trained": true, "policy_id": policy_id,
+                                                "builds": builds, "curve_points": self.curve.points.len() }),
+                            Some("brickplan: trained"),
+                        );
+                    } else if let TrainStatus::Failed(why) = &status {
+                        self.report(
+                            serde_json::json!({ "trained": false, "error": why }),
+                            Some("brickplan: not trained"),
+                        );
+                    }
+                    self.train_status = status;
+                }
             }
         }
     }
@@ -646,6 +692,94 @@ impl App {
                 ui.colored_label(egui::Color32::from_rgb(230, 90, 80), format!("✘ {why}"));
             }
         }
+    }
+
+    fn start_training(&mut self) {
+        if let Some(t) = self.training.take() {
+            t.cancel();
+        }
+        let mask = (!self.train_vanilla).then_some(self.session.mask);
+        let req = self.session.shape_json().and_then(|shape| {
+            training::train_request(
+                &shape,
+                mask,
+                self.train_steps,
+                training::NETWORKS[self.train_network],
+            )
+        });
+        match req {
+            Ok(r) => {
+                self.curve = Curve::default();
+                self.train_status = TrainStatus::Running;
+                self.training = Some(ServerJob::train(r, &self.inbox));
+            }
+            Err(e) => self.notice = Some(e),
+        }
+    }
+
+    /// Training a policy on the server, with its reward curve.
+    fn train_section(&mut self, ui: &mut egui::Ui) {
+        egui::CollapsingHeader::new("Train a policy (server)").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.label("steps");
+                ui.add(
+                    egui::DragValue::new(&mut self.train_steps)
+                        .range(256..=2_000_000)
+                        .speed(256),
+                );
+                egui::ComboBox::from_id_salt("network")
+                    .selected_text(training::NETWORKS[self.train_network])
+                    .show_ui(ui, |ui| {
+                        for (i, n) in training::NETWORKS.iter().enumerate() {
+                            ui.selectable_value(&mut self.train_network, i, *n);
+                        }
+                    });
+            });
+            ui.checkbox(&mut self.train_vanilla, "vanilla RL (no mask, penalties)")
+                .on_hover_text("otherwise PPO with the mask chosen above");
+            let running = self.training.is_some();
+            ui.horizontal(|ui| {
+                if ui
+                    .add_enabled(!running, egui::Button::new("▶ Train"))
+                    .on_hover_text("PPO on the server; stops once the policy builds the shape")
+                    .clicked()
+                {
+                    self.start_training();
+                }
+                if running && ui.button("Cancel").clicked() {
+                    if let Some(t) = self.training.take() {
+                        t.cancel();
+                    }
+                    self.train_status = TrainStatus::Failed("cancelled".into());
+                }
+            });
+            match &self.train_status {
+                TrainStatus::Idle => {}
+                TrainStatus::Running => {
+                    ui.label(format!("training: {} updates", self.curve.points.len()));
+                }
+                TrainStatus::Done {
+                    policy_id,
+                    builds,
+                    env_steps,
+                } => {
+                    ui.label(format!(
+                        "✔ policy #{policy_id} after {env_steps} steps: {}",
+                        if *builds {
+                            "its deployment builds the shape"
+                        } else {
+                            "does not build the shape yet"
+                        }
+                    ));
+                }
+                TrainStatus::Failed(why) => {
+                    ui.colored_label(egui::Color32::from_rgb(230, 90, 80), format!("✘ {why}"));
+                }
+            }
+            if !self.curve.points.is_empty() {
+                curve_plot(ui, &self.curve);
+            }
+        });
     }
 
     fn build_panel(&mut self, ui: &mut egui::Ui) {
@@ -1113,6 +1247,61 @@ fn hash_cells(cells: impl Iterator<Item = Cell>) -> u64 {
     h
 }
 
+/// The reward curve: mean return over environment steps, with the first
+/// update after which deployment built the shape marked.
+fn curve_plot(ui: &mut egui::Ui, curve: &Curve) {
+    let w = ui.available_width().max(120.0);
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(w, 110.0), egui::Sense::hover());
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 2.0, egui::Color32::from_gray(24));
+    let inner = rect.shrink2(egui::vec2(6.0, 14.0));
+    let pts: Vec<egui::Pos2> = curve
+        .screen(inner.width(), inner.height())
+        .into_iter()
+        .map(|[x, y]| inner.min + egui::vec2(x, y))
+        .collect();
+    let green = egui::Color32::from_rgb(120, 200, 120);
+    if pts.len() > 1 {
+        painter.add(egui::Shape::line(
+            pts.clone(),
+            egui::Stroke::new(1.5, green),
+        ));
+    } else if let Some(p) = pts.first() {
+        painter.circle_filled(*p, 2.5, green);
+    }
+    if let Some(i) = curve.first_deploy() {
+        let x = pts[i].x;
+        painter.line_segment(
+            [egui::pos2(x, inner.top()), egui::pos2(x, inner.bottom())],
+            egui::Stroke::new(1.0, egui::Color32::from_rgb(240, 200, 60)),
+        );
+    }
+    let ([_, x1], [y0, y1]) = curve.ranges();
+    let font = egui::FontId::proportional(10.0);
+    let grey = egui::Color32::from_gray(170);
+    painter.text(
+        rect.left_top() + egui::vec2(4.0, 1.0),
+        egui::Align2::LEFT_TOP,
+        format!("return {y1:.2}"),
+        font.clone(),
+        grey,
+    );
+    painter.text(
+        rect.left_bottom() + egui::vec2(4.0, -1.0),
+        egui::Align2::LEFT_BOTTOM,
+        format!("{y0:.2}"),
+        font.clone(),
+        grey,
+    );
+    painter.text(
+        rect.right_bottom() + egui::vec2(-4.0, -1.0),
+        egui::Align2::RIGHT_BOTTOM,
+        format!("{x1:.0} steps"),
+        font,
+        grey,
+    );
+}
+
 fn legend_swatch(ui: &mut egui::Ui, c: [u8; 3]) {
     let (r, _) = ui.allocate_exact_size(egui::vec2(12.0, 12.0), egui::Sense::hover());
     ui.painter()
@@ -1147,6 +1336,10 @@ impl eframe::App for App {
         if let Some(at) = self.auto_plan.take() {
             self.start_plan(at);
         }
+        if let Some(steps) = self.auto_train.take() {
+            self.train_steps = steps.clamp(256, 2_000_000);
+            self.start_training();
+        }
         self.tick(ctx);
         egui::TopBottomPanel::top("top").show(ctx, |ui| self.top_bar(ui));
         egui::TopBottomPanel::bottom("legend").show(ctx, |ui| {
@@ -1166,6 +1359,7 @@ impl eframe::App for App {
             .show(ctx, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| {
                     self.plan_panel(ui);
+                    self.train_section(ui);
                     ui.separator();
                     self.build_panel(ui);
                 });

@@ -9,7 +9,8 @@
 //! ([`sculpt`]), plans them in a web worker running the shared crate's
 //! planner with the whole mask, or on the server's REST API for large shapes
 //! ([`request`]), and steps through the build ([`stepper`]) in a 3D view
-//! ([`camera`], [`scene`]). Data out: downloads of the shape, LDraw with
+//! ([`camera`], [`scene`]). A policy can be trained on the server, its
+//! reward curve plotted as the job runs ([`training`]). Data out: downloads of the shape, LDraw with
 //! steps, and bills of materials; designs saved locally or on the server.
 //!
 //! The toolkit-free modules build natively and carry the tests; the GUI
@@ -22,6 +23,7 @@ pub mod scene;
 pub mod sculpt;
 pub mod session;
 pub mod stepper;
+pub mod training;
 
 #[cfg(target_arch = "wasm32")]
 mod app;

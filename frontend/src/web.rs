@@ -38,6 +38,10 @@ pub enum Event {
     Design(String),
     /// A message for the user.
     Notice(String),
+    /// A running training job's reward curve so far (a list of points).
+    Curve(serde_json::Value),
+    /// A training job's end: its result or an error body (JSON text).
+    Trained(String),
 }
 
 /// Events waiting for the next frame.
@@ -312,25 +316,51 @@ fn error_text(status: u16, body: &str) -> String {
     }
 }
 
-/// A plan being made on the server: an async job, polled until it ends.
-pub struct ServerPlan {
+/// A job on the server (a plan or a training), polled until it ends.
+pub struct ServerJob {
     cancelled: Rc<RefCell<bool>>,
     job: Rc<RefCell<Option<i64>>>,
 }
 
-impl ServerPlan {
-    /// Posts `request` as a job and follows it.
+/// A plan being made on the server.
+pub type ServerPlan = ServerJob;
+
+/// What a poll of a running job tells the page.
+#[derive(Clone, Copy)]
+enum Follow {
+    /// A plan: the best partial build.
+    Plan,
+    /// A training: the reward curve so far.
+    Training,
+}
+
+impl ServerJob {
+    /// Posts `request` as a plan job and follows it; the answer comes as
+    /// [`Event::Answer`].
     pub fn start(request: String, inbox: &Inbox) -> Self {
+        ServerJob::follow(request, "/api/v1/plan?async=true", Follow::Plan, inbox)
+    }
+
+    /// Posts `request` as a training job and follows it: [`Event::Curve`]
+    /// after each poll, [`Event::Trained`] at the end.
+    pub fn train(request: String, inbox: &Inbox) -> Self {
+        ServerJob::follow(request, "/api/v1/jobs", Follow::Training, inbox)
+    }
+
+    fn follow(request: String, path: &'static str, kind: Follow, inbox: &Inbox) -> Self {
         let cancelled = Rc::new(RefCell::new(false));
         let job = Rc::new(RefCell::new(None));
         let (c, j, inbox) = (cancelled.clone(), job.clone(), inbox.clone());
         wasm_bindgen_futures::spawn_local(async move {
-            let answer = follow(&request, &c, &j, &inbox).await;
+            let answer = follow(&request, path, kind, &c, &j, &inbox).await;
             if !*c.borrow() {
-                inbox.push(Event::Answer(answer));
+                inbox.push(match kind {
+                    Follow::Plan => Event::Answer(answer),
+                    Follow::Training => Event::Trained(answer),
+                });
             }
         });
-        ServerPlan { cancelled, job }
+        ServerJob { cancelled, job }
     }
 
     /// Asks the server to stop the job.
@@ -346,12 +376,18 @@ impl ServerPlan {
 
 async fn follow(
     request: &str,
+    path: &str,
+    kind: Follow,
     cancelled: &Rc<RefCell<bool>>,
     job: &Rc<RefCell<Option<i64>>>,
     inbox: &Inbox,
 ) -> String {
-    let fail = |e: String| serde_json::json!({ "error": "no plan", "detail": e }).to_string();
-    let (status, body) = match fetch("POST", "/api/v1/plan?async=true", Some(request)).await {
+    let what = match kind {
+        Follow::Plan => "no plan",
+        Follow::Training => "not trained",
+    };
+    let fail = |e: String| serde_json::json!({ "error": what, "detail": e }).to_string();
+    let (status, body) = match fetch("POST", path, Some(request)).await {
         Ok(r) => r,
         Err(e) => return fail(e),
     };
@@ -378,24 +414,29 @@ async fn follow(
         let j: serde_json::Value = serde_json::from_str(&body).unwrap_or_default();
         match j["status"].as_str() {
             Some("done") => return j["result"].to_string(),
-            Some("queued") | Some("running") => {
-                if let (Some(c), Some(t)) = (
-                    j["progress"]["best_covered"].as_u64(),
-                    j["progress"]["target"].as_u64(),
-                ) {
-                    inbox.push(Event::Progress {
-                        covered: c as usize,
-                        target: t as usize,
-                    });
+            Some("queued") | Some("running") => match kind {
+                Follow::Plan => {
+                    if let (Some(c), Some(t)) = (
+                        j["progress"]["best_covered"].as_u64(),
+                        j["progress"]["target"].as_u64(),
+                    ) {
+                        inbox.push(Event::Progress {
+                            covered: c as usize,
+                            target: t as usize,
+                        });
+                    }
                 }
-            }
+                Follow::Training => {
+                    inbox.push(Event::Curve(j["progress"]["curve"].clone()));
+                }
+            },
             _ => {
                 // `error` is the body the synchronous call would have answered.
                 return match &j["error"] {
                     e @ serde_json::Value::Object(_) => e.to_string(),
                     e => fail(
                         e.as_str()
-                            .unwrap_or("the job ended without a plan")
+                            .unwrap_or("the job ended without a result")
                             .to_string(),
                     ),
                 };

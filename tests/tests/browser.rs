@@ -332,6 +332,28 @@ fn the_page_plans_an_example_and_draws_it() {
     let why = status["error"].as_str().unwrap_or_default();
     assert!(why.contains("[1, 0, 2]"), "names the voxel: {why}");
 
+    // Training on the server from the page: the job's reward curve comes to
+    // the page's plot, and the policy is stored.
+    let cells: Vec<[u32; 3]> = (0..8).map(|i| [i % 2, (i / 2) % 2, i / 4]).collect();
+    let cube = json!({ "name": "cube", "size": [2, 2, 2], "voxels": cells });
+    browser.open(&format!(
+        "{url}/?shape={}&train=2048",
+        percent(&cube.to_string())
+    ));
+    let title = browser.wait_title(&["trained"], 180);
+    let status = browser.status();
+    assert_eq!(status["trained"], true, "{title}: {status}");
+    assert!(
+        status["curve_points"].as_u64().unwrap_or(0) >= 1,
+        "the curve reached the page: {status}"
+    );
+    let mut r = agent()
+        .get(format!("{url}/api/v1/policies/{}", status["policy_id"]))
+        .call()
+        .unwrap();
+    let policy: Value = serde_json::from_str(&r.body_mut().read_to_string().unwrap()).unwrap();
+    assert_eq!(policy["format"], "brickplan-policy", "the stored policy");
+
     // Sculpting with the mouse: a click in the middle of the 3D view adds a
     // voxel (on the plate or on the face hit), Ctrl+Z takes it back, Ctrl+Y
     // brings it again.

@@ -1,0 +1,211 @@
+//! Training a policy on the server from the page: the job request, the
+//! reward curve as the job's polls bring it, the result, and the plot's
+//! geometry. Toolkit-free: `app.rs` draws, `web.rs` talks to the server.
+
+use brickplan_shared::mask::Mask;
+use serde_json::{json, Value};
+
+/// The networks a training job may ask for.
+pub const NETWORKS: [&str; 2] = ["paper", "generalist"];
+
+/// The body of `POST /api/v1/jobs` that trains on `shape_json`.
+pub fn train_request(
+    shape_json: &str,
+    mask: Option<Mask>,
+    steps: u64,
+    network: &str,
+) -> Result<String, String> {
+    let shape: Value =
+        serde_json::from_str(shape_json).map_err(|e| format!("the design as JSON: {e}"))?;
+    Ok(json!({
+        "kind": "train",
+        "shape": shape,
+        "mask": mask.map_or("none", Mask::name),
+        "steps": steps,
+        "network": network,
+    })
+    .to_string())
+}
+
+/// One point of the reward curve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Point {
+    /// Environment steps so far.
+    pub env_steps: f64,
+    /// Mean return of the update's finished episodes.
+    pub mean_return: f64,
+    /// Whether deployment built the shape after the update.
+    pub deploys: bool,
+}
+
+/// The reward curve of a training job.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Curve {
+    /// Points in update order.
+    pub points: Vec<Point>,
+}
+
+impl Curve {
+    /// The curve in a job's `progress.curve` or result's `curve` (a list of
+    /// points with `env_steps`, `mean_return`, `deploys`); entries without
+    /// numbers are skipped.
+    pub fn read(v: &Value) -> Curve {
+        let points = v
+            .as_array()
+            .map(|a| {
+                a.iter()
+                    .filter_map(|p| {
+                        Some(Point {
+                            env_steps: p["env_steps"].as_f64()?,
+                            mean_return: p["mean_return"].as_f64()?,
+                            deploys: p["deploys"].as_bool().unwrap_or(false),
+                        })
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        Curve { points }
+    }
+
+    /// The steps axis (0 to the last point) and the return axis (covering
+    /// every point and 0).
+    pub fn ranges(&self) -> ([f64; 2], [f64; 2]) {
+        let x1 = self.points.last().map_or(1.0, |p| p.env_steps).max(1.0);
+        let lo = self
+            .points
+            .iter()
+            .map(|p| p.mean_return)
+            .fold(0.0f64, f64::min);
+        let hi = self
+            .points
+            .iter()
+            .map(|p| p.mean_return)
+            .fold(lo + 1e-9, f64::max);
+        ([0.0, x1], [lo, hi.max(lo + 0.1)])
+    }
+
+    /// Every point in a `w`×`h` plot, y down (the top is the highest return).
+    pub fn screen(&self, w: f32, h: f32) -> Vec<[f32; 2]> {
+        let ([x0, x1], [y0, y1]) = self.ranges();
+        self.points
+            .iter()
+            .map(|p| {
+                [
+                    ((p.env_steps - x0) / (x1 - x0)) as f32 * w,
+                    h - ((p.mean_return - y0) / (y1 - y0)) as f32 * h,
+                ]
+            })
+            .collect()
+    }
+
+    /// The first point after which deployment built the shape.
+    pub fn first_deploy(&self) -> Option<usize> {
+        self.points.iter().position(|p| p.deploys)
+    }
+}
+
+/// Where a training job stands.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TrainStatus {
+    /// None started.
+    Idle,
+    /// Queued or running.
+    Running,
+    /// Ended: the stored policy and whether deployment builds the shape.
+    Done {
+        /// The policy's id (`GET /api/v1/policies/{id}`).
+        policy_id: i64,
+        /// Whether deployment builds the shape.
+        builds: bool,
+        /// Environment steps trained.
+        env_steps: u64,
+    },
+    /// Failed, cancelled or refused, and why.
+    Failed(String),
+}
+
+/// The status a job's end reports: its result, or an error body.
+pub fn read_end(answer: &str) -> (TrainStatus, Curve) {
+    let v: Value = serde_json::from_str(answer).unwrap_or_default();
+    if let Some(e) = v["error"].as_str() {
+        return (
+            TrainStatus::Failed(crate::request::error_line(e, v.get("detail"))),
+            Curve::default(),
+        );
+    }
+    match v["policy_id"].as_i64() {
+        Some(policy_id) => (
+            TrainStatus::Done {
+                policy_id,
+                builds: v["builds"].as_bool().unwrap_or(false),
+                env_steps: v["env_steps"].as_u64().unwrap_or(0),
+            },
+            Curve::read(&v["curve"]),
+        ),
+        None => (
+            TrainStatus::Failed("the server answered no policy".into()),
+            Curve::default(),
+        ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_request_names_the_shape_mask_steps_and_network() {
+        let r =
+            train_request(r#"{"size":[1,1,1],"voxels":[[0,0,0]]}"#, None, 500, "paper").unwrap();
+        let v: Value = serde_json::from_str(&r).unwrap();
+        assert_eq!(v["kind"], "train");
+        assert_eq!(v["mask"], "none");
+        assert_eq!(v["steps"], 500);
+        assert_eq!(v["shape"]["voxels"][0][2], 0);
+        assert!(train_request("{", Some(Mask::Full), 1, "paper").is_err());
+    }
+
+    #[test]
+    fn the_curve_maps_onto_the_plot_with_the_best_return_on_top() {
+        let v = json!([
+            {"env_steps": 256, "mean_return": 0.2, "deploys": false},
+            {"env_steps": 512, "mean_return": 0.8, "deploys": false},
+            {"env_steps": 768, "mean_return": 1.0, "deploys": true},
+            {"update": 4}
+        ]);
+        let c = Curve::read(&v);
+        assert_eq!(c.points.len(), 3, "the entry without numbers is skipped");
+        assert_eq!(c.first_deploy(), Some(2));
+        let s = c.screen(300.0, 100.0);
+        assert!(
+            (s[2][0] - 300.0).abs() < 1e-3,
+            "the last point at the right edge"
+        );
+        assert!(s[2][1].abs() < 1e-3, "the highest return on top");
+        assert!(s[0][1] > s[1][1], "a lower return lies lower");
+        assert!((s[0][0] - 100.0).abs() < 1e-3);
+        let (x, y) = c.ranges();
+        assert_eq!(x, [0.0, 768.0]);
+        assert_eq!(y[0], 0.0);
+    }
+
+    #[test]
+    fn the_end_of_a_job_reads_as_a_policy_or_a_reason() {
+        let (s, c) = read_end(
+            &json!({"policy_id": 3, "builds": true, "env_steps": 1024,
+                    "curve": [{"env_steps": 1024, "mean_return": 1.0, "deploys": true}]})
+            .to_string(),
+        );
+        assert_eq!(
+            s,
+            TrainStatus::Done {
+                policy_id: 3,
+                builds: true,
+                env_steps: 1024
+            }
+        );
+        assert_eq!(c.points.len(), 1);
+        let (s, _) = read_end(&json!({"error": "cancelled", "detail": "by a client"}).to_string());
+        assert!(matches!(s, TrainStatus::Failed(w) if w.contains("cancelled")));
+    }
+}
