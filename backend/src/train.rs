@@ -236,10 +236,11 @@ pub fn train(
     let probes = &starts[..starts.len().min(PROBES)];
     let mut opt = Adam::new(s.ppo.lr);
     let envs_n = s.ppo.envs.max(1);
+    let shared: std::sync::Arc<[State]> = starts.to_vec().into();
     let mut envs: Vec<Env> = (0..envs_n)
         .map(|i| {
             let mut e = Env::over(
-                starts.to_vec(),
+                shared.clone(),
                 s.mask,
                 s.mode,
                 mix(s.seed ^ (0xE0 + i as u64)),

@@ -12,6 +12,8 @@
 //! on every candidate (the paper's mask, at an LP per candidate). S results
 //! are memoised across episodes, which revisit the same partial builds.
 
+use std::sync::Arc;
+
 use crate::env::State;
 use crate::mask::stability::StabilityCache;
 use crate::mask::{self, connectivity, Mask};
@@ -120,7 +122,7 @@ fn valid_candidates(
 /// returned.
 #[derive(Debug)]
 pub struct Env {
-    starts: Vec<State>,
+    starts: Arc<[State]>,
     state: State,
     pick: Rng,
     /// The mask that filters the policy (`None`: vanilla RL, every action
@@ -154,12 +156,13 @@ impl Env {
 
     /// An environment with the mask's S checked as `mode` says.
     pub fn with_mode(start: State, mask: Option<Mask>, mode: MaskMode) -> Self {
-        Env::over(vec![start], mask, mode, 0)
+        Env::over(vec![start].into(), mask, mode, 0)
     }
 
-    /// An environment whose episodes start from one of `starts` (not empty),
-    /// drawn with a stream seeded by `seed`.
-    pub fn over(starts: Vec<State>, mask: Option<Mask>, mode: MaskMode, seed: u64) -> Self {
+    /// An environment whose episodes start from one of `starts` (not empty;
+    /// shared by the environments of a trainer), drawn with a stream seeded
+    /// by `seed`.
+    pub fn over(starts: Arc<[State]>, mask: Option<Mask>, mode: MaskMode, seed: u64) -> Self {
         let mut pick = Rng::new(seed);
         let state = starts[pick.below(starts.len())].clone();
         let mut e = Env {
