@@ -853,7 +853,18 @@ fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     }
     let mut policies = Vec::new();
     for path in &a.policy {
-        policies.push(eval_policy(path)?);
+        let mut p = eval_policy(path)?;
+        // Two files of one name (in different folders) get distinct rows.
+        let base = p.name.clone();
+        let mut k = 2;
+        while policies
+            .iter()
+            .any(|q: &evaluation::EvalPolicy| q.name == p.name)
+        {
+            p.name = format!("{base}-{k}");
+            k += 1;
+        }
+        policies.push(p);
     }
     let masks = if planners.is_empty() {
         Vec::new()

@@ -703,6 +703,42 @@ fn a_training_job_streams_its_curve_and_stores_the_policy() {
         &brickplan_shared::stability::Analyzer::new(),
     );
     assert!(report.fault.is_none(), "{:?}", report.fault);
+    // The server plans with the stored policy: the same plan.
+    let (st, answer) = post(
+        &s,
+        "/api/v1/plan",
+        &json!({ "shape": cube, "planner": "policy", "policy_id": pid }),
+    );
+    assert_eq!(st, 200, "{answer}");
+    assert_eq!(answer["plan"]["planner"], "policy");
+    assert_eq!(
+        answer["plan"]["steps"].as_array().unwrap().len(),
+        plan.len(),
+        "{answer}"
+    );
+    // A policy that does not exist, a policy without an id, and the paper
+    // network's policy on a shape of another size.
+    let (st, e) = post(
+        &s,
+        "/api/v1/plan",
+        &json!({ "shape": cube, "planner": "policy", "policy_id": 999 }),
+    );
+    assert_error(&e, st, 404);
+    let (st, e) = post(
+        &s,
+        "/api/v1/plan",
+        &json!({ "shape": cube, "planner": "policy" }),
+    );
+    assert_error(&e, st, 422);
+    assert!(e["detail"].to_string().contains("policy_id"), "{e}");
+    let wide = json!({ "name": "wide", "size": [3, 2, 2], "voxels": [[0, 0, 0]] });
+    let (st, e) = post(
+        &s,
+        "/api/v1/plan",
+        &json!({ "shape": wide, "planner": "policy", "policy_id": pid }),
+    );
+    assert_error(&e, st, 422);
+    assert!(e["detail"].to_string().contains("workspace"), "{e}");
     // Bad requests.
     for (body, field) in [
         (json!({ "kind": "dance", "shape": cube }), "kind"),

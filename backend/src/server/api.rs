@@ -15,11 +15,14 @@ use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::{State as PlanState, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::library::{read_inventory, write_library};
 use brickplan_shared::format::plan::{read_plan, write_step, Plan};
+use brickplan_shared::format::policy::read_policy;
 use brickplan_shared::format::shape::{read_shape, write_shape};
 use brickplan_shared::grid::{Dims, Shape, MAX_SIDE};
+use brickplan_shared::learn::network::Policy;
 use brickplan_shared::mask::robot::RobotModel;
 use brickplan_shared::mask::{self, Mask};
 use brickplan_shared::plan::explain::why_no_plan;
+use brickplan_shared::plan::policy::PolicyPlanner;
 use brickplan_shared::plan::{PlanError, PlannerKind};
 use brickplan_shared::stability::Analyzer;
 use futures_util::stream::{self, Stream};
@@ -194,8 +197,10 @@ pub struct PlanRequest {
     pub shape: Value,
     /// `intuitive`, `operable`, `heuristic`, `full` (default) or `robot`.
     pub mask: Option<String>,
-    /// `search` (default) or `mcts`.
+    /// `search` (default), `mcts`, or `policy` (a stored policy, `policy_id`).
     pub planner: Option<String>,
+    /// With planner `policy`: the stored policy (`GET /api/v1/policies`).
+    pub policy_id: Option<i64>,
     /// Inventory `{"<id>": count}`; the paper's counts by default.
     #[schema(value_type = Option<Object>)]
     pub inventory: Option<Value>,
@@ -225,20 +230,68 @@ pub struct PlanJob {
     state: PlanState,
     settings: PlanSettings,
     limit: Duration,
+    /// Planner `policy`: the stored policy as a planner.
+    policy: Option<PolicyPlanner>,
+}
+
+/// The stored policy `id` as a planner for `target` under `mask` (a
+/// vanilla-RL policy deploys unmasked).
+fn stored_policy(
+    db: &super::db::Db,
+    id: Option<i64>,
+    target: &Shape,
+    library: &Library,
+    mask: Mask,
+) -> Result<PolicyPlanner, ApiError> {
+    let id = id.ok_or_else(|| {
+        ApiError::invalid(
+            "policy_id",
+            "policy_id: planner \"policy\" needs a stored policy's id (GET /api/v1/policies)",
+        )
+    })?;
+    let doc = db
+        .policy(id)?
+        .ok_or_else(|| ApiError::not_found("policy", id))?;
+    let (net, meta) =
+        read_policy(&doc).map_err(|e| ApiError::internal(format!("stored policy {id}: {e}")))?;
+    if let Policy::Paper(n) = &net {
+        let d = target.dims();
+        let ids: Vec<u32> = library.bricks.iter().map(|b| b.id).collect();
+        if n.dims != d || meta.library != ids {
+            return Err(ApiError::invalid(
+                "policy_id",
+                format!(
+                    "policy_id: policy {id} (the paper network) was trained on a {}×{}×{} workspace ({}); the shape's is {}×{}×{} (train the generalist for any shape)",
+                    n.dims.x, n.dims.y, n.dims.z, meta.shape, d.x, d.y, d.z
+                ),
+            ));
+        }
+    }
+    Ok(PolicyPlanner {
+        net,
+        mask: (meta.mask != "none").then_some(mask),
+    })
 }
 
 fn parse_plan_request(
     r: &PlanRequest,
     library: &Library,
+    db: &super::db::Db,
     max_limit: f64,
 ) -> Result<PlanJob, ApiError> {
     let target = shape_of(&r.shape, library, true)?;
     let mask = mask_of(r.mask.as_deref())?;
-    let planner: PlannerKind = match r.planner.as_deref() {
-        None => PlannerKind::Search,
-        Some(p) => p
-            .parse()
-            .map_err(|e: String| ApiError::invalid("planner", e))?,
+    let (planner, policy) = match r.planner.as_deref() {
+        None => (PlannerKind::Search, None),
+        Some("policy") => (
+            PlannerKind::Search,
+            Some(stored_policy(db, r.policy_id, &target, library, mask)?),
+        ),
+        Some(p) => (
+            p.parse()
+                .map_err(|e: String| ApiError::invalid("planner", e))?,
+            None,
+        ),
     };
     let inventory = inventory_of(r.inventory.as_ref(), library)?;
     let max_steps = r.max_steps.unwrap_or(DEFAULT_MAX_STEPS);
@@ -268,6 +321,7 @@ fn parse_plan_request(
                 .unwrap_or(brickplan_shared::plan::mcts::DEFAULT_ITERATIONS),
         },
         limit: time_limit(r.time_limit_s, max_limit)?,
+        policy,
     })
 }
 
@@ -277,7 +331,7 @@ fn no_plan(e: &PlanError, start: &PlanState, mask: Mask) -> Value {
         PlanError::TimeLimit { .. } => "time_limit",
         PlanError::Impossible(_) => "impossible",
         PlanError::Exhausted { .. } => "exhausted",
-        PlanError::PolicyStuck(_) => "policy_stuck",
+        PlanError::PolicyStuck { .. } => "policy_stuck",
     };
     let mut detail =
         json!({ "kind": kind, "reason": why_no_plan(start, e, mask, &Analyzer::new()) });
@@ -296,7 +350,18 @@ fn no_plan(e: &PlanError, start: &PlanState, mask: Mask) -> Value {
 fn solve_plan(job: PlanJob, ctl: Option<Arc<super::jobs::JobCtl>>) -> Result<Value, Value> {
     let mut budget = SolveBudget::new(job.limit, ctl);
     let mask = job.settings.mask;
-    match ops::plan(job.state, job.settings, &mut budget) {
+    let out = match job.policy {
+        Some(mut p) => ops::plan_with(
+            job.state,
+            &mut p,
+            "policy",
+            mask,
+            job.settings.seed,
+            &mut budget,
+        ),
+        None => ops::plan(job.state, job.settings, &mut budget),
+    };
+    match out {
         Ok(doc) => {
             let stats = doc["stats"].clone();
             Ok(json!({ "plan": doc, "stats": stats }))
@@ -325,12 +390,14 @@ pub async fn plan(
     } else {
         SYNC_LIMIT_S
     };
-    let job = parse_plan_request(&r, &s.library, max)?;
+    let job = parse_plan_request(&r, &s.library, &s.db, max)?;
     let ticket = s.pool.admit()?;
     if q.run_async {
-        let request =
-            serde_json::to_value(json!({ "shape": r.shape, "mask": r.mask, "planner": r.planner }))
-                .unwrap_or(Value::Null);
+        let request = serde_json::to_value(
+            json!({ "shape": r.shape, "mask": r.mask, "planner": r.planner,
+                "policy_id": r.policy_id }),
+        )
+        .unwrap_or(Value::Null);
         let id = s.db.create_job("plan", &request)?;
         let ctl = s.jobs.start(id);
         let state = s.clone();

@@ -369,6 +369,21 @@ pub fn collect_batch<N: Network>(
     out
 }
 
+/// Where deployment stopped: why, and the steps taken up to there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stuck {
+    /// The reason, with how much was built.
+    pub why: String,
+    /// The steps taken.
+    pub partial: Vec<Placement>,
+}
+
+impl std::fmt::Display for Stuck {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.why)
+    }
+}
+
 /// Deployment by maximum likelihood: from `start`, the most likely action the
 /// mask allows, until the target is built. The placements, or why not.
 ///
@@ -378,19 +393,24 @@ pub fn deploy<N: Network>(
     net: &N,
     start: &State,
     mask: Option<Mask>,
-) -> Result<Vec<Placement>, String> {
+) -> Result<Vec<Placement>, Stuck> {
     let analyzer = Analyzer::new();
     let mut cache = StabilityCache::new();
     let mut state = start.clone();
     let mut obs = Vec::new();
     while !state.done() {
+        let stuck = |state: &State, why: String| Stuck {
+            why,
+            partial: state.assembly.placements(),
+        };
         if state.steps() >= state.max_steps {
-            return Err(format!(
+            let why = format!(
                 "the policy used all {} steps without finishing ({} of {} voxels)",
                 state.max_steps,
                 state.built.len(),
                 state.target.voxels.len()
-            ));
+            );
+            return Err(stuck(&state, why));
         }
         // The most likely action that passes every constraint: the cheap
         // ones mask the logits, S (and U) check the best until one passes.
@@ -423,22 +443,24 @@ pub fn deploy<N: Network>(
                 None => match mask::check(&mut state, &p, Mask::Full, &analyzer) {
                     Ok(_) => break Some(p),
                     Err(r) => {
-                        return Err(format!(
+                        let why = format!(
                             "step {}: the policy's choice breaks {}",
                             state.steps() + 1,
                             r
-                        ))
+                        );
+                        return Err(stuck(&state, why));
                     }
                 },
             }
         };
         let Some(p) = choice else {
-            return Err(format!(
+            let why = format!(
                 "no valid action after {} steps ({} of {} voxels built)",
                 state.steps(),
                 state.built.len(),
                 state.target.voxels.len()
-            ));
+            );
+            return Err(stuck(&state, why));
         };
         state.apply(p);
     }

@@ -127,12 +127,15 @@ pub fn blocker(
 /// Stability and robot checks [`why_no_plan`] may spend.
 pub const EXPLAIN_CHECKS: usize = 200;
 
-/// The planner's error in words, followed for a time limit by the voxel its
-/// deepest partial build is stuck at for good, when there is one (`start` is
-/// the state the planner began from; the partial build is replayed on a copy).
+/// The planner's error in words, followed for a time limit (or a stuck
+/// policy) by the voxel its deepest partial build is stuck at for good, when
+/// there is one (`start` is the state the planner began from; the partial
+/// build is replayed on a copy).
 pub fn why_no_plan(start: &State, err: &PlanError, mask: Mask, analyzer: &Analyzer) -> String {
-    let PlanError::TimeLimit { best_partial, .. } = err else {
-        return err.to_string();
+    let best_partial = match err {
+        PlanError::TimeLimit { best_partial, .. } => best_partial,
+        PlanError::PolicyStuck { partial, .. } => partial,
+        _ => return err.to_string(),
     };
     let mut s = start.clone();
     for p in best_partial {
@@ -193,6 +196,20 @@ mod tests {
         assert!(why.starts_with("time limit reached after 7"), "{why}");
         assert!(
             why.contains("voxel [0, 0, 1] has no valid brick: 1× operability"),
+            "{why}"
+        );
+        // A stuck policy is explained the same way.
+        let stuck = PlanError::PolicyStuck {
+            why: "no valid action after 2 steps".into(),
+            partial: vec![
+                Placement::new(&lib, one, 0, 0, 0, 0),
+                Placement::new(&lib, one, 0, 0, 2, 0),
+            ],
+        };
+        let why = why_no_plan(&start, &stuck, Mask::Operable, &Analyzer::new());
+        assert!(
+            why.starts_with("the policy got stuck: no valid action")
+                && why.contains("voxel [0, 0, 1] has no valid brick"),
             "{why}"
         );
         // Errors without a partial build are told as they are.

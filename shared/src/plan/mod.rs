@@ -76,8 +76,13 @@ pub enum PlanError {
     /// No plan exists, for the reason given.
     Impossible(Impossibility),
     /// A trained policy reached a state where the mask allows nothing, or
-    /// ran out of steps (the reason, with how much it built).
-    PolicyStuck(String),
+    /// ran out of steps.
+    PolicyStuck {
+        /// The reason, with how much it built.
+        why: String,
+        /// The steps it took up to there.
+        partial: Vec<Placement>,
+    },
     /// The search tried every branch its rules allow without success.
     Exhausted {
         /// Nodes expanded.
@@ -186,7 +191,7 @@ impl fmt::Display for PlanError {
                 f,
                 "impossible: the target needs at least {needed} steps, over the limit of {max_steps}"
             ),
-            PlanError::PolicyStuck(why) => write!(f, "the policy got stuck: {why}"),
+            PlanError::PolicyStuck { why, .. } => write!(f, "the policy got stuck: {why}"),
             PlanError::Exhausted { nodes, rejected } => {
                 write!(
                     f,
@@ -255,7 +260,7 @@ impl std::str::FromStr for PlannerKind {
             "search" => Ok(PlannerKind::Search),
             "mcts" => Ok(PlannerKind::Mcts),
             "policy" => Err(
-                "planner \"policy\" needs a trained policy, which this version cannot train yet (use search or mcts)"
+                "planner \"policy\" needs a trained policy: `--policy POLICY.json` on the command line, `policy_id` in the API"
                     .into(),
             ),
             _ => Err(format!("unknown planner {s:?} (expected search or mcts)")),

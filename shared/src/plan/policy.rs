@@ -22,7 +22,10 @@ impl Planner for PolicyPlanner {
     fn plan(&mut self, start: State, _budget: &mut dyn Budget) -> Result<PlanOutcome, PlanError> {
         // One forward pass and one mask per step, at most `max_steps` steps:
         // bounded, so the budget is not asked.
-        let steps = deploy(&self.net, &start, self.mask).map_err(PlanError::PolicyStuck)?;
+        let steps = deploy(&self.net, &start, self.mask).map_err(|s| PlanError::PolicyStuck {
+            why: s.why,
+            partial: s.partial,
+        })?;
         let n = steps.len();
         // The replay gives each step's weakest score (and the robot's grasp).
         let report = check_plan(
