@@ -97,6 +97,8 @@ pub struct App {
     auto_plan: Option<Planner>,
     /// `?train=STEPS`: start a training job on the server.
     auto_train: Option<u64>,
+    /// `?plan=policy` (with `train`): plan with the trained policy once stored.
+    auto_policy_plan: bool,
     bench: Option<Bench>,
     frame_ms: f64,
     last_update_ms: f64,
@@ -142,10 +144,14 @@ impl App {
                 notice = Some(e);
             }
         }
-        let auto_plan = web::query("plan").map(|p| match p.as_str() {
-            "server" => Planner::Server,
-            _ => Planner::Page,
-        });
+        let plan_query = web::query("plan");
+        let auto_policy_plan = plan_query.as_deref() == Some("policy");
+        let auto_plan = plan_query
+            .filter(|p| p != "policy")
+            .map(|p| match p.as_str() {
+                "server" => Planner::Server,
+                _ => Planner::Page,
+            });
         let auto_train = web::query("train").and_then(|v| v.parse::<u64>().ok());
         let mut bench = None;
         if let Some(n) = web::query("bench").and_then(|v| v.parse::<usize>().ok()) {
@@ -217,6 +223,7 @@ impl App {
             scene_key: None,
             auto_plan,
             auto_train,
+            auto_policy_plan,
             bench,
             frame_ms: 0.0,
             last_update_ms: 0.0,
@@ -270,6 +277,21 @@ impl App {
                 }
             }
             Err(e) => self.notice = Some(e),
+        }
+    }
+
+    /// Plans the design on the server with the stored policy `policy_id`.
+    fn plan_with_policy(&mut self, policy_id: i64) {
+        self.cancel_plan();
+        let req = self
+            .session
+            .start_planning(Planner::Server)
+            .and_then(|r| training::with_policy(&r, policy_id));
+        match req {
+            Ok(r) => self.running = Some(Running::Server(ServerPlan::start(r, &self.inbox))),
+            Err(e) => self.session.finish_planning(
+                &serde_json::json!({ "error": "no plan", "detail": e }).to_string(),
+            ),
         }
     }
 
@@ -339,6 +361,9 @@ impl App {
                                                 "builds": builds, "curve_points": self.curve.points.len() }),
                             Some("brickplan: trained"),
                         );
+                        if std::mem::take(&mut self.auto_policy_plan) {
+                            self.plan_with_policy(policy_id);
+                        }
                     } else if let TrainStatus::Failed(why) = &status {
                         self.report(
                             serde_json::json!({ "trained": false, "error": why }),
@@ -719,6 +744,7 @@ impl App {
 
     /// Training a policy on the server, with its reward curve.
     fn train_section(&mut self, ui: &mut egui::Ui) {
+        let mut plan_policy = None;
         egui::CollapsingHeader::new("Train a policy (server)").show(ui, |ui| {
             ui.horizontal(|ui| {
                 ui.label("steps");
@@ -771,6 +797,14 @@ impl App {
                             "does not build the shape yet"
                         }
                     ));
+                    let id = *policy_id;
+                    if ui
+                        .button(format!("▶ Plan with policy #{id}"))
+                        .on_hover_text("the server follows the policy's most likely valid action")
+                        .clicked()
+                    {
+                        plan_policy = Some(id);
+                    }
                 }
                 TrainStatus::Failed(why) => {
                     ui.colored_label(egui::Color32::from_rgb(230, 90, 80), format!("✘ {why}"));
@@ -780,6 +814,9 @@ impl App {
                 curve_plot(ui, &self.curve);
             }
         });
+        if let Some(id) = plan_policy {
+            self.plan_with_policy(id);
+        }
     }
 
     fn build_panel(&mut self, ui: &mut egui::Ui) {

@@ -27,6 +27,16 @@ pub fn train_request(
     .to_string())
 }
 
+/// A plan request (see [`crate::request::request`]) turned into one for the
+/// server's planner `policy` with the stored policy `policy_id`.
+pub fn with_policy(plan_request: &str, policy_id: i64) -> Result<String, String> {
+    let mut v: Value =
+        serde_json::from_str(plan_request).map_err(|e| format!("the plan request: {e}"))?;
+    v["planner"] = json!("policy");
+    v["policy_id"] = json!(policy_id);
+    Ok(v.to_string())
+}
+
 /// One point of the reward curve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Point {
@@ -163,6 +173,18 @@ mod tests {
         assert_eq!(v["steps"], 500);
         assert_eq!(v["shape"]["voxels"][0][2], 0);
         assert!(train_request("{", Some(Mask::Full), 1, "paper").is_err());
+    }
+
+    #[test]
+    fn a_plan_request_names_the_stored_policy() {
+        let r = with_policy(r#"{"shape":{"size":[1,1,1]},"mask":"full"}"#, 7).unwrap();
+        let v: Value = serde_json::from_str(&r).unwrap();
+        assert_eq!(
+            (v["planner"].as_str(), v["policy_id"].as_i64()),
+            (Some("policy"), Some(7))
+        );
+        assert_eq!(v["mask"], "full", "the rest is kept");
+        assert!(with_policy("nope", 1).is_err());
     }
 
     #[test]

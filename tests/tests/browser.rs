@@ -337,12 +337,21 @@ fn the_page_plans_an_example_and_draws_it() {
     let cells: Vec<[u32; 3]> = (0..8).map(|i| [i % 2, (i / 2) % 2, i / 4]).collect();
     let cube = json!({ "name": "cube", "size": [2, 2, 2], "voxels": cells });
     browser.open(&format!(
-        "{url}/?shape={}&train=2048",
+        "{url}/?shape={}&train=20480&plan=policy",
         percent(&cube.to_string())
     ));
     let title = browser.wait_title(&["trained"], 180);
     let status = browser.status();
     assert_eq!(status["trained"], true, "{title}: {status}");
+    // Then the page plans the cube on the server with the stored policy: a
+    // plan exactly when the training's own deployment built the cube.
+    let title = browser.wait_title(&["planned", "no plan", "failed"], 60);
+    let planned = browser.status();
+    assert_eq!(planned["planned"], planned["builds"], "{title}: {planned}");
+    assert_eq!(
+        planned["builds"], true,
+        "20480 steps build the cube: {planned}"
+    );
     assert!(
         status["curve_points"].as_u64().unwrap_or(0) >= 1,
         "the curve reached the page: {status}"
