@@ -47,11 +47,7 @@ pub fn demonstrations<N: Network>(
         };
         let mut obs = Vec::new();
         net.observe(&state, &cands, &mut obs);
-        let valid: Vec<u32> = cands
-            .iter()
-            .enumerate()
-            .map(|(i, c)| net.action_id(&state, i, c))
-            .collect();
+        let valid = net.action_ids(&state, &cands);
         demos.push(Demo {
             obs,
             action: valid[k],

@@ -54,6 +54,14 @@ pub trait Network {
     fn observe(&self, state: &State, cands: &[Placement], out: &mut Vec<f32>);
     /// The action id of candidate `i`, placement `p`, of `state`.
     fn action_id(&self, state: &State, i: usize, p: &Placement) -> u32;
+    /// The action ids of every candidate of `state`, in order.
+    fn action_ids(&self, state: &State, cands: &[Placement]) -> Vec<u32> {
+        cands
+            .iter()
+            .enumerate()
+            .map(|(i, p)| self.action_id(state, i, p))
+            .collect()
+    }
     /// Logits and values of a batch of observations.
     fn forward(&self, obs: &[&[f32]]) -> Forward<Self::Acts>;
     /// Accumulates the parameters' gradients for loss gradients laid out as
@@ -302,6 +310,37 @@ impl Network for Policy {
     }
 }
 
+/// Test support: checks the gradients a backward pass accumulated in
+/// `net`'s parameters against central differences of `loss`, at about
+/// `samples` evenly spaced values of each tensor, within
+/// `tol`·(1 + |numeric|).
+#[cfg(test)]
+pub(crate) fn assert_gradients<N: Network>(
+    net: &mut N,
+    loss: impl Fn(&N) -> f32,
+    samples: usize,
+    tol: f32,
+) {
+    let grads: Vec<Vec<f32>> = net.params().iter().map(|p| p.g.clone()).collect();
+    for (pi, g) in grads.iter().enumerate() {
+        for i in (0..g.len()).step_by((g.len() / samples).max(1)) {
+            let w0 = net.params()[pi].w[i];
+            let h = 1e-2;
+            net.params()[pi].w[i] = w0 + h;
+            let up = loss(net);
+            net.params()[pi].w[i] = w0 - h;
+            let down = loss(net);
+            net.params()[pi].w[i] = w0;
+            let numeric = (up - down) / (2.0 * h);
+            assert!(
+                (g[i] - numeric).abs() <= tol * (1.0 + numeric.abs()),
+                "param {pi}[{i}]: {} vs {numeric}",
+                g[i]
+            );
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -324,23 +363,6 @@ mod tests {
         };
         let f = net.forward(&obs);
         net.backward(&f.acts, &cl, &cv);
-        let grads: Vec<Vec<f32>> = net.params().iter().map(|p| p.g.clone()).collect();
-        for (pi, g) in grads.iter().enumerate() {
-            for i in (0..g.len()).step_by((g.len() / 5).max(1)) {
-                let w0 = net.params()[pi].w[i];
-                let h = 1e-2;
-                net.params()[pi].w[i] = w0 + h;
-                let up = loss(&net);
-                net.params()[pi].w[i] = w0 - h;
-                let down = loss(&net);
-                net.params()[pi].w[i] = w0;
-                let numeric = (up - down) / (2.0 * h);
-                assert!(
-                    (g[i] - numeric).abs() <= 2e-2 * (1.0 + numeric.abs()),
-                    "param {pi}[{i}]: {} vs {numeric}",
-                    g[i]
-                );
-            }
-        }
+        assert_gradients(&mut net, loss, 5, 2e-2);
     }
 }

@@ -261,25 +261,7 @@ mod tests {
         };
         let (_, _, acts) = net.forward(&x, batch);
         net.backward(&acts, &cl, &cv);
-        let grads: Vec<Vec<f32>> = net.params().iter().map(|p| p.g.clone()).collect();
-        for (pi, g) in grads.iter().enumerate() {
-            let n = g.len();
-            for i in (0..n).step_by((n / 3).max(1)) {
-                let w0 = net.params()[pi].w[i];
-                let h = 1e-2;
-                net.params()[pi].w[i] = w0 + h;
-                let up = loss(&net);
-                net.params()[pi].w[i] = w0 - h;
-                let down = loss(&net);
-                net.params()[pi].w[i] = w0;
-                let numeric = (up - down) / (2.0 * h);
-                assert!(
-                    (g[i] - numeric).abs() <= 3e-2 * (1.0 + numeric.abs()),
-                    "param {pi}[{i}]: {} vs {numeric}",
-                    g[i]
-                );
-            }
-        }
+        crate::learn::network::assert_gradients(&mut net, loss, 3, 3e-2);
     }
 
     #[test]

@@ -63,11 +63,13 @@ pub fn all_placements(state: &State) -> Vec<Placement> {
 /// The actions of `state` that pass `mask`'s cheap constraints (and, for
 /// masks with S, the path to the plate) as flat indices, ascending.
 pub fn cheap_valid(state: &State, mask: Mask) -> Vec<u32> {
+    flat_ascending(&cheap_candidates(state, mask), state)
+}
+
+/// The flat action indices of `cands` in `state`'s workspace, ascending.
+fn flat_ascending(cands: &[Placement], state: &State) -> Vec<u32> {
     let dims = state.target.dims();
-    let mut v: Vec<u32> = cheap_candidates(state, mask)
-        .iter()
-        .map(|p| p.action_index(dims) as u32)
-        .collect();
+    let mut v: Vec<u32> = cands.iter().map(|p| p.action_index(dims) as u32).collect();
     v.sort_unstable();
     v
 }
@@ -94,13 +96,8 @@ pub fn valid_actions(
     cache: &mut StabilityCache,
     analyzer: &Analyzer,
 ) -> Vec<u32> {
-    let dims = state.target.dims();
-    let mut v: Vec<u32> = valid_candidates(state, mask, cache, analyzer)
-        .iter()
-        .map(|p| p.action_index(dims) as u32)
-        .collect();
-    v.sort_unstable();
-    v
+    let cands = valid_candidates(state, mask, cache, analyzer);
+    flat_ascending(&cands, state)
 }
 
 /// The placements of `state` valid under `mask`; S goes through `cache`.
@@ -200,12 +197,7 @@ impl Env {
     /// The observation and action ids of the current state for `net`.
     fn prepare<N: Network>(&mut self, net: &N) {
         net.observe(&self.state, &self.cands, &mut self.obs);
-        self.valid = self
-            .cands
-            .iter()
-            .enumerate()
-            .map(|(i, p)| net.action_id(&self.state, i, p))
-            .collect();
+        self.valid = net.action_ids(&self.state, &self.cands);
     }
 
     fn reset(&mut self) {
@@ -419,11 +411,7 @@ pub fn deploy<N: Network>(
             None => all_placements(&state),
         };
         net.observe(&state, &cands, &mut obs);
-        let mut valid: Vec<u32> = cands
-            .iter()
-            .enumerate()
-            .map(|(i, p)| net.action_id(&state, i, p))
-            .collect();
+        let mut valid = net.action_ids(&state, &cands);
         let f = net.forward(&[&obs]);
         let logits = f.logits_of(0);
         let choice = loop {
