@@ -13,7 +13,6 @@ use brickplan_shared::learn::network::Policy;
 use brickplan_shared::mask::Mask;
 use brickplan_shared::plan::explain::why_no_plan;
 use brickplan_shared::plan::mcts::DEFAULT_ITERATIONS;
-use brickplan_shared::plan::policy::PolicyPlanner;
 use brickplan_shared::plan::PlannerKind;
 use brickplan_shared::stability::Analyzer;
 use clap::{Args, Parser, Subcommand};
@@ -402,10 +401,10 @@ fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, Ve
         let path = a.policy.as_deref().ok_or_else(|| {
             InputError("--planner policy needs --policy POLICY.json (from brickplan train)".into())
         })?;
-        let (net, meta) = io::policy(path, &state)?;
-        // A vanilla-RL policy learnt without a mask and deploys without one.
-        let mask = (meta.mask != "none").then_some(a.common.mask);
-        let mut planner = PolicyPlanner { net, mask };
+        let (net, meta) = io::policy_file(path)?;
+        let mut planner =
+            ops::policy_planner(net, &meta, &state.target, &state.library, a.common.mask)
+                .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
         ops::plan_with(
             state,
             &mut planner,

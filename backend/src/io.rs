@@ -3,7 +3,6 @@
 use std::path::Path;
 
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::env::State;
 use brickplan_shared::format::library::{read_inventory, read_library};
 use brickplan_shared::format::parse;
 use brickplan_shared::format::plan::{read_plan, Plan};
@@ -13,7 +12,6 @@ use brickplan_shared::format::shape::read_shape;
 use brickplan_shared::grid::Shape;
 use brickplan_shared::learn::network::Policy;
 use brickplan_shared::mask::robot::RobotModel;
-use brickplan_shared::placement::Placement;
 use serde_json::Value;
 
 /// Bad input: the message is shown to the user, and the tool exits with 2.
@@ -77,31 +75,6 @@ pub fn plan(path: &Path, library: &Library) -> Result<Plan, InputError> {
 /// A policy file, whatever it was trained for.
 pub fn policy_file(path: &Path) -> Result<(Policy, PolicyMeta), InputError> {
     read_policy(&read_json(path)?).map_err(|e| InputError(format!("{}: {e}", path.display())))
-}
-
-/// A policy file for planning `state`. A paper-network policy's workspace
-/// and library must be the shape's (it serves the shape it was trained on,
-/// or one of the same size); a generalist serves any shape.
-pub fn policy(path: &Path, state: &State) -> Result<(Policy, PolicyMeta), InputError> {
-    let at = |e: String| InputError(format!("{}: {e}", path.display()));
-    let (policy, meta) = policy_file(path)?;
-    if let Policy::Paper(net) = &policy {
-        let d = state.target.dims();
-        if net.dims != d {
-            return Err(at(format!(
-                "trained on a {}×{}×{} workspace ({}), the shape's is {}×{}×{}",
-                net.dims.x, net.dims.y, net.dims.z, meta.shape, d.x, d.y, d.z
-            )));
-        }
-        let ids: Vec<u32> = state.library.bricks.iter().map(|b| b.id).collect();
-        if meta.library != ids || net.actions != Placement::action_count(&state.library, d) {
-            return Err(at(format!(
-                "trained for the brick ids {:?}, the library has {ids:?}",
-                meta.library
-            )));
-        }
-    }
-    Ok((policy, meta))
 }
 
 /// A robot model (`{"press_kg", "grasps", "gripper", "support", ...}`); the

@@ -9,7 +9,12 @@ use brickplan_shared::env::State;
 use brickplan_shared::format::plan::{
     structure_assembly, write_manipulation, write_outcome, write_plan, write_step, Plan, PlanReport,
 };
+use brickplan_shared::format::policy::PolicyMeta;
+use brickplan_shared::grid::Shape;
+use brickplan_shared::learn::network::Policy;
 use brickplan_shared::mask::{check_plan, Mask, PlanFault, Rejection};
+use brickplan_shared::placement::Placement;
+use brickplan_shared::plan::policy::PolicyPlanner;
 use brickplan_shared::plan::{Budget, PlanError, Planner, PlannerKind};
 use brickplan_shared::stability::Analyzer;
 use serde_json::{json, Value};
@@ -25,6 +30,40 @@ pub struct PlanSettings {
     pub seed: u64,
     /// MCTS rollouts per decision.
     pub iterations: u32,
+}
+
+/// A trained policy as the planner of `target`: a paper-network policy must
+/// have been trained on the shape's workspace and `library` (a generalist
+/// serves any shape); it deploys under `mask`, or unmasked when it learnt
+/// without one (vanilla RL). The error says what does not fit.
+pub fn policy_planner(
+    net: Policy,
+    meta: &PolicyMeta,
+    target: &Shape,
+    library: &Library,
+    mask: Mask,
+) -> Result<PolicyPlanner, String> {
+    if let Policy::Paper(n) = &net {
+        let d = target.dims();
+        if n.dims != d {
+            return Err(format!(
+                "trained on a {}×{}×{} workspace ({}), the shape's is {}×{}×{} (the paper network \
+                 serves one workspace; train the generalist for any shape)",
+                n.dims.x, n.dims.y, n.dims.z, meta.shape, d.x, d.y, d.z
+            ));
+        }
+        let ids: Vec<u32> = library.bricks.iter().map(|b| b.id).collect();
+        if meta.library != ids || n.actions != Placement::action_count(library, d) {
+            return Err(format!(
+                "trained for the brick ids {:?}, the library has {ids:?}",
+                meta.library
+            ));
+        }
+    }
+    Ok(PolicyPlanner {
+        net,
+        mask: (meta.mask != "none").then_some(mask),
+    })
 }
 
 /// A planner's failure with the state it started from (to explain it).

@@ -18,7 +18,6 @@ use brickplan_shared::format::plan::{read_plan, write_step, Plan};
 use brickplan_shared::format::policy::read_policy;
 use brickplan_shared::format::shape::{read_shape, write_shape};
 use brickplan_shared::grid::{Dims, Shape, MAX_SIDE};
-use brickplan_shared::learn::network::Policy;
 use brickplan_shared::mask::robot::RobotModel;
 use brickplan_shared::mask::{self, Mask};
 use brickplan_shared::plan::explain::why_no_plan;
@@ -254,23 +253,8 @@ fn stored_policy(
         .ok_or_else(|| ApiError::not_found("policy", id))?;
     let (net, meta) =
         read_policy(&doc).map_err(|e| ApiError::internal(format!("stored policy {id}: {e}")))?;
-    if let Policy::Paper(n) = &net {
-        let d = target.dims();
-        let ids: Vec<u32> = library.bricks.iter().map(|b| b.id).collect();
-        if n.dims != d || meta.library != ids {
-            return Err(ApiError::invalid(
-                "policy_id",
-                format!(
-                    "policy_id: policy {id} (the paper network) was trained on a {}×{}×{} workspace ({}); the shape's is {}×{}×{} (train the generalist for any shape)",
-                    n.dims.x, n.dims.y, n.dims.z, meta.shape, d.x, d.y, d.z
-                ),
-            ));
-        }
-    }
-    Ok(PolicyPlanner {
-        net,
-        mask: (meta.mask != "none").then_some(mask),
-    })
+    ops::policy_planner(net, &meta, target, library, mask)
+        .map_err(|e| ApiError::invalid("policy_id", format!("policy_id: policy {id} was {e}")))
 }
 
 fn parse_plan_request(
