@@ -41,4 +41,6 @@ step "benchmarks compile"
 # dependencies out of a second (release) build.
 cargo bench -p brickplan-shared --no-run
 
+# The target folder's size, so a CI log shows how much disk the gate needs.
+du -sh target 2>/dev/null || true
 printf '\nall checks passed\n'
