@@ -127,10 +127,9 @@ impl Adam {
     /// clipping the global gradient norm to `max_norm`.
     pub fn step(&mut self, params: &mut [&mut Param], max_norm: f32) {
         self.t += 1;
-        let norm: f32 = params
+        let norm = params
             .iter()
-            .flat_map(|p| p.g.iter())
-            .map(|g| g * g)
+            .map(|p| sum_of_squares(&p.g))
             .sum::<f32>()
             .sqrt();
         let scale = if norm > max_norm && norm > 0.0 {
@@ -138,20 +137,38 @@ impl Adam {
         } else {
             1.0
         };
-        let b1t = 1.0 - self.beta1.powi(self.t as i32);
-        let b2t = 1.0 - self.beta2.powi(self.t as i32);
+        let (b1, b2) = (self.beta1, self.beta2);
+        // Bias corrections folded into two factors: the loop below is the
+        // whole optimiser's cost (millions of parameters for the paper
+        // network), so it has no division but one and no bounds checks.
+        let step = self.lr / (1.0 - b1.powi(self.t as i32));
+        let unbias_v = 1.0 / (1.0 - b2.powi(self.t as i32));
+        let eps = self.eps;
         for p in params.iter_mut() {
-            for i in 0..p.w.len() {
-                let g = p.g[i] * scale;
-                p.m[i] = self.beta1 * p.m[i] + (1.0 - self.beta1) * g;
-                p.v[i] = self.beta2 * p.v[i] + (1.0 - self.beta2) * g * g;
-                let mh = p.m[i] / b1t;
-                let vh = p.v[i] / b2t;
-                p.w[i] -= self.lr * mh / (vh.sqrt() + self.eps);
-                p.g[i] = 0.0;
+            let Param { w, g, m, v } = &mut **p;
+            for (((w, g), m), v) in w.iter_mut().zip(g.iter_mut()).zip(m.iter_mut()).zip(v) {
+                let gs = *g * scale;
+                *m = b1 * *m + (1.0 - b1) * gs;
+                *v = b2 * *v + (1.0 - b2) * gs * gs;
+                *w -= step * *m / ((*v * unbias_v).sqrt() + eps);
+                *g = 0.0;
             }
         }
     }
+}
+
+/// Σ x², in eight lanes the compiler vectorises (a single running sum is a
+/// chain of dependent additions).
+fn sum_of_squares(x: &[f32]) -> f32 {
+    let mut lanes = [0.0f32; 8];
+    let chunks = x.chunks_exact(8);
+    let tail: f32 = chunks.remainder().iter().map(|g| g * g).sum();
+    for c in chunks {
+        for l in 0..8 {
+            lanes[l] += c[l] * c[l];
+        }
+    }
+    lanes.iter().sum::<f32>() + tail
 }
 
 /// A fully connected layer `y = x·Wᵀ + b` (`W` is out×in).
@@ -291,10 +308,20 @@ impl Conv2d {
         self.channels_out * self.height * self.width
     }
 
+    /// Columns `lo..hi` of an output row whose source column is
+    /// `x + kx − pad` stays inside the image.
+    fn span(&self, kx: usize) -> (usize, usize) {
+        let (w, pad) = (self.width as isize, (self.kernel / 2) as isize);
+        let shift = kx as isize - pad;
+        let lo = (-shift).clamp(0, w) as usize;
+        let hi = (w - shift).clamp(0, w) as usize;
+        (lo, hi.max(lo))
+    }
+
     /// The im2col matrix of one sample: (in·k·k) × (h·w).
     fn im2col(&self, x: &[f32]) -> Vec<f32> {
         let (h, w, k) = (self.height, self.width, self.kernel);
-        let pad = (k / 2) as isize;
+        let pad = k / 2;
         let hw = h * w;
         let mut col = vec![0.0; self.channels_in * k * k * hw];
         for c in 0..self.channels_in {
@@ -302,17 +329,15 @@ impl Conv2d {
             for ky in 0..k {
                 for kx in 0..k {
                     let row = ((c * k + ky) * k + kx) * hw;
+                    let (lo, hi) = self.span(kx);
                     for y in 0..h {
-                        let sy = y as isize + ky as isize - pad;
-                        if sy < 0 || sy >= h as isize {
+                        let Some(sy) = (y + ky).checked_sub(pad).filter(|&sy| sy < h) else {
                             continue;
-                        }
-                        for xx in 0..w {
-                            let sx = xx as isize + kx as isize - pad;
-                            if sx >= 0 && sx < w as isize {
-                                col[row + y * w + xx] = img[sy as usize * w + sx as usize];
-                            }
-                        }
+                        };
+                        // Source columns lo + kx − pad .. hi + kx − pad.
+                        let src = sy * w + lo + kx - pad;
+                        col[row + y * w + lo..row + y * w + hi]
+                            .copy_from_slice(&img[src..src + hi - lo]);
                     }
                 }
             }
@@ -323,23 +348,24 @@ impl Conv2d {
     /// Adds the im2col gradient `dcol` back onto the image gradient `dx`.
     fn col2im(&self, dcol: &[f32], dx: &mut [f32]) {
         let (h, w, k) = (self.height, self.width, self.kernel);
-        let pad = (k / 2) as isize;
+        let pad = k / 2;
         let hw = h * w;
         for c in 0..self.channels_in {
+            let img = &mut dx[c * hw..(c + 1) * hw];
             for ky in 0..k {
                 for kx in 0..k {
                     let row = ((c * k + ky) * k + kx) * hw;
+                    let (lo, hi) = self.span(kx);
                     for y in 0..h {
-                        let sy = y as isize + ky as isize - pad;
-                        if sy < 0 || sy >= h as isize {
+                        let Some(sy) = (y + ky).checked_sub(pad).filter(|&sy| sy < h) else {
                             continue;
-                        }
-                        for xx in 0..w {
-                            let sx = xx as isize + kx as isize - pad;
-                            if sx >= 0 && sx < w as isize {
-                                dx[c * hw + sy as usize * w + sx as usize] +=
-                                    dcol[row + y * w + xx];
-                            }
+                        };
+                        let dst = sy * w + lo + kx - pad;
+                        for (d, g) in img[dst..dst + hi - lo]
+                            .iter_mut()
+                            .zip(&dcol[row + y * w + lo..row + y * w + hi])
+                        {
+                            *d += g;
                         }
                     }
                 }
@@ -590,6 +616,48 @@ mod tests {
             xm[i] -= H;
             let f = |x: &[f32]| 0.5 * conv.forward(x, batch).iter().map(|v| v * v).sum::<f32>();
             close(dx[i], (f(&xp) - f(&xm)) / (2.0 * H), &format!("x[{i}]"));
+        }
+    }
+
+    #[test]
+    fn conv_forward_is_a_zero_padded_convolution() {
+        // Kernels smaller and larger than the image (the paper's 5×5 over a
+        // 3-wide workspace), against the convolution written out.
+        for (k, h, w) in [(3, 4, 5), (5, 3, 2), (5, 6, 7)] {
+            let (cin, cout, batch) = (2, 3, 2);
+            let conv = Conv2d::new(cin, cout, k, h, w, &mut Rng::new(k as u64));
+            let x: Vec<f32> = (0..batch * cin * h * w)
+                .map(|i| (i as f32 * 0.37).cos())
+                .collect();
+            let y = conv.forward(&x, batch);
+            let pad = (k / 2) as isize;
+            for s in 0..batch {
+                for o in 0..cout {
+                    for yy in 0..h {
+                        for xx in 0..w {
+                            let mut want = conv.b.w[o];
+                            for c in 0..cin {
+                                for ky in 0..k {
+                                    for kx in 0..k {
+                                        let sy = yy as isize + ky as isize - pad;
+                                        let sx = xx as isize + kx as isize - pad;
+                                        if sy < 0 || sx < 0 || sy >= h as isize || sx >= w as isize
+                                        {
+                                            continue;
+                                        }
+                                        let wi = ((o * cin + c) * k + ky) * k + kx;
+                                        let xi =
+                                            ((s * cin + c) * h + sy as usize) * w + sx as usize;
+                                        want += conv.w.w[wi] * x[xi];
+                                    }
+                                }
+                            }
+                            let got = y[((s * cout + o) * h + yy) * w + xx];
+                            assert!((got - want).abs() < 1e-4, "k{k} {h}×{w}: {got} vs {want}");
+                        }
+                    }
+                }
+            }
         }
     }
 
