@@ -254,8 +254,12 @@ pub fn train(
     let probe_every = if starts.len() == 1 { 1 } else { PROBE_EVERY };
     let mut built = 0u32;
     // One thread per core, each stepping its share of the environments in
-    // lockstep (batched forward passes).
+    // lockstep (batched forward passes), with one memo of S checks.
     let threads = s.threads.clamp(1, envs_n);
+    let per_thread = envs.len().div_ceil(threads);
+    for group in envs.chunks_mut(per_thread) {
+        Env::share_memo(group);
+    }
     let mut rngs: Vec<Rng> = (0..threads)
         .map(|i| Rng::new(mix(s.seed ^ (i as u64 + 1))))
         .collect();
@@ -284,7 +288,6 @@ pub fn train(
         let t0 = Instant::now();
         let rollout: Vec<Trajectory> = std::thread::scope(|scope| {
             let net = &net;
-            let per_thread = envs.len().div_ceil(rngs.len());
             let handles: Vec<_> = envs
                 .chunks_mut(per_thread)
                 .zip(rngs.iter_mut())

@@ -54,6 +54,7 @@ fn bench(c: &mut Criterion) {
     let mut envs: Vec<Env> = (0..8)
         .map(|_| Env::new(start.clone(), Some(Mask::Full)))
         .collect();
+    Env::share_memo(&mut envs);
     let mut rng = Rng::new(5);
     g.bench_function("env_steps_full_mask_lazy_s_8_envs_batched", |b| {
         b.iter(|| collect_batch(&mut envs, &net, steps / 8, &mut rng))
@@ -72,6 +73,7 @@ fn bench(c: &mut Criterion) {
     let mut envs: Vec<Env> = (0..8)
         .map(|_| Env::new(start.clone(), Some(Mask::Full)))
         .collect();
+    Env::share_memo(&mut envs);
     let mut rng = Rng::new(6);
     g.bench_function(
         "generalist_env_steps_full_mask_lazy_s_8_envs_batched",

@@ -10,9 +10,10 @@
 //! same; only the normaliser of the log-probabilities may still count actions
 //! that S would reject but that were never drawn. [`MaskMode::Exact`] runs S
 //! on every candidate (the paper's mask, at an LP per candidate). S results
-//! are memoised across episodes, which revisit the same partial builds.
+//! are memoised across episodes, which revisit the same partial builds, and
+//! shared by the environments stepped together ([`Env::share_memo`]).
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use crate::env::State;
 use crate::mask::stability::StabilityCache;
@@ -128,7 +129,8 @@ pub struct Env {
     /// How S enters the mask.
     pub mode: MaskMode,
     analyzer: Analyzer,
-    cache: StabilityCache,
+    /// S's memo, shared by the environments of one thread ([`Env::share_memo`]).
+    memo: Arc<Mutex<StabilityCache>>,
     cands: Vec<Placement>,
     obs: Vec<f32>,
     valid: Vec<u32>,
@@ -169,7 +171,7 @@ impl Env {
             mask,
             mode,
             analyzer: Analyzer::new(),
-            cache: StabilityCache::new(),
+            memo: Arc::default(),
             cands: Vec::new(),
             obs: Vec::new(),
             valid: Vec::new(),
@@ -182,11 +184,24 @@ impl Env {
         e
     }
 
+    /// Makes every environment of `envs` use the first one's memo of S
+    /// checks. Environments stepped together (one thread's batch) visit the
+    /// same partial builds; one memo answers for all of them. The memo is
+    /// exact, so sharing it changes no result, only the time.
+    pub fn share_memo(envs: &mut [Env]) {
+        if let Some((first, rest)) = envs.split_first_mut() {
+            for e in rest {
+                e.memo = first.memo.clone();
+            }
+        }
+    }
+
     /// The candidates of the current state.
     fn refresh(&mut self) {
         self.cands = match (self.mask, self.mode) {
             (Some(m), MaskMode::Exact) => {
-                valid_candidates(&mut self.state, m, &mut self.cache, &self.analyzer)
+                let mut memo = lock(&self.memo);
+                valid_candidates(&mut self.state, m, &mut memo, &self.analyzer)
             }
             (Some(m), MaskMode::Lazy) => cheap_candidates(&self.state, m),
             (None, _) => all_placements(&self.state),
@@ -227,7 +242,11 @@ impl Env {
             }
             let m = self.mask.unwrap_or(Mask::Full);
             let p = self.cands[k];
-            if passes_expensive(&mut self.state, m, &p, &mut self.cache, &self.analyzer) {
+            let passes = {
+                let mut memo = lock(&self.memo);
+                passes_expensive(&mut self.state, m, &p, &mut memo, &self.analyzer)
+            };
+            if passes {
                 return Some((k, a, logp));
             }
             self.valid.remove(k);
@@ -361,6 +380,13 @@ pub fn collect_batch<N: Network>(
     out
 }
 
+/// The memo, also after a thread panicked holding it (its entries are
+/// whole: each is inserted in one call).
+fn lock(memo: &Mutex<StabilityCache>) -> std::sync::MutexGuard<'_, StabilityCache> {
+    memo.lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 /// Where deployment stopped: why, and the steps taken up to there.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stuck {
@@ -463,6 +489,48 @@ mod tests {
     use crate::learn::nn::Adam;
     use crate::learn::policy::{observe, PaperNet};
     use crate::learn::ppo::{update, PpoConfig};
+
+    #[test]
+    fn a_shared_memo_changes_no_step_and_runs_fewer_analyses() {
+        let lib = Library::standard();
+        let text = include_str!("../../../assets/benchmarks/selfsup/selfsup_045.shape.json");
+        let shape =
+            crate::format::shape::read_shape(&crate::format::parse(text).unwrap(), &lib).unwrap();
+        let start = State::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        let dims = start.target.dims();
+        let net = PaperNet::new(dims, Placement::action_count(&lib, dims), 3);
+        let run = |share: bool| {
+            let mut envs: Vec<Env> = (0..4)
+                .map(|_| Env::new(start.clone(), Some(Mask::Full)))
+                .collect();
+            if share {
+                Env::share_memo(&mut envs);
+            }
+            let t = collect_batch(&mut envs, &net, 40, &mut Rng::new(9));
+            let steps: Vec<Vec<(u32, f32, bool)>> = t
+                .iter()
+                .map(|t| {
+                    t.steps
+                        .iter()
+                        .map(|s| (s.action, s.reward, s.done))
+                        .collect()
+                })
+                .collect();
+            let analyses: u64 = if share {
+                lock(&envs[0].memo).misses
+            } else {
+                envs.iter().map(|e| lock(&e.memo).misses).sum()
+            };
+            (steps, analyses)
+        };
+        let (alone, alone_runs) = run(false);
+        let (shared, shared_runs) = run(true);
+        assert_eq!(alone, shared);
+        assert!(
+            shared_runs < alone_runs,
+            "shared {shared_runs} vs separate {alone_runs} analyses"
+        );
+    }
 
     fn pillar() -> State {
         let lib = Library::standard();
