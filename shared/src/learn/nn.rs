@@ -330,6 +330,11 @@ impl Conv2d {
                 for kx in 0..k {
                     let row = ((c * k + ky) * k + kx) * hw;
                     let (lo, hi) = self.span(kx);
+                    if lo == hi {
+                        // The kernel column misses the image (kernel wider
+                        // than the image).
+                        continue;
+                    }
                     for y in 0..h {
                         let Some(sy) = (y + ky).checked_sub(pad).filter(|&sy| sy < h) else {
                             continue;
@@ -356,6 +361,11 @@ impl Conv2d {
                 for kx in 0..k {
                     let row = ((c * k + ky) * k + kx) * hw;
                     let (lo, hi) = self.span(kx);
+                    if lo == hi {
+                        // The kernel column misses the image (kernel wider
+                        // than the image).
+                        continue;
+                    }
                     for y in 0..h {
                         let Some(sy) = (y + ky).checked_sub(pad).filter(|&sy| sy < h) else {
                             continue;
@@ -581,10 +591,17 @@ mod tests {
 
     #[test]
     fn conv_gradients_match_finite_differences() {
+        // A kernel inside the image, and one wider than a 1-wide image.
+        for (k, h, w) in [(3, 4, 5), (5, 2, 1)] {
+            conv_gradient_case(k, h, w);
+        }
+    }
+
+    fn conv_gradient_case(k: usize, h: usize, w: usize) {
         let mut rng = Rng::new(2);
-        let mut conv = Conv2d::new(2, 3, 3, 4, 5, &mut rng);
+        let mut conv = Conv2d::new(2, 3, k, h, w, &mut rng);
         let batch = 2;
-        let x: Vec<f32> = (0..batch * 2 * 20)
+        let x: Vec<f32> = (0..batch * 2 * h * w)
             .map(|i| (i as f32 * 0.71).sin())
             .collect();
         let loss = |c: &Conv2d| {
@@ -610,7 +627,7 @@ mod tests {
             loss,
             "b",
         );
-        for i in [0, 7, 19, 23, 40, 79] {
+        for i in [0, 7, 19, 23, 40, 79].into_iter().filter(|&i| i < x.len()) {
             let (mut xp, mut xm) = (x.clone(), x.clone());
             xp[i] += H;
             xm[i] -= H;
@@ -623,7 +640,7 @@ mod tests {
     fn conv_forward_is_a_zero_padded_convolution() {
         // Kernels smaller and larger than the image (the paper's 5×5 over a
         // 3-wide workspace), against the convolution written out.
-        for (k, h, w) in [(3, 4, 5), (5, 3, 2), (5, 6, 7)] {
+        for (k, h, w) in [(3, 4, 5), (5, 3, 2), (5, 2, 1), (5, 1, 3), (5, 6, 7)] {
             let (cin, cout, batch) = (2, 3, 2);
             let conv = Conv2d::new(cin, cout, k, h, w, &mut Rng::new(k as u64));
             let x: Vec<f32> = (0..batch * cin * h * w)
