@@ -492,11 +492,8 @@ mod tests {
 
     #[test]
     fn a_shared_memo_changes_no_step_and_runs_fewer_analyses() {
-        let lib = Library::standard();
-        let text = include_str!("../../../assets/benchmarks/selfsup/selfsup_045.shape.json");
-        let shape =
-            crate::format::shape::read_shape(&crate::format::parse(text).unwrap(), &lib).unwrap();
-        let start = State::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        let start = selfsup_045();
+        let lib = start.library.clone();
         let dims = start.target.dims();
         let net = PaperNet::new(dims, Placement::action_count(&lib, dims), 3);
         let run = |share: bool| {
@@ -530,6 +527,15 @@ mod tests {
             shared_runs < alone_runs,
             "shared {shared_runs} vs separate {alone_runs} analyses"
         );
+    }
+
+    /// The start of the 10-step generated shape the learning benches use.
+    fn selfsup_045() -> State {
+        let lib = Library::standard();
+        let text = include_str!("../../../assets/benchmarks/selfsup/selfsup_045.shape.json");
+        let shape =
+            crate::format::shape::read_shape(&crate::format::parse(text).unwrap(), &lib).unwrap();
+        State::new(lib.clone(), shape, Inventory::paper(&lib), 60)
     }
 
     fn pillar() -> State {
@@ -578,11 +584,8 @@ mod tests {
     /// the same choices as greedy over the eagerly computed full mask.
     #[test]
     fn lazy_s_deploys_exactly_like_the_eager_mask() {
-        let lib = Library::standard();
-        let text = include_str!("../../../assets/benchmarks/selfsup/selfsup_045.shape.json");
-        let shape =
-            crate::format::shape::read_shape(&crate::format::parse(text).unwrap(), &lib).unwrap();
-        let start = State::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        let start = selfsup_045();
+        let lib = start.library.clone();
         let dims = start.target.dims();
         let actions = Placement::action_count(&lib, dims);
         let analyzer = Analyzer::new();
