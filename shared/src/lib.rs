@@ -9,7 +9,8 @@
 //!    [`assembly::Assembly`];
 //! 3. [`mask`] decides which [`placement::Placement`]s are valid
 //!    (task, collision, inventory, operability, stability), with
-//!    [`stability`] solving StableLego's force model as an LP with Clarabel;
+//!    [`stability`] solving StableLego's force model as an LP exactly (a
+//!    warm-started simplex that follows the build brick by brick);
 //! 4. [`plan`] searches the masked actions for a complete sequence;
 //! 5. the plan leaves through [`format`] and can be re-checked step by step
 //!    with [`mask::check_plan`].

@@ -165,3 +165,68 @@ fn object_4_agrees_with_the_dataset() {
     let w = |i: usize| want["per_brick_score"][i].as_f64().unwrap();
     assert!((a.scores[6] + a.scores[7] - w(6) - w(7)).abs() < 1e-4);
 }
+
+#[test]
+fn cantilever_suite_verdicts_agree() {
+    let lib = read_library(&asset("reference/paper_lego_library.json"))
+        .unwrap()
+        .library;
+    let doc = asset("reference/cantilever_suite.json");
+    let cases = doc["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 400);
+    let analyzer = Analyzer::new();
+    let mut failures = Vec::new();
+    for case in cases {
+        let name = case["name"].as_str().unwrap();
+        let plan = read_plan(case, &lib).unwrap();
+        let asm = structure_assembly(&plan, &lib).unwrap();
+        let a = analyzer.analyse(&asm);
+        let want_pass = case["verdict"].as_str().unwrap() == "stable";
+        if a.passes() != want_pass {
+            failures.push(format!(
+                "{name}: want {}, got max {:.6} ties {}",
+                case["verdict"],
+                a.max_score(),
+                a.ties_broken
+            ));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+/// The structure a ties rule must not pass: StableLego's exact optimum keeps
+/// a torque residual about x of 8.26e-5 N·m on the 2×4 held by one corner
+/// stud, and the best balanced distribution costs about 1% more, so it is
+/// not a tie. (The previous analysis's second LP left the optimal face by
+/// Clarabel's tolerance and reported it stable.)
+#[test]
+fn a_costlier_balanced_distribution_is_not_a_tie() {
+    let lib = read_library(&asset("reference/paper_lego_library.json"))
+        .unwrap()
+        .library;
+    let doc = asset("reference/ties_not_a_tie.json");
+    let plan = read_plan(&doc, &lib).unwrap();
+    let asm = structure_assembly(&plan, &lib).unwrap();
+    let a = Analyzer::new().analyse(&asm);
+    assert!(a.converged);
+    assert!(!a.passes() && !a.stable(), "scores {:?}", a.scores);
+    assert!(!a.ties_broken);
+    let failing = doc["failing_brick"].as_u64().unwrap() as usize - 1;
+    assert_eq!(a.weakest().map(|w| w.0), Some(failing));
+    match a.failure_of(failing) {
+        Some(brickplan_shared::stability::Failure::Unbalanced { residual, equation }) => {
+            let want = doc["residual"]["value_Nm"].as_f64().unwrap().abs();
+            assert_eq!(equation, doc["residual"]["equation"].as_str().unwrap());
+            assert!(
+                (residual - want).abs() < 1e-8,
+                "residual {residual:e}, want {want:e}"
+            );
+        }
+        other => panic!("expected a torque residual, got {other:?}"),
+    }
+}

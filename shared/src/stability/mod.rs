@@ -1,25 +1,39 @@
-//! StableLego's stability analysis as a linear programme solved by Clarabel.
+//! StableLego's stability analysis as a linear programme, solved exactly by
+//! brickplan's own warm-started simplex (pure Rust, so the page runs it too).
 //!
 //! `Analyzer::analyse(&Assembly) -> Analysis`: per brick a score `v ∈ [0, 1]`
 //! (largest bottom drag over the capacity `T`, or 1 when the brick cannot be
 //! balanced or a drag reaches `T`), the weakest brick and why it fails.
 //!
+//! - [`model`]: the LP of an assembly ([`ForceModel`]), which grows and
+//!   shrinks brick by brick; pushing a brick re-optimises from the previous
+//!   optimum (a physical start for the new brick, then dual and primal
+//!   simplex pivots), popping one restores the previous optimum exactly.
+//!   [`Analyzer`] is a one-off cold analysis over a fresh model (a physical
+//!   basis for the whole structure, factorised once).
+//! - `simplex`: the bounded primal and dual simplex over a growable LP, with
+//!   an undo journal; `lu`: the sparse LU of its basis, product-form updates
+//!   and hypersparse solves.
+//! - The ties rule (in [`model`]): when an optimum fails, the optimal face
+//!   (every column of positive reduced cost held at its bound) is searched
+//!   for the least residual and then the smallest largest drag.
+//!
 //! The LP decomposes exactly into the connected components of the contact
 //! graph (knob connections and side contacts; the base plate is not a node,
-//! since it supplies any force), so each component is its own small LP, and
-//! [`Analyzer::analyse_around`] re-solves only the component a new brick joins.
-//! A component that lies wholly on the base plate needs no LP: every brick
-//! rests on its own studs and scores 0. A component whose bricks all hang on
-//! the plate through knob connections is first solved without residual
-//! columns (the *balanced* LP, a third smaller); the duals of its balance rows
-//! certify whether that optimum is also the full LP's, and only when they do
-//! not is the full LP solved.
+//! since it supplies any force): an analysis reads the component of a brick.
 
+#[cfg(test)]
+mod cross_check;
+mod lu;
 mod model;
-mod solve;
+#[cfg(test)]
+mod reference;
+mod simplex;
 
-pub use model::{Constants, FOUR_POINTS, THREE_POINTS};
-pub use solve::TIE_THRESHOLD;
+pub use model::{Constants, ForceModel, FOUR_POINTS, THREE_POINTS};
+
+/// Scores above this fail the mask (and trigger the ties rule).
+pub const TIE_THRESHOLD: f64 = 0.99;
 
 use crate::assembly::Assembly;
 
@@ -137,136 +151,46 @@ impl Analyzer {
         Analyzer::default()
     }
 
-    /// Analyses every brick of `asm`.
+    /// Analyses every brick of `asm` (a cold solve: the bricks are added to
+    /// a fresh model and the LP is optimised once).
     pub fn analyse(&self, asm: &Assembly) -> Analysis {
-        let comps = components(asm);
-        self.analyse_components(asm, comps)
+        let mut m = ForceModel::new(self.constants, false);
+        for b in 0..asm.len() {
+            m.push(b);
+        }
+        m.analyse_all(asm)
     }
 
     /// Analyses only the component that contains brick `b` (the rest of the
-    /// assembly does not feel it). Used by the mask after each placement.
+    /// assembly does not feel it).
     pub fn analyse_around(&self, asm: &Assembly, b: usize) -> Analysis {
-        let comp = component_of(asm, b);
-        self.analyse_components(asm, vec![comp])
+        self.analyse_component(asm, component_of(asm, b))
     }
 
     /// Analyses one component (sorted brick indices, as [`component_of`] returns).
     pub fn analyse_component(&self, asm: &Assembly, comp: Vec<usize>) -> Analysis {
-        self.analyse_components(asm, vec![comp])
-    }
-
-    fn analyse_components(&self, asm: &Assembly, comps: Vec<Vec<usize>>) -> Analysis {
-        let mut out = Analysis {
-            bricks: Vec::new(),
-            scores: Vec::new(),
-            failures: Vec::new(),
-            converged: true,
-            ties_broken: false,
-            lp_solves: 0,
-        };
-        let mut rows: Vec<(usize, f64, Option<Failure>)> = Vec::new();
-        let grounded = asm.grounded();
-        for comp in comps {
-            if comp.iter().all(|&b| asm.on_base(b)) {
-                rows.extend(comp.iter().map(|&b| (b, 0.0, None)));
-                continue;
-            }
-            let on_plate = comp.iter().any(|&b| asm.on_base(b));
-            // When every brick hangs on the plate through knob connections,
-            // every brick can be balanced (3 or 4 contact points and two
-            // presses per stud transmit any wrench), so the balanced LP, without
-            // residual columns, is feasible. Its optimum is the full LP's when
-            // no balance row's dual exceeds its residual cost; otherwise, and
-            // for components that do not hang on the plate, solve the full LP.
-            let mut solved = None;
-            if comp.iter().all(|&b| grounded[b]) {
-                let lp = model::build(asm, &comp, &self.constants, false);
-                out.lp_solves += 1;
-                if let Some(sol) = solve::solve(&lp) {
-                    if solve::residuals_not_needed(&lp, &sol) {
-                        solved = Some((lp, sol));
-                    }
-                }
-            }
-            if solved.is_none() {
-                let lp = model::build(asm, &comp, &self.constants, true);
-                out.lp_solves += 1;
-                solved = solve::solve(&lp).map(|sol| (lp, sol));
-            }
-            let Some((lp, sol)) = solved else {
-                out.converged = false;
-                rows.extend(comp.iter().map(|&b| (b, 1.0, Some(Failure::NotConverged))));
-                continue;
+        if comp.iter().all(|&b| asm.on_base(b)) {
+            // Every brick rests on its own studs on the plate.
+            let n = comp.len();
+            return Analysis {
+                bricks: comp,
+                scores: vec![0.0; n],
+                failures: vec![None; n],
+                converged: true,
+                ties_broken: false,
+                lp_solves: 0,
             };
-            let worst = |s: &[(f64, Option<Failure>)]| s.iter().map(|s| s.0).fold(0.0, f64::max);
-            let mut scored = self.score(&lp, &sol.x);
-            if worst(&scored) > TIE_THRESHOLD && on_plate {
-                out.lp_solves += 1;
-                if let Some(tied) = solve::min_max_drag(&lp, sol.obj) {
-                    let rescored = self.score(&lp, &tied.x);
-                    if worst(&rescored) <= TIE_THRESHOLD {
-                        scored = rescored;
-                        out.ties_broken = true;
-                    }
-                }
-            }
-            rows.extend(comp.iter().zip(scored).map(|(&b, (s, f))| (b, s, f)));
         }
-        rows.sort_unstable_by_key(|r| r.0);
-        for (b, s, f) in rows {
-            out.bricks.push(b);
-            out.scores.push(s);
-            out.failures.push(f);
+        let mut m = ForceModel::new(self.constants, false);
+        for &b in &comp {
+            m.push(b);
         }
-        out
-    }
-
-    /// Scores of the component's bricks (local order) from an LP solution.
-    fn score(&self, lp: &model::Lp, x: &[f64]) -> Vec<(f64, Option<Failure>)> {
-        const NAMES: [&str; 5] = ["Fx", "Fy", "Fz", "Tx", "Ty"];
-        let k = &self.constants;
-        (0..lp.residual_col.len())
-            .map(|lb| {
-                let mut worst = (0.0, 0usize);
-                if let Some(r0) = lp.residual_col[lb] {
-                    for r in 0..5 {
-                        let v = (x[r0 + r] - x[r0 + 5 + r]).abs();
-                        if v > worst.0 {
-                            worst = (v, r);
-                        }
-                    }
-                }
-                let drag = lp.drags[lb].iter().map(|&c| x[c]).fold(0.0, f64::max);
-                if worst.0 > RESIDUAL_TOLERANCE {
-                    let unit = if worst.1 < 3 {
-                        k.capacity_n
-                    } else {
-                        k.capacity_n * k.stud_pitch_m
-                    };
-                    let f = Failure::Unbalanced {
-                        residual: worst.0 * unit,
-                        equation: NAMES[worst.1],
-                    };
-                    (1.0, Some(f))
-                } else if drag >= 1.0 - CAPACITY_TOLERANCE {
-                    let f = Failure::DragAtCapacity {
-                        drag_n: drag * k.capacity_n,
-                    };
-                    (1.0, Some(f))
-                } else {
-                    let s = drag.max(0.0);
-                    let f = (s > TIE_THRESHOLD).then_some(Failure::DragAtCapacity {
-                        drag_n: s * k.capacity_n,
-                    });
-                    (s, f)
-                }
-            })
-            .collect()
+        m.analyse_all(asm)
     }
 }
 
 /// Neighbours of brick `b` in the contact graph: bricks above, below and beside.
-fn contact_neighbours(asm: &Assembly, b: usize, out: &mut Vec<usize>) {
+pub(crate) fn contact_neighbours(asm: &Assembly, b: usize, out: &mut Vec<usize>) {
     out.clear();
     let f = asm.bricks()[b].footprint;
     for c in f.cells() {

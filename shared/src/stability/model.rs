@@ -1,16 +1,34 @@
-//! StableLego's force model for one connected component, as LP rows and columns.
+//! StableLego's force model of an assembly as one LP that grows and shrinks
+//! with the assembly, kept solved by the warm-started simplex.
 //!
 //! Units are chosen so that the numbers stay near 1: forces are measured in
 //! units of the knob capacity `T` and lever arms in studs (`L`). The objective
 //! is StableLego's `Σ|residual| + α·Σ max drag + β·Σ drag` in newtons and
 //! newton-metres, divided by `α·T`, so its minimisers are exactly StableLego's.
 //!
-//! Per brick, five balance rows (Fx, Fy, Fz, τx, τy) each have a residual split
-//! into two non-negative parts. Variables that StableLego keeps in pairs tied by
-//! equalities are merged: the two knob presses of one stud along an axis act
-//! with opposite columns, so they become one free variable; each side contact
-//! and each contact point appears once however many bricks it touches.
+//! Per brick, five balance rows (Fx, Fy, Fz, τx, τy), each with its residual
+//! pair as the row's unit columns, and a max-drag column. Per knob connection
+//! of one stud, 3 or 4 contact points, each with a support and a drag column
+//! (acting on both bricks, or on the upper brick alone when the lower one is
+//! the base plate, which supplies any force) and a row `drag ≤ max drag` of
+//! the upper brick (its slack is the row's unit column); two free knob-press
+//! columns. Per pair of cells side by side in a layer, one compressive
+//! contact column. Variables StableLego keeps in pairs tied by equalities are
+//! merged (the two presses of a stud along an axis are one free variable).
+//!
+//! A brick's rows and columns are added when it is pushed and removed when it
+//! is popped, in last-in-first-out order like [`Assembly`]'s bricks; a push is
+//! recorded at once and *materialised* (added to the LP and the LP
+//! re-optimised from the previous optimal basis) only when an analysis asks,
+//! so a build that never asks costs nothing. Each materialised brick keeps an
+//! undo mark, so popping it restores the previous optimum exactly.
+//!
+//! The LP decomposes into the connected components of the contact graph (the
+//! plate is not a node); an analysis reads the component of one brick.
 
+use super::lu::NONE;
+use super::simplex::{Mark, Simplex, Status};
+use super::{Analysis, Failure, CAPACITY_TOLERANCE, RESIDUAL_TOLERANCE, TIE_THRESHOLD};
 use crate::assembly::Assembly;
 
 /// The physical constants of the model (StableLego's configuration).
@@ -50,251 +68,892 @@ pub const FOUR_POINTS: [(f64, f64); 4] = [(0.0, -0.25), (-0.25, 0.0), (0.0, 0.25
 pub const THREE_POINTS: [(f64, f64); 3] = [(0.125, -0.125), (-0.25, 0.0), (0.125, 0.125)];
 
 /// Row offsets of the five balance equations of a brick.
-const FX: usize = 0;
-const FY: usize = 1;
-const FZ: usize = 2;
-const TX: usize = 3;
-const TY: usize = 4;
+const FX: u32 = 0;
+const FY: u32 = 1;
+const FZ: u32 = 2;
+const TX: u32 = 3;
+const TY: u32 = 4;
+const EQUATIONS: [&str; 5] = ["Fx", "Fy", "Fz", "Tx", "Ty"];
 
-/// A knob connection of one stud: `upper` rests on `lower` (`None`: the base plate).
+/// Pivots allowed per optimisation, per row of the LP (plus a floor); past
+/// it the LP is solved again from the all-residual basis.
+const PIVOTS_PER_ROW: usize = 50;
+
+/// The objective's coefficients and the press lever, in the LP's units.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct StudLink {
-    pub lower: Option<usize>,
-    pub upper: usize,
-    pub i: u32,
-    pub j: u32,
-    pub four_point: bool,
+struct Scale {
+    /// Residual of a force balance, per unit of `T`.
+    force: f64,
+    /// Residual of a torque balance, per `T`·stud.
+    torque: f64,
+    /// A brick's max drag, per `T`.
+    max: f64,
+    /// Each drag, per `T`.
+    drag: f64,
+    /// Half a brick's height in studs (the knob presses' and side contacts' lever).
+    h: f64,
 }
 
-/// The LP of one component, in Clarabel's form
-/// `min qᵀx  s.t.  A x + s = b,  s ∈ {0}^eq × R₊^ineq`.
-#[derive(Debug, Clone, Default)]
-pub(crate) struct Lp {
-    pub n: usize,
-    pub n_eq: usize,
-    pub n_ineq: usize,
-    /// Per column, its (row, value) entries (unsorted; sorted when converted to CSC).
-    pub a_cols: Vec<Vec<(usize, f64)>>,
-    pub b: Vec<f64>,
-    pub q: Vec<f64>,
-    /// Per local brick: columns of its bottom drags.
-    pub drags: Vec<Vec<usize>>,
-    /// Per local brick: first residual column (5 positive parts, then 5
-    /// negative); `None` in a balanced LP (residuals fixed at zero).
-    pub residual_col: Vec<Option<usize>>,
-    /// Per balance row: the cost of a unit of its residual (the bound on its
-    /// dual at an optimum that needs no residual).
-    pub row_cost: Vec<f64>,
-    /// Per local brick: its max-drag column, if it has bottom contacts.
-    pub max_col: Vec<Option<usize>>,
-}
-
-/// Builds the LP of the component `bricks` (indices into `asm`). With
-/// `residuals = false` the balance equations are hard (the *balanced* LP).
-pub(crate) fn build(asm: &Assembly, bricks: &[usize], k: &Constants, residuals: bool) -> Lp {
-    let nb = bricks.len();
-    let mut local_of = vec![usize::MAX; asm.len()];
-    for (l, &g) in bricks.iter().enumerate() {
-        local_of[g] = l;
+impl Scale {
+    fn new(k: &Constants) -> Self {
+        let l = k.stud_pitch_m;
+        Scale {
+            force: 1.0 / k.alpha,
+            torque: l / k.alpha,
+            max: 1.0,
+            drag: k.beta / k.alpha,
+            h: k.brick_height_m / 2.0 / l,
+        }
     }
-    let to_local = |g: usize| local_of[g];
+}
 
-    let l = k.stud_pitch_m;
-    // Press lever in studs.
-    let h = k.brick_height_m / 2.0 / l;
-    // Objective scale: divide StableLego's objective by α·T.
-    let cost_force = 1.0 / k.alpha;
-    let cost_torque = l / k.alpha;
-    let cost_max = 1.0;
-    let cost_drag = k.beta / k.alpha;
+/// A brick in the LP.
+#[derive(Debug, Clone)]
+struct BrickLp {
+    /// Its index in the assembly.
+    asm: u32,
+    /// First of its five balance rows.
+    row0: u32,
+    /// Per balance row: its residual columns (+, −).
+    residual: [[u32; 2]; 5],
+    /// Its max-drag column.
+    max_col: u32,
+    /// Its drag columns (it is the upper brick of the contact).
+    drags: Vec<u32>,
+    /// Centre of its footprint, studs.
+    centre: (f64, f64),
+    /// Whether its connections have 4 contact points (1×N).
+    four_point: bool,
+    /// Whether it sits on the base plate.
+    on_base: bool,
+    /// Its layer.
+    z: u32,
+    /// Its weight, in units of `T`.
+    weight: f64,
+    /// Its bottom contact points and the knob presses of one stud (for the crash).
+    support: Support,
+    /// Rows and columns added when it was materialised.
+    rows: (u32, u32),
+    cols: (u32, u32),
+    /// Bricks whose drag lists its materialisation extended.
+    extended: Vec<u32>,
+    /// The LP's state before it was added.
+    mark: Mark,
+}
 
-    let mut lp = Lp {
-        n_eq: 5 * nb,
-        ..Lp::default()
-    };
-    let mut cols = Columns::default();
+/// StableLego's force model of (part of) an assembly, kept optimal as bricks
+/// are pushed and popped.
+#[derive(Debug, Clone)]
+pub struct ForceModel {
+    k: Constants,
+    scale: Scale,
+    lp: Simplex,
+    /// Materialised bricks, in push order.
+    bricks: Vec<BrickLp>,
+    /// Pushed but not yet materialised (assembly indices, in push order).
+    pending: Vec<u32>,
+    /// Per assembly index: its local index among `bricks`, or `NONE`.
+    local_of: Vec<u32>,
+    /// Whether the LP is at an optimum.
+    optimal: bool,
+    /// Whether pops are allowed (otherwise the journal is dropped after each settle).
+    undoable: bool,
+    /// Optimisations run (materialisations, re-solves and the ties rule's phases).
+    pub lp_solves: u64,
+}
 
-    // Residuals and max-drag columns.
-    let mut centres = Vec::with_capacity(nb);
-    let mut rhs = vec![0.0; 5 * nb];
-    for (lb, &g) in bricks.iter().enumerate() {
-        let b = &asm.bricks()[g];
-        let f = b.footprint;
-        centres.push((
+impl ForceModel {
+    /// An empty model. With `undoable`, pops restore earlier optima (the
+    /// search's way of working); without, the model only grows (a one-off
+    /// analysis, which then keeps no journal).
+    pub fn new(k: Constants, undoable: bool) -> Self {
+        ForceModel {
+            k,
+            scale: Scale::new(&k),
+            lp: Simplex::new(),
+            undoable,
+            bricks: Vec::new(),
+            pending: Vec::new(),
+            local_of: Vec::new(),
+            optimal: true,
+            lp_solves: 0,
+        }
+    }
+
+    /// The model's constants.
+    pub fn constants(&self) -> &Constants {
+        &self.k
+    }
+
+    /// Bricks pushed (materialised or not).
+    pub fn len(&self) -> usize {
+        self.bricks.len() + self.pending.len()
+    }
+
+    /// Whether nothing is pushed.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The LP's objective at its current point (StableLego's objective over
+    /// `α·T`).
+    pub fn objective(&self) -> f64 {
+        self.lp.objective()
+    }
+
+    /// The optimality certificate of the current basis, recomputed from it:
+    /// the largest violation of `A x = b` and the bounds, and the smallest
+    /// reduced cost of a column that could move (for tests).
+    #[cfg(test)]
+    pub(crate) fn certificate(&mut self) -> (f64, f64) {
+        // The maintained values must agree with a fresh computation, and
+        // then be primal and dual feasible.
+        let (dx, _, dd) = self.lp.drift();
+        (
+            self.lp.infeasibility().max(dx),
+            self.lp.worst_reduced_cost().min(-dd),
+        )
+    }
+
+    /// Simplex pivots made so far.
+    pub fn pivots(&self) -> u64 {
+        self.lp.pivots
+    }
+
+    /// Basis factorisations made so far.
+    pub fn refactors(&self) -> u64 {
+        self.lp.refactors
+    }
+
+    /// Records brick `b` of the assembly (placed, not yet in the model).
+    pub fn push(&mut self, b: usize) {
+        self.pending.push(b as u32);
+    }
+
+    /// Takes back the last push; returns its assembly index.
+    pub fn pop(&mut self) -> Option<usize> {
+        if let Some(b) = self.pending.pop() {
+            return Some(b as usize);
+        }
+        assert!(
+            self.undoable,
+            "ForceModel::pop on a model built without undo"
+        );
+        let brick = self.bricks.pop()?;
+        self.lp.undo(brick.mark);
+        for &o in &brick.extended {
+            let drags = &mut self.bricks[o as usize].drags;
+            while drags.last().is_some_and(|&c| c >= brick.cols.0) {
+                drags.pop();
+            }
+        }
+        self.local_of[brick.asm as usize] = NONE;
+        // Every materialised brick's mark is at an optimum.
+        self.optimal = true;
+        Some(brick.asm as usize)
+    }
+
+    /// Materialises every pending brick, re-optimising after each (so every
+    /// pop lands on an optimum), or with `each = false` once at the end.
+    fn settle(&mut self, asm: &Assembly, each: bool) -> bool {
+        let pending = std::mem::take(&mut self.pending);
+        let mut ok = true;
+        if !each && self.bricks.is_empty() && !pending.is_empty() {
+            // A cold start: every brick at once, then one physical basis.
+            for &b in &pending {
+                self.materialize(asm, b as usize, false);
+            }
+            self.global_crash();
+            self.optimal = false;
+        }
+        for &b in &pending {
+            if self.local_of.get(b as usize).is_some_and(|&l| l != NONE) {
+                continue;
+            }
+            if each && !self.optimal {
+                ok &= self.optimize();
+            }
+            self.materialize(asm, b as usize, true);
+            self.optimal = false;
+        }
+        if !self.optimal {
+            ok &= self.optimize();
+        }
+        if !self.undoable {
+            self.lp.forget();
+        }
+        ok
+    }
+
+    /// Re-optimises; on numerical trouble or too many pivots, solves again
+    /// from the all-residual basis. False when that fails too.
+    fn optimize(&mut self) -> bool {
+        self.lp_solves += 1;
+        let limit = PIVOTS_PER_ROW * self.lp.n_rows() + 1000;
+        let mut status = Status::Optimal;
+        if self.lp.primal_infeasible() {
+            status = self.lp.dual_optimize(limit);
+        }
+        if status == Status::Optimal {
+            status = self.lp.optimize(limit);
+        }
+        if status != Status::Optimal {
+            self.lp.reset_to_units();
+            status = self.lp.optimize(limit);
+        }
+        self.optimal = status == Status::Optimal;
+        self.optimal
+    }
+
+    /// Adds brick `b`'s rows and columns to the LP.
+    fn materialize(&mut self, asm: &Assembly, b: usize, crash: bool) {
+        if self.local_of.len() < asm.len() {
+            self.local_of.resize(asm.len(), NONE);
+        }
+        let mark = self.lp.mark();
+        let (r0, c0) = (self.lp.n_rows() as u32, self.lp.n_cols() as u32);
+        let sc = self.scale;
+        let pb = &asm.bricks()[b];
+        let f = pb.footprint;
+        let centre = (
             f.x0 as f64 + (f.x1 - f.x0 - 1) as f64 / 2.0,
             f.y0 as f64 + (f.y1 - f.y0 - 1) as f64 / 2.0,
-        ));
-        rhs[5 * lb + FZ] = b.mass_kg * k.g / k.capacity_n;
-        for r in 0..5 {
-            lp.row_cost
-                .push(if r < 3 { cost_force } else { cost_torque });
+        );
+        let weight = pb.mass_kg * self.k.g / self.k.capacity_n;
+        let mut residual = [[NONE; 2]; 5];
+        for (r, res) in residual.iter_mut().enumerate() {
+            let rhs = if r as u32 == FZ { weight } else { 0.0 };
+            let cost = if r < 3 { sc.force } else { sc.torque };
+            let (_, units) = self.lp.add_row(rhs, cost, true, &[]);
+            *res = units;
         }
-        lp.residual_col.push(residuals.then_some(cols.len()));
-        if residuals {
-            for sign in [-1.0, 1.0] {
-                for r in 0..5 {
-                    cols.push(vec![(5 * lb + r, sign)], lp.row_cost[5 * lb + r], true);
+        let max_col = self.lp.add_col(sc.max, 0.0, f64::INFINITY, &[]) as u32;
+        let local = self.bricks.len() as u32;
+        self.local_of[b] = local;
+        self.bricks.push(BrickLp {
+            asm: b as u32,
+            row0: r0,
+            residual,
+            max_col,
+            drags: Vec::new(),
+            centre,
+            four_point: pb.four_point,
+            on_base: f.z == 0,
+            z: f.z,
+            weight,
+            support: Support::default(),
+            rows: (r0, r0),
+            cols: (c0, c0),
+            extended: Vec::new(),
+            mark,
+        });
+
+        // Knob connections: studs of b on the plate or on bricks below, and
+        // studs of bricks above on b.
+        let mut extended = Vec::new();
+        let mut support = Support::default();
+        for c in f.cells() {
+            if c[2] == 0 {
+                self.add_stud(local, None, c[0], c[1], Some(&mut support));
+            } else if let Some(lo) = self.model_occupant(asm, [c[0], c[1], c[2] - 1]) {
+                self.add_stud(local, Some(lo), c[0], c[1], Some(&mut support));
+            }
+            if let Some(up) = self.model_occupant(asm, [c[0], c[1], c[2] + 1]) {
+                if up != local {
+                    self.add_stud(up, Some(local), c[0], c[1], None);
+                    if !extended.contains(&up) {
+                        extended.push(up);
+                    }
                 }
             }
         }
-        let has_bottom = f.z == 0 || f.cells().any(|c| asm.occupied([c[0], c[1], c[2] - 1]));
-        lp.max_col
-            .push(has_bottom.then(|| cols.push(Vec::new(), cost_max, true)));
-    }
-    lp.drags = vec![Vec::new(); nb];
-
-    // Knob connections, seen from the upper brick.
-    let mut links = Vec::new();
-    for (lb, &g) in bricks.iter().enumerate() {
-        let b = &asm.bricks()[g];
-        for c in b.footprint.cells() {
-            let lower = if c[2] == 0 {
-                None
-            } else {
-                match asm.occupant([c[0], c[1], c[2] - 1]) {
-                    Some(o) => Some(to_local(o)),
-                    None => continue,
+        // Side contacts, one per pair of cells side by side (compressive).
+        for c in f.cells() {
+            let [x, y, z] = c;
+            if let Some(o) = self
+                .model_occupant(asm, [x + 1, y, z])
+                .filter(|&o| o != local)
+            {
+                self.add_side(local, o, 0);
+            }
+            if x > 0 {
+                if let Some(o) = self
+                    .model_occupant(asm, [x - 1, y, z])
+                    .filter(|&o| o != local)
+                {
+                    self.add_side(o, local, 0);
                 }
+            }
+            if let Some(o) = self
+                .model_occupant(asm, [x, y + 1, z])
+                .filter(|&o| o != local)
+            {
+                self.add_side(local, o, 1);
+            }
+            if y > 0 {
+                if let Some(o) = self
+                    .model_occupant(asm, [x, y - 1, z])
+                    .filter(|&o| o != local)
+                {
+                    self.add_side(o, local, 1);
+                }
+            }
+        }
+        let me = &mut self.bricks[local as usize];
+        me.rows.1 = self.lp.n_rows() as u32;
+        me.cols.1 = self.lp.n_cols() as u32;
+        me.extended = extended;
+        if crash {
+            self.crash(local, weight, &support);
+        }
+        self.bricks[local as usize].support = support;
+    }
+
+    /// The physical start for a whole structure: loads distributed top-down,
+    /// each brick's weight and what rests on it carried by a triangle of its
+    /// supports around their centre of pressure (as [`ForceModel::crash`]
+    /// does for one brick), and the resulting basis installed and factorised
+    /// once. A brick no triangle carries keeps its load in its residuals
+    /// (the simplex then finds the drags that hold it).
+    fn global_crash(&mut self) {
+        let mut order: Vec<u32> = (0..self.bricks.len() as u32).collect();
+        order.sort_by_key(|&l| std::cmp::Reverse(self.bricks[l as usize].z));
+        // Per brick: the downward point loads from the bricks resting on it.
+        let mut loads: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); self.bricks.len()];
+        let mut basis = self.lp.basis().to_vec();
+        for &l in &order {
+            let br = &self.bricks[l as usize];
+            let (cx, cy) = br.centre;
+            let own = br.weight;
+            let total: f64 = own + loads[l as usize].iter().map(|p| p.2).sum::<f64>();
+            let (mut mx, mut my) = (cx * own, cy * own);
+            for &(px, py, f) in &loads[l as usize] {
+                mx += px * f;
+                my += py * f;
+            }
+            let row0 = br.row0;
+            let carried = match br.support.presses {
+                Some((px, py)) if total > 0.0 && br.support.points.len() >= 3 => {
+                    let cop = (mx / total, my / total);
+                    best_triangle(&br.support.points, cop, total).map(|t| (t, px, py))
+                }
+                _ => None,
             };
-            links.push(StudLink {
-                lower,
-                upper: lb,
-                i: c[0],
-                j: c[1],
-                four_point: b.four_point,
-            });
+            if let Some(((tri, w), px, py)) = carried {
+                basis[(row0 + FX) as usize] = px;
+                basis[(row0 + FY) as usize] = py;
+                for k in 0..3 {
+                    let (x, y, col) = br.support.points[tri[k]];
+                    basis[(row0 + FZ) as usize + k] = col;
+                    let lo = br.support.lower[tri[k]];
+                    if lo != NONE {
+                        loads[lo as usize].push((x, y, w[k] * total));
+                    }
+                }
+            } else {
+                // Residuals carry the load: the sign of each balance's
+                // remainder picks the residual column.
+                let (mut tx, mut ty) = (0.0, 0.0);
+                for &(px, py, f) in &loads[l as usize] {
+                    tx += f * (py - cy);
+                    ty -= f * (px - cx);
+                }
+                let rest = [0.0, 0.0, total, tx, ty];
+                for (r, &v) in rest.iter().enumerate() {
+                    let [up, down] = br.residual[r];
+                    basis[row0 as usize + r] = if v < 0.0 { down } else { up };
+                }
+            }
+        }
+        self.lp.install_basis(&basis);
+    }
+
+    /// The physical start for a new brick: its weight carried by three of
+    /// its supports (a triangle around its centre, forces non-negative) and
+    /// its horizontal balance by two knob presses, in place of its five
+    /// residual columns, in one block pivot. It keeps the duals at the scale
+    /// of drags (a residual's cost would spread over the whole load path)
+    /// and is often already optimal. Skipped when no triangle carries the
+    /// brick or the load path below cannot take the weight.
+    fn crash(&mut self, local: u32, weight: f64, support: &Support) {
+        let Some((px, py)) = support.presses else {
+            return;
+        };
+        if weight <= 0.0 || support.points.len() < 3 {
+            return;
+        }
+        let centre = self.bricks[local as usize].centre;
+        let Some((tri, _)) = best_triangle(&support.points, centre, weight) else {
+            return;
+        };
+        let row0 = self.bricks[local as usize].row0;
+        let entering = [
+            px,
+            py,
+            support.points[tri[0]].2,
+            support.points[tri[1]].2,
+            support.points[tri[2]].2,
+        ];
+        let positions = [row0 + FX, row0 + FY, row0 + FZ, row0 + TX, row0 + TY];
+        // The load path below may end up outside its bounds (a support
+        // pulled negative): the dual simplex repairs that, as long as the
+        // crash keeps every reduced cost of the right sign.
+        let mark = self.lp.mark();
+        if self.lp.block_pivot(&entering, &positions, false) && self.lp.dual_infeasible() {
+            self.lp.undo(mark);
         }
     }
-    let lever = |lb: usize, px: f64, py: f64| (px - centres[lb].0, py - centres[lb].1);
-    for s in &links {
-        let pts: &[(f64, f64)] = if s.four_point {
-            &FOUR_POINTS
-        } else {
-            &THREE_POINTS
-        };
+
+    /// The model brick (local index) occupying cell `c`, if any.
+    fn model_occupant(&self, asm: &Assembly, c: [u32; 3]) -> Option<u32> {
+        let o = asm.occupant(c)?;
+        let l = *self.local_of.get(o)?;
+        (l != NONE).then_some(l)
+    }
+
+    /// The balance-row entries of a vertical unit force (`dir` = 1 up) at
+    /// stud point `(px, py)` on local brick `lb`.
+    fn vertical(&self, out: &mut Vec<(u32, f64)>, lb: u32, dir: f64, px: f64, py: f64) {
+        let br = &self.bricks[lb as usize];
+        let (lx, ly) = (px - br.centre.0, py - br.centre.1);
+        let base = br.row0;
+        out.push((base + FZ, dir));
+        if ly != 0.0 {
+            out.push((base + TX, dir * ly));
+        }
+        if lx != 0.0 {
+            out.push((base + TY, -dir * lx));
+        }
+    }
+
+    /// The knob connection of stud `(i, j)`: `upper` rests on `lower` (`None`:
+    /// the base plate).
+    fn add_stud(
+        &mut self,
+        upper: u32,
+        lower: Option<u32>,
+        i: u32,
+        j: u32,
+        mut support: Option<&mut Support>,
+    ) {
+        let sc = self.scale;
+        let four = self.bricks[upper as usize].four_point;
+        let pts: &[(f64, f64)] = if four { &FOUR_POINTS } else { &THREE_POINTS };
+        let mut n_col = Vec::with_capacity(6);
+        let mut f_col = Vec::with_capacity(7);
         for &(dx, dy) in pts {
-            let (px, py) = (s.i as f64 + dx, s.j as f64 + dy);
+            let (px, py) = (i as f64 + dx, j as f64 + dy);
             // Support n pushes the upper brick up and the lower one down; the
             // drag f pulls the other way.
-            let mut n_col = Vec::with_capacity(6);
-            let mut f_col = Vec::with_capacity(6);
-            let (lx, ly) = lever(s.upper, px, py);
-            push_vertical(&mut n_col, 5 * s.upper, 1.0, lx, ly);
-            push_vertical(&mut f_col, 5 * s.upper, -1.0, lx, ly);
-            if let Some(lo) = s.lower {
-                let (lx, ly) = lever(lo, px, py);
-                push_vertical(&mut n_col, 5 * lo, -1.0, lx, ly);
-                push_vertical(&mut f_col, 5 * lo, 1.0, lx, ly);
+            n_col.clear();
+            f_col.clear();
+            self.vertical(&mut n_col, upper, 1.0, px, py);
+            self.vertical(&mut f_col, upper, -1.0, px, py);
+            if let Some(lo) = lower {
+                self.vertical(&mut n_col, lo, -1.0, px, py);
+                self.vertical(&mut f_col, lo, 1.0, px, py);
             }
-            cols.push(n_col, 0.0, true);
-            let fc = cols.push(f_col, cost_drag, true);
-            lp.drags[s.upper].push(fc);
+            let nc = self.lp.add_col(0.0, 0.0, f64::INFINITY, &n_col);
+            if let Some(s) = support.as_deref_mut() {
+                s.points.push((px, py, nc as u32));
+                s.lower.push(lower.unwrap_or(NONE));
+            }
+            // drag − max drag + slack = 0.
+            let m = self.bricks[upper as usize].max_col;
+            let (row, _) = self.lp.add_row(0.0, 0.0, false, &[(m, -1.0)]);
+            f_col.push((row as u32, 1.0));
+            let fc = self.lp.add_col(sc.drag, 0.0, f64::INFINITY, &f_col);
+            self.bricks[upper as usize].drags.push(fc as u32);
         }
         // Knob presses: one free variable per axis (positive: pushes the lower
         // brick towards +x / +y at its top face).
-        let mut px_col = vec![(5 * s.upper + FX, -1.0), (5 * s.upper + TY, h)];
-        let mut py_col = vec![(5 * s.upper + FY, -1.0), (5 * s.upper + TX, -h)];
-        if let Some(lo) = s.lower {
-            px_col.extend([(5 * lo + FX, 1.0), (5 * lo + TY, h)]);
-            py_col.extend([(5 * lo + FY, 1.0), (5 * lo + TX, -h)]);
+        let (ur, h) = (self.bricks[upper as usize].row0, sc.h);
+        let mut px_col = vec![(ur + FX, -1.0), (ur + TY, h)];
+        let mut py_col = vec![(ur + FY, -1.0), (ur + TX, -h)];
+        if let Some(lo) = lower {
+            let lr = self.bricks[lo as usize].row0;
+            px_col.extend([(lr + FX, 1.0), (lr + TY, h)]);
+            py_col.extend([(lr + FY, 1.0), (lr + TX, -h)]);
         }
-        cols.push(px_col, 0.0, false);
-        cols.push(py_col, 0.0, false);
-    }
-
-    // Side contacts between neighbours in a layer (compressive only).
-    for (la, &g) in bricks.iter().enumerate() {
-        let b = &asm.bricks()[g];
-        for c in b.footprint.cells() {
-            if let Some(o) = asm.occupant([c[0] + 1, c[1], c[2]]).filter(|&o| o != g) {
-                let lo = to_local(o);
-                cols.push(
-                    vec![
-                        (5 * lo + FX, 1.0),
-                        (5 * lo + TY, -h),
-                        (5 * la + FX, -1.0),
-                        (5 * la + TY, h),
-                    ],
-                    0.0,
-                    true,
-                );
-            }
-            if let Some(o) = asm.occupant([c[0], c[1] + 1, c[2]]).filter(|&o| o != g) {
-                let lo = to_local(o);
-                cols.push(
-                    vec![
-                        (5 * lo + FY, 1.0),
-                        (5 * lo + TX, h),
-                        (5 * la + FY, -1.0),
-                        (5 * la + TX, -h),
-                    ],
-                    0.0,
-                    true,
-                );
-            }
+        let pxc = self
+            .lp
+            .add_col(0.0, f64::NEG_INFINITY, f64::INFINITY, &px_col) as u32;
+        let pyc = self
+            .lp
+            .add_col(0.0, f64::NEG_INFINITY, f64::INFINITY, &py_col) as u32;
+        if let Some(s) = support {
+            s.presses.get_or_insert((pxc, pyc));
         }
     }
 
-    // Inequalities: every non-negative variable, then drag ≤ max drag.
-    let n_eq = 5 * nb;
-    let mut row = n_eq;
-    for &c in &cols.nonneg {
-        cols.entries[c].push((row, -1.0));
-        row += 1;
-    }
-    for (lb, drags) in lp.drags.iter().enumerate() {
-        if let Some(m) = lp.max_col[lb] {
-            for &f in drags {
-                cols.entries[f].push((row, 1.0));
-                cols.entries[m].push((row, -1.0));
-                row += 1;
-            }
-        }
-    }
-    lp.n = cols.len();
-    lp.n_ineq = row - n_eq;
-    let mut b = rhs;
-    b.resize(row, 0.0);
-    lp.b = b;
-    lp.q = cols.cost;
-    lp.a_cols = cols.entries;
-    lp
-}
-
-/// The LP's columns as they are built: entries (row, value), costs, and
-/// which columns are non-negative.
-#[derive(Default)]
-struct Columns {
-    entries: Vec<Vec<(usize, f64)>>,
-    cost: Vec<f64>,
-    nonneg: Vec<usize>,
-}
-
-impl Columns {
-    /// Adds a column; returns its index.
-    fn push(&mut self, entries: Vec<(usize, f64)>, cost: f64, nonneg: bool) -> usize {
-        let c = self.entries.len();
-        self.entries.push(entries);
-        self.cost.push(cost);
-        if nonneg {
-            self.nonneg.push(c);
-        }
-        c
-    }
-
-    fn len(&self) -> usize {
-        self.entries.len()
+    /// The side contact between local bricks `a` (lower coordinate) and `o`
+    /// (next to it along `axis`, 0 = x, 1 = y): compressive only.
+    fn add_side(&mut self, a: u32, o: u32, axis: u32) {
+        let h = self.scale.h;
+        let (ar, or) = (self.bricks[a as usize].row0, self.bricks[o as usize].row0);
+        let col = if axis == 0 {
+            [(or + FX, 1.0), (or + TY, -h), (ar + FX, -1.0), (ar + TY, h)]
+        } else {
+            [(or + FY, 1.0), (or + TX, h), (ar + FY, -1.0), (ar + TX, -h)]
+        };
+        self.lp.add_col(0.0, 0.0, f64::INFINITY, &col);
     }
 }
 
-/// Adds an upward (`dir = 1`) or downward (`dir = -1`) unit force at lever
-/// `(lx, ly)` studs to the balance rows starting at `base`.
-fn push_vertical(col: &mut Vec<(usize, f64)>, base: usize, dir: f64, lx: f64, ly: f64) {
-    col.push((base + FZ, dir));
-    if ly != 0.0 {
-        col.push((base + TX, dir * ly));
+/// A new brick's bottom contact points (x, y, support column) and the knob
+/// presses of one of its studs, for the crash.
+#[derive(Debug, Clone, Default)]
+struct Support {
+    points: Vec<(f64, f64, u32)>,
+    /// Per point: the brick below (local index), `NONE` for the plate.
+    lower: Vec<u32>,
+    presses: Option<(u32, u32)>,
+}
+
+/// Three contact points whose supports carry `weight` at `centre` with the
+/// largest smallest force (all forces non-negative), among the points that
+/// lie furthest out in eight directions, with the share each carries;
+/// `None` when no such triangle does.
+fn best_triangle(
+    points: &[(f64, f64, u32)],
+    centre: (f64, f64),
+    weight: f64,
+) -> Option<([usize; 3], [f64; 3])> {
+    let mut ext: Vec<usize> = Vec::with_capacity(8);
+    for k in 0..8 {
+        let a = k as f64 * std::f64::consts::FRAC_PI_4;
+        let (dx, dy) = (a.cos(), a.sin());
+        let best = (0..points.len()).max_by(|&i, &j| {
+            let si = (points[i].0 - centre.0) * dx + (points[i].1 - centre.1) * dy;
+            let sj = (points[j].0 - centre.0) * dx + (points[j].1 - centre.1) * dy;
+            si.total_cmp(&sj).then(j.cmp(&i))
+        })?;
+        if !ext.contains(&best) {
+            ext.push(best);
+        }
     }
-    if lx != 0.0 {
-        col.push((base + TY, -dir * lx));
+    let mut best: Option<(f64, [usize; 3], [f64; 3])> = None;
+    for a in 0..ext.len() {
+        for b in a + 1..ext.len() {
+            for c in b + 1..ext.len() {
+                let t = [ext[a], ext[b], ext[c]];
+                let p = |i: usize| (points[t[i]].0 - centre.0, points[t[i]].1 - centre.1);
+                let (p0, p1, p2) = (p(0), p(1), p(2));
+                // Barycentric weights of the centre (the origin) in the triangle.
+                let det = (p1.0 - p0.0) * (p2.1 - p0.1) - (p2.0 - p0.0) * (p1.1 - p0.1);
+                if det.abs() < 1e-9 {
+                    continue;
+                }
+                let w1 = ((-p0.0) * (p2.1 - p0.1) - (p2.0 - p0.0) * (-p0.1)) / det;
+                let w2 = ((p1.0 - p0.0) * (-p0.1) - (-p0.0) * (p1.1 - p0.1)) / det;
+                let w0 = 1.0 - w1 - w2;
+                let low = w0.min(w1).min(w2) * weight;
+                if low >= 0.0 && best.is_none_or(|b| low > b.0) {
+                    best = Some((low, t, [w0, w1, w2]));
+                }
+            }
+        }
+    }
+    best.map(|b| (b.1, b.2))
+}
+
+/// A brick's score and why it fails, from the LP's values.
+type Scored = (f64, Option<Failure>);
+
+impl ForceModel {
+    /// Materialises what is pending, optimises, and analyses the component
+    /// of assembly brick `b` (which must be pushed).
+    pub fn analyse_around(&mut self, asm: &Assembly, b: usize) -> Analysis {
+        let before = self.lp_solves;
+        let ok = self.settle(asm, true);
+        let local = self.local_of[b];
+        let comp = self.component(asm, local);
+        let mut out = empty_analysis();
+        self.analyse_into(&comp, ok, &mut out);
+        out.lp_solves = (self.lp_solves - before) as usize;
+        finish(out)
+    }
+
+    /// Materialises everything pending (optimising once, at the end) and
+    /// analyses every component.
+    pub fn analyse_all(&mut self, asm: &Assembly) -> Analysis {
+        let before = self.lp_solves;
+        let ok = self.settle(asm, false);
+        let mut seen = vec![false; self.bricks.len()];
+        let mut out = empty_analysis();
+        for l in 0..self.bricks.len() {
+            if seen[l] {
+                continue;
+            }
+            let comp = self.component(asm, l as u32);
+            for &c in &comp {
+                seen[c as usize] = true;
+            }
+            self.analyse_into(&comp, ok, &mut out);
+        }
+        out.lp_solves = (self.lp_solves - before) as usize;
+        finish(out)
+    }
+
+    /// Appends the analysis of one component (local indices) to `out`.
+    fn analyse_into(&mut self, comp: &[u32], ok: bool, out: &mut Analysis) {
+        let asm_of = |l: u32| self.bricks[l as usize].asm as usize;
+        if !ok {
+            out.converged = false;
+            for &l in comp {
+                out.bricks.push(asm_of(l));
+                out.scores.push(1.0);
+                out.failures.push(Some(Failure::NotConverged));
+            }
+            return;
+        }
+        let mut scored = self.scores(comp);
+        let worst = |s: &[Scored]| s.iter().map(|s| s.0).fold(0.0, f64::max);
+        let on_plate = comp.iter().any(|&l| self.bricks[l as usize].on_base);
+        if worst(&scored) > TIE_THRESHOLD && on_plate {
+            if let Some(tied) = self.ties(comp) {
+                if worst(&tied) <= TIE_THRESHOLD {
+                    scored = tied;
+                    out.ties_broken = true;
+                }
+            }
+        }
+        for (&l, (s, f)) in comp.iter().zip(scored) {
+            out.bricks.push(self.bricks[l as usize].asm as usize);
+            out.scores.push(s);
+            out.failures.push(f);
+        }
+    }
+
+    /// The component of local brick `l` (local indices).
+    fn component(&self, asm: &Assembly, l: u32) -> Vec<u32> {
+        let mut seen = vec![false; self.bricks.len()];
+        let mut comp = vec![l];
+        seen[l as usize] = true;
+        let mut stack = vec![l];
+        let mut nb = Vec::new();
+        while let Some(c) = stack.pop() {
+            super::contact_neighbours(asm, self.bricks[c as usize].asm as usize, &mut nb);
+            for &o in &nb {
+                let Some(&lo) = self.local_of.get(o) else {
+                    continue;
+                };
+                if lo != NONE && !seen[lo as usize] {
+                    seen[lo as usize] = true;
+                    comp.push(lo);
+                    stack.push(lo);
+                }
+            }
+        }
+        comp
+    }
+
+    /// Scores of `comp`'s bricks at the LP's current point.
+    fn scores(&self, comp: &[u32]) -> Vec<Scored> {
+        let k = &self.k;
+        comp.iter()
+            .map(|&l| {
+                let br = &self.bricks[l as usize];
+                let mut worst = (0.0, 0usize);
+                for (r, &[up, down]) in br.residual.iter().enumerate() {
+                    let v = (self.lp.x(up as usize) - self.lp.x(down as usize)).abs();
+                    if v > worst.0 {
+                        worst = (v, r);
+                    }
+                }
+                let drag = br
+                    .drags
+                    .iter()
+                    .map(|&c| self.lp.x(c as usize))
+                    .fold(0.0, f64::max);
+                if worst.0 > RESIDUAL_TOLERANCE {
+                    let unit = if worst.1 < 3 {
+                        k.capacity_n
+                    } else {
+                        k.capacity_n * k.stud_pitch_m
+                    };
+                    let f = Failure::Unbalanced {
+                        residual: worst.0 * unit,
+                        equation: EQUATIONS[worst.1],
+                    };
+                    (1.0, Some(f))
+                } else if drag >= 1.0 - CAPACITY_TOLERANCE {
+                    let f = Failure::DragAtCapacity {
+                        drag_n: drag * k.capacity_n,
+                    };
+                    (1.0, Some(f))
+                } else {
+                    let s = drag.max(0.0);
+                    let f = (s > TIE_THRESHOLD).then_some(Failure::DragAtCapacity {
+                        drag_n: s * k.capacity_n,
+                    });
+                    (s, f)
+                }
+            })
+            .collect()
+    }
+
+    /// The ties rule: over the optimal face of `comp`'s LP, the distribution
+    /// with the least residual and then the smallest largest drag; `None`
+    /// when no optimal distribution is balanced. The LP is left as it was.
+    ///
+    /// The optimal face is exactly the feasible set with every column whose
+    /// reduced cost is positive at the optimum held at its bound
+    /// (complementary slackness with the optimal duals), so no tolerance on
+    /// the objective is involved.
+    fn ties(&mut self, comp: &[u32]) -> Option<Vec<Scored>> {
+        let mark = self.lp.mark();
+        let mut rows: Vec<u32> = Vec::new();
+        let mut cols: Vec<u32> = Vec::new();
+        for &l in comp {
+            let br = &self.bricks[l as usize];
+            rows.extend(br.rows.0..br.rows.1);
+            cols.extend(br.cols.0..br.cols.1);
+        }
+        // The face.
+        for &j in &cols {
+            let j = j as usize;
+            if !self.lp.is_basic(j) && self.lp.d(j) > super::simplex::DUAL_TOL {
+                let v = self.lp.x(j);
+                self.lp.set_bounds(j, v, v);
+            }
+        }
+        for &j in &cols {
+            self.lp.set_cost(j as usize, 0.0);
+        }
+        let residual_cols: Vec<u32> = comp
+            .iter()
+            .flat_map(|&l| self.bricks[l as usize].residual.into_iter().flatten())
+            .collect();
+        let scored = self.scores(comp);
+        let unbalanced = scored
+            .iter()
+            .any(|s| matches!(s.1, Some(Failure::Unbalanced { .. })));
+        let result = 'phases: {
+            if unbalanced {
+                // Phase A: the least residual on the face.
+                for &j in &residual_cols {
+                    self.lp.set_cost(j as usize, 1.0);
+                }
+                self.lp.reprice(&rows, &cols);
+                if !self.optimize() {
+                    break 'phases None;
+                }
+                let scored = self.scores(comp);
+                if scored
+                    .iter()
+                    .any(|s| matches!(s.1, Some(Failure::Unbalanced { .. })))
+                {
+                    break 'phases None;
+                }
+                for &j in &residual_cols {
+                    self.lp.set_cost(j as usize, 0.0);
+                    self.lp.set_bounds(j as usize, 0.0, 0.0);
+                }
+            }
+            // Phase B: the smallest largest drag, τ = max drag − T0.
+            let t0 = comp
+                .iter()
+                .map(|&l| self.lp.x(self.bricks[l as usize].max_col as usize))
+                .fold(0.0, f64::max);
+            let tau = self.lp.add_col(1.0, f64::NEG_INFINITY, f64::INFINITY, &[]) as u32;
+            cols.push(tau);
+            for &l in comp {
+                let br = &self.bricks[l as usize];
+                if br.drags.is_empty() {
+                    continue;
+                }
+                let m = br.max_col;
+                let (row, [slack, _]) = self.lp.add_row(t0, 0.0, false, &[(m, 1.0), (tau, -1.0)]);
+                rows.push(row as u32);
+                cols.push(slack);
+            }
+            self.lp.reprice(&rows, &cols);
+            if !self.optimize() {
+                break 'phases None;
+            }
+            Some(self.scores(comp))
+        };
+        self.lp.undo(mark);
+        self.optimal = true;
+        result
+    }
+}
+
+fn empty_analysis() -> Analysis {
+    Analysis {
+        bricks: Vec::new(),
+        scores: Vec::new(),
+        failures: Vec::new(),
+        converged: true,
+        ties_broken: false,
+        lp_solves: 0,
+    }
+}
+
+/// Sorts an analysis by assembly index.
+fn finish(mut a: Analysis) -> Analysis {
+    let mut rows: Vec<(usize, f64, Option<Failure>)> = a
+        .bricks
+        .iter()
+        .zip(&a.scores)
+        .zip(&a.failures)
+        .map(|((&b, &s), &f)| (b, s, f))
+        .collect();
+    rows.sort_unstable_by_key(|r| r.0);
+    a.bricks = rows.iter().map(|r| r.0).collect();
+    a.scores = rows.iter().map(|r| r.1).collect();
+    a.failures = rows.iter().map(|r| r.2).collect();
+    a
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::brick::Library;
+    use crate::grid::Dims;
+    use crate::placement::Placement;
+
+    fn stack(lib: &Library, spec: &[(u32, u32, u32, u32, u8)]) -> Assembly {
+        let mut asm = Assembly::new(Dims::new(16, 16, 8, "size").unwrap());
+        for &(id, x, y, z, ori) in spec {
+            let k = lib.index_of(id).unwrap();
+            asm.place(lib, Placement::new(lib, k, x, y, z, ori))
+                .unwrap();
+        }
+        asm
+    }
+
+    #[test]
+    fn maintained_values_match_a_fresh_computation() {
+        let lib = Library::standard();
+        // A 2x4 on the plate, one on top, a cantilevered 1x4, a 1x1 on top.
+        let asm = stack(
+            &lib,
+            &[
+                (2, 2, 2, 0, 0),
+                (2, 2, 2, 1, 1),
+                (5, 3, 2, 2, 0),
+                (10, 6, 2, 3, 0),
+                (3, 8, 8, 0, 0),
+                (4, 0, 12, 0, 1),
+                (3, 14, 0, 0, 0),
+            ],
+        );
+        let mut m = ForceModel::new(Constants::default(), true);
+        for b in 0..asm.len() {
+            m.push(b);
+            let a = m.analyse_around(&asm, b);
+            let (dx, dy, dd) = m.lp.drift();
+            eprintln!(
+                "brick {b}: pivots {} drift x {dx:.2e} y {dy:.2e} d {dd:.2e} max {:.4}",
+                m.pivots(),
+                a.max_score()
+            );
+            assert!(
+                dx < 1e-9 && dy < 1e-6 && dd < 1e-6,
+                "brick {b}: {dx} {dy} {dd}"
+            );
+        }
     }
 }
