@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use brickplan_shared::brick::{Inventory, KindIx, Library};
 use brickplan_shared::env::State;
 use brickplan_shared::grid::{Cell, Shape, VoxelSet};
-use brickplan_shared::mask::{self, Mask};
+use brickplan_shared::mask::{self, Mask, ScoreBoard};
 use brickplan_shared::placement::Placement;
 use brickplan_shared::stability::Analyzer;
 
@@ -29,6 +29,9 @@ pub struct Stepper {
     pub step: usize,
     /// Per shown step count, every brick's score (computed on demand).
     stress: BTreeMap<usize, Vec<f64>>,
+    /// The plan replayed up to some step, its force model warm, for the
+    /// stress scores (the same replay as `check`'s, so the scores agree).
+    replay: Option<(State, ScoreBoard)>,
 }
 
 /// What "Why not here?" found for one placement.
@@ -59,6 +62,7 @@ impl Stepper {
             step_scores,
             step,
             stress: BTreeMap::new(),
+            replay: None,
         }
     }
 
@@ -126,14 +130,28 @@ impl Stepper {
     pub fn stress(&mut self, library: &Library, analyzer: &Analyzer) -> &[f64] {
         let step = self.step;
         if !self.stress.contains_key(&step) {
-            let s = self.state(library);
-            let a = analyzer.analyse(&s.assembly);
-            let mut scores = vec![0.0; step];
-            for (&b, &v) in a.bricks.iter().zip(&a.scores) {
-                if b < step {
-                    scores[b] = v;
-                }
+            let (state, board) = self.replay.get_or_insert_with(|| {
+                let s = State::new(
+                    library.clone(),
+                    self.shape.clone(),
+                    self.inventory.clone(),
+                    self.steps.len().max(1) + 1,
+                );
+                (s, ScoreBoard::default())
+            });
+            // Back by undoing (each undo restores the earlier optimum),
+            // forward by placing and analysing each brick, as `check` does.
+            while state.steps() > step {
+                state.undo();
+                board.undo();
             }
+            while state.steps() < step {
+                let b = state.steps();
+                state.apply(self.steps[b]);
+                let a = state.analyse_around(b, analyzer);
+                board.record(b, &a);
+            }
+            let scores = board.scores()[..step].to_vec();
             self.stress.insert(step, scores);
         }
         &self.stress[&step]

@@ -10,7 +10,7 @@ use crate::grid::{Shape, VoxelSet};
 use crate::mask::robot::RobotModel;
 use crate::mask::{self, Mask, Rejection};
 use crate::placement::Placement;
-use crate::stability::Analyzer;
+use crate::stability::{Analysis, Analyzer, ForceModel};
 
 /// The paper's step limit.
 pub const DEFAULT_MAX_STEPS: usize = 60;
@@ -34,6 +34,9 @@ pub struct State {
     pub robot: RobotModel,
     grounded: Vec<bool>,
     undo: Vec<Vec<usize>>,
+    /// StableLego's force model of the assembly, following every step once S
+    /// has been asked for (so each check re-optimises from the last one).
+    forces: Option<Box<ForceModel>>,
 }
 
 /// What a transition returns.
@@ -61,6 +64,7 @@ impl State {
             robot: RobotModel::default(),
             grounded: Vec::new(),
             undo: Vec::new(),
+            forces: None,
         }
     }
 
@@ -116,6 +120,9 @@ impl State {
             }
         }
         self.grounded.push(grounded);
+        if let Some(f) = &mut self.forces {
+            f.push(idx);
+        }
         let mut flipped = Vec::new();
         if grounded && self.grounded.iter().any(|g| !g) {
             // The new brick may link floating bricks to the plate.
@@ -140,6 +147,9 @@ impl State {
     /// Undoes the last [`State::apply`].
     pub fn undo(&mut self) -> Option<Placement> {
         let b = self.assembly.pop()?;
+        if let Some(f) = &mut self.forces {
+            f.pop();
+        }
         self.inventory.give_back(b.placement.kind);
         for c in b.footprint.cells() {
             self.built.remove(c);
@@ -149,6 +159,28 @@ impl State {
             self.grounded[n] = false;
         }
         Some(b.placement)
+    }
+}
+
+impl State {
+    /// StableLego's analysis of the component of brick `b`, from the force
+    /// model that follows the build: warm from the previous analysis (the
+    /// model is made from the assembly on first use, and again when
+    /// `analyzer`'s constants differ).
+    pub fn analyse_around(&mut self, b: usize, analyzer: &Analyzer) -> Analysis {
+        if self
+            .forces
+            .as_ref()
+            .is_none_or(|f| *f.constants() != analyzer.constants)
+        {
+            let mut m = ForceModel::new(analyzer.constants, true);
+            for i in 0..self.assembly.len() {
+                m.push(i);
+            }
+            self.forces = Some(Box::new(m));
+        }
+        let f = self.forces.as_mut().expect("made above");
+        f.analyse_around(&self.assembly, b)
     }
 }
 

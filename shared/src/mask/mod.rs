@@ -475,6 +475,11 @@ impl ScoreBoard {
         }
     }
 
+    /// The latest score of every brick, by step.
+    pub fn scores(&self) -> &[f64] {
+        &self.scores
+    }
+
     /// The largest score of the structure.
     pub fn max(&self) -> f64 {
         self.scores.iter().copied().fold(0.0, f64::max)

@@ -12,14 +12,14 @@ use std::collections::HashMap;
 use super::Rejection;
 use crate::env::State;
 use crate::placement::Placement;
-use crate::stability::{component_of, Analysis, Analyzer, Failure};
+use crate::stability::{small_component_of, Analysis, Analyzer, Failure};
 
 /// Places `p` tentatively, analyses the component it joins, and takes it back.
 /// Returns the analysis when the step passes. `p` must be collision-free.
 pub fn check(state: &mut State, p: &Placement, analyzer: &Analyzer) -> Result<Analysis, Rejection> {
     state.apply(*p);
     let new = state.assembly.len() - 1;
-    let a = analyzer.analyse_around(&state.assembly, new);
+    let a = state.analyse_around(new, analyzer);
     state.undo();
     verdict(a, new)
 }
@@ -49,14 +49,22 @@ struct Entry {
 #[derive(Debug, Clone, Default)]
 pub struct StabilityCache {
     map: HashMap<Vec<Placement>, Entry>,
+    /// Placements held by the keys.
+    held: usize,
     /// Checks answered from the cache.
     pub hits: u64,
     /// Checks that ran the analysis.
     pub misses: u64,
 }
 
-/// Entries kept before the cache starts over (bounds its memory).
-const CACHE_LIMIT: usize = 100_000;
+/// Placements the keys may hold before the cache starts over (bounds its
+/// memory: about 32 MB).
+const CACHE_PLACEMENTS: usize = 2_000_000;
+
+/// Components larger than this are not memoised: their key costs more to
+/// build and hash than the warm re-solve it would save, and a growing model
+/// rarely meets the same large component twice.
+pub const MEMO_MAX_BRICKS: usize = 64;
 
 impl StabilityCache {
     /// An empty cache.
@@ -73,7 +81,12 @@ impl StabilityCache {
     ) -> Result<Analysis, Rejection> {
         state.apply(*p);
         let new = state.assembly.len() - 1;
-        let comp = component_of(&state.assembly, new);
+        let Some(comp) = small_component_of(&state.assembly, new, MEMO_MAX_BRICKS) else {
+            self.misses += 1;
+            let a = state.analyse_around(new, analyzer);
+            state.undo();
+            return verdict(a, new);
+        };
         let bricks = state.assembly.bricks();
         let mut keyed: Vec<(Placement, usize)> =
             comp.iter().map(|&b| (bricks[b].placement, b)).collect();
@@ -97,7 +110,7 @@ impl StabilityCache {
             }
         } else {
             self.misses += 1;
-            let a = analyzer.analyse_component(&state.assembly, comp);
+            let a = state.analyse_around(new, analyzer);
             let scores = keyed
                 .iter()
                 .map(|&(_, b)| {
@@ -105,9 +118,11 @@ impl StabilityCache {
                     (a.scores[i], a.failures[i])
                 })
                 .collect();
-            if self.map.len() >= CACHE_LIMIT {
+            if self.held + key.len() > CACHE_PLACEMENTS {
                 self.map.clear();
+                self.held = 0;
             }
+            self.held += key.len();
             self.map.insert(
                 key,
                 Entry {

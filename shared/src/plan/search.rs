@@ -127,6 +127,11 @@ impl Planner for SearchPlanner {
         for (i, &c) in cells.iter().enumerate() {
             slot[dims.index(c)] = i as u32;
         }
+        // Reported scores come from a replay of the plan (what `check` and
+        // the page compute), not from the search's own history: ties between
+        // optimal force distributions make a brick's score depend on the
+        // path the simplex took, never the verdict.
+        let replay = self.mask.runs_stability().then(|| start.clone());
         let mut s = Search {
             state: start,
             mask: self.mask,
@@ -170,10 +175,22 @@ impl Planner for SearchPlanner {
             s.jumped = false;
             s.restart = false;
             if s.dfs() == Flow::Found {
+                let steps = s.state.assembly.placements();
+                let (step_scores, manipulations) = match replay {
+                    Some(start) => {
+                        let report = mask::check_plan(start, &steps, self.mask, &self.analyzer);
+                        report
+                            .steps
+                            .iter()
+                            .map(|c| (c.max_score, c.manipulation))
+                            .unzip()
+                    }
+                    None => (s.scores, s.manipulations),
+                };
                 return Ok(PlanOutcome {
-                    steps: s.state.assembly.placements(),
-                    step_scores: s.scores,
-                    manipulations: s.manipulations,
+                    steps,
+                    step_scores,
+                    manipulations,
                     nodes: s.nodes,
                     lp_solves: s.cache.misses,
                 });

@@ -160,3 +160,66 @@ fn random_structures_agree_with_second_solutions() {
         "the generator should make some structures collapse"
     );
 }
+
+/// Random walks of pushes and pops on one undoable model — the search's
+/// pattern: try a brick, take it back, try another, push the same one again
+/// (the kept, already solved brick comes back), backtrack several steps —
+/// agree at every step with a cold analysis of the same assembly.
+#[test]
+fn push_and_pop_walks_agree_with_cold_analyses() {
+    let lib = Library::standard();
+    let k = Constants::default();
+    let analyzer = Analyzer::new();
+    let mut rng = Rng::new(7);
+    let mut checked = 0;
+    for walk in 0..30 {
+        // The bricks a walk may use, in an order that places each on
+        // something (a random structure's own order).
+        let pool = random_structure(&lib, &mut rng, 40);
+        let mut asm = Assembly::new(pool.dims());
+        let mut model = ForceModel::new(k, true);
+        for _ in 0..120 {
+            let r = rng.below(10);
+            if r < 2 && !asm.is_empty() {
+                // Backtrack one or several steps.
+                for _ in 0..1 + rng.below(3) {
+                    if asm.pop().is_some() {
+                        model.pop();
+                    }
+                }
+            } else if r < 4 && !asm.is_empty() {
+                // A check: take the last brick back and push it again.
+                let b = asm.pop().expect("not empty");
+                model.pop();
+                asm.place(&lib, b.placement).expect("its place is free");
+                model.push(asm.len() - 1);
+            } else if asm.len() < pool.len() {
+                let p = pool.bricks()[asm.len()].placement;
+                asm.place(&lib, p).expect("the pool's order fits");
+                model.push(asm.len() - 1);
+            }
+            if asm.is_empty() {
+                continue;
+            }
+            let b = asm.len() - 1;
+            let warm = model.analyse_around(&asm, b);
+            let cold = analyzer.analyse_around(&asm, b);
+            assert_eq!(warm.bricks, cold.bricks, "walk {walk}: components");
+            assert_eq!(
+                warm.passes(),
+                cold.passes(),
+                "walk {walk}, {} bricks: warm max {:.6}, cold max {:.6}",
+                asm.len(),
+                warm.max_score(),
+                cold.max_score()
+            );
+            checked += 1;
+        }
+        let (px, dd) = model.certificate();
+        assert!(
+            px < 1e-8 && dd > -1e-8,
+            "walk {walk}: certificate {px:.2e} {dd:.2e}"
+        );
+    }
+    assert!(checked > 2500);
+}

@@ -246,3 +246,25 @@ pub fn component_of(asm: &Assembly, b: usize) -> Vec<usize> {
     let mut seen = vec![false; asm.len()];
     flood(asm, b, &mut seen)
 }
+
+/// The component containing brick `b`, sorted, when it has at most `limit`
+/// bricks (the search stops as soon as it finds more).
+pub fn small_component_of(asm: &Assembly, b: usize, limit: usize) -> Option<Vec<usize>> {
+    let mut comp = vec![b];
+    let mut stack = vec![b];
+    let mut nb = Vec::new();
+    while let Some(c) = stack.pop() {
+        contact_neighbours(asm, c, &mut nb);
+        for &o in &nb {
+            if !comp.contains(&o) {
+                if comp.len() == limit {
+                    return None;
+                }
+                comp.push(o);
+                stack.push(o);
+            }
+        }
+    }
+    comp.sort_unstable();
+    Some(comp)
+}

@@ -139,6 +139,10 @@ struct BrickLp {
     extended: Vec<u32>,
     /// The LP's state before it was added.
     mark: Mark,
+    /// Whether the LP was at an optimum then.
+    optimal_before: bool,
+    /// Where it is (to recognise it when it is pushed again).
+    placement: crate::placement::Placement,
 }
 
 /// StableLego's force model of (part of) an assembly, kept optimal as bricks
@@ -158,6 +162,9 @@ pub struct ForceModel {
     optimal: bool,
     /// Whether pops are allowed (otherwise the journal is dropped after each settle).
     undoable: bool,
+    /// Whether the last materialised brick has been popped but kept, solved,
+    /// in case the same brick is pushed again next (a check, then the step).
+    spec: bool,
     /// Optimisations run (materialisations, re-solves and the ties rule's phases).
     pub lp_solves: u64,
 }
@@ -176,6 +183,7 @@ impl ForceModel {
             pending: Vec::new(),
             local_of: Vec::new(),
             optimal: true,
+            spec: false,
             lp_solves: 0,
         }
     }
@@ -187,7 +195,7 @@ impl ForceModel {
 
     /// Bricks pushed (materialised or not).
     pub fn len(&self) -> usize {
-        self.bricks.len() + self.pending.len()
+        self.bricks.len() - usize::from(self.spec) + self.pending.len()
     }
 
     /// Whether nothing is pushed.
@@ -239,7 +247,26 @@ impl ForceModel {
             self.undoable,
             "ForceModel::pop on a model built without undo"
         );
-        let brick = self.bricks.pop()?;
+        self.discard_spec();
+        let brick = self.bricks.last()?;
+        // Kept (solved) until something else happens; see `settle`.
+        self.spec = true;
+        Some(brick.asm as usize)
+    }
+
+    /// Really removes the speculatively kept brick, if any.
+    fn discard_spec(&mut self) {
+        if std::mem::take(&mut self.spec) {
+            self.undo_last();
+        }
+    }
+
+    /// Removes the last materialised brick's rows and columns, restoring the
+    /// LP as it was before it.
+    fn undo_last(&mut self) {
+        let Some(brick) = self.bricks.pop() else {
+            return;
+        };
         self.lp.undo(brick.mark);
         for &o in &brick.extended {
             let drags = &mut self.bricks[o as usize].drags;
@@ -248,15 +275,28 @@ impl ForceModel {
             }
         }
         self.local_of[brick.asm as usize] = NONE;
-        // Every materialised brick's mark is at an optimum.
-        self.optimal = true;
-        Some(brick.asm as usize)
+        self.optimal = brick.optimal_before;
     }
 
     /// Materialises every pending brick, re-optimising after each (so every
     /// pop lands on an optimum), or with `each = false` once at the end.
     fn settle(&mut self, asm: &Assembly, each: bool) -> bool {
-        let pending = std::mem::take(&mut self.pending);
+        let mut pending = std::mem::take(&mut self.pending);
+        if self.spec {
+            // The kept brick comes back when the first push is that brick
+            // again, at the same place.
+            let last = self.bricks.last().expect("a kept brick");
+            let same = pending.first().is_some_and(|&b| {
+                b == last.asm
+                    && asm.bricks().get(b as usize).map(|p| p.placement) == Some(last.placement)
+            });
+            if same {
+                self.spec = false;
+                pending.remove(0);
+            } else {
+                self.discard_spec();
+            }
+        }
         let mut ok = true;
         if !each && self.bricks.is_empty() && !pending.is_empty() {
             // A cold start: every brick at once, then one physical basis.
@@ -346,6 +386,8 @@ impl ForceModel {
             cols: (c0, c0),
             extended: Vec::new(),
             mark,
+            optimal_before: self.optimal,
+            placement: pb.placement,
         });
 
         // Knob connections: studs of b on the plate or on bricks below, and
@@ -432,23 +474,24 @@ impl ForceModel {
                 my += py * f;
             }
             let row0 = br.row0;
-            let carried = match br.support.presses {
-                Some((px, py)) if total > 0.0 && br.support.points.len() >= 3 => {
-                    let cop = (mx / total, my / total);
-                    best_triangle(&br.support.points, cop, total).map(|t| (t, px, py))
-                }
-                _ => None,
+            let carried = if total.abs() > 1e-12 {
+                br.support.crash((mx / total, my / total), total)
+            } else {
+                None
             };
-            if let Some(((tri, w), px, py)) = carried {
-                basis[(row0 + FX) as usize] = px;
-                basis[(row0 + FY) as usize] = py;
+            if let Some(c) = carried {
+                basis[(row0 + FX) as usize] = c.presses.0;
+                basis[(row0 + FY) as usize] = c.presses.1;
                 for k in 0..3 {
-                    let (x, y, col) = br.support.points[tri[k]];
-                    basis[(row0 + FZ) as usize + k] = col;
-                    let lo = br.support.lower[tri[k]];
+                    basis[(row0 + FZ) as usize + k] = c.cols[k];
+                    let (x, y, _) = br.support.points[c.points[k]];
+                    let lo = br.support.lower[c.points[k]];
                     if lo != NONE {
-                        loads[lo as usize].push((x, y, w[k] * total));
+                        loads[lo as usize].push((x, y, c.force[k]));
                     }
+                }
+                if let Some(r) = c.drag_row {
+                    basis[r as usize] = br.max_col;
                 }
             } else {
                 // Residuals carry the load: the sign of each balance's
@@ -476,25 +519,20 @@ impl ForceModel {
     /// and is often already optimal. Skipped when no triangle carries the
     /// brick or the load path below cannot take the weight.
     fn crash(&mut self, local: u32, weight: f64, support: &Support) {
-        let Some((px, py)) = support.presses else {
-            return;
-        };
-        if weight <= 0.0 || support.points.len() < 3 {
+        let br = &self.bricks[local as usize];
+        if weight <= 0.0 {
             return;
         }
-        let centre = self.bricks[local as usize].centre;
-        let Some((tri, _)) = best_triangle(&support.points, centre, weight) else {
+        let Some(c) = support.crash(br.centre, weight) else {
             return;
         };
-        let row0 = self.bricks[local as usize].row0;
-        let entering = [
-            px,
-            py,
-            support.points[tri[0]].2,
-            support.points[tri[1]].2,
-            support.points[tri[2]].2,
-        ];
-        let positions = [row0 + FX, row0 + FY, row0 + FZ, row0 + TX, row0 + TY];
+        let row0 = br.row0;
+        let mut entering = vec![c.presses.0, c.presses.1, c.cols[0], c.cols[1], c.cols[2]];
+        let mut positions = vec![row0 + FX, row0 + FY, row0 + FZ, row0 + TX, row0 + TY];
+        if let Some(r) = c.drag_row {
+            entering.push(br.max_col);
+            positions.push(r);
+        }
         // The load path below may end up outside its bounds (a support
         // pulled negative): the dual simplex repairs that, as long as the
         // crash keeps every reduced cost of the right sign.
@@ -564,6 +602,9 @@ impl ForceModel {
             f_col.push((row as u32, 1.0));
             let fc = self.lp.add_col(sc.drag, 0.0, f64::INFINITY, &f_col);
             self.bricks[upper as usize].drags.push(fc as u32);
+            if let Some(s) = support.as_deref_mut() {
+                s.drag.push((fc as u32, row as u32));
+            }
         }
         // Knob presses: one free variable per axis (positive: pushes the lower
         // brick towards +x / +y at its top face).
@@ -607,39 +648,93 @@ struct Support {
     points: Vec<(f64, f64, u32)>,
     /// Per point: the brick below (local index), `NONE` for the plate.
     lower: Vec<u32>,
+    /// Per point: its drag column and the row `drag ≤ max drag` (whose
+    /// slack is basic at the row's own position until a pivot moves it).
+    drag: Vec<(u32, u32)>,
     presses: Option<(u32, u32)>,
 }
 
-/// Three contact points whose supports carry `weight` at `centre` with the
-/// largest smallest force (all forces non-negative), among the points that
-/// lie furthest out in eight directions, with the share each carries;
-/// `None` when no such triangle does.
-fn best_triangle(
-    points: &[(f64, f64, u32)],
-    centre: (f64, f64),
-    weight: f64,
-) -> Option<([usize; 3], [f64; 3])> {
+impl Support {
+    /// The crash of a brick carrying a vertical load `total` at `cop`
+    /// (studs): two presses, and at three contact points a support where the
+    /// point pushes up or a drag where it must pull down, with their values;
+    /// when a drag is used, the largest one's row (whose slack leaves for the
+    /// max-drag column). `None` without a stud below or for a load that is
+    /// a pure couple.
+    fn crash(&self, cop: (f64, f64), total: f64) -> Option<Crash> {
+        let (px, py) = self.presses?;
+        if total == 0.0 || self.points.len() < 3 {
+            return None;
+        }
+        let (tri, w) = best_triangle(&self.points, cop)?;
+        let mut cols = [0u32; 3];
+        let mut force = [0.0; 3];
+        let mut max_drag: Option<(usize, f64)> = None;
+        for k in 0..3 {
+            let t = w[k] * total;
+            force[k] = t;
+            if t >= 0.0 {
+                cols[k] = self.points[tri[k]].2;
+            } else {
+                cols[k] = self.drag[tri[k]].0;
+                if max_drag.is_none_or(|m| -t > m.1) {
+                    max_drag = Some((k, -t));
+                }
+            }
+        }
+        Some(Crash {
+            presses: (px, py),
+            points: tri,
+            cols,
+            force,
+            drag_row: max_drag.map(|m| self.drag[tri[m.0]].1),
+        })
+    }
+}
+
+/// A brick's physical start (see [`Support::crash`]).
+#[derive(Debug, Clone, Copy)]
+struct Crash {
+    presses: (u32, u32),
+    /// Indices into the support's points.
+    points: [usize; 3],
+    /// Support or drag column per point.
+    cols: [u32; 3],
+    /// Vertical force per point (negative: a drag).
+    force: [f64; 3],
+    /// The row of the largest drag, if any.
+    drag_row: Option<u32>,
+}
+
+/// Three contact points, among those furthest out in eight directions,
+/// whose vertical forces balance a load at `cop`: the triangle that needs the
+/// smallest largest pull (0 when `cop` lies inside: supports alone), then the
+/// largest smallest share; with each point's share of the load (barycentric
+/// weights, summing to 1). `None` when the points are collinear.
+fn best_triangle(points: &[(f64, f64, u32)], cop: (f64, f64)) -> Option<([usize; 3], [f64; 3])> {
     let mut ext: Vec<usize> = Vec::with_capacity(8);
     for k in 0..8 {
         let a = k as f64 * std::f64::consts::FRAC_PI_4;
         let (dx, dy) = (a.cos(), a.sin());
         let best = (0..points.len()).max_by(|&i, &j| {
-            let si = (points[i].0 - centre.0) * dx + (points[i].1 - centre.1) * dy;
-            let sj = (points[j].0 - centre.0) * dx + (points[j].1 - centre.1) * dy;
+            let si = (points[i].0 - cop.0) * dx + (points[i].1 - cop.1) * dy;
+            let sj = (points[j].0 - cop.0) * dx + (points[j].1 - cop.1) * dy;
             si.total_cmp(&sj).then(j.cmp(&i))
         })?;
         if !ext.contains(&best) {
             ext.push(best);
         }
     }
-    let mut best: Option<(f64, [usize; 3], [f64; 3])> = None;
+    // (largest pull, −smallest share): smaller is better.
+    type Candidate = ((f64, f64), [usize; 3], [f64; 3]);
+    let mut best: Option<Candidate> = None;
     for a in 0..ext.len() {
         for b in a + 1..ext.len() {
             for c in b + 1..ext.len() {
                 let t = [ext[a], ext[b], ext[c]];
-                let p = |i: usize| (points[t[i]].0 - centre.0, points[t[i]].1 - centre.1);
+                let p = |i: usize| (points[t[i]].0 - cop.0, points[t[i]].1 - cop.1);
                 let (p0, p1, p2) = (p(0), p(1), p(2));
-                // Barycentric weights of the centre (the origin) in the triangle.
+                // Barycentric weights of the load point (the origin).
                 let det = (p1.0 - p0.0) * (p2.1 - p0.1) - (p2.0 - p0.0) * (p1.1 - p0.1);
                 if det.abs() < 1e-9 {
                     continue;
@@ -647,9 +742,11 @@ fn best_triangle(
                 let w1 = ((-p0.0) * (p2.1 - p0.1) - (p2.0 - p0.0) * (-p0.1)) / det;
                 let w2 = ((p1.0 - p0.0) * (-p0.1) - (-p0.0) * (p1.1 - p0.1)) / det;
                 let w0 = 1.0 - w1 - w2;
-                let low = w0.min(w1).min(w2) * weight;
-                if low >= 0.0 && best.is_none_or(|b| low > b.0) {
-                    best = Some((low, t, [w0, w1, w2]));
+                let w = [w0, w1, w2];
+                let low = w0.min(w1).min(w2);
+                let key = ((-low).max(0.0), -low);
+                if best.is_none_or(|b| key < b.0) {
+                    best = Some((key, t, w));
                 }
             }
         }
