@@ -5,20 +5,27 @@ use std::time::{Duration, Instant};
 
 use brickplan_shared::plan::Budget;
 
-/// A deadline, optionally ticking a progress spinner with the node count.
+/// A deadline, optionally ticking a progress spinner: the best partial
+/// build's voxels and steps, the search nodes, the time.
 pub struct Clock {
+    started: Instant,
     deadline: Instant,
     bar: Option<indicatif::ProgressBar>,
     nodes: u64,
+    /// Best partial build: (covered, target, steps).
+    best: Option<(usize, usize, usize)>,
 }
 
 impl Clock {
     /// A budget that runs out `limit` from now.
     pub fn new(limit: Duration, bar: Option<indicatif::ProgressBar>) -> Self {
+        let now = Instant::now();
         Clock {
-            deadline: Instant::now() + limit,
+            started: now,
+            deadline: now + limit,
             bar,
             nodes: 0,
+            best: None,
         }
     }
 
@@ -28,15 +35,36 @@ impl Clock {
     }
 }
 
+impl Clock {
+    fn message(&self) -> String {
+        let t = self.started.elapsed().as_secs_f64();
+        match self.best {
+            Some((covered, target, steps)) => format!(
+                "{covered} of {target} voxels covered ({:.0}%) in {steps} steps, {} search nodes, {t:.1} s",
+                100.0 * covered as f64 / target.max(1) as f64,
+                self.nodes
+            ),
+            None => format!("{} search nodes, {t:.1} s", self.nodes),
+        }
+    }
+}
+
 impl Budget for Clock {
     fn exhausted(&mut self) -> bool {
         self.nodes += 1;
         if let Some(bar) = &self.bar {
             if self.nodes.is_multiple_of(16) {
-                bar.set_message(format!("{} search nodes", self.nodes));
+                bar.set_message(self.message());
                 bar.tick();
             }
         }
         Instant::now() >= self.deadline
+    }
+
+    fn progress(&mut self, covered: usize, target: usize, steps: usize) {
+        self.best = Some((covered, target, steps));
+        if let Some(bar) = &self.bar {
+            bar.set_message(self.message());
+        }
     }
 }

@@ -6,12 +6,13 @@ use std::ffi::OsString;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
-use brickplan_shared::brick::Library;
+use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
 use brickplan_shared::grid::{Dims, MAX_SIDE};
 use brickplan_shared::learn::network::Policy;
+use brickplan_shared::limits;
 use brickplan_shared::mask::Mask;
-use brickplan_shared::plan::explain::why_no_plan;
+use brickplan_shared::plan::explain::{limits_hit, why_no_plan, LimitHit};
 use brickplan_shared::plan::mcts::DEFAULT_ITERATIONS;
 use brickplan_shared::plan::PlannerKind;
 use brickplan_shared::stability::Analyzer;
@@ -166,15 +167,18 @@ struct Common {
     /// Brick library (brickplan's or StableLego's form); the standard eight kinds by default.
     #[arg(long, value_name = "LIB.json")]
     library: Option<PathBuf>,
-    /// Inventory `{"<id>": count}`; the paper's counts by default.
-    #[arg(long, value_name = "INV.json")]
+    /// Inventory: a file `{"<id>": count}`, `paper` (the paper's counts) or
+    /// `unlimited`. Default: the paper's counts for a shape at the paper's
+    /// scale (the paper's bricks and 60 steps could cover it), else unlimited.
+    #[arg(long, value_name = "INV.json|paper|unlimited")]
     inventory: Option<PathBuf>,
     /// Mask every step must pass: intuitive, operable, heuristic, full, or robot (full and U).
     #[arg(long, default_value = "full", value_parser = parse_mask)]
     mask: Mask,
-    /// Step limit.
-    #[arg(long, default_value_t = DEFAULT_MAX_STEPS)]
-    max_steps: usize,
+    /// Step limit. Default: the paper's 60 for a shape at the paper's scale,
+    /// else one step per voxel.
+    #[arg(long)]
+    max_steps: Option<usize>,
     /// Robot model for the `robot` mask (press weight, grasp sides, tool volumes).
     #[arg(long, value_name = "ROBOT.json")]
     robot: Option<PathBuf>,
@@ -265,14 +269,16 @@ struct EvalArgs {
     /// MCTS rollouts per decision.
     #[arg(long, default_value_t = DEFAULT_ITERATIONS)]
     iterations: u32,
-    /// Step limit.
-    #[arg(long, default_value_t = DEFAULT_MAX_STEPS)]
-    max_steps: usize,
+    /// Step limit. Default, per shape: the paper's 60 at the paper's scale
+    /// (every shape of the paper's sets), else one step per voxel.
+    #[arg(long)]
+    max_steps: Option<usize>,
     /// Brick library (brickplan's or StableLego's form).
     #[arg(long, value_name = "LIB.json")]
     library: Option<PathBuf>,
-    /// Inventory `{"<id>": count}`; the paper's counts by default.
-    #[arg(long, value_name = "INV.json")]
+    /// Inventory: a file, `paper` or `unlimited`. Default, per shape: the
+    /// paper's counts at the paper's scale, else unlimited.
+    #[arg(long, value_name = "INV.json|paper|unlimited")]
     inventory: Option<PathBuf>,
     /// Robot model for the `robot` mask.
     #[arg(long, value_name = "ROBOT.json")]
@@ -382,7 +388,11 @@ fn start_state(shape: &Path, c: &Common) -> Result<State, InputError> {
     let inventory = io::inventory(c.inventory.as_deref(), &library, lib_inv)?;
     let target = io::shape(shape, &library)?;
     let robot = io::robot(c.robot.as_deref())?;
-    let max_steps = io::at_least_one(c.max_steps, "--max-steps")?;
+    let max_steps = c
+        .max_steps
+        .map(|n| io::at_least_one(n, "--max-steps"))
+        .transpose()?;
+    let (inventory, max_steps) = limits::resolve(&target, &library, inventory, max_steps);
     let mut state = State::new(library, target, inventory, max_steps);
     state.robot = robot;
     Ok(state)
@@ -438,6 +448,9 @@ fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, Ve
                 b.finish_and_clear();
             }
             writeln!(err, "brickplan: no plan for {}: {why}", a.shape.display())?;
+            for hit in limits_hit(&no.start, &no.error) {
+                writeln!(err, "brickplan: {hit}: {}", raise_hint(&hit))?;
+            }
             return Ok(1);
         }
     };
@@ -449,6 +462,19 @@ fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, Ve
     Ok(0)
 }
 
+/// How to raise a limit from the command line.
+fn raise_hint(hit: &LimitHit) -> String {
+    match hit {
+        LimitHit::Steps {
+            needed: Some(n), ..
+        } => format!("raise it with --max-steps {n} or more"),
+        LimitHit::Steps { .. } => "raise it with --max-steps".into(),
+        LimitHit::Inventory { .. } => {
+            "raise the counts with --inventory INV.json, or use --inventory unlimited".into()
+        }
+    }
+}
+
 fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, VerbError> {
     let mask = match a.mask.as_str() {
         "none" => None,
@@ -458,18 +484,22 @@ fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, 
         library: a.library.clone(),
         inventory: a.inventory.clone(),
         mask: mask.unwrap_or(Mask::Full),
-        max_steps: a.max_steps,
+        max_steps: Some(a.max_steps),
         robot: None,
     };
     let (starts, name) = if a.shape.is_dir() {
         let (library, lib_inv) = io::library(common.library.as_deref())?;
         let inventory = io::inventory(common.inventory.as_deref(), &library, lib_inv)?;
-        let max_steps = io::at_least_one(common.max_steps, "--max-steps")?;
+        let max_steps = io::at_least_one(a.max_steps, "--max-steps")?;
         let set = evaluation::read_set(&a.shape, &library)?;
         let starts: Vec<State> = set
             .shapes
             .into_iter()
-            .map(|(_, shape)| State::new(library.clone(), shape, inventory.clone(), max_steps))
+            .map(|(_, shape)| {
+                let (inv, steps) =
+                    limits::resolve(&shape, &library, inventory.clone(), Some(max_steps));
+                State::new(library.clone(), shape, inv, steps)
+            })
             .collect();
         (starts, set.name)
     } else {
@@ -680,7 +710,8 @@ fn stability(a: StabilityArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
 fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let max_steps = io::at_least_one(a.max_steps, "--max-steps")?;
     let (library, lib_inv) = io::library(a.library.as_deref())?;
-    let inventory = io::inventory(a.inventory.as_deref(), &library, lib_inv)?;
+    let inventory = io::inventory(a.inventory.as_deref(), &library, lib_inv)?
+        .unwrap_or_else(|| Inventory::paper(&library));
     let dims = Dims::new(a.size[0], a.size[1], a.size[2], "--size")
         .map_err(|e| InputError(e.to_string()))?;
     io::create_dir(&a.output)?;
@@ -821,7 +852,10 @@ fn eval_policy(path: &Path) -> Result<evaluation::EvalPolicy, InputError> {
 
 fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let time_limit = io::time_limit(a.time_limit)?;
-    let max_steps = io::at_least_one(a.max_steps, "--max-steps")?;
+    let max_steps = a
+        .max_steps
+        .map(|n| io::at_least_one(n, "--max-steps"))
+        .transpose()?;
     let jobs = match a.jobs {
         Some(n) => io::at_least_one(n, "--jobs")?,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),

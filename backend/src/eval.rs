@@ -28,6 +28,8 @@ use brickplan_shared::plan::{Planner, PlannerKind};
 use brickplan_shared::stability::Analyzer;
 use serde_json::{json, Value};
 
+use brickplan_shared::limits;
+
 use crate::budget::Clock;
 use crate::io::{self, InputError};
 
@@ -134,17 +136,23 @@ pub struct EvalConfig {
     pub seed: u64,
     /// MCTS rollouts per decision.
     pub iterations: u32,
-    /// Step limit.
-    pub max_steps: usize,
+    /// Step limit; `None`: per shape, as `limits::default_max_steps` says.
+    pub max_steps: Option<usize>,
     /// Brick library.
     pub library: Library,
-    /// Inventory at the start of every shape.
-    pub inventory: Inventory,
+    /// Inventory at the start of every shape; `None`: per shape, as
+    /// `limits::default_inventory` says.
+    pub inventory: Option<Inventory>,
     /// The robot (mask `robot`).
     pub robot: RobotModel,
 }
 
 impl EvalConfig {
+    /// The inventory and step limit of `shape`.
+    fn limits(&self, shape: &Shape) -> (Inventory, usize) {
+        limits::resolve(shape, &self.library, self.inventory.clone(), self.max_steps)
+    }
+
     fn rows(&self) -> Vec<Row<'_>> {
         let mut rows = Vec::new();
         for &p in &self.planners {
@@ -198,6 +206,8 @@ pub struct ShapeResult {
     pub step_scores: Vec<Option<f64>>,
     /// Grasp side and support per step (mask `robot`).
     pub manipulations: Vec<Option<Manipulation>>,
+    /// The inventory the shape started from.
+    pub inventory: Inventory,
 }
 
 /// Plans and checks every (row, shape) pair on `cfg.jobs` threads; calls
@@ -251,11 +261,12 @@ fn run_one(
     name: &str,
     shape: &Shape,
 ) -> ShapeResult {
+    let (inventory, max_steps) = cfg.limits(shape);
     let state = State::new(
         cfg.library.clone(),
         shape.clone(),
-        cfg.inventory.clone(),
-        cfg.max_steps,
+        inventory.clone(),
+        max_steps,
     );
     let mut state = state;
     state.robot = cfg.robot.clone();
@@ -300,6 +311,7 @@ fn run_one(
         steps,
         step_scores,
         manipulations,
+        inventory,
     }
 }
 
@@ -418,7 +430,8 @@ pub fn report_json(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult])
         .collect();
     json!({
         "config": { "time_limit_s": cfg.time_limit.as_secs_f64(), "jobs": cfg.jobs, "seed": cfg.seed,
-                    "mcts_iterations": cfg.iterations, "max_steps": cfg.max_steps,
+                    "mcts_iterations": cfg.iterations,
+                    "max_steps": cfg.max_steps.map_or(json!("per shape"), |n| json!(n)),
                     "success": "the plan passes the full mask (T, C, I, O, S) at every step and completes the target" },
         "sets": set_docs,
         "rows": rows,
@@ -560,7 +573,7 @@ pub fn write_outputs(
                 mask: r.mask,
                 planner: &r.planner,
                 seed: cfg.seed,
-                inventory: &cfg.inventory,
+                inventory: &r.inventory,
                 step_scores: &r.step_scores,
                 manipulations: &r.manipulations,
             },

@@ -47,16 +47,21 @@ pub fn library(path: Option<&Path>) -> Result<(Library, Option<Inventory>), Inpu
     Ok((doc.library, inv))
 }
 
-/// The inventory: the file's if given, else the library file's, else the paper's counts.
+/// The inventory asked for: `--inventory paper` or `unlimited`, a file, or
+/// the library file's counts; `None` when nothing names one (then
+/// `limits::resolve` picks the default that suits the shape).
 pub fn inventory(
     path: Option<&Path>,
     library: &Library,
     from_library: Option<Inventory>,
-) -> Result<Inventory, InputError> {
+) -> Result<Option<Inventory>, InputError> {
     match path {
+        Some(p) if p.as_os_str() == "paper" => Ok(Some(Inventory::paper(library))),
+        Some(p) if p.as_os_str() == "unlimited" => Ok(Some(Inventory::unlimited(library))),
         Some(p) => read_inventory(&read_json(p)?, library)
+            .map(Some)
             .map_err(|e| InputError(format!("{}: {e}", p.display()))),
-        None => Ok(from_library.unwrap_or_else(|| Inventory::paper(library))),
+        None => Ok(from_library),
     }
 }
 

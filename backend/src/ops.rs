@@ -247,13 +247,15 @@ pub fn export(plan: &Plan, library: &Library, format: &str) -> Result<String, St
     }
 }
 
-/// A start state; `inventory` defaults to the paper's counts.
+/// A start state; the inventory and step limit default to what suits the
+/// shape (`limits`: the paper's at the paper's scale).
 pub fn start_state(
     library: Library,
     target: brickplan_shared::grid::Shape,
     inventory: Option<Inventory>,
-    max_steps: usize,
+    max_steps: Option<usize>,
 ) -> State {
-    let inventory = inventory.unwrap_or_else(|| Inventory::paper(&library));
+    let (inventory, max_steps) =
+        brickplan_shared::limits::resolve(&target, &library, inventory, max_steps);
     State::new(library, target, inventory, max_steps)
 }

@@ -268,7 +268,7 @@ fn stability_reports_scores_in_input_order() {
 }
 
 #[test]
-fn shapes_too_big_for_the_steps_or_the_inventory_are_impossible_at_once() {
+fn limits_too_small_for_a_shape_are_named_with_the_flag_that_raises_them() {
     let slab = |n: u32| {
         let voxels: Vec<String> = (0..n)
             .flat_map(|x| (0..n).map(move |y| format!("[{x},{y},0]")))
@@ -281,14 +281,38 @@ fn shapes_too_big_for_the_steps_or_the_inventory_are_impossible_at_once() {
             ),
         )
     };
+    let s30 = slab(30);
     // 900 voxels: the paper's inventory has the studs, but not in 60 bricks.
-    let o = run(&["plan", slab(30).to_str().unwrap()]);
+    let o = run(&["plan", s30.to_str().unwrap(), "--max-steps", "60"]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("needs at least"), "{}", stderr(&o));
-    // 16384 voxels: more than the whole inventory's 940 studs.
-    let o = run(&["plan", slab(128).to_str().unwrap(), "--max-steps", "100000"]);
+    let e = stderr(&o);
+    assert!(e.contains("needs at least") && e.contains("--max-steps"), "{e}");
+    // 16384 voxels: more than the paper inventory's 940 studs.
+    let o = run(&[
+        "plan",
+        slab(128).to_str().unwrap(),
+        "--inventory",
+        "paper",
+        "--max-steps",
+        "100000",
+    ]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("fewer studs"), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("940 studs, fewer than the target's 16384 voxels") && e.contains("--inventory"),
+        "{e}"
+    );
+    // Beyond the paper's scale the defaults suit the shape: one step per
+    // voxel and unlimited bricks, so the same slab plans as it is.
+    let plan = out_dir("slab30").with_extension("plan.json");
+    let o = run(&["plan", s30.to_str().unwrap(), "-o", plan.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    assert!(doc["steps"].as_array().unwrap().len() > 60);
+    assert!(doc["inventory"]["2"].is_null(), "unlimited is written as null");
+    let o = run(&["check", s30.to_str().unwrap(), plan.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
 
 fn out_dir(name: &str) -> PathBuf {

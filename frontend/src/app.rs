@@ -13,7 +13,7 @@
 
 use std::sync::Arc;
 
-use brickplan_shared::brick::KindIx;
+use brickplan_shared::brick::{Inventory, KindIx};
 use brickplan_shared::grid::{Cell, Dims};
 use brickplan_shared::mask::Mask;
 use brickplan_shared::stability::Analyzer;
@@ -644,23 +644,36 @@ impl App {
                 .text("time limit (s)"),
         );
         egui::CollapsingHeader::new("Inventory").show(ui, |ui| {
-            egui::Grid::new("inventory").num_columns(2).show(ui, |ui| {
-                for k in 0..self.session.library.len() {
-                    let kind = self.session.library.kind(k).clone();
-                    let mut n = self.session.inventory.count(k);
-                    legend_swatch(ui, kind.colour);
-                    ui.horizontal(|ui| {
-                        ui.label(&kind.name);
-                        if ui
-                            .add(egui::DragValue::new(&mut n).range(0..=999))
-                            .changed()
-                        {
-                            self.session.inventory.counts[k] = n;
-                        }
-                    });
-                    ui.end_row();
-                }
-            });
+            let mut auto = self.session.inventory.is_none();
+            if ui
+                .checkbox(&mut auto, "automatic")
+                .on_hover_text(
+                    "The paper's counts for a shape the paper's bricks could build in 60 steps, \
+                     an unlimited supply for larger ones",
+                )
+                .changed()
+            {
+                self.session.inventory = (!auto).then(|| Inventory::paper(&self.session.library));
+            }
+            if let Some(inv) = &mut self.session.inventory {
+                egui::Grid::new("inventory").num_columns(2).show(ui, |ui| {
+                    for k in 0..self.session.library.len() {
+                        let kind = self.session.library.kind(k).clone();
+                        let mut n = inv.count(k);
+                        legend_swatch(ui, kind.colour);
+                        ui.horizontal(|ui| {
+                            ui.label(&kind.name);
+                            if ui
+                                .add(egui::DragValue::new(&mut n).range(0..=999))
+                                .changed()
+                            {
+                                inv.counts[k] = n;
+                            }
+                        });
+                        ui.end_row();
+                    }
+                });
+            }
         });
         let planning = matches!(self.session.status, Status::Planning { .. });
         ui.horizontal(|ui| {

@@ -4,7 +4,7 @@
 //! from the page and one from `POST /api/v1/plan` look the same to the app.
 
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
+use brickplan_shared::env::State;
 use brickplan_shared::format::library::{read_inventory, write_inventory};
 use brickplan_shared::format::parse;
 use brickplan_shared::format::plan::{read_plan, write_outcome};
@@ -18,21 +18,24 @@ use brickplan_shared::plan::{Budget, Planner};
 use brickplan_shared::stability::Analyzer;
 use serde_json::{json, Value};
 
-/// The request body: the same fields `POST /api/v1/plan` takes.
+/// The request body: the same fields `POST /api/v1/plan` takes. Without an
+/// inventory the planner picks what suits the shape (`limits`).
 pub fn request(
     shape: &Shape,
     mask: Mask,
-    inventory: &Inventory,
+    inventory: Option<&Inventory>,
     library: &Library,
     time_limit_s: f64,
 ) -> String {
-    json!({
+    let mut v = json!({
         "shape": write_shape(shape),
         "mask": mask.name(),
-        "inventory": write_inventory(inventory, library),
         "time_limit_s": time_limit_s,
-    })
-    .to_string()
+    });
+    if let Some(inv) = inventory {
+        v["inventory"] = write_inventory(inv, library);
+    }
+    v.to_string()
 }
 
 /// A plan as the app keeps it.
@@ -42,6 +45,8 @@ pub struct Planned {
     pub steps: Vec<Placement>,
     /// The weakest brick's score after each step.
     pub step_scores: Vec<Option<f64>>,
+    /// The inventory the plan started from, when the answer says.
+    pub inventory: Option<Inventory>,
 }
 
 /// Plans `request` (see [`request`]) with the search planner; `now` reads a
@@ -70,7 +75,7 @@ impl Budget for Clock<'_> {
         (self.now)() >= self.deadline
     }
 
-    fn progress(&mut self, covered: usize, target: usize) {
+    fn progress(&mut self, covered: usize, target: usize, _steps: usize) {
         (self.progress)(covered, target);
     }
 }
@@ -90,11 +95,14 @@ fn plan_inner(
         .parse()
         .map_err(|e: String| ("invalid request".to_string(), e))?;
     let inventory = match v.get("inventory") {
-        Some(i) if !i.is_null() => read_inventory(i, &library).map_err(bad)?,
-        _ => Inventory::paper(&library),
+        Some(i) if !i.is_null() => Some(read_inventory(i, &library).map_err(bad)?),
+        _ => None,
     };
+    let max_steps = v["max_steps"].as_u64().map(|n| n.clamp(1, 10_000) as usize);
     let limit = v["time_limit_s"].as_f64().unwrap_or(10.0).clamp(0.1, 600.0);
-    let state = State::new(library.clone(), shape, inventory.clone(), DEFAULT_MAX_STEPS);
+    let (inventory, max_steps) =
+        brickplan_shared::limits::resolve(&shape, &library, inventory, max_steps);
+    let state = State::new(library.clone(), shape, inventory, max_steps);
     let started = now();
     let mut clock = Clock {
         now,
@@ -134,9 +142,14 @@ pub fn read_answer(text: &str, library: &Library) -> Result<Planned, String> {
         .as_array()
         .map(|s| s.iter().map(|st| st["max_score"].as_f64()).collect())
         .unwrap_or_default();
+    let inventory = v
+        .get("inventory")
+        .filter(|i| i.is_object())
+        .and_then(|i| read_inventory(i, library).ok());
     Ok(Planned {
         steps: plan.steps,
         step_scores,
+        inventory,
     })
 }
 
@@ -177,7 +190,7 @@ mod tests {
         let lib = Library::standard();
         let d = Dims::new(2, 1, 2, "size").unwrap();
         let shape = Shape::new("pillar", d, &[[0, 0, 0], [1, 0, 0], [0, 0, 1], [1, 0, 1]]).unwrap();
-        let req = request(&shape, Mask::Full, &Inventory::paper(&lib), &lib, 5.0);
+        let req = request(&shape, Mask::Full, Some(&Inventory::paper(&lib)), &lib, 5.0);
         let mut heard = Vec::new();
         let answer = plan(&req, &counter(), &mut |c, t| heard.push((c, t)));
         let planned = read_answer(&answer, &lib).unwrap();
@@ -214,7 +227,7 @@ mod tests {
         // A voxel floating above an empty layer can never be anchored.
         let d = Dims::new(1, 1, 3, "size").unwrap();
         let shape = Shape::new("float", d, &[[0, 0, 2]]).unwrap();
-        let req = request(&shape, Mask::Full, &Inventory::paper(&lib), &lib, 5.0);
+        let req = request(&shape, Mask::Full, Some(&Inventory::paper(&lib)), &lib, 5.0);
         let e = read_answer(&plan(&req, &counter(), &mut |_, _| {}), &lib).unwrap_err();
         assert!(e.starts_with("no plan"), "{e}");
         assert!(e.contains("[0, 0, 2]"), "names the voxel: {e}");

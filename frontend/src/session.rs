@@ -84,8 +84,10 @@ pub struct Session {
     pub design: Design,
     /// The mask the planner uses.
     pub mask: Mask,
-    /// The inventory the planner may use (editable counts).
-    pub inventory: Inventory,
+    /// The inventory the planner may use (editable counts); `None`: what
+    /// suits the shape (the paper's counts at the paper's scale, else
+    /// unlimited; see `limits`).
+    pub inventory: Option<Inventory>,
     /// Seconds the planner may take.
     pub time_limit_s: f64,
     /// The plan shown, once made.
@@ -112,13 +114,12 @@ impl Session {
             Some(s) => Design::from_shape(s),
             None => Design::empty("design", default_dims()),
         };
-        let inventory = Inventory::paper(&library);
         Session {
             library,
             examples,
             design,
             mask: Mask::Full,
-            inventory,
+            inventory: None,
             time_limit_s: 20.0,
             stepper: None,
             status: Status::Idle,
@@ -198,7 +199,7 @@ impl Session {
         let body = request::request(
             &shape,
             self.mask,
-            &self.inventory,
+            self.inventory.as_ref(),
             &self.library,
             self.time_limit_s,
         );
@@ -236,9 +237,18 @@ impl Session {
         match read_answer(answer, &self.library) {
             Ok(p) => {
                 let n = p.steps.len();
+                let inventory = p.inventory.clone().unwrap_or_else(|| {
+                    brickplan_shared::limits::resolve(
+                        &shape,
+                        &self.library,
+                        self.inventory.clone(),
+                        None,
+                    )
+                    .0
+                });
                 self.stepper = Some(Stepper::new(
                     shape,
-                    self.inventory.clone(),
+                    inventory,
                     self.mask,
                     p.steps,
                     p.step_scores,

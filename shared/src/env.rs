@@ -12,8 +12,9 @@ use crate::mask::{self, Mask, Rejection};
 use crate::placement::Placement;
 use crate::stability::{Analysis, Analyzer, ForceModel};
 
-/// The paper's step limit.
-pub const DEFAULT_MAX_STEPS: usize = 60;
+/// The paper's step limit (what a shape at the paper's scale gets when none
+/// is given; see [`crate::limits`]).
+pub const DEFAULT_MAX_STEPS: usize = crate::limits::PAPER_MAX_STEPS;
 
 /// A build in progress.
 #[derive(Debug, Clone)]

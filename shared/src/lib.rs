@@ -26,6 +26,7 @@ pub mod format;
 pub mod generate;
 pub mod grid;
 pub mod learn;
+pub mod limits;
 pub mod mask;
 pub mod metrics;
 pub mod placement;

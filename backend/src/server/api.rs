@@ -20,7 +20,7 @@ use brickplan_shared::format::shape::{read_shape, write_shape};
 use brickplan_shared::grid::{Dims, Shape, MAX_SIDE};
 use brickplan_shared::mask::robot::RobotModel;
 use brickplan_shared::mask::{self, Mask};
-use brickplan_shared::plan::explain::why_no_plan;
+use brickplan_shared::plan::explain::{limits_hit, why_no_plan, LimitHit};
 use brickplan_shared::plan::policy::PolicyPlanner;
 use brickplan_shared::plan::{PlanError, PlannerKind};
 use brickplan_shared::stability::Analyzer;
@@ -200,10 +200,12 @@ pub struct PlanRequest {
     pub planner: Option<String>,
     /// With planner `policy`: the stored policy (`GET /api/v1/policies`).
     pub policy_id: Option<i64>,
-    /// Inventory `{"<id>": count}`; the paper's counts by default.
+    /// Inventory `{"<id>": count}` (`null`: unlimited); by default the
+    /// paper's counts for a shape at the paper's scale, else unlimited.
     #[schema(value_type = Option<Object>)]
     pub inventory: Option<Value>,
-    /// Step limit (default 60).
+    /// Step limit; by default 60 (the paper's) for a shape at the paper's
+    /// scale, else one step per voxel.
     pub max_steps: Option<usize>,
     /// Planner seed.
     pub seed: Option<u64>,
@@ -278,14 +280,13 @@ fn parse_plan_request(
         ),
     };
     let inventory = inventory_of(r.inventory.as_ref(), library)?;
-    let max_steps = r.max_steps.unwrap_or(DEFAULT_MAX_STEPS);
-    if !(1..=10_000).contains(&max_steps) {
+    if r.max_steps.is_some_and(|n| !(1..=10_000).contains(&n)) {
         return Err(ApiError::invalid(
             "max_steps",
             "max_steps: expected 1..=10000",
         ));
     }
-    let mut state = ops::start_state(library.clone(), target, inventory, max_steps);
+    let mut state = ops::start_state(library.clone(), target, inventory, r.max_steps);
     if let Some(v) = &r.robot {
         let model: RobotModel = serde_json::from_value(v.clone())
             .map_err(|e| ApiError::invalid("robot", format!("robot: {e}")))?;
@@ -327,6 +328,21 @@ fn no_plan(e: &PlanError, start: &PlanState, mask: Mask) -> Value {
     {
         detail["best_covered"] = json!(best_covered);
         detail["target"] = json!(target);
+    }
+    // The limits it ran into, by the request field that raises each.
+    let limits: Vec<Value> = limits_hit(start, e)
+        .iter()
+        .map(|hit| match hit {
+            LimitHit::Steps { limit, needed } => json!({
+                "field": "max_steps", "value": limit, "needed": needed, "reason": hit.to_string(),
+            }),
+            LimitHit::Inventory { ran_out, .. } => json!({
+                "field": "inventory", "ran_out": ran_out, "reason": hit.to_string(),
+            }),
+        })
+        .collect();
+    if !limits.is_empty() {
+        detail["limits"] = json!(limits);
     }
     json!({ "error": "no plan", "detail": detail })
 }
@@ -429,10 +445,12 @@ pub struct CheckRequest {
     pub plan: Value,
     /// The mask (default `full`).
     pub mask: Option<String>,
-    /// Inventory `{"<id>": count}`.
+    /// Inventory `{"<id>": count}` (`null`: unlimited); by default the
+    /// paper's counts for a shape at the paper's scale, else unlimited.
     #[schema(value_type = Option<Object>)]
     pub inventory: Option<Value>,
-    /// Step limit (default 60).
+    /// Step limit; by default 60 (the paper's) for a shape at the paper's
+    /// scale, else one step per voxel.
     pub max_steps: Option<usize>,
 }
 
@@ -448,12 +466,7 @@ pub async fn check(
     at_most_steps(&plan, "plan")?;
     let mask = mask_of(r.mask.as_deref())?;
     let inventory = inventory_of(r.inventory.as_ref(), &s.library)?;
-    let state = ops::start_state(
-        s.library.clone(),
-        target,
-        inventory,
-        r.max_steps.unwrap_or(DEFAULT_MAX_STEPS),
-    );
+    let state = ops::start_state(s.library.clone(), target, inventory, r.max_steps);
     let ticket = s.pool.admit()?;
     let (_, report) = s
         .pool
@@ -536,7 +549,7 @@ pub async fn mask_actions(
     let reasons = r.reasons;
     s.pool
         .run(ticket, move || {
-            let mut state = ops::start_state(library.clone(), target, None, usize::MAX);
+            let mut state = ops::start_state(library.clone(), target, None, Some(usize::MAX));
             let analyzer = Analyzer::new();
             for (i, p) in so_far.iter().enumerate() {
                 if let Err(rej) = mask::check_step(&mut state, p, mask, &analyzer) {
@@ -784,7 +797,7 @@ pub async fn create_design_plan(
     let target = shape_of(&design["shape"], &s.library, true)?;
     let plan = plan_of(&r.plan, &s.library, "plan")?;
     let mask = mask_of(r.plan.get("mask").and_then(Value::as_str))?;
-    let state = ops::start_state(s.library.clone(), target, None, usize::MAX);
+    let state = ops::start_state(s.library.clone(), target, None, Some(usize::MAX));
     let ticket = s.pool.admit()?;
     let (valid, report) = s
         .pool
@@ -961,7 +974,7 @@ pub async fn create_job(
         s.library.clone(),
         target,
         Some(Inventory::paper(&s.library)),
-        DEFAULT_MAX_STEPS,
+        Some(DEFAULT_MAX_STEPS),
     );
     let request = json!({ "kind": "train", "shape": r.shape, "mask": mask.map_or("none", Mask::name),
         "steps": steps, "seed": r.seed.unwrap_or(0),
@@ -1185,6 +1198,7 @@ pub async fn job_events(
         nodes: 0,
         elapsed_s: 0.0,
         covered: (0, 0),
+        steps: 0,
         outcome: row.result.clone().or(row.error.clone()),
         point: None,
         curve: Vec::new(),

@@ -82,6 +82,8 @@ pub struct JobView {
     pub elapsed_s: f64,
     /// The best partial build so far: voxels covered, of the target's.
     pub covered: (usize, usize),
+    /// Steps of the best partial build.
+    pub steps: usize,
     /// The result (`done`) or error body (`failed`, `cancelled`).
     pub outcome: Option<Value>,
     /// Training jobs: the latest point of the reward curve.
@@ -104,7 +106,7 @@ impl JobView {
         };
         let mut data = json!({
             "status": self.status, "nodes": self.nodes, "elapsed_s": self.elapsed_s,
-            "best_covered": self.covered.0, "target": self.covered.1,
+            "best_covered": self.covered.0, "target": self.covered.1, "steps": self.steps,
         });
         if let Some(p) = &self.point {
             data["point"] = p.clone();
@@ -142,6 +144,7 @@ impl Jobs {
             nodes: 0,
             elapsed_s: 0.0,
             covered: (0, 0),
+            steps: 0,
             outcome: None,
             point: None,
             curve: Vec::new(),
@@ -215,9 +218,12 @@ impl Budget for SolveBudget {
         now >= self.deadline
     }
 
-    fn progress(&mut self, covered: usize, target: usize) {
+    fn progress(&mut self, covered: usize, target: usize, steps: usize) {
         if let Some(job) = &self.job {
-            job.view.send_modify(|v| v.covered = (covered, target));
+            job.view.send_modify(|v| {
+                v.covered = (covered, target);
+                v.steps = steps;
+            });
         }
     }
 }

@@ -116,14 +116,16 @@ pub fn write_library(library: &Library) -> Value {
     json!({ "bricks": library.bricks })
 }
 
-/// Reads an inventory `{"<id>": count}`; kinds it does not name get 0.
+/// Reads an inventory `{"<id>": count}`; kinds it does not name get 0, a
+/// count of `null` is unlimited.
 pub fn read_inventory(v: &Value, library: &Library) -> Result<Inventory> {
     let obj = object(v, "$")?;
     let mut counts = vec![0; library.len()];
     for (key, c) in obj {
         let id = key_id(key, key)?;
         let k = library.require(id, key)?;
-        counts[k] = uint(c, key)?;
+        // `null` is an unlimited supply (how plans write one).
+        counts[k] = if c.is_null() { u32::MAX } else { uint(c, key)? };
     }
     Ok(Inventory { counts })
 }

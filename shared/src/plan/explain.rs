@@ -9,7 +9,7 @@
 
 use std::fmt;
 
-use super::PlanError;
+use super::{Impossibility, PlanError};
 use crate::env::State;
 use crate::grid::Cell;
 use crate::mask::{self, Mask, Rejection};
@@ -147,6 +147,125 @@ pub fn why_no_plan(start: &State, err: &PlanError, mask: Mask, analyzer: &Analyz
         Some(b) if !b.may_free_later => format!("{err}; there, {b}"),
         _ => err.to_string(),
     }
+}
+
+/// A limit a failed plan ran into (an edge says how to raise it: a flag,
+/// a request field, a field of the page).
+#[derive(Debug, Clone, PartialEq)]
+pub enum LimitHit {
+    /// The step limit; `needed`: a lower bound on the steps the target needs,
+    /// when it is known to exceed the limit.
+    Steps {
+        /// The limit.
+        limit: usize,
+        /// At least this many steps are needed.
+        needed: Option<usize>,
+    },
+    /// The inventory: the kinds (brick ids) its best partial build used up,
+    /// or, empty, too few studs in all.
+    Inventory {
+        /// Kinds that ran out (brick ids).
+        ran_out: Vec<u32>,
+        /// Their names, aligned.
+        names: Vec<String>,
+    },
+}
+
+impl fmt::Display for LimitHit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LimitHit::Steps {
+                limit,
+                needed: Some(n),
+            } => write!(
+                f,
+                "the step limit of {limit} is too low (at least {n} steps are needed)"
+            ),
+            LimitHit::Steps {
+                limit,
+                needed: None,
+            } => {
+                write!(f, "the step limit of {limit} cut the search short")
+            }
+            LimitHit::Inventory { ran_out, .. } if ran_out.is_empty() => {
+                write!(f, "the inventory holds too few bricks")
+            }
+            LimitHit::Inventory { ran_out, names } => {
+                let kinds: Vec<String> = ran_out
+                    .iter()
+                    .zip(names)
+                    .map(|(id, n)| format!("{n} (id {id})"))
+                    .collect();
+                write!(f, "the inventory ran out of {}", kinds.join(", "))
+            }
+        }
+    }
+}
+
+/// The limits (step limit, inventory) that `err` shows `start` ran into:
+/// an impossibility names one, and a search that ran out of time did when
+/// its best partial build used every step allowed or every brick of kinds
+/// the rest of the target could have used.
+pub fn limits_hit(start: &State, err: &PlanError) -> Vec<LimitHit> {
+    let partial = match err {
+        PlanError::Impossible(Impossibility::TooFewSteps { needed, max_steps }) => {
+            return vec![LimitHit::Steps {
+                limit: *max_steps,
+                needed: Some(*needed),
+            }]
+        }
+        PlanError::Impossible(Impossibility::NotEnoughBricks { .. }) => {
+            return vec![LimitHit::Inventory {
+                ran_out: Vec::new(),
+                names: Vec::new(),
+            }]
+        }
+        PlanError::TimeLimit { best_partial, .. } => best_partial,
+        PlanError::PolicyStuck { partial, .. } => partial,
+        PlanError::Exhausted { rejected, .. } if rejected.step_limit > 0 => {
+            return vec![LimitHit::Steps {
+                limit: start.max_steps,
+                needed: None,
+            }]
+        }
+        _ => return Vec::new(),
+    };
+    let mut out = Vec::new();
+    let cut = matches!(err, PlanError::TimeLimit { rejected, .. } if rejected.step_limit > 0);
+    if cut || partial.len() >= start.max_steps {
+        out.push(LimitHit::Steps {
+            limit: start.max_steps,
+            needed: None,
+        });
+    }
+    let mut s = start.clone();
+    for p in partial {
+        s.apply(*p);
+    }
+    // Kinds used up that could still cover some uncovered voxel.
+    let ran_out: Vec<usize> = (0..s.library.len())
+        .filter(|&k| start.inventory.count(k) > 0 && s.inventory.count(k) == 0)
+        .filter(|&k| {
+            let mut fresh = s.clone();
+            fresh.inventory.counts[k] = 1;
+            s.target.voxels.iter().any(|c| {
+                !s.built.contains(c)
+                    && mask::placements_covering(&fresh, c)
+                        .iter()
+                        .any(|p| p.kind == k && mask::task::check(&fresh, p).is_ok())
+            })
+        })
+        .collect();
+    if !ran_out.is_empty() {
+        out.push(LimitHit::Inventory {
+            ran_out: ran_out.iter().map(|&k| s.library.kind(k).id).collect(),
+            names: ran_out
+                .iter()
+                .map(|&k| s.library.kind(k).name.clone())
+                .collect(),
+        });
+    }
+    out
 }
 
 #[cfg(test)]

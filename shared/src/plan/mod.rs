@@ -22,9 +22,10 @@ pub trait Budget {
     fn exhausted(&mut self) -> bool;
 
     /// The planner's best partial build grew to `covered` of `target`
-    /// voxels (valid under the mask): a partial result to show while it runs.
-    fn progress(&mut self, covered: usize, target: usize) {
-        let _ = (covered, target);
+    /// voxels in `steps` steps (valid under the mask): a partial result to
+    /// show while it runs.
+    fn progress(&mut self, covered: usize, target: usize, steps: usize) {
+        let _ = (covered, target, steps);
     }
 }
 
@@ -102,6 +103,8 @@ pub struct Rejected {
     pub robot_no_room: u64,
     /// U: the press broke the structure and no support held it.
     pub robot_breaks: u64,
+    /// Partial builds abandoned because the steps left could not finish them.
+    pub step_limit: u64,
 }
 
 impl Rejected {
@@ -128,6 +131,10 @@ impl fmt::Display for Rejected {
             (self.stability, "stability"),
             (self.robot_breaks, "robot: the press breaks the structure"),
             (self.robot_no_room, "robot: no room for the gripper"),
+            (
+                self.step_limit,
+                "partial builds the step limit could not finish",
+            ),
         ]
         .iter()
         .filter(|(n, _)| *n > 0)
@@ -146,7 +153,12 @@ pub enum Impossibility {
     /// through knob connections (side contacts carry no weight).
     Unanchorable(Cell),
     /// The whole inventory covers fewer studs than the target has voxels.
-    NotEnoughBricks,
+    NotEnoughBricks {
+        /// Studs of the whole inventory.
+        studs: u64,
+        /// Voxels of the target.
+        voxels: usize,
+    },
     /// Even the largest bricks need more steps than allowed.
     TooFewSteps {
         /// A lower bound on the steps needed.
@@ -183,13 +195,13 @@ impl fmt::Display for PlanError {
                 f,
                 "impossible: no brick covering voxel {c:?} can ever be linked to the base plate through studs (side contacts carry no weight)"
             ),
-            PlanError::Impossible(Impossibility::NotEnoughBricks) => write!(
+            PlanError::Impossible(Impossibility::NotEnoughBricks { studs, voxels }) => write!(
                 f,
-                "impossible: the inventory has fewer studs than the target has voxels"
+                "impossible: the inventory's bricks hold {studs} studs, fewer than the target's {voxels} voxels"
             ),
             PlanError::Impossible(Impossibility::TooFewSteps { needed, max_steps }) => write!(
                 f,
-                "impossible: the target needs at least {needed} steps, over the limit of {max_steps}"
+                "impossible: the target needs at least {needed} steps, over the step limit of {max_steps}"
             ),
             PlanError::PolicyStuck { why, .. } => write!(f, "the policy got stuck: {why}"),
             PlanError::Exhausted { nodes, rejected } => {

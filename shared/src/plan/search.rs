@@ -240,7 +240,13 @@ const NOISE: i64 = 12;
 fn impossible(state: &State, mask: Mask) -> Option<Impossibility> {
     let needed = steps_lower_bound(state, state.target.voxels.len());
     if needed == usize::MAX {
-        return Some(Impossibility::NotEnoughBricks);
+        let studs = (0..state.library.len())
+            .map(|k| u64::from(state.library.kind(k).studs()) * u64::from(state.inventory.count(k)))
+            .sum();
+        return Some(Impossibility::NotEnoughBricks {
+            studs,
+            voxels: state.target.voxels.len(),
+        });
     }
     if needed > state.max_steps {
         return Some(Impossibility::TooFewSteps {
@@ -308,31 +314,8 @@ fn groundable(state: &State, all: &[Placement]) -> (Vec<bool>, VoxelSet) {
     }
 }
 
-/// The fewest bricks from the inventory whose areas add up to `cells`.
 fn steps_lower_bound(state: &State, cells: usize) -> usize {
-    let mut areas: Vec<(u32, u32)> = state
-        .library
-        .bricks
-        .iter()
-        .enumerate()
-        .map(|(k, b)| (b.studs(), state.inventory.count(k)))
-        .filter(|a| a.1 > 0)
-        .collect();
-    areas.sort_unstable_by_key(|a| std::cmp::Reverse(a.0));
-    let (mut left, mut n) = (cells as u64, 0usize);
-    for (area, count) in areas {
-        if left == 0 {
-            break;
-        }
-        let take = left.div_ceil(area as u64).min(count as u64);
-        n += take as usize;
-        left = left.saturating_sub(take * area as u64);
-    }
-    if left > 0 {
-        usize::MAX
-    } else {
-        n
-    }
+    crate::limits::steps_lower_bound(&state.library, &state.inventory, cells)
 }
 
 /// The voxel a node branches on.
@@ -383,11 +366,15 @@ impl Search<'_> {
         if !self.verifies && self.state.built.len() > self.best_covered {
             self.best_covered = self.state.built.len();
             self.best_partial = self.state.assembly.placements();
-            self.budget
-                .progress(self.best_covered, self.state.target.voxels.len());
+            self.budget.progress(
+                self.best_covered,
+                self.state.target.voxels.len(),
+                self.best_partial.len(),
+            );
         }
         let left = self.state.max_steps - self.state.steps();
         if left == 0 || steps_lower_bound(&self.state, self.state.remaining()) > left {
+            self.rejected.step_limit += 1;
             return Flow::Failed;
         }
         self.nodes += 1;
@@ -582,7 +569,7 @@ impl Search<'_> {
             self.best_covered = covered;
             self.best_partial = self.state.assembly.placements()[..self.verified].to_vec();
             self.budget
-                .progress(covered, self.state.target.voxels.len());
+                .progress(covered, self.state.target.voxels.len(), self.verified);
         }
         Ok(())
     }

@@ -1,0 +1,117 @@
+//! The step limit and the inventory a plan gets when the user names none,
+//! decided here for every edge (CLI, API, page, eval).
+//!
+//! A shape is **at the paper's scale** when the paper's inventory and step
+//! limit could cover it at all: the paper's bricks hold at least as many studs
+//! as the shape has voxels, and its largest bricks would need at most 60
+//! steps. Every shape of the paper's benchmark sets is. Such a shape gets the
+//! paper's defaults (60 steps, the paper's counts), so the paper's regime is
+//! reproduced unchanged. A larger shape gets one step per voxel (no plan can
+//! need more: every step covers at least one voxel) and an unlimited supply of
+//! every brick; an explicit limit or inventory is always honoured, and a plan
+//! that runs into one says which and how to raise it.
+
+use crate::brick::{Inventory, Library};
+use crate::grid::Shape;
+
+/// The paper's step limit.
+pub const PAPER_MAX_STEPS: usize = 60;
+
+/// A lower bound on the steps that cover `cells` voxels with `inventory`:
+/// the largest bricks first, as if every stud could be used. `usize::MAX`
+/// when the inventory holds fewer studs than that.
+pub fn steps_lower_bound(library: &Library, inventory: &Inventory, cells: usize) -> usize {
+    let mut areas: Vec<(u32, u32)> = library
+        .bricks
+        .iter()
+        .enumerate()
+        .map(|(k, b)| (b.studs(), inventory.count(k)))
+        .filter(|a| a.1 > 0)
+        .collect();
+    areas.sort_unstable_by_key(|a| std::cmp::Reverse(a.0));
+    let (mut left, mut n) = (cells as u64, 0usize);
+    for (area, count) in areas {
+        if left == 0 {
+            break;
+        }
+        let take = left.div_ceil(u64::from(area)).min(u64::from(count));
+        n += take as usize;
+        left = left.saturating_sub(take * u64::from(area));
+    }
+    if left > 0 {
+        usize::MAX
+    } else {
+        n
+    }
+}
+
+/// Whether the paper's inventory and step limit could cover `shape` at all.
+pub fn at_paper_scale(shape: &Shape, library: &Library) -> bool {
+    steps_lower_bound(library, &Inventory::paper(library), shape.voxels.len()) <= PAPER_MAX_STEPS
+}
+
+/// The step limit for `shape` when none is given: the paper's 60 at the
+/// paper's scale, else one step per voxel.
+pub fn default_max_steps(shape: &Shape, library: &Library) -> usize {
+    if at_paper_scale(shape, library) {
+        PAPER_MAX_STEPS
+    } else {
+        shape.voxels.len().max(PAPER_MAX_STEPS)
+    }
+}
+
+/// The inventory for `shape` when none is given: the paper's counts at the
+/// paper's scale, else an unlimited supply.
+pub fn default_inventory(shape: &Shape, library: &Library) -> Inventory {
+    if at_paper_scale(shape, library) {
+        Inventory::paper(library)
+    } else {
+        Inventory::unlimited(library)
+    }
+}
+
+/// The inventory and step limit of a plan for `shape`: the ones given, or
+/// the defaults above.
+pub fn resolve(
+    shape: &Shape,
+    library: &Library,
+    inventory: Option<Inventory>,
+    max_steps: Option<usize>,
+) -> (Inventory, usize) {
+    (
+        inventory.unwrap_or_else(|| default_inventory(shape, library)),
+        max_steps.unwrap_or_else(|| default_max_steps(shape, library)),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Dims;
+
+    fn block(x: u32, y: u32, z: u32) -> Shape {
+        let d = Dims::new(x, y, z, "size").unwrap();
+        let cells: Vec<_> = (0..z)
+            .flat_map(|k| (0..y).flat_map(move |j| (0..x).map(move |i| [i, j, k])))
+            .collect();
+        Shape::new("b", d, &cells).unwrap()
+    }
+
+    #[test]
+    fn small_shapes_keep_the_papers_defaults_and_large_ones_get_enough() {
+        let lib = Library::standard();
+        let small = block(8, 4, 4);
+        assert!(at_paper_scale(&small, &lib));
+        assert_eq!(default_max_steps(&small, &lib), PAPER_MAX_STEPS);
+        assert_eq!(default_inventory(&small, &lib), Inventory::paper(&lib));
+        // 4,000 voxels: more studs than the paper's bricks hold.
+        let big = block(20, 20, 10);
+        assert!(!at_paper_scale(&big, &lib));
+        assert_eq!(default_max_steps(&big, &lib), 4000);
+        assert_eq!(default_inventory(&big, &lib), Inventory::unlimited(&lib));
+        // 700 voxels fit the paper's studs but need more than 60 steps.
+        let wide = block(35, 20, 1);
+        assert!(steps_lower_bound(&lib, &Inventory::paper(&lib), 700) > PAPER_MAX_STEPS);
+        assert!(!at_paper_scale(&wide, &lib));
+    }
+}
