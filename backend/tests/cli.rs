@@ -286,7 +286,10 @@ fn limits_too_small_for_a_shape_are_named_with_the_flag_that_raises_them() {
     let o = run(&["plan", s30.to_str().unwrap(), "--max-steps", "60"]);
     assert_eq!(o.status.code(), Some(1));
     let e = stderr(&o);
-    assert!(e.contains("needs at least") && e.contains("--max-steps"), "{e}");
+    assert!(
+        e.contains("needs at least") && e.contains("--max-steps"),
+        "{e}"
+    );
     // 16384 voxels: more than the paper inventory's 940 studs.
     let o = run(&[
         "plan",
@@ -310,7 +313,10 @@ fn limits_too_small_for_a_shape_are_named_with_the_flag_that_raises_them() {
     let doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
     assert!(doc["steps"].as_array().unwrap().len() > 60);
-    assert!(doc["inventory"]["2"].is_null(), "unlimited is written as null");
+    assert!(
+        doc["inventory"]["2"].is_null(),
+        "unlimited is written as null"
+    );
     let o = run(&["check", s30.to_str().unwrap(), plan.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }

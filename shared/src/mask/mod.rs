@@ -296,20 +296,31 @@ pub fn placements_covering(state: &State, cell: Cell) -> Vec<Placement> {
 /// The actions that pass the cheap constraints of `mask` (everything but S),
 /// in flat-index order.
 pub fn cheap_actions(state: &State, mask: Mask) -> Vec<Placement> {
+    let dims = state.target.dims();
+    let kinds: Vec<(KindIx, u8, (u32, u32))> = stocked_orientations(state).collect();
     let mut cheap = Vec::new();
     for c in state.target.voxels.iter() {
         if state.built.contains(c) {
             continue;
         }
-        for p in placements_covering(state, c) {
-            // Each placement is generated once, from its lowest corner cell.
-            if p.x == c[0] && p.y == c[1] && check_cheap(state, &p, mask).is_ok() {
+        // Each placement is generated once, from its lowest corner cell.
+        for &(kind, ori, (dx, dy)) in &kinds {
+            if c[0] + dx > dims.x || c[1] + dy > dims.y {
+                continue;
+            }
+            let p = Placement {
+                kind,
+                x: c[0],
+                y: c[1],
+                z: c[2],
+                ori,
+            };
+            if check_cheap(state, &p, mask).is_ok() {
                 cheap.push(p);
             }
         }
     }
-    let dims = state.target.dims();
-    cheap.sort_by_key(|p| p.action_index(dims));
+    cheap.sort_unstable_by_key(|p| p.action_index(dims));
     cheap
 }
 

@@ -396,13 +396,13 @@ impl ForceModel {
         let mut support = Support::default();
         for c in f.cells() {
             if c[2] == 0 {
-                self.add_stud(local, None, c[0], c[1], Some(&mut support));
+                self.add_stud(local, None, c[0], c[1], Some((&mut support, false)));
             } else if let Some(lo) = self.model_occupant(asm, [c[0], c[1], c[2] - 1]) {
-                self.add_stud(local, Some(lo), c[0], c[1], Some(&mut support));
+                self.add_stud(local, Some(lo), c[0], c[1], Some((&mut support, false)));
             }
             if let Some(up) = self.model_occupant(asm, [c[0], c[1], c[2] + 1]) {
                 if up != local {
-                    self.add_stud(up, Some(local), c[0], c[1], None);
+                    self.add_stud(up, Some(local), c[0], c[1], Some((&mut support, true)));
                     if !extended.contains(&up) {
                         extended.push(up);
                     }
@@ -474,8 +474,10 @@ impl ForceModel {
                 my += py * f;
             }
             let row0 = br.row0;
+            // Top-down, a brick's own load is known before the bricks below
+            // it are reached, but not what it hangs from: bottom points only.
             let carried = if total.abs() > 1e-12 {
-                br.support.crash((mx / total, my / total), total)
+                br.support.crash((mx / total, my / total), total, true)
             } else {
                 None
             };
@@ -484,13 +486,12 @@ impl ForceModel {
                 basis[(row0 + FY) as usize] = c.presses.1;
                 for k in 0..3 {
                     basis[(row0 + FZ) as usize + k] = c.cols[k];
-                    let (x, y, _) = br.support.points[c.points[k]];
-                    let lo = br.support.lower[c.points[k]];
-                    if lo != NONE {
-                        loads[lo as usize].push((x, y, c.force[k]));
+                    let p = br.support.points[c.points[k]];
+                    if p.other != NONE {
+                        loads[p.other as usize].push((p.x, p.y, c.force[k]));
                     }
                 }
-                if let Some(r) = c.drag_row {
+                for &(_, r) in &c.drag_rows {
                     basis[r as usize] = br.max_col;
                 }
             } else {
@@ -523,19 +524,25 @@ impl ForceModel {
         if weight <= 0.0 {
             return;
         }
-        let Some(c) = support.crash(br.centre, weight) else {
+        let Some(c) = support.crash(br.centre, weight, false) else {
             return;
         };
         let row0 = br.row0;
         let mut entering = vec![c.presses.0, c.presses.1, c.cols[0], c.cols[1], c.cols[2]];
         let mut positions = vec![row0 + FX, row0 + FY, row0 + FZ, row0 + TX, row0 + TY];
-        if let Some(r) = c.drag_row {
-            entering.push(br.max_col);
-            positions.push(r);
+        // A brick whose drags the crash uses needs its max-drag column basic
+        // (at its largest drag's row); one that has it basic already keeps
+        // it, and the dual simplex repairs the drag rows if need be.
+        for &(owner, row) in &c.drag_rows {
+            let m = self.bricks[owner as usize].max_col;
+            if !self.lp.is_basic(m as usize) {
+                entering.push(m);
+                positions.push(row);
+            }
         }
-        // The load path below may end up outside its bounds (a support
-        // pulled negative): the dual simplex repairs that, as long as the
-        // crash keeps every reduced cost of the right sign.
+        // The load path may end up outside its bounds (a support pulled
+        // negative): the dual simplex repairs that, as long as the crash
+        // keeps every reduced cost of the right sign.
         let mark = self.lp.mark();
         if self.lp.block_pivot(&entering, &positions, false) && self.lp.dual_infeasible() {
             self.lp.undo(mark);
@@ -572,7 +579,7 @@ impl ForceModel {
         lower: Option<u32>,
         i: u32,
         j: u32,
-        mut support: Option<&mut Support>,
+        mut support: Option<(&mut Support, bool)>,
     ) {
         let sc = self.scale;
         let four = self.bricks[upper as usize].four_point;
@@ -591,19 +598,38 @@ impl ForceModel {
                 self.vertical(&mut n_col, lo, -1.0, px, py);
                 self.vertical(&mut f_col, lo, 1.0, px, py);
             }
-            let nc = self.lp.add_col(0.0, 0.0, f64::INFINITY, &n_col);
-            if let Some(s) = support.as_deref_mut() {
-                s.points.push((px, py, nc as u32));
-                s.lower.push(lower.unwrap_or(NONE));
-            }
+            let nc = self.lp.add_col(0.0, 0.0, f64::INFINITY, &n_col) as u32;
             // drag − max drag + slack = 0.
             let m = self.bricks[upper as usize].max_col;
             let (row, _) = self.lp.add_row(0.0, 0.0, false, &[(m, -1.0)]);
             f_col.push((row as u32, 1.0));
-            let fc = self.lp.add_col(sc.drag, 0.0, f64::INFINITY, &f_col);
-            self.bricks[upper as usize].drags.push(fc as u32);
-            if let Some(s) = support.as_deref_mut() {
-                s.drag.push((fc as u32, row as u32));
+            let fc = self.lp.add_col(sc.drag, 0.0, f64::INFINITY, &f_col) as u32;
+            self.bricks[upper as usize].drags.push(fc);
+            if let Some((s, from_below)) = support.as_mut() {
+                s.points.push(if *from_below {
+                    // The new brick is the lower one: the drag pulls it up.
+                    ContactPoint {
+                        x: px,
+                        y: py,
+                        up: fc,
+                        down: nc,
+                        drag_is_up: true,
+                        drag_row: row as u32,
+                        owner: upper,
+                        other: upper,
+                    }
+                } else {
+                    ContactPoint {
+                        x: px,
+                        y: py,
+                        up: nc,
+                        down: fc,
+                        drag_is_up: false,
+                        drag_row: row as u32,
+                        owner: upper,
+                        other: lower.unwrap_or(NONE),
+                    }
+                });
             }
         }
         // Knob presses: one free variable per axis (positive: pushes the lower
@@ -622,7 +648,7 @@ impl ForceModel {
         let pyc = self
             .lp
             .add_col(0.0, f64::NEG_INFINITY, f64::INFINITY, &py_col) as u32;
-        if let Some(s) = support {
+        if let Some((s, _)) = support {
             s.presses.get_or_insert((pxc, pyc));
         }
     }
@@ -641,44 +667,92 @@ impl ForceModel {
     }
 }
 
-/// A new brick's bottom contact points (x, y, support column) and the knob
-/// presses of one of its studs, for the crash.
+/// A point where a vertical force can act on a brick: on its underside (a
+/// stud it rests on) or its top (a stud of a brick resting on it).
+#[derive(Debug, Clone, Copy)]
+struct ContactPoint {
+    /// Where, in studs.
+    x: f64,
+    y: f64,
+    /// The column that pushes the brick up (a support below it, or the drag
+    /// of the brick above), and the one that pushes it down.
+    up: u32,
+    down: u32,
+    /// Whether the drag is `up` (a top point) or `down` (a bottom point).
+    drag_is_up: bool,
+    /// The drag's row `drag ≤ max drag` (its slack is basic at the row's own
+    /// position until a pivot moves it) and the brick whose drag it is.
+    drag_row: u32,
+    owner: u32,
+    /// The brick on the other side (local index; `NONE`: the plate).
+    other: u32,
+}
+
+/// A new brick's contact points and the knob presses of one of its studs,
+/// for the crash.
 #[derive(Debug, Clone, Default)]
 struct Support {
-    points: Vec<(f64, f64, u32)>,
-    /// Per point: the brick below (local index), `NONE` for the plate.
-    lower: Vec<u32>,
-    /// Per point: its drag column and the row `drag ≤ max drag` (whose
-    /// slack is basic at the row's own position until a pivot moves it).
-    drag: Vec<(u32, u32)>,
+    points: Vec<ContactPoint>,
     presses: Option<(u32, u32)>,
+}
+
+/// A brick's physical start (see [`Support::crash`]).
+#[derive(Debug, Clone)]
+struct Crash {
+    presses: (u32, u32),
+    /// Indices into the support's points.
+    points: [usize; 3],
+    /// The column per point.
+    cols: [u32; 3],
+    /// Upward force on the brick per point.
+    force: [f64; 3],
+    /// Per brick whose drags the crash uses: that brick and its largest
+    /// drag's row.
+    drag_rows: Vec<(u32, u32)>,
 }
 
 impl Support {
     /// The crash of a brick carrying a vertical load `total` at `cop`
-    /// (studs): two presses, and at three contact points a support where the
-    /// point pushes up or a drag where it must pull down, with their values;
-    /// when a drag is used, the largest one's row (whose slack leaves for the
-    /// max-drag column). `None` without a stud below or for a load that is
-    /// a pure couple.
-    fn crash(&self, cop: (f64, f64), total: f64) -> Option<Crash> {
+    /// (studs): two presses, and at three contact points the column that
+    /// gives the force the point must carry (a support or a pull), with the
+    /// largest drag's row per brick whose drags it uses. With `bottom_only`,
+    /// only the points under the brick. `None` without three points or for
+    /// a load that is a pure couple.
+    fn crash(&self, cop: (f64, f64), total: f64, bottom_only: bool) -> Option<Crash> {
         let (px, py) = self.presses?;
-        if total == 0.0 || self.points.len() < 3 {
+        if total == 0.0 {
             return None;
         }
-        let (tri, w) = best_triangle(&self.points, cop)?;
+        let idx: Vec<usize> = (0..self.points.len())
+            .filter(|&i| !bottom_only || !self.points[i].drag_is_up)
+            .collect();
+        if idx.len() < 3 {
+            return None;
+        }
+        let xy: Vec<(f64, f64)> = idx
+            .iter()
+            .map(|&i| (self.points[i].x, self.points[i].y))
+            .collect();
+        let (tri, w) = best_triangle(&xy, cop)?;
+        let tri = [idx[tri[0]], idx[tri[1]], idx[tri[2]]];
         let mut cols = [0u32; 3];
         let mut force = [0.0; 3];
-        let mut max_drag: Option<(usize, f64)> = None;
+        let mut drags: Vec<(u32, u32, f64)> = Vec::new();
         for k in 0..3 {
+            let p = &self.points[tri[k]];
             let t = w[k] * total;
             force[k] = t;
-            if t >= 0.0 {
-                cols[k] = self.points[tri[k]].2;
+            let (col, is_drag) = if t >= 0.0 {
+                (p.up, p.drag_is_up)
             } else {
-                cols[k] = self.drag[tri[k]].0;
-                if max_drag.is_none_or(|m| -t > m.1) {
-                    max_drag = Some((k, -t));
+                (p.down, !p.drag_is_up)
+            };
+            cols[k] = col;
+            if is_drag {
+                match drags.iter_mut().find(|d| d.0 == p.owner) {
+                    Some(d) if t.abs() > d.2 => *d = (p.owner, p.drag_row, t.abs()),
+                    Some(_) => {}
+                    None => drags.push((p.owner, p.drag_row, t.abs())),
                 }
             }
         }
@@ -687,23 +761,9 @@ impl Support {
             points: tri,
             cols,
             force,
-            drag_row: max_drag.map(|m| self.drag[tri[m.0]].1),
+            drag_rows: drags.iter().map(|d| (d.0, d.1)).collect(),
         })
     }
-}
-
-/// A brick's physical start (see [`Support::crash`]).
-#[derive(Debug, Clone, Copy)]
-struct Crash {
-    presses: (u32, u32),
-    /// Indices into the support's points.
-    points: [usize; 3],
-    /// Support or drag column per point.
-    cols: [u32; 3],
-    /// Vertical force per point (negative: a drag).
-    force: [f64; 3],
-    /// The row of the largest drag, if any.
-    drag_row: Option<u32>,
 }
 
 /// Three contact points, among those furthest out in eight directions,
@@ -711,7 +771,7 @@ struct Crash {
 /// smallest largest pull (0 when `cop` lies inside: supports alone), then the
 /// largest smallest share; with each point's share of the load (barycentric
 /// weights, summing to 1). `None` when the points are collinear.
-fn best_triangle(points: &[(f64, f64, u32)], cop: (f64, f64)) -> Option<([usize; 3], [f64; 3])> {
+fn best_triangle(points: &[(f64, f64)], cop: (f64, f64)) -> Option<([usize; 3], [f64; 3])> {
     let mut ext: Vec<usize> = Vec::with_capacity(8);
     for k in 0..8 {
         let a = k as f64 * std::f64::consts::FRAC_PI_4;

@@ -89,6 +89,14 @@ pub(crate) struct Simplex {
     cand_complete: bool,
     journal: Vec<Op>,
     journaling: bool,
+    /// The journal's segment: a new one starts at every mark and undo, and
+    /// a value is journaled only at its first write in a segment (the value
+    /// the segment started with is all an undo needs).
+    segment: u32,
+    /// Per column (x, d) and row (y): the segment of its last journal entry.
+    stamp_x: Vec<u32>,
+    stamp_d: Vec<u32>,
+    stamp_y: Vec<u32>,
     w_rows: SparseVec,
     w_pos: SparseVec,
     alpha: SparseVec,
@@ -204,15 +212,12 @@ impl Simplex {
                 / scale
         };
         let (dx, dy, dd) = (rel(&x, &self.x), rel(&y, &self.y), rel(&d, &self.d));
-        // Put the maintained values back (recompute journaled its writes).
-        while self.journal.len() > journal {
-            match self.journal.pop() {
-                Some(Op::X(j, v)) => self.x[j as usize] = v,
-                Some(Op::D(j, v)) => self.d[j as usize] = v,
-                Some(Op::Y(i, v)) => self.y[i as usize] = v,
-                _ => {}
-            }
-        }
+        // Put the maintained values back and drop what recompute journaled.
+        self.journal.truncate(journal);
+        self.x = x;
+        self.y = y;
+        self.d = d;
+        self.next_segment();
         self.rescan();
         (dx, dy, dd)
     }
@@ -221,7 +226,8 @@ impl Simplex {
 
     #[inline]
     fn set_x(&mut self, j: usize, v: f64) {
-        if self.journaling {
+        if self.journaling && self.stamp_x[j] != self.segment {
+            self.stamp_x[j] = self.segment;
             self.journal.push(Op::X(j as u32, self.x[j]));
         }
         self.x[j] = v;
@@ -229,7 +235,8 @@ impl Simplex {
 
     #[inline]
     fn set_d(&mut self, j: usize, v: f64) {
-        if self.journaling {
+        if self.journaling && self.stamp_d[j] != self.segment {
+            self.stamp_d[j] = self.segment;
             self.journal.push(Op::D(j as u32, self.d[j]));
         }
         self.d[j] = v;
@@ -237,10 +244,28 @@ impl Simplex {
 
     #[inline]
     fn set_y(&mut self, i: usize, v: f64) {
-        if self.journaling {
+        if self.journaling && self.stamp_y[i] != self.segment {
+            self.stamp_y[i] = self.segment;
             self.journal.push(Op::Y(i as u32, self.y[i]));
         }
         self.y[i] = v;
+    }
+
+    /// Starts a new journal segment.
+    fn next_segment(&mut self) {
+        self.segment = self.segment.wrapping_add(1);
+        if self.segment == u32::MAX {
+            // After four billion segments: no stamp may match a new one.
+            for s in self
+                .stamp_x
+                .iter_mut()
+                .chain(&mut self.stamp_d)
+                .chain(&mut self.stamp_y)
+            {
+                *s = u32::MAX;
+            }
+            self.segment = 0;
+        }
     }
 
     fn set_basis(&mut self, pos: usize, col: usize) {
@@ -326,6 +351,8 @@ impl Simplex {
         self.ub.push(ub);
         self.x.push(0.0);
         self.d.push(cost);
+        self.stamp_x.push(u32::MAX);
+        self.stamp_d.push(u32::MAX);
         self.pos_of.push(NONE);
         self.grow_cols();
         j
@@ -351,6 +378,7 @@ impl Simplex {
         self.rows.push(Vec::new());
         self.rhs.push(rhs);
         self.y.push(0.0);
+        self.stamp_y.push(u32::MAX);
         self.basis.push(NONE);
         self.grow_rows();
         for &(j, v) in entries {
@@ -453,7 +481,8 @@ impl Simplex {
     // ----- marks -----
 
     /// The current point, to undo to.
-    pub fn mark(&self) -> Mark {
+    pub fn mark(&mut self) -> Mark {
+        self.next_segment();
         Mark {
             journal: self.journal.len(),
             rows: self.rows.len(),
@@ -512,6 +541,10 @@ impl Simplex {
         for f in &mut self.in_cand {
             *f = false;
         }
+        self.next_segment();
+        self.stamp_x.truncate(mark.cols);
+        self.stamp_d.truncate(mark.cols);
+        self.stamp_y.truncate(mark.rows);
         self.cols.truncate(mark.cols);
         self.cost.truncate(mark.cols);
         self.lb.truncate(mark.cols);
@@ -542,6 +575,7 @@ impl Simplex {
     /// Drops the journal (nothing before this point can be undone any more).
     pub fn forget(&mut self) {
         self.journal.clear();
+        self.next_segment();
     }
 
     // ----- candidates -----
@@ -852,6 +886,7 @@ impl Simplex {
             self.note_infeasible(p);
         }
         self.journal.clear();
+        self.next_segment();
         feasible
     }
 
