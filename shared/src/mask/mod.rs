@@ -297,14 +297,18 @@ pub fn placements_covering(state: &State, cell: Cell) -> Vec<Placement> {
 /// in flat-index order.
 pub fn cheap_actions(state: &State, mask: Mask) -> Vec<Placement> {
     let dims = state.target.dims();
-    let kinds: Vec<(KindIx, u8, (u32, u32))> = stocked_orientations(state).collect();
+    // Voxels in cell-index order (z, then y, then x), so that walking them
+    // per kind and orientation yields the placements in flat-index order.
+    let open: Vec<Cell> = state
+        .target
+        .voxels
+        .iter()
+        .filter(|&c| !state.built.contains(c))
+        .collect();
     let mut cheap = Vec::new();
-    for c in state.target.voxels.iter() {
-        if state.built.contains(c) {
-            continue;
-        }
+    for (kind, ori, (dx, dy)) in stocked_orientations(state) {
         // Each placement is generated once, from its lowest corner cell.
-        for &(kind, ori, (dx, dy)) in &kinds {
+        for c in &open {
             if c[0] + dx > dims.x || c[1] + dy > dims.y {
                 continue;
             }
@@ -320,7 +324,7 @@ pub fn cheap_actions(state: &State, mask: Mask) -> Vec<Placement> {
             }
         }
     }
-    cheap.sort_unstable_by_key(|p| p.action_index(dims));
+    debug_assert!(cheap.is_sorted_by_key(|p| p.action_index(dims)));
     cheap
 }
 

@@ -363,6 +363,19 @@ impl Factor {
         epoch: u64,
     ) -> Result<Factor, Singular> {
         let mut act = Active::new(m);
+        // Exact capacities first: the elimination below allocates only
+        // where fill-in grows a column.
+        let mut per_row = vec![0u32; m];
+        for p in 0..m {
+            let c = col(p);
+            act.cols[p].reserve_exact(c.len());
+            for &(r, _) in c {
+                per_row[r as usize] += 1;
+            }
+        }
+        for (r, &n) in per_row.iter().enumerate() {
+            act.rows[r].reserve_exact(n as usize);
+        }
         for p in 0..m {
             for &(r, v) in col(p) {
                 if v != 0.0 {

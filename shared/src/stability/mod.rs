@@ -26,8 +26,9 @@
 mod cross_check;
 mod lu;
 mod model;
-#[cfg(test)]
-mod reference;
+#[cfg(any(test, feature = "reference"))]
+#[doc(hidden)]
+pub mod reference;
 mod simplex;
 
 pub use model::{Constants, ForceModel, FOUR_POINTS, THREE_POINTS};

@@ -1,4 +1,5 @@
-//! The previous formulation, kept for the tests only: StableLego's force model
+//! The previous formulation, kept for the tests and the benchmarks' baseline
+//! (feature `reference`) only: StableLego's force model
 //! for one connected component as Clarabel's conic form (every non-negative
 //! variable an inequality row), solved by Clarabel's interior-point method. It
 //! is an independent second solution of the same LP for the cross-checks.
@@ -389,7 +390,7 @@ fn to_csc(cols: &[Vec<(usize, f64)>], m: usize) -> CscMatrix<f64> {
 /// The previous analysis (Clarabel, the balanced LP first, the ties rule as a
 /// second LP over `cᵀx ≤ opt + 1e-7·|opt|`), kept to count how often its
 /// verdict differs from the exact one.
-pub(crate) fn previous_analysis(asm: &Assembly, k: &Constants) -> super::Analysis {
+pub fn previous_analysis(asm: &Assembly, k: &Constants) -> super::Analysis {
     use super::{Failure, CAPACITY_TOLERANCE, RESIDUAL_TOLERANCE, TIE_THRESHOLD};
     const NAMES: [&str; 5] = ["Fx", "Fy", "Fz", "Tx", "Ty"];
     let score = |lp: &Lp, x: &[f64]| -> Vec<(f64, Option<Failure>)> {
@@ -482,6 +483,7 @@ pub(crate) fn previous_analysis(asm: &Assembly, k: &Constants) -> super::Analysi
 
 /// Clarabel's optimum of the full LP (residuals allowed), summed over the
 /// components, in the LP's units; `None` when Clarabel does not converge.
+#[cfg(test)]
 pub(crate) fn optimum(asm: &Assembly, k: &Constants) -> Option<f64> {
     let precise = DefaultSettingsBuilder::default()
         .verbose(false)

@@ -19,6 +19,11 @@
 
 use super::lu::{Factor, FactorMark, SparseVec, MAX_BLOCK, NONE};
 
+/// A column's (row, value) entries: most columns of the force model have at
+/// most six (a knob press acts on Fz, τx and τy of two bricks), so they live
+/// inline and a cold model of thousands of columns allocates none of them.
+type ColEntries = smallvec::SmallVec<[(u32, f64); 6]>;
+
 /// Primal feasibility tolerance (the values are forces in units of the knob
 /// capacity and torques in capacity · studs).
 pub(crate) const PRIMAL_TOL: f64 = 1e-9;
@@ -67,7 +72,7 @@ pub(crate) struct Mark {
 /// The LP and its simplex state.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Simplex {
-    cols: Vec<Vec<(u32, f64)>>,
+    cols: Vec<ColEntries>,
     rows: Vec<Vec<(u32, f64)>>,
     cost: Vec<f64>,
     lb: Vec<f64>,
@@ -345,7 +350,7 @@ impl Simplex {
 
     fn push_col(&mut self, cost: f64, lb: f64, ub: f64) -> usize {
         let j = self.cols.len();
-        self.cols.push(Vec::new());
+        self.cols.push(ColEntries::new());
         self.cost.push(cost);
         self.lb.push(lb);
         self.ub.push(ub);
@@ -375,7 +380,8 @@ impl Simplex {
             self.refactor();
         }
         let i = self.rows.len();
-        self.rows.push(Vec::new());
+        // Room for the entries, the units and a few columns added later.
+        self.rows.push(Vec::with_capacity(entries.len() + 6));
         self.rhs.push(rhs);
         self.y.push(0.0);
         self.stamp_y.push(u32::MAX);
@@ -467,6 +473,7 @@ impl Simplex {
     pub fn add_col(&mut self, cost: f64, lb: f64, ub: f64, entries: &[(u32, f64)]) -> usize {
         debug_assert!(lb == 0.0 || ub == 0.0 || (lb.is_infinite() && ub.is_infinite()));
         let j = self.push_col(cost, lb, ub);
+        self.cols[j].reserve_exact(entries.len());
         let mut dj = cost;
         for &(i, v) in entries {
             self.cols[j].push((i, v));
