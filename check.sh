@@ -38,8 +38,10 @@ cargo test --workspace --test browser -- --ignored
 
 step "benchmarks compile"
 # Only the shared crate has benchmarks; naming it keeps the server's
-# dependencies out of a second (release) build.
-cargo bench -p brickplan-shared --no-run
+# dependencies out of a second (release) build. `reference` adds the previous
+# (Clarabel) analysis as the stability benchmark's baseline; Clarabel is a
+# dev-dependency anyway, so the feature costs no extra crate.
+cargo bench -p brickplan-shared --features reference --no-run
 
 # The target folder's size, so a CI log shows how much disk the gate needs.
 du -sh target 2>/dev/null || true

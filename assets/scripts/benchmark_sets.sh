@@ -9,10 +9,15 @@
 # - handmade/, stablelego/: designed by design_benchmarks.py; the witness of each is a
 #   plan found by `brickplan plan` (generous time limit) and accepted by
 #   `brickplan check`.
+# - large/: real-size models designed by design_large.py (500-5,000 voxels; the
+#   figure imported from its MagicaVoxel file), witnesses as above with the
+#   limits that suit their size (one step per voxel, unlimited bricks).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 bin="${BRICKPLAN:-$here/../../target/release/brickplan}"
 python3 "$here/design_benchmarks.py"
+python3 "$here/design_large.py"
+"$bin" import "$here/../benchmarks/large/figure.vox" -o "$here/../benchmarks/large/figure.json" --name figure
 cp "$here/../reference/stablelego_object_3.shape.json" "$here/../benchmarks/stablelego/object_3.json"
 cp "$here/../reference/stablelego_object_4.shape.json" "$here/../benchmarks/stablelego/object_4.json"
 cd "$here/../benchmarks"
@@ -37,11 +42,11 @@ print(f"hard: kept {kept} shapes with C_s >= 0.6")
 PY
 rm -rf "$pool"
 
-for set in handmade stablelego; do
+for set in handmade stablelego large; do
   for shape in "$set"/*.json; do
     case "$shape" in *.plan.json) continue ;; esac
     plan="${shape%.json}.plan.json"
-    "$bin" plan "$shape" --time-limit 120 -o "$plan"
+    "$bin" plan "$shape" --time-limit 300 -o "$plan"
     "$bin" check "$shape" "$plan"
   done
 done

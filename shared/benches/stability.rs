@@ -1,42 +1,126 @@
-//! Criterion benchmarks of the stability analysis on StableLego's two dataset
-//! objects (43 and 34 bricks), the whole analysis and the S-mask case (the
-//! component around the last brick).
+//! Criterion benchmarks of the stability analysis: StableLego's two dataset
+//! objects (43 and 34 bricks) and 300- and 1,004-brick prefixes of the large
+//! set's witness plans (the solid block and the castle).
+//!
+//! - `cold`: one analysis from nothing (a fresh model, every brick, one solve);
+//! - `recheck`: the mask's case, the model of every brick but the last
+//!   already optimal, then the last brick added and its component analysed
+//!   (the warm-started path every planner and `check` take);
+//! - `walk`: the last 50 bricks added one after the other, each re-checked
+//!   (divide by 50 for the mean re-check);
+//! - with `--features reference`, `previous`: the interior-point analysis this
+//!   one replaced (Clarabel, the ties rule as a second LP), as the baseline.
 
+use brickplan_shared::assembly::Assembly;
 use brickplan_shared::brick::Library;
 use brickplan_shared::format::library::read_library;
 use brickplan_shared::format::parse;
 use brickplan_shared::format::plan::{read_plan, structure_assembly};
-use brickplan_shared::stability::Analyzer;
-use criterion::{criterion_group, criterion_main, Criterion};
+use brickplan_shared::stability::{Analyzer, ForceModel};
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 
-fn load(n: u32) -> (Library, brickplan_shared::assembly::Assembly) {
-    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/reference/");
-    let read = |f: &str| parse(&std::fs::read_to_string(format!("{root}{f}")).unwrap()).unwrap();
-    let lib = read_library(&read("stablelego_lego_library.json"))
+fn read(path: &str) -> serde_json::Value {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/");
+    parse(&std::fs::read_to_string(format!("{root}{path}")).unwrap()).unwrap()
+}
+
+/// A StableLego dataset object as its own library describes it.
+fn object(n: u32) -> Assembly {
+    let lib = read_library(&read("reference/stablelego_lego_library.json"))
         .unwrap()
         .library;
-    let plan = read_plan(&read(&format!("stablelego_object_{n}.layout.json")), &lib).unwrap();
-    let asm = structure_assembly(&plan, &lib).unwrap();
-    (lib, asm)
+    let plan = read_plan(
+        &read(&format!("reference/stablelego_object_{n}.layout.json")),
+        &lib,
+    )
+    .unwrap();
+    structure_assembly(&plan, &lib).unwrap()
+}
+
+/// The first `bricks` steps of a large-set witness plan.
+fn prefix(name: &str, bricks: usize) -> Assembly {
+    let lib = Library::standard();
+    let mut plan = read_plan(&read(&format!("benchmarks/large/{name}.plan.json")), &lib).unwrap();
+    assert!(
+        plan.steps.len() >= bricks,
+        "{name} has {} steps",
+        plan.steps.len()
+    );
+    plan.steps.truncate(bricks);
+    structure_assembly(&plan, &lib).unwrap()
+}
+
+/// An undoable model of the assembly's first `n` bricks, optimal.
+fn model_of(asm: &Assembly, n: usize) -> ForceModel {
+    let mut m = ForceModel::new(Analyzer::new().constants, true);
+    for b in 0..n {
+        m.push(b);
+    }
+    if n > 0 {
+        m.analyse_around(asm, n - 1);
+    }
+    m
 }
 
 fn bench(c: &mut Criterion) {
     let analyzer = Analyzer::new();
-    for n in [3, 4] {
-        let (_lib, asm) = load(n);
-        let bricks = asm.len();
-        c.bench_function(&format!("analyse object_{n} ({bricks} bricks)"), |b| {
-            b.iter(|| analyzer.analyse(std::hint::black_box(&asm)))
+    let cases = [
+        ("object_3".to_string(), object(3)),
+        ("object_4".to_string(), object(4)),
+        ("block[..300]".to_string(), prefix("block", 300)),
+        ("castle[..1004]".to_string(), prefix("castle", 1004)),
+    ];
+    for (name, asm) in &cases {
+        let n = asm.len();
+        let mut g = c.benchmark_group(format!("{name} ({n} bricks)"));
+        g.bench_function("cold", |b| {
+            b.iter(|| analyzer.analyse(std::hint::black_box(asm)))
         });
-        c.bench_function(&format!("analyse_around last brick object_{n}"), |b| {
-            b.iter(|| analyzer.analyse_around(std::hint::black_box(&asm), bricks - 1))
+        let before_last = model_of(asm, n - 1);
+        g.bench_function("recheck", |b| {
+            b.iter_batched(
+                || before_last.clone(),
+                |mut m| {
+                    m.push(n - 1);
+                    let a = m.analyse_around(asm, n - 1);
+                    (m, a)
+                },
+                BatchSize::LargeInput,
+            )
         });
+        if n > 100 {
+            let before_walk = model_of(asm, n - 50);
+            g.bench_function("walk (50 rechecks)", |b| {
+                b.iter_batched(
+                    || before_walk.clone(),
+                    |mut m| {
+                        let mut stable = 0;
+                        for k in n - 50..n {
+                            m.push(k);
+                            stable += usize::from(m.analyse_around(asm, k).passes());
+                        }
+                        (m, stable)
+                    },
+                    BatchSize::LargeInput,
+                )
+            });
+        }
+        #[cfg(feature = "reference")]
+        g.bench_function("previous (cold)", |b| {
+            b.iter(|| {
+                brickplan_shared::stability::reference::previous_analysis(
+                    std::hint::black_box(asm),
+                    &analyzer.constants,
+                )
+            })
+        });
+        g.finish();
     }
 }
 
 criterion_group! {
     name = benches;
-    config = Criterion::default().sample_size(30);
+    config = Criterion::default().sample_size(20);
     targets = bench
 }
 criterion_main!(benches);

@@ -1,6 +1,7 @@
 //! The shipped benchmark sets: every shape has a witness plan beside it that
 //! `brickplan check` (full mask) accepts, and each set has the complexity its
-//! README promises (C_s of the hard set at least 0.6, sizes in range).
+//! README promises (C_s of the hard set at least 0.6, sizes in range; the large set's
+//! models 500-5,000 voxels).
 
 use std::ffi::OsString;
 use std::path::PathBuf;
@@ -30,7 +31,7 @@ fn check(shape: &str, plan: &str) -> (i32, String) {
 fn every_shape_has_a_witness_that_check_accepts() {
     let lib = Library::standard();
     let mut counts = Vec::new();
-    for set in ["selfsup", "handmade", "stablelego", "hard"] {
+    for set in ["selfsup", "handmade", "stablelego", "hard", "large"] {
         let dir = sets().join(set);
         let mut shapes: Vec<PathBuf> = std::fs::read_dir(&dir)
             .unwrap()
@@ -60,6 +61,7 @@ fn every_shape_has_a_witness_that_check_accepts() {
                 ),
                 "handmade" => assert!((60..=140).contains(&c.voxels), "{s}: C_v {}", c.voxels),
                 "stablelego" => assert!((40..=140).contains(&c.voxels), "{s}: C_v {}", c.voxels),
+                "large" => assert!((500..=5000).contains(&c.voxels), "{s}: C_v {}", c.voxels),
                 _ => {}
             }
         }
@@ -71,7 +73,8 @@ fn every_shape_has_a_witness_that_check_accepts() {
             ("selfsup", 150),
             ("handmade", 10),
             ("stablelego", 8),
-            ("hard", 40)
+            ("hard", 40),
+            ("large", 9)
         ]
     );
 }
