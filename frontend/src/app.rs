@@ -104,6 +104,8 @@ pub struct App {
     last_update_ms: f64,
     /// Milliseconds from navigation start to the end of the first frame's update (0 before).
     first_frame_ms: f64,
+    /// When the running plan started (`web::now_ms`), for `#status`'s `plan_ms`.
+    plan_started_ms: f64,
     /// What the page reports about itself (`#status`).
     status: serde_json::Map<String, serde_json::Value>,
     /// Where the 3D view was drawn last (CSS pixels).
@@ -228,6 +230,7 @@ impl App {
             frame_ms: 0.0,
             last_update_ms: 0.0,
             first_frame_ms: 0.0,
+            plan_started_ms: 0.0,
             status: serde_json::Map::new(),
             view_rect: None,
         }
@@ -270,7 +273,10 @@ impl App {
                     Planner::Server => Ok(Running::Server(ServerPlan::start(req, &self.inbox))),
                 };
                 match started {
-                    Ok(r) => self.running = Some(r),
+                    Ok(r) => {
+                        self.running = Some(r);
+                        self.plan_started_ms = web::now_ms();
+                    }
                     Err(e) => self.session.finish_planning(
                         &serde_json::json!({ "error": "no plan", "detail": e }).to_string(),
                     ),
@@ -288,7 +294,10 @@ impl App {
             .start_planning(Planner::Server)
             .and_then(|r| training::with_policy(&r, policy_id));
         match req {
-            Ok(r) => self.running = Some(Running::Server(ServerPlan::start(r, &self.inbox))),
+            Ok(r) => {
+                self.running = Some(Running::Server(ServerPlan::start(r, &self.inbox)));
+                self.plan_started_ms = web::now_ms();
+            }
             Err(e) => self.session.finish_planning(
                 &serde_json::json!({ "error": "no plan", "detail": e }).to_string(),
             ),
@@ -316,8 +325,9 @@ impl App {
                     if let Status::Planned { steps } = self.session.status {
                         self.mode = Mode::Build;
                         let name = self.session.design.name.clone();
+                        let plan_ms = web::now_ms() - self.plan_started_ms;
                         self.report(
-                            serde_json::json!({ "planned": true, "shape": name, "steps": steps }),
+                            serde_json::json!({ "planned": true, "shape": name, "steps": steps, "plan_ms": plan_ms }),
                             Some(&format!("brickplan: planned {name}: {steps} steps")),
                         );
                     } else if let Status::Failed(why) = &self.session.status {

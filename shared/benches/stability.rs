@@ -1,13 +1,14 @@
 //! Criterion benchmarks of the stability analysis: StableLego's two dataset
-//! objects (43 and 34 bricks) and 300- and 1,004-brick prefixes of the large
-//! set's witness plans (the solid block and the castle).
+//! objects (43 and 34 bricks, their own layouts), brickplan's 40-brick
+//! witness plan of object 3's shape, and 300- and 1,004-brick prefixes of the
+//! large set's witness plans (the solid block and the castle).
 //!
 //! - `cold`: one analysis from nothing (a fresh model, every brick, one solve);
 //! - `recheck`: the mask's case, the model of every brick but the last
 //!   already optimal, then the last brick added and its component analysed
 //!   (the warm-started path every planner and `check` take);
-//! - `walk`: the last 50 bricks added one after the other, each re-checked
-//!   (divide by 50 for the mean re-check);
+//! - `walk`: the last 50 bricks (all of a shorter plan) added one after the
+//!   other, each re-checked (divide by their number for the mean re-check);
 //! - with `--features reference`, `previous`: the interior-point analysis this
 //!   one replaced (Clarabel, the ties rule as a second LP), as the baseline.
 
@@ -39,8 +40,13 @@ fn object(n: u32) -> Assembly {
 
 /// The first `bricks` steps of a large-set witness plan.
 fn prefix(name: &str, bricks: usize) -> Assembly {
+    witness(&format!("large/{name}"), bricks)
+}
+
+/// The first `bricks` steps of a benchmark shape's witness plan.
+fn witness(name: &str, bricks: usize) -> Assembly {
     let lib = Library::standard();
-    let mut plan = read_plan(&read(&format!("benchmarks/large/{name}.plan.json")), &lib).unwrap();
+    let mut plan = read_plan(&read(&format!("benchmarks/{name}.plan.json")), &lib).unwrap();
     assert!(
         plan.steps.len() >= bricks,
         "{name} has {} steps",
@@ -67,6 +73,13 @@ fn bench(c: &mut Criterion) {
     let cases = [
         ("object_3".to_string(), object(3)),
         ("object_4".to_string(), object(4)),
+        // object_3's shape as brickplan builds it (the layout's own order
+        // is no build order: its prefixes collapse and its last brick joins
+        // two parts).
+        (
+            "stablelego/object_3 plan".to_string(),
+            witness("stablelego/object_3", 40),
+        ),
         ("block[..300]".to_string(), prefix("block", 300)),
         ("castle[..1004]".to_string(), prefix("castle", 1004)),
     ];
@@ -88,14 +101,15 @@ fn bench(c: &mut Criterion) {
                 BatchSize::LargeInput,
             )
         });
-        if n > 100 {
-            let before_walk = model_of(asm, n - 50);
-            g.bench_function("walk (50 rechecks)", |b| {
+        if !name.starts_with("object_") {
+            let w = n.min(50);
+            let before_walk = model_of(asm, n - w);
+            g.bench_function(format!("walk ({w} rechecks)"), |b| {
                 b.iter_batched(
                     || before_walk.clone(),
                     |mut m| {
                         let mut stable = 0;
-                        for k in n - 50..n {
+                        for k in n - w..n {
                             m.push(k);
                             stable += usize::from(m.analyse_around(asm, k).passes());
                         }

@@ -332,6 +332,30 @@ fn the_page_plans_an_example_and_draws_it() {
     let why = status["error"].as_str().unwrap_or_default();
     assert!(why.contains("[1, 0, 2]"), "names the voxel: {why}");
 
+    // A real-size model: the 1,004-voxel figure of the large set plans in
+    // the page's worker with the limits that suit its size (unlimited bricks,
+    // enough steps). Its time is printed, not asserted (the benchmark figure
+    // comes from a release bundle).
+    let figure: Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("assets/benchmarks/large/figure.json")).unwrap(),
+    )
+    .unwrap();
+    browser.open(&format!(
+        "{url}/?shape={}&plan=1",
+        percent(&figure.to_string())
+    ));
+    let title = browser.wait_title(&["planned", "no plan", "failed"], 300);
+    let status = browser.status();
+    assert_eq!(status["planned"], true, "{title}: {status}");
+    assert_eq!(status["shape"], "figure", "{status}");
+    // More steps than the paper's 60, at most one per voxel.
+    let steps = status["steps"].as_u64().unwrap_or(0);
+    assert!((61..=1004).contains(&steps), "{status}");
+    eprintln!(
+        "figure (1,004 voxels) planned in the page: {steps} steps in {:.0} ms",
+        status["plan_ms"].as_f64().unwrap_or(f64::NAN)
+    );
+
     // Training on the server from the page: the job's reward curve comes to
     // the page's plot, and the policy is stored.
     let cells: Vec<[u32; 3]> = (0..8).map(|i| [i % 2, (i / 2) % 2, i / 4]).collect();
