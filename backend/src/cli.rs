@@ -257,9 +257,10 @@ struct EvalArgs {
     /// `all` (the paper's four).
     #[arg(long, default_value = "full")]
     mask: String,
-    /// Seconds per shape and row.
-    #[arg(long, default_value_t = 10.0, value_name = "SECONDS")]
-    time_limit: f64,
+    /// Seconds per shape and row. Default, per shape: 10 at the paper's scale
+    /// (every shape of the paper's sets), else 60.
+    #[arg(long, value_name = "SECONDS")]
+    time_limit: Option<f64>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     jobs: Option<usize>,
@@ -851,7 +852,7 @@ fn eval_policy(path: &Path) -> Result<evaluation::EvalPolicy, InputError> {
 }
 
 fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
-    let time_limit = io::time_limit(a.time_limit)?;
+    let time_limit = a.time_limit.map(io::time_limit).transpose()?;
     let max_steps = a
         .max_steps
         .map(|n| io::at_least_one(n, "--max-steps"))

@@ -128,8 +128,9 @@ pub struct EvalConfig {
     pub masks: Vec<Mask>,
     /// Trained policies (rows after the planners').
     pub policies: Vec<EvalPolicy>,
-    /// Wall-clock limit per shape and row.
-    pub time_limit: Duration,
+    /// Wall-clock limit per shape and row; `None`: per shape, as
+    /// `limits::default_eval_seconds` says.
+    pub time_limit: Option<Duration>,
     /// Worker threads.
     pub jobs: usize,
     /// Planner seed.
@@ -281,7 +282,10 @@ fn run_one(
         ),
     };
     let started = Instant::now();
-    let outcome = p.plan(state.clone(), &mut Clock::new(cfg.time_limit, None));
+    let limit = cfg.time_limit.unwrap_or_else(|| {
+        Duration::from_secs_f64(limits::default_eval_seconds(&state.target, &state.library))
+    });
+    let outcome = p.plan(state.clone(), &mut Clock::new(limit, None));
     let ms = started.elapsed().as_secs_f64() * 1e3;
     let (status, steps, step_scores, manipulations) = match outcome {
         Err(e) => (
@@ -429,7 +433,7 @@ pub fn report_json(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult])
         })
         .collect();
     json!({
-        "config": { "time_limit_s": cfg.time_limit.as_secs_f64(), "jobs": cfg.jobs, "seed": cfg.seed,
+        "config": { "time_limit_s": cfg.time_limit.map_or(json!("per shape"), |t| json!(t.as_secs_f64())), "jobs": cfg.jobs, "seed": cfg.seed,
                     "mcts_iterations": cfg.iterations,
                     "max_steps": cfg.max_steps.map_or(json!("per shape"), |n| json!(n)),
                     "success": "the plan passes the full mask (T, C, I, O, S) at every step and completes the target" },
@@ -448,8 +452,15 @@ pub fn report_md(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult]) -
         md,
         "Success = the plan passes the **full** mask (T∧C∧I∧O∧S) at every step and completes the \
          target. In parentheses: share of shapes where the planner finished under its own mask. \
-         Time limit {:.1} s per shape; {} worker threads; seed {}.\n",
-        cfg.time_limit.as_secs_f64(),
+         Time limit {} per shape; {} worker threads; seed {}.\n",
+        cfg.time_limit.map_or_else(
+            || format!(
+                "{} s at the paper's scale, {} s beyond",
+                limits::PAPER_EVAL_SECONDS,
+                limits::LARGE_EVAL_SECONDS
+            ),
+            |t| format!("{:.1} s", t.as_secs_f64())
+        ),
         cfg.jobs,
         cfg.seed
     );

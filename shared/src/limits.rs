@@ -60,6 +60,22 @@ pub fn default_max_steps(shape: &Shape, library: &Library) -> usize {
     }
 }
 
+/// Seconds an evaluation gives each shape and row at the paper's scale.
+pub const PAPER_EVAL_SECONDS: f64 = 10.0;
+
+/// Seconds an evaluation gives each shape and row beyond the paper's scale
+/// (the large set's slowest model plans in about 15 s on 2 cores).
+pub const LARGE_EVAL_SECONDS: f64 = 60.0;
+
+/// An evaluation's time limit for `shape` when none is given.
+pub fn default_eval_seconds(shape: &Shape, library: &Library) -> f64 {
+    if at_paper_scale(shape, library) {
+        PAPER_EVAL_SECONDS
+    } else {
+        LARGE_EVAL_SECONDS
+    }
+}
+
 /// The inventory for `shape` when none is given: the paper's counts at the
 /// paper's scale, else an unlimited supply.
 pub fn default_inventory(shape: &Shape, library: &Library) -> Inventory {
@@ -104,11 +120,13 @@ mod tests {
         assert!(at_paper_scale(&small, &lib));
         assert_eq!(default_max_steps(&small, &lib), PAPER_MAX_STEPS);
         assert_eq!(default_inventory(&small, &lib), Inventory::paper(&lib));
+        assert_eq!(default_eval_seconds(&small, &lib), PAPER_EVAL_SECONDS);
         // 4,000 voxels: more studs than the paper's bricks hold.
         let big = block(20, 20, 10);
         assert!(!at_paper_scale(&big, &lib));
         assert_eq!(default_max_steps(&big, &lib), 4000);
         assert_eq!(default_inventory(&big, &lib), Inventory::unlimited(&lib));
+        assert_eq!(default_eval_seconds(&big, &lib), LARGE_EVAL_SECONDS);
         // 700 voxels fit the paper's studs but need more than 60 steps.
         let wide = block(35, 20, 1);
         assert!(steps_lower_bound(&lib, &Inventory::paper(&lib), 700) > PAPER_MAX_STEPS);
