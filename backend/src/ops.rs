@@ -131,7 +131,7 @@ pub fn check(state: State, plan: &Plan, mask: Mask) -> (bool, Value) {
         let mut v = json!({ "message": f.to_string() });
         if let PlanFault::Step { step, rejection } = f {
             v["step"] = json!(step);
-            v["constraint"] = json!(rejection.constraint());
+            v["constraint"] = json!(rejection.constraint().name());
             v["placement"] = write_step(&plan.steps[*step], &library);
             match rejection {
                 Rejection::Stability { brick, score, .. } => {

@@ -191,18 +191,7 @@ impl Stepper {
         let p = Placement::new(library, kind, cell[0], cell[1], cell[2], ori);
         let rejection = match mask::check_step(&mut s, &p, self.mask, analyzer) {
             Ok(_) => None,
-            Err(r) => {
-                let letter = match r.constraint() {
-                    "task" => 'T',
-                    "collision" => 'C',
-                    "inventory" => 'I',
-                    "operability" => 'O',
-                    "robot" => 'U',
-                    // A floating brick cannot balance: S in the paper's terms.
-                    _ => 'S',
-                };
-                Some((letter, r.to_string()))
-            }
+            Err(r) => Some((r.constraint().letter(), r.to_string())),
         };
         WhyNot {
             placement: p,

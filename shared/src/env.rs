@@ -8,7 +8,6 @@ use crate::assembly::Assembly;
 use crate::brick::{Inventory, Library};
 use crate::grid::{Shape, VoxelSet};
 use crate::mask::robot::RobotModel;
-use crate::mask::{self, Mask, Rejection};
 use crate::placement::Placement;
 use crate::stability::{Analysis, Analyzer, ForceModel};
 
@@ -185,90 +184,10 @@ impl State {
     }
 }
 
-/// Why a flat action index cannot be taken.
-#[derive(Debug, Clone, PartialEq)]
-pub enum StepError {
-    /// The index does not encode an action of this library and workspace.
-    BadIndex(usize),
-    /// The episode is over (done or truncated).
-    Finished,
-    /// The mask rejects the action.
-    Rejected(Rejection),
-}
-
-impl State {
-    /// The MDP's transition for the flat action `index` under `mask`: checks
-    /// the action, applies it, and reports the reward; `truncated` is set when
-    /// the step limit is reached or no valid action is left.
-    pub fn step(
-        &mut self,
-        index: usize,
-        mask: Mask,
-        analyzer: &Analyzer,
-    ) -> Result<Transition, StepError> {
-        let dims = self.target.dims();
-        if index >= Placement::action_count(&self.library, dims) {
-            return Err(StepError::BadIndex(index));
-        }
-        if self.done() || self.steps() >= self.max_steps {
-            return Err(StepError::Finished);
-        }
-        let p = Placement::from_action_index(index, dims);
-        let p = Placement::new(&self.library, p.kind, p.x, p.y, p.z, p.ori);
-        mask::check(self, &p, mask, analyzer).map_err(StepError::Rejected)?;
-        let mut t = self.apply(p);
-        if !t.done && !t.truncated && mask::valid_actions(self, mask, analyzer).is_empty() {
-            t.truncated = true;
-        }
-        Ok(t)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::grid::Dims;
-
-    #[test]
-    fn step_checks_the_mask_and_truncates_without_valid_actions() {
-        let lib = Library::standard();
-        let d = Dims::new(2, 1, 2, "size").unwrap();
-        let shape = Shape::new("s", d, &[[0, 0, 0], [1, 0, 0], [0, 0, 1]]).unwrap();
-        let k11 = lib.index_of(10).unwrap();
-        let mut inv = Inventory::paper(&lib);
-        inv.counts = vec![0; lib.len()];
-        inv.counts[k11] = 2;
-        let an = Analyzer::new();
-        let mut s = State::new(lib.clone(), shape, inv, 60);
-        let on_top = Placement::new(&lib, k11, 0, 0, 1, 0).action_index(d);
-        assert!(matches!(
-            s.step(on_top, Mask::Full, &an),
-            Err(StepError::Rejected(_))
-        ));
-        assert_eq!(
-            s.step(usize::MAX, Mask::Full, &an),
-            Err(StepError::BadIndex(usize::MAX))
-        );
-        let t = s
-            .step(
-                Placement::new(&lib, k11, 1, 0, 0, 0).action_index(d),
-                Mask::Full,
-                &an,
-            )
-            .unwrap();
-        assert!(!t.done && !t.truncated);
-        // The last 1x1 goes on the plate at x = 0; the voxel above it then
-        // needs a third 1x1 that the inventory does not have.
-        let t = s
-            .step(
-                Placement::new(&lib, k11, 0, 0, 0, 0).action_index(d),
-                Mask::Full,
-                &an,
-            )
-            .unwrap();
-        assert!(!t.done && t.truncated);
-        assert!((t.reward - 1.0 / 3.0).abs() < 1e-12);
-    }
 
     #[test]
     fn reward_done_and_undo() {

@@ -248,3 +248,102 @@ fn check_plan_names_the_failing_step() {
         })
     ));
 }
+
+/// The one pipeline: what planners run (the preset's cheap stage, then its
+/// costly constraints) accepts exactly the steps the final arbiter
+/// (`check_step`, which `check_plan` replays) accepts, for the full preset, at
+/// every prefix of witness plans of shapes with overhangs and cantilevers,
+/// for every placement that covers an uncovered voxel. The cheap stage of a
+/// preset with S adds the path to the plate, which S implies.
+#[test]
+fn cheap_stage_then_costly_accepts_exactly_what_check_step_accepts() {
+    use brickplan_shared::format::{parse, plan::read_plan, shape::read_shape};
+    let root = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/benchmarks/handmade/"
+    );
+    let analyzer = Analyzer::new();
+    let mut floating_rejected_by_s = 0;
+    for name in ["arch", "lever", "gallows"] {
+        let read =
+            |f: String| parse(&std::fs::read_to_string(format!("{root}{f}")).unwrap()).unwrap();
+        let shape = read_shape(&read(format!("{name}.json")), &lib()).unwrap();
+        let plan = read_plan(&read(format!("{name}.plan.json")), &lib()).unwrap();
+        let mut state = State::new(lib(), shape, Inventory::paper(&lib()), 60);
+        for step in &plan.steps {
+            let open: Vec<_> = state
+                .target
+                .voxels
+                .iter()
+                .filter(|&c| !state.built.contains(c))
+                .collect();
+            for c in open {
+                for p in mask::placements_covering(&state, c) {
+                    // Presets without S run their own cheap checks in both
+                    // paths, and a cheap rejection is the same in both.
+                    if mask::check_cheap(&state, &p, Mask::Operable).is_err() {
+                        continue;
+                    }
+                    // The robot preset runs U after the same S in both
+                    // paths (and its press analyses make it slow here).
+                    let m = Mask::Full;
+                    let arbiter = mask::check_step(&mut state, &p, m, &analyzer);
+                    let staged = mask::check_cheap(&state, &p, m.cheap_stage()).and_then(|()| {
+                        mask::check_costly(&mut state, &p, m, &analyzer, None).map(|_| ())
+                    });
+                    assert_eq!(
+                        arbiter.is_ok(),
+                        staged.is_ok(),
+                        "{name}, step {}: {p:?}: {arbiter:?} vs {staged:?}",
+                        state.steps()
+                    );
+                    if matches!(staged, Err(Rejection::Floating)) {
+                        assert_eq!(
+                            arbiter.as_ref().err().map(|r| r.constraint()),
+                            Some(mask::Constraint::Stability)
+                        );
+                        floating_rejected_by_s += 1;
+                    }
+                }
+            }
+            state.apply(*step);
+        }
+        assert!(state.done(), "{name}");
+    }
+    // The shapes do offer floating placements, and S rejects every one.
+    assert!(floating_rejected_by_s > 0);
+}
+
+#[test]
+fn each_rejection_names_its_constraint_and_letter() {
+    let cases = [
+        (Rejection::Task { cell: [0, 0, 0] }, "task", 'T'),
+        (Rejection::OutsideWorkspace, "collision", 'C'),
+        (
+            Rejection::Collision {
+                cell: [0, 0, 0],
+                brick: 0,
+            },
+            "collision",
+            'C',
+        ),
+        (Rejection::Inventory { brick_id: 2 }, "inventory", 'I'),
+        (Rejection::Operability, "operability", 'O'),
+        (Rejection::Floating, "connectivity", 'S'),
+        (
+            Rejection::Stability {
+                brick: 0,
+                score: 1.0,
+                failure: None,
+            },
+            "stability",
+            'S',
+        ),
+    ];
+    for (r, name, letter) in cases {
+        assert_eq!(r.constraint().name(), name, "{r}");
+        assert_eq!(r.constraint().letter(), letter, "{r}");
+        // The message starts with the constraint's name.
+        assert!(r.to_string().starts_with(name), "{r}");
+    }
+}

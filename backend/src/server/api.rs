@@ -583,7 +583,7 @@ pub async fn mask_actions(
                         if let Err(rej) = mask::check_step(&mut state, &p, mask, &analyzer) {
                             rejected.push(json!({
                                 "placement": write_step(&p, &library),
-                                "constraint": rej.constraint(),
+                                "constraint": rej.constraint().name(),
                                 "reason": rej.to_string(),
                             }));
                         }

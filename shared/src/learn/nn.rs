@@ -89,11 +89,6 @@ impl Param {
             v: vec![0.0; n],
         }
     }
-
-    /// Zeroes the gradient.
-    pub fn zero_grad(&mut self) {
-        self.g.iter_mut().for_each(|g| *g = 0.0);
-    }
 }
 
 /// Adam (Kingma & Ba) with bias correction.

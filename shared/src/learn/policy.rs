@@ -10,7 +10,6 @@
 
 use crate::env::State;
 use crate::grid::Dims;
-use crate::placement::Placement;
 use crate::rng::Rng;
 
 use super::nn::{tanh, tanh_backward, Conv2d, Dense, Param};
@@ -210,11 +209,6 @@ pub fn greedy(logits: &[f32], valid: &[u32]) -> Option<u32> {
         .iter()
         .copied()
         .max_by(|&a, &b| logits[a as usize].total_cmp(&logits[b as usize]))
-}
-
-/// The flat action index of `p` in `dims`.
-pub fn action_of(p: &Placement, dims: Dims) -> u32 {
-    p.action_index(dims) as u32
 }
 
 #[cfg(test)]

@@ -17,7 +17,7 @@ use std::sync::{Arc, Mutex};
 
 use crate::env::State;
 use crate::mask::stability::StabilityCache;
-use crate::mask::{self, connectivity, Mask};
+use crate::mask::{self, Mask};
 use crate::placement::Placement;
 use crate::rng::Rng;
 use crate::stability::Analyzer;
@@ -42,11 +42,7 @@ pub enum MaskMode {
 /// The placements of `state` that pass `mask`'s cheap constraints (and, for
 /// masks with S, the path to the plate).
 pub fn cheap_candidates(state: &State, mask: Mask) -> Vec<Placement> {
-    let mut cheap = mask::cheap_actions(state, mask);
-    if mask.runs_stability() {
-        cheap.retain(|p| connectivity::check(state, p).is_ok());
-    }
-    cheap
+    mask::cheap_actions(state, mask.cheap_stage())
 }
 
 /// Every placement inside `state`'s workspace (vanilla RL's action space;
@@ -83,10 +79,7 @@ fn passes_expensive(
     cache: &mut StabilityCache,
     analyzer: &Analyzer,
 ) -> bool {
-    if mask.runs_stability() && cache.check(state, p, analyzer).is_err() {
-        return false;
-    }
-    mask != Mask::Robot || mask::robot::check(state, p, analyzer).is_ok()
+    mask::check_costly(state, p, mask, analyzer, Some(cache)).is_ok()
 }
 
 /// The valid actions of `state` under `mask` as flat indices, ascending; S

@@ -72,8 +72,86 @@ impl Mask {
         matches!(self, Mask::Full | Mask::Robot)
     }
 
+    /// Whether the preset runs U (the robot's gripper and press).
+    pub fn runs_robot(self) -> bool {
+        self == Mask::Robot
+    }
+
+    /// Whether every brick must be linked to the plate: the heuristic
+    /// preset checks it in place of S, and S implies it (a floating part
+    /// cannot balance).
+    pub fn needs_path_to_plate(self) -> bool {
+        self == Mask::Heuristic || self.runs_stability()
+    }
+
+    /// The cheap constraints a planner filters candidates with before the
+    /// costly ones ([`check_costly`]): the preset's own, and for presets with
+    /// S also the path to the plate, which spares a floating brick its LP
+    /// and names the reason.
+    pub fn cheap_stage(self) -> Mask {
+        if self.runs_stability() {
+            Mask::Heuristic
+        } else {
+            self
+        }
+    }
+
     fn operable(self) -> bool {
         self != Mask::Intuitive
+    }
+}
+
+/// One constraint of the mask.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Constraint {
+    /// T: inside the target.
+    Task,
+    /// C: inside the workspace and collision-free.
+    Collision,
+    /// I: in stock.
+    Inventory,
+    /// O: pressable from above or below.
+    Operability,
+    /// The path to the plate: the heuristic preset's stand-in for S, and
+    /// S's cheap pre-check elsewhere.
+    Connectivity,
+    /// S: stable under StableLego's force model.
+    Stability,
+    /// U: the robot can perform the step.
+    Robot,
+}
+
+impl Constraint {
+    /// The constraint's letter in the paper's terms. The path to the plate
+    /// is S's (a brick without one cannot balance).
+    pub fn letter(self) -> char {
+        match self {
+            Constraint::Task => 'T',
+            Constraint::Collision => 'C',
+            Constraint::Inventory => 'I',
+            Constraint::Operability => 'O',
+            Constraint::Connectivity | Constraint::Stability => 'S',
+            Constraint::Robot => 'U',
+        }
+    }
+
+    /// The constraint's name, as reports and the API spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Constraint::Task => "task",
+            Constraint::Collision => "collision",
+            Constraint::Inventory => "inventory",
+            Constraint::Operability => "operability",
+            Constraint::Connectivity => "connectivity",
+            Constraint::Stability => "stability",
+            Constraint::Robot => "robot",
+        }
+    }
+}
+
+impl fmt::Display for Constraint {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
     }
 }
 
@@ -140,17 +218,16 @@ pub enum Rejection {
 }
 
 impl Rejection {
-    /// The constraint's name: `task`, `collision`, `inventory`, `operability`,
-    /// `connectivity` or `stability`.
-    pub fn constraint(&self) -> &'static str {
+    /// The constraint that rejected the action.
+    pub fn constraint(&self) -> Constraint {
         match self {
-            Rejection::Task { .. } => "task",
-            Rejection::OutsideWorkspace | Rejection::Collision { .. } => "collision",
-            Rejection::Inventory { .. } => "inventory",
-            Rejection::Operability => "operability",
-            Rejection::Floating => "connectivity",
-            Rejection::Stability { .. } => "stability",
-            Rejection::Robot { .. } => "robot",
+            Rejection::Task { .. } => Constraint::Task,
+            Rejection::OutsideWorkspace | Rejection::Collision { .. } => Constraint::Collision,
+            Rejection::Inventory { .. } => Constraint::Inventory,
+            Rejection::Operability => Constraint::Operability,
+            Rejection::Floating => Constraint::Connectivity,
+            Rejection::Stability { .. } => Constraint::Stability,
+            Rejection::Robot { .. } => Constraint::Robot,
         }
     }
 }
@@ -217,7 +294,10 @@ pub struct Verdict {
     pub manipulation: Option<robot::Manipulation>,
 }
 
-/// Checks every constraint of `mask`.
+/// Checks every constraint of `mask`: the cheap ones, then the costly ones.
+/// This is the final arbiter (`check_plan`); planners filter with
+/// [`Mask::cheap_stage`] and then call [`check_costly`], which accepts
+/// exactly the same steps.
 pub fn check_step(
     state: &mut State,
     p: &Placement,
@@ -225,12 +305,28 @@ pub fn check_step(
     analyzer: &Analyzer,
 ) -> Result<Verdict, Rejection> {
     check_cheap(state, p, mask)?;
+    check_costly(state, p, mask, analyzer, None)
+}
+
+/// The costly constraints of `mask` — S, then U for the robot — on a
+/// placement that passed its cheap ones; S goes through `memo` when one is
+/// given (the same answers, fewer LPs).
+pub fn check_costly(
+    state: &mut State,
+    p: &Placement,
+    mask: Mask,
+    analyzer: &Analyzer,
+    memo: Option<&mut stability::StabilityCache>,
+) -> Result<Verdict, Rejection> {
     let analysis = if mask.runs_stability() {
-        Some(stability::check(state, p, analyzer)?)
+        Some(match memo {
+            Some(m) => m.check(state, p, analyzer)?,
+            None => stability::check(state, p, analyzer)?,
+        })
     } else {
         None
     };
-    let manipulation = if mask == Mask::Robot {
+    let manipulation = if mask.runs_robot() {
         Some(robot::check(state, p, analyzer)?)
     } else {
         None
@@ -331,16 +427,9 @@ pub fn cheap_actions(state: &State, mask: Mask) -> Vec<Placement> {
 /// All valid actions of a state under `mask`, in flat-index order: the cheap
 /// constraints filter every candidate, S runs only on the survivors.
 pub fn valid_actions(state: &mut State, mask: Mask, analyzer: &Analyzer) -> Vec<Placement> {
-    let mut cheap = cheap_actions(state, mask);
-    if mask.runs_stability() {
-        // A brick with no path to the plate cannot balance, so S would reject
-        // it anyway: the cheap connectivity check spares its LP.
-        cheap.retain(|p| {
-            connectivity::check(state, p).is_ok() && stability::check(state, p, analyzer).is_ok()
-        });
-    }
-    if mask == Mask::Robot {
-        cheap.retain(|p| robot::check(state, p, analyzer).is_ok());
+    let mut cheap = cheap_actions(state, mask.cheap_stage());
+    if mask.runs_stability() || mask.runs_robot() {
+        cheap.retain(|p| check_costly(state, p, mask, analyzer, None).is_ok());
     }
     cheap
 }

@@ -12,7 +12,7 @@ use std::fmt;
 use super::{Impossibility, PlanError};
 use crate::env::State;
 use crate::grid::Cell;
-use crate::mask::{self, Mask, Rejection};
+use crate::mask::{self, Constraint, Mask, Rejection};
 use crate::placement::Placement;
 use crate::stability::Analyzer;
 
@@ -32,15 +32,15 @@ impl Blocker {
     /// The rejections grouped by constraint, most frequent first but
     /// collisions (the plan's own bricks in the way) last, each with its count
     /// and first reason.
-    pub fn by_constraint(&self) -> Vec<(&'static str, usize, &Rejection)> {
-        let mut groups: Vec<(&'static str, usize, &Rejection)> = Vec::new();
+    pub fn by_constraint(&self) -> Vec<(Constraint, usize, &Rejection)> {
+        let mut groups: Vec<(Constraint, usize, &Rejection)> = Vec::new();
         for (_, r) in &self.rejections {
             match groups.iter_mut().find(|g| g.0 == r.constraint()) {
                 Some(g) => g.1 += 1,
                 None => groups.push((r.constraint(), 1, r)),
             }
         }
-        groups.sort_by_key(|g| (g.0 == "collision", std::cmp::Reverse(g.1)));
+        groups.sort_by_key(|g| (g.0 == Constraint::Collision, std::cmp::Reverse(g.1)));
         groups
     }
 }
@@ -80,12 +80,8 @@ pub fn blocker(
         .iter()
         .filter(|&c| !state.built.contains(c))
         .collect();
-    let cheap = if mask.runs_stability() {
-        // Floating bricks are reported as such, not as an unbalanced LP.
-        Mask::Heuristic
-    } else {
-        mask
-    };
+    // With S, floating bricks are reported as such, not as an unbalanced LP.
+    let cheap = mask.cheap_stage();
     let mut checks = 0usize;
     let mut fallback = None;
     'voxels: for c in uncovered {
@@ -99,7 +95,7 @@ pub fn blocker(
                         break 'voxels;
                     }
                     checks += 1;
-                    mask::check_step(state, &p, mask, analyzer).map(|_| ())
+                    mask::check_costly(state, &p, mask, analyzer, None).map(|_| ())
                 }
                 Ok(()) => Ok(()),
             };
@@ -289,7 +285,7 @@ mod tests {
         s.apply(Placement::new(&lib, one, 0, 0, 2, 0));
         let b = blocker(&mut s, Mask::Operable, &Analyzer::new(), 10).expect("stuck");
         assert_eq!(b.cell, [0, 0, 1]);
-        assert_eq!(b.by_constraint()[0].0, "operability");
+        assert_eq!(b.by_constraint()[0].0, Constraint::Operability);
         assert!(!b.may_free_later);
         assert!(b.to_string().contains("operability"), "{b}");
     }

@@ -259,14 +259,18 @@ impl Tree<'_> {
         }
     }
 
-    /// S (and U for the robot mask) on an action that passes the cheap constraints.
+    /// The rest of the pipeline (the path to the plate, then S and U) on an
+    /// action that passes the preset's own cheap constraints. The tree draws
+    /// from those, so that its random order is that of the preset's actions.
     fn passes_s(&mut self, state: &mut State, p: &Placement) -> bool {
         if !self.mask.runs_stability() {
             return true;
         }
+        if mask::check_cheap(state, p, self.mask.cheap_stage()).is_err() {
+            return false;
+        }
         self.lp_solves += 1;
-        mask::stability::check(state, p, self.analyzer).is_ok()
-            && (self.mask != Mask::Robot || mask::robot::check(state, p, self.analyzer).is_ok())
+        mask::check_costly(state, p, self.mask, self.analyzer, None).is_ok()
     }
 
     /// The UCT choice among expanded children.

@@ -257,7 +257,7 @@ fn impossible(state: &State, mask: Mask) -> Option<Impossibility> {
     }) {
         return Some(Impossibility::UncoverableVoxel(c));
     }
-    if matches!(mask, Mask::Heuristic | Mask::Full | Mask::Robot) {
+    if mask.needs_path_to_plate() {
         // S and the path to ground need every brick linked to the plate
         // through knob connections; side contacts carry no weight.
         let slot = voxel_slots(state);
@@ -555,17 +555,20 @@ impl Search<'_> {
         }
         tail.reverse();
         let p = tail[0];
-        let checked = match self.cache.check(&mut self.state, &p, self.analyzer) {
-            Ok(a) if self.mask == Mask::Robot => {
-                match mask::robot::check(&self.state, &p, self.analyzer) {
-                    Ok(m) => Ok((a, Some(m))),
-                    Err(r) => {
-                        self.rejected.count(&r);
-                        Err(None)
-                    }
-                }
-            }
-            Ok(a) => Ok((a, None)),
+        let verdict = mask::check_costly(
+            &mut self.state,
+            &p,
+            self.mask,
+            self.analyzer,
+            Some(&mut self.cache),
+        );
+        let checked = match verdict {
+            Ok(mask::Verdict {
+                analysis: Some(a),
+                manipulation,
+            }) => Ok((a, manipulation)),
+            // Only masks with S verify steps.
+            Ok(_) => Err(None),
             Err(r) => {
                 self.rejected.count(&r);
                 match r {
@@ -605,17 +608,14 @@ impl Search<'_> {
     /// The voxel to branch on and its candidates; `None` at a dead end.
     /// Deferred voxels are chosen only when no other voxel can be.
     fn branch(&self) -> Option<Branch> {
-        let cheap = match self.mask {
-            Mask::Intuitive => Mask::Intuitive,
-            // S implies a path to ground (a floating part cannot balance), so
-            // the cheap connectivity check filters for it too.
-            Mask::Operable => Mask::Operable,
-            Mask::Heuristic | Mask::Full | Mask::Robot => Mask::Heuristic,
-        };
-        let base = if cheap == Mask::Intuitive {
-            Mask::Intuitive
-        } else {
+        // The preset's cheap stage, whose path-to-plate part (when it has
+        // one) is checked here per placement, after the groundability
+        // closure over the rest.
+        let cheap = self.mask.cheap_stage();
+        let base = if cheap.needs_path_to_plate() {
             Mask::Operable
+        } else {
+            cheap
         };
         let all = mask::cheap_actions(&self.state, base);
         let viable = if cheap == base {

@@ -115,11 +115,6 @@ impl Analysis {
         best
     }
 
-    /// Score of assembly brick `b`, if it was analysed.
-    pub fn score_of(&self, b: usize) -> Option<f64> {
-        self.bricks.binary_search(&b).ok().map(|i| self.scores[i])
-    }
-
     /// Failure of assembly brick `b`, if any.
     pub fn failure_of(&self, b: usize) -> Option<Failure> {
         self.bricks
