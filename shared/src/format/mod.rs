@@ -1,4 +1,4 @@
-//! The interchange formats of `spec/formats.md`: shapes, plans (and
+//! The interchange formats of `docs/formats.md`: shapes, plans (and
 //! structures), brick libraries and inventories, in brickplan's own JSON and in
 //! StableLego's forms; exports (LDraw, BrickLink, CSV) and MagicaVoxel import.
 //!
