@@ -713,8 +713,8 @@ fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let (library, lib_inv) = io::library(a.library.as_deref())?;
     let inventory = io::inventory(a.inventory.as_deref(), &library, lib_inv)?
         .unwrap_or_else(|| Inventory::paper(&library));
-    let dims = Dims::new(a.size[0], a.size[1], a.size[2], "--size")
-        .map_err(|e| InputError(e.to_string()))?;
+    let dims = Dims::new(a.size[0], a.size[1], a.size[2])
+        .map_err(|e| InputError(e.at("--size").to_string()))?;
     io::create_dir(&a.output)?;
     let analyzer = Analyzer::new();
     let width = a.count.saturating_sub(1).max(1).to_string().len().max(3);

@@ -14,7 +14,7 @@ use brickplan_shared::grid::Shape;
 use brickplan_shared::learn::network::Policy;
 use brickplan_shared::mask::{check_plan, Mask, PlanFault, Rejection};
 use brickplan_shared::placement::Placement;
-use brickplan_shared::plan::policy::PolicyPlanner;
+use brickplan_shared::plan::deploy::PolicyPlanner;
 use brickplan_shared::plan::{Budget, PlanError, Planner, PlannerKind};
 use brickplan_shared::stability::Analyzer;
 use serde_json::{json, Value};

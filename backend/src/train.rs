@@ -12,7 +12,7 @@ use brickplan_shared::env::State;
 use brickplan_shared::learn::imitate::{demonstrations, imitate_epoch, imitation_loss};
 use brickplan_shared::learn::network::{GeneralistNet, Policy};
 use brickplan_shared::learn::nn::Adam;
-use brickplan_shared::learn::policy::PaperNet;
+use brickplan_shared::learn::paper_net::PaperNet;
 use brickplan_shared::learn::ppo::{update, PpoConfig, Trajectory, UpdateStats};
 use brickplan_shared::learn::rollout::{collect_batch, deploy, Env, MaskMode};
 use brickplan_shared::mask::Mask;
@@ -395,7 +395,7 @@ mod tests {
     #[test]
     fn training_stops_once_deployment_builds_and_the_curve_counts_steps() {
         let lib = Library::standard();
-        let d = Dims::new(2, 2, 2, "size").unwrap();
+        let d = Dims::new(2, 2, 2).unwrap();
         let cells: Vec<[u32; 3]> = (0..8).map(|i| d.cell(i)).collect();
         let start = State::new(
             lib.clone(),
@@ -442,7 +442,7 @@ mod tests {
         assert_eq!(t.curve.len(), 1);
         // The paper network is built for one workspace.
         let mut wide = start.clone();
-        let d3 = Dims::new(3, 2, 2, "size").unwrap();
+        let d3 = Dims::new(3, 2, 2).unwrap();
         wide.target = Shape::new("wide", d3, &[[0, 0, 0]]).unwrap();
         let e = train(&[start, wide], &s, &mut |_| true).unwrap_err();
         assert!(matches!(e, TrainError::MixedSizes(..)), "{e}");

@@ -159,7 +159,7 @@ impl App {
         if let Some(n) = web::query("bench").and_then(|v| v.parse::<usize>().ok()) {
             let n = n.clamp(1, 60 * 60 * 60);
             let side = ((n as f64).cbrt().ceil() as u32).clamp(1, 60);
-            let d = Dims::new(side, side, side, "size").expect("a valid bench size");
+            let d = Dims::new(side, side, side).expect("a valid bench size");
             session.design.resize(d);
             session.design.name = "bench".into();
             let mut left = n;
@@ -621,7 +621,7 @@ impl App {
                 ui.add(egui::DragValue::new(v).range(1..=crate::sculpt::MAX_WORKSPACE));
             }
             if ui.button("Apply").clicked() {
-                if let Ok(d) = Dims::new(self.size[0], self.size[1], self.size[2], "size") {
+                if let Ok(d) = Dims::new(self.size[0], self.size[1], self.size[2]) {
                     self.session.design.resize(d);
                     self.edited();
                     self.camera.fit(d);

@@ -322,7 +322,7 @@ mod tests {
     use super::*;
 
     fn dims() -> Dims {
-        Dims::new(8, 8, 4, "size").unwrap()
+        Dims::new(8, 8, 4).unwrap()
     }
 
     #[test]

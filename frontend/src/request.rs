@@ -188,7 +188,7 @@ mod tests {
     #[test]
     fn a_request_plans_and_reads_back() {
         let lib = Library::standard();
-        let d = Dims::new(2, 1, 2, "size").unwrap();
+        let d = Dims::new(2, 1, 2).unwrap();
         let shape = Shape::new("pillar", d, &[[0, 0, 0], [1, 0, 0], [0, 0, 1], [1, 0, 1]]).unwrap();
         let req = request(&shape, Mask::Full, Some(&Inventory::paper(&lib)), &lib, 5.0);
         let mut heard = Vec::new();
@@ -225,7 +225,7 @@ mod tests {
         .unwrap_err();
         assert!(e.contains("nope"), "{e}");
         // A voxel floating above an empty layer can never be anchored.
-        let d = Dims::new(1, 1, 3, "size").unwrap();
+        let d = Dims::new(1, 1, 3).unwrap();
         let shape = Shape::new("float", d, &[[0, 0, 2]]).unwrap();
         let req = request(&shape, Mask::Full, Some(&Inventory::paper(&lib)), &lib, 5.0);
         let e = read_answer(&plan(&req, &counter(), &mut |_, _| {}), &lib).unwrap_err();

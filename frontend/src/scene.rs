@@ -257,7 +257,7 @@ mod tests {
 
     #[test]
     fn plate_and_voxels() {
-        let d = Dims::new(3, 2, 2, "size").unwrap();
+        let d = Dims::new(3, 2, 2).unwrap();
         let mut out = Vec::new();
         plate(d, true, &mut out);
         assert_eq!(out.len(), 1 + 6);
@@ -268,7 +268,7 @@ mod tests {
         assert_eq!(out.len(), 1);
         assert!((out[0].min[2] - LAYER_HEIGHT).abs() < 1e-6);
         // A solid 5×5×5 block shows only its shell.
-        let b = Dims::new(5, 5, 5, "size").unwrap();
+        let b = Dims::new(5, 5, 5).unwrap();
         let mut solid = VoxelSet::new(b);
         for i in 0..b.volume() {
             solid.insert(b.cell(i));

@@ -216,7 +216,7 @@ mod tests {
     use super::*;
 
     fn design() -> Design {
-        Design::empty("t", Dims::new(6, 4, 3, "size").unwrap())
+        Design::empty("t", Dims::new(6, 4, 3).unwrap())
     }
 
     #[test]
@@ -255,7 +255,7 @@ mod tests {
         d.undo();
         assert!(d.voxels().is_empty());
         // On the mirror plane of an odd side the image is the cell itself.
-        let mut odd = Design::empty("o", Dims::new(5, 1, 1, "size").unwrap());
+        let mut odd = Design::empty("o", Dims::new(5, 1, 1).unwrap());
         odd.mirror.x = true;
         odd.add([2, 0, 0]);
         assert_eq!(odd.voxels().len(), 1);
@@ -284,7 +284,7 @@ mod tests {
         let mut d = design();
         d.add([5, 3, 2]);
         d.add([0, 0, 0]);
-        d.resize(Dims::new(3, 3, 3, "size").unwrap());
+        d.resize(Dims::new(3, 3, 3).unwrap());
         assert_eq!(d.voxels().len(), 1);
         assert_eq!(d.dims().x, 3);
         d.undo();

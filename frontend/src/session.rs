@@ -292,7 +292,7 @@ impl Session {
 
 /// The workspace of a new empty design.
 pub fn default_dims() -> Dims {
-    Dims::new(16, 16, 12, "size").expect("a valid default size")
+    Dims::new(16, 16, 12).expect("a valid default size")
 }
 
 #[cfg(test)]

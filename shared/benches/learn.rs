@@ -10,7 +10,7 @@ use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::{parse, shape::read_shape};
 use brickplan_shared::learn::network::GeneralistNet;
 use brickplan_shared::learn::nn::Adam;
-use brickplan_shared::learn::policy::PaperNet;
+use brickplan_shared::learn::paper_net::PaperNet;
 use brickplan_shared::learn::ppo::{update, PpoConfig};
 use brickplan_shared::learn::rollout::{collect_batch, Env, MaskMode};
 use brickplan_shared::mask::Mask;

@@ -39,7 +39,9 @@ fn main() {
     let prior = args.next().map(|path| {
         let text = std::fs::read_to_string(&path).expect("the policy file");
         match read_policy(&parse(&text).expect("policy JSON")).expect("a policy file") {
-            (Policy::Generalist(net), _) => net,
+            (Policy::Generalist(net), _) => {
+                std::sync::Arc::new(net) as std::sync::Arc<dyn brickplan_shared::plan::Prior>
+            }
             _ => panic!("{path}: a generalist policy is needed as the prior"),
         }
     });
@@ -60,7 +62,7 @@ fn main() {
             .flat_map(|b| b.footprint.cells())
             .collect();
         let d = asm.dims();
-        let dims = Dims::new(d.x, d.y, d.z, "size").unwrap();
+        let dims = Dims::new(d.x, d.y, d.z).unwrap();
         let shape = Shape::new(case["name"].as_str().unwrap(), dims, &cells).unwrap();
         let state = State::new(
             lib.clone(),

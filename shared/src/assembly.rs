@@ -221,7 +221,7 @@ mod tests {
     #[test]
     fn place_collide_pop() {
         let lib = Library::standard();
-        let d = Dims::new(6, 6, 3, "size").unwrap();
+        let d = Dims::new(6, 6, 3).unwrap();
         let mut a = Assembly::new(d);
         let k24 = lib.index_of(2).unwrap();
         let k11 = lib.index_of(10).unwrap();

@@ -192,7 +192,7 @@ mod tests {
     #[test]
     fn reward_done_and_undo() {
         let lib = Library::standard();
-        let d = Dims::new(4, 2, 2, "size").unwrap();
+        let d = Dims::new(4, 2, 2).unwrap();
         let shape = Shape::new("s", d, &[[0, 0, 0], [1, 0, 0], [0, 0, 1], [1, 0, 1]]).unwrap();
         let inv = Inventory::paper(&lib);
         let mut s = State::new(lib.clone(), shape, inv, 2);

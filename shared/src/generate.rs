@@ -115,7 +115,7 @@ fn crop(
     let x1 = fps.iter().map(|f| f.x1).max().unwrap_or(1);
     let y1 = fps.iter().map(|f| f.y1).max().unwrap_or(1);
     let z1 = fps.iter().map(|f| f.z + 1).max().unwrap_or(1);
-    let dims = Dims::new(x1 - x0, y1 - y0, z1, "size")?;
+    let dims = Dims::new(x1 - x0, y1 - y0, z1).map_err(|e| e.at("size"))?;
     let steps: Vec<Placement> = steps
         .iter()
         .map(|p| Placement {
@@ -145,7 +145,7 @@ mod tests {
     fn generated_witness_passes_the_full_mask_and_is_reproducible() {
         let lib = Library::standard();
         let inv = Inventory::paper(&lib);
-        let dims = Dims::new(12, 12, 6, "size").unwrap();
+        let dims = Dims::new(12, 12, 6).unwrap();
         let an = Analyzer::new();
         for seed in 0..6 {
             let g = generate("g", &lib, &inv, dims, 12, &mut Rng::new(seed), &an).unwrap();

@@ -19,15 +19,29 @@ pub struct Dims {
     pub z: u32,
 }
 
+/// A workspace side outside `1..=MAX_SIDE`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("expected 1..={MAX_SIDE}, got {value}")]
+pub struct SideOutOfRange {
+    /// The axis: 0 = x, 1 = y, 2 = z.
+    pub axis: usize,
+    /// The side that was asked for.
+    pub value: u32,
+}
+
+impl SideOutOfRange {
+    /// The error of a document whose `path` holds the size (`size` → `size[2]`).
+    pub fn at(self, path: &str) -> Error {
+        Error::range(format!("{path}[{}]", self.axis), self.to_string())
+    }
+}
+
 impl Dims {
-    /// Checked dimensions; `path` names the field in errors.
-    pub fn new(x: u32, y: u32, z: u32, path: &str) -> Result<Self> {
-        for (v, axis) in [(x, 0), (y, 1), (z, 2)] {
-            if v == 0 || v > MAX_SIDE {
-                return Err(Error::range(
-                    format!("{path}[{axis}]"),
-                    format!("expected 1..={MAX_SIDE}, got {v}"),
-                ));
+    /// Checked dimensions.
+    pub fn new(x: u32, y: u32, z: u32) -> Result<Self, SideOutOfRange> {
+        for (value, axis) in [(x, 0), (y, 1), (z, 2)] {
+            if value == 0 || value > MAX_SIDE {
+                return Err(SideOutOfRange { axis, value });
             }
         }
         Ok(Dims { x, y, z })
@@ -195,7 +209,7 @@ mod tests {
 
     #[test]
     fn voxel_set_insert_remove_iter() {
-        let d = Dims::new(3, 4, 5, "size").unwrap();
+        let d = Dims::new(3, 4, 5).unwrap();
         let mut s = VoxelSet::new(d);
         assert!(s.insert([2, 3, 4]));
         assert!(!s.insert([2, 3, 4]));
@@ -210,7 +224,7 @@ mod tests {
 
     #[test]
     fn shape_errors_name_the_voxel() {
-        let d = Dims::new(2, 2, 2, "size").unwrap();
+        let d = Dims::new(2, 2, 2).unwrap();
         let e = Shape::new("s", d, &[[0, 0, 0], [2, 0, 0]]).unwrap_err();
         assert!(e
             .to_string()
@@ -218,6 +232,13 @@ mod tests {
         let e = Shape::new("s", d, &[[0, 0, 0], [0, 0, 0]]).unwrap_err();
         assert!(e.to_string().contains("listed twice"));
         assert!(Shape::new("s", d, &[]).is_err());
-        assert!(Dims::new(129, 1, 1, "size").is_err());
+        assert!(Dims::new(129, 1, 1).is_err());
+        // The document's reader says where the size sits; Dims names the axis.
+        let e = Dims::new(4, 0, 2).unwrap_err();
+        assert_eq!(e, SideOutOfRange { axis: 1, value: 0 });
+        assert_eq!(
+            e.at("models[0].size").to_string(),
+            "models[0].size[1]: expected 1..=128, got 0"
+        );
     }
 }

@@ -106,7 +106,7 @@ mod tests {
     use crate::grid::Dims;
 
     fn block(x: u32, y: u32, z: u32) -> Shape {
-        let d = Dims::new(x, y, z, "size").unwrap();
+        let d = Dims::new(x, y, z).unwrap();
         let cells: Vec<_> = (0..z)
             .flat_map(|k| (0..y).flat_map(move |j| (0..x).map(move |i| [i, j, k])))
             .collect();

@@ -54,7 +54,7 @@ mod tests {
 
     #[test]
     fn overhang_voxels_count_as_unsupported() {
-        let d = Dims::new(3, 1, 3, "size").unwrap();
+        let d = Dims::new(3, 1, 3).unwrap();
         // A column of two, an arm at z = 1 over x = 1..3, and a voxel above a gap.
         let s = Shape::new(
             "t",

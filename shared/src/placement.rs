@@ -139,7 +139,7 @@ mod tests {
     #[test]
     fn action_index_round_trips() {
         let lib = Library::standard();
-        let d = Dims::new(5, 6, 7, "size").unwrap();
+        let d = Dims::new(5, 6, 7).unwrap();
         let p = Placement {
             kind: 7,
             x: 4,

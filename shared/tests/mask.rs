@@ -22,7 +22,7 @@ fn at(id: u32, x: u32, y: u32, z: u32, ori: u8) -> Placement {
 
 /// A state whose target is the box `[0, x) × [0, y) × [0, z)`.
 fn boxed(x: u32, y: u32, z: u32) -> State {
-    let d = Dims::new(x, y, z, "size").unwrap();
+    let d = Dims::new(x, y, z).unwrap();
     let cells: Vec<_> = (0..z)
         .flat_map(|k| (0..y).flat_map(move |j| (0..x).map(move |i| [i, j, k])))
         .collect();
@@ -32,7 +32,7 @@ fn boxed(x: u32, y: u32, z: u32) -> State {
 
 #[test]
 fn task_accepts_inside_rejects_outside() {
-    let d = Dims::new(4, 4, 2, "size").unwrap();
+    let d = Dims::new(4, 4, 2).unwrap();
     let shape = Shape::new("l", d, &[[0, 0, 0], [1, 0, 0], [0, 1, 0]]).unwrap();
     let s = State::new(lib(), shape, Inventory::paper(&lib()), 60);
     assert!(mask::task::check(&s, &at(9, 0, 0, 0, 1)).is_ok());
@@ -135,7 +135,7 @@ fn stability_rejects_a_heavy_cantilever_and_names_the_brick() {
     });
     let heavy = Library::new(bricks).unwrap();
     let w = heavy.index_of(1).unwrap();
-    let d = Dims::new(2, 2, 2, "size").unwrap();
+    let d = Dims::new(2, 2, 2).unwrap();
     let cells: Vec<_> = (0..2)
         .flat_map(|z| [[0, 0, z], [1, 0, z], [0, 1, z], [1, 1, z]])
         .collect();

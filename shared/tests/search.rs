@@ -89,7 +89,7 @@ fn a_learnt_prior_orders_the_candidates() {
     assert_eq!(net.fc1.inputs, FEATURES);
     assert_eq!(net.fc2.inputs, GENERALIST_HIDDEN[0]);
     let mut planner = SearchPlanner::new(Mask::Full, 0);
-    planner.prior = Some(net);
+    planner.prior = Some(std::sync::Arc::new(net));
     let small = planner
         .plan(start.clone(), &mut NodeBudget(100_000))
         .unwrap();

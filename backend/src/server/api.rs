@@ -20,8 +20,8 @@ use brickplan_shared::format::shape::{read_shape, write_shape};
 use brickplan_shared::grid::{Dims, Shape, MAX_SIDE};
 use brickplan_shared::mask::robot::RobotModel;
 use brickplan_shared::mask::{self, Mask};
+use brickplan_shared::plan::deploy::PolicyPlanner;
 use brickplan_shared::plan::explain::{limits_hit, why_no_plan, LimitHit};
-use brickplan_shared::plan::policy::PolicyPlanner;
 use brickplan_shared::plan::{PlanError, PlannerKind};
 use brickplan_shared::stability::Analyzer;
 use futures_util::stream::{self, Stream};
@@ -638,7 +638,8 @@ pub async fn generate(
             format!("size: each side in 1..={SOLVE_SIDE}"),
         ));
     }
-    let dims = Dims::new(x, y, z, "size").map_err(|e| ApiError::invalid("size", e.to_string()))?;
+    let dims =
+        Dims::new(x, y, z).map_err(|e| ApiError::invalid("size", e.at("size").to_string()))?;
     let (count, seed) = (r.count, r.seed.unwrap_or(0));
     let library = s.library.clone();
     let ticket = s.pool.admit()?;

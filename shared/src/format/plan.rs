@@ -116,7 +116,7 @@ pub fn structure_assembly(plan: &Plan, library: &Library) -> Result<Assembly> {
             ext[e] = ext[e].max(v);
         }
     }
-    let dims = Dims::new(ext[0], ext[1], ext[2], "size")?;
+    let dims = Dims::new(ext[0], ext[1], ext[2]).map_err(|e| e.at("size"))?;
     let mut asm = Assembly::new(dims);
     for (i, p) in plan.steps.iter().enumerate() {
         if let Err(Obstruction::Brick { index, cell }) = asm.place(library, *p) {

@@ -22,7 +22,7 @@ use crate::error::{Error, Result};
 use crate::grid::Dims;
 use crate::learn::features::FEATURES;
 use crate::learn::network::{GeneralistNet, Network, Policy};
-use crate::learn::policy::PaperNet;
+use crate::learn::paper_net::PaperNet;
 
 /// The format tag.
 pub const FORMAT: &str = "brickplan-policy";
@@ -127,7 +127,7 @@ pub fn read_policy(v: &Value) -> Result<(Policy, PolicyMeta)> {
             if size.len() != 3 {
                 return Err(Error::format("size", "three numbers expected"));
             }
-            let dims = Dims::new(size[0], size[1], size[2], "size")?;
+            let dims = Dims::new(size[0], size[1], size[2]).map_err(|e| e.at("size"))?;
             let actions = field("actions")?
                 .as_u64()
                 .ok_or_else(|| Error::format("actions", "a count expected"))?
@@ -204,7 +204,7 @@ mod tests {
 
     #[test]
     fn a_policy_round_trips_and_bad_files_are_named() {
-        let d = Dims::new(3, 2, 2, "size").unwrap();
+        let d = Dims::new(3, 2, 2).unwrap();
         let mut net = Policy::Paper(PaperNet::new(d, 40, 9));
         let meta = PolicyMeta {
             shape: "s".into(),

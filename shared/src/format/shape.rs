@@ -26,7 +26,7 @@ pub fn read_shape(v: &Value, library: &Library) -> Result<Shape> {
         for (i, val) in size.iter().enumerate() {
             s[i] = uint(val, &format!("size[{i}]"))?;
         }
-        let dims = Dims::new(s[0], s[1], s[2], "size")?;
+        let dims = Dims::new(s[0], s[1], s[2]).map_err(|e| e.at("size"))?;
         let list = array(field(obj, "voxels", "$")?, "voxels")?;
         let mut cells = Vec::with_capacity(list.len());
         for (i, c) in list.iter().enumerate() {
@@ -60,7 +60,7 @@ pub fn read_shape(v: &Value, library: &Library) -> Result<Shape> {
     }
     cells.sort_unstable();
     cells.dedup();
-    let dims = Dims::new(ext[0], ext[1], ext[2], "size")?;
+    let dims = Dims::new(ext[0], ext[1], ext[2]).map_err(|e| e.at("size"))?;
     Shape::new("task_graph", dims, &cells)
 }
 

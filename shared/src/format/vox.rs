@@ -24,8 +24,8 @@ pub fn read_vox(bytes: &[u8], name: &str) -> Result<Shape> {
         u32::from(hi(|v| v.x) - x0) + 1,
         u32::from(hi(|v| v.y) - y0) + 1,
         u32::from(hi(|v| v.z) - z0) + 1,
-        "models[0].size",
-    )?;
+    )
+    .map_err(|e| e.at("models[0].size"))?;
     let mut cells: Vec<[u32; 3]> = model
         .voxels
         .iter()

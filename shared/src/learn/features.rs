@@ -263,7 +263,7 @@ mod tests {
     #[test]
     fn features_describe_support_neighbours_and_orphans() {
         let lib = Library::standard();
-        let d = Dims::new(4, 1, 2, "size").unwrap();
+        let d = Dims::new(4, 1, 2).unwrap();
         // A 4×1 bar two layers high.
         let cells: Vec<[u32; 3]> = (0..2)
             .flat_map(|z| (0..4).map(move |x| [x, 0, z]))

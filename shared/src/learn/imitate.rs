@@ -13,7 +13,7 @@ use crate::rng::Rng;
 
 use super::network::Network;
 use super::nn::Adam;
-use super::policy::masked_softmax;
+use super::paper_net::masked_softmax;
 use super::rollout::cheap_candidates;
 
 /// One demonstrated decision: the observation, the candidates' action ids

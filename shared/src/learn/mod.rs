@@ -27,6 +27,6 @@ pub mod features;
 pub mod imitate;
 pub mod network;
 pub mod nn;
-pub mod policy;
+pub mod paper_net;
 pub mod ppo;
 pub mod rollout;

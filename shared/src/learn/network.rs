@@ -23,7 +23,7 @@ use crate::rng::Rng;
 
 use super::features::{features, FEATURES};
 use super::nn::{tanh, tanh_backward, Dense, Param};
-use super::policy::{observe, Activations, PaperNet};
+use super::paper_net::{observe, Activations, PaperNet};
 
 /// A forward pass over a batch: sample `j`'s logits are
 /// `logits[offsets[j]..offsets[j + 1]]`, indexed by action id.
@@ -127,6 +127,15 @@ pub struct GeneralistActs {
     h2: Vec<f32>,
     pooled: Vec<f32>,
     offsets: Vec<usize>,
+}
+
+impl crate::plan::Prior for GeneralistNet {
+    /// The network's logits over the candidates.
+    fn scores(&self, state: &State, cands: &[Placement]) -> Vec<f32> {
+        let mut obs = Vec::new();
+        self.observe(state, cands, &mut obs);
+        self.forward(&[&obs]).logits
+    }
 }
 
 impl GeneralistNet {

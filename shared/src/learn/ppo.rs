@@ -12,7 +12,7 @@ use crate::rng::Rng;
 
 use super::network::Network;
 use super::nn::Adam;
-use super::policy::masked_softmax;
+use super::paper_net::masked_softmax;
 
 /// The paper's hyper-parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -217,7 +217,7 @@ pub fn update<N: Network>(
 mod tests {
     use super::*;
     use crate::grid::Dims;
-    use crate::learn::policy::{sample, PaperNet};
+    use crate::learn::paper_net::{sample, PaperNet};
 
     fn step(reward: f32, value: f32, done: bool) -> Step {
         Step {
@@ -262,7 +262,7 @@ mod tests {
     /// never samples action 5.
     #[test]
     fn ppo_learns_a_masked_bandit() {
-        let d = Dims::new(2, 2, 1, "size").unwrap();
+        let d = Dims::new(2, 2, 1).unwrap();
         let actions = 8;
         let mut net = PaperNet::new(d, actions, 3);
         let cfg = PpoConfig {
@@ -272,7 +272,7 @@ mod tests {
         };
         let mut opt = Adam::new(cfg.lr);
         let mut rng = Rng::new(9);
-        let obs = vec![1.0; crate::learn::policy::observation_len(d)];
+        let obs = vec![1.0; crate::learn::paper_net::observation_len(d)];
         let valid: Vec<u32> = (0..actions as u32).filter(|&a| a != 5).collect();
         let prob_of_best = |net: &PaperNet| {
             let (l, _, _) = net.forward(&obs, 1);

@@ -23,7 +23,7 @@ use crate::rng::Rng;
 use crate::stability::Analyzer;
 
 use super::network::Network;
-use super::policy::{greedy, sample};
+use super::paper_net::{greedy, sample};
 use super::ppo::{Step, Trajectory};
 
 /// Reward of a step that breaks the mask without one (vanilla RL); the
@@ -480,7 +480,7 @@ mod tests {
     use crate::brick::{Inventory, Library};
     use crate::grid::{Dims, Shape};
     use crate::learn::nn::Adam;
-    use crate::learn::policy::{observe, PaperNet};
+    use crate::learn::paper_net::{observe, PaperNet};
     use crate::learn::ppo::{update, PpoConfig};
 
     #[test]
@@ -533,7 +533,7 @@ mod tests {
 
     fn pillar() -> State {
         let lib = Library::standard();
-        let d = Dims::new(2, 2, 2, "size").unwrap();
+        let d = Dims::new(2, 2, 2).unwrap();
         let cells: Vec<[u32; 3]> = (0..8).map(|i| d.cell(i)).collect();
         State::new(
             lib.clone(),

@@ -415,7 +415,7 @@ mod tests {
 
     #[test]
     fn a_brick_on_the_plate_takes_the_press_from_the_top() {
-        let d = Dims::new(4, 2, 2, "size").unwrap();
+        let d = Dims::new(4, 2, 2).unwrap();
         let s = state(&[[0, 0, 0], [1, 0, 0]], d);
         let k = s.library.index_of(9).unwrap();
         let p = Placement::new(&s.library, k, 0, 0, 0, 1);
@@ -434,7 +434,7 @@ mod tests {
         // Two 1x2 stacked at x = 0..2 carry a 1x4 cantilevered to x = 4; the
         // new 1x2 goes on its free end. The 1 kg press there would tear the
         // cantilever off; a support right below it, pushing up, holds it.
-        let d = Dims::new(4, 1, 5, "size").unwrap();
+        let d = Dims::new(4, 1, 5).unwrap();
         let mut cells = vec![
             [0, 0, 0],
             [1, 0, 0],
@@ -497,7 +497,7 @@ mod tests {
         // z = 2. The arm blocks a top grasp, so the gripper comes from below
         // and pushes up; only a support pressing down on the arm from above
         // the workspace's top layer (z = 4) balances it.
-        let d = Dims::new(4, 1, 4, "size").unwrap();
+        let d = Dims::new(4, 1, 4).unwrap();
         let mut cells: Vec<[u32; 3]> = (0..3).flat_map(|z| [[0, 0, z], [1, 0, z]]).collect();
         cells.extend((0..4).map(|x| [x, 0, 3]));
         cells.extend([[2, 0, 2], [3, 0, 2]]);
@@ -523,7 +523,7 @@ mod tests {
         // right under the overhang: its gripper from the top fills x = 2..4 at
         // z = 1..3, so no support may sit there, although a support at
         // (2, 0, 2) would touch the 1x6 from below.
-        let d = Dims::new(6, 1, 4, "size").unwrap();
+        let d = Dims::new(6, 1, 4).unwrap();
         let mut cells: Vec<[u32; 3]> = (0..3).flat_map(|z| [[0, 0, z], [1, 0, z]]).collect();
         cells.extend((0..6).map(|x| [x, 0, 3]));
         cells.extend([[2, 0, 0], [3, 0, 0]]);

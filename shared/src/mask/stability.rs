@@ -147,7 +147,7 @@ mod tests {
     #[test]
     fn cached_checks_agree_with_fresh_ones() {
         let lib = Library::standard();
-        let d = Dims::new(6, 2, 3, "size").unwrap();
+        let d = Dims::new(6, 2, 3).unwrap();
         let cells: Vec<_> = (0..6)
             .flat_map(|x| (0..2).flat_map(move |y| (0..3).map(move |z| [x, y, z])))
             .collect();

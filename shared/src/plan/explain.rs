@@ -275,7 +275,7 @@ mod tests {
         // A 1x1 column of three voxels with the bottom and top built: the
         // middle one can only take a 1x1, pressed on from neither side.
         let lib = Library::standard();
-        let d = Dims::new(1, 1, 3, "size").unwrap();
+        let d = Dims::new(1, 1, 3).unwrap();
         let shape = Shape::new("c", d, &[[0, 0, 0], [0, 0, 1], [0, 0, 2]]).unwrap();
         let mut s = State::new(lib.clone(), shape, Inventory::unlimited(&lib), 10);
         let one = lib.index_of(10).unwrap();
@@ -293,7 +293,7 @@ mod tests {
     #[test]
     fn a_time_limit_is_explained_from_its_partial_build() {
         let lib = Library::standard();
-        let d = Dims::new(1, 1, 3, "size").unwrap();
+        let d = Dims::new(1, 1, 3).unwrap();
         let shape = Shape::new("c", d, &[[0, 0, 0], [0, 0, 1], [0, 0, 2]]).unwrap();
         let start = State::new(lib.clone(), shape, Inventory::unlimited(&lib), 10);
         let one = lib.index_of(10).unwrap();
@@ -341,7 +341,7 @@ mod tests {
     #[test]
     fn a_free_voxel_is_not_a_blocker() {
         let lib = Library::standard();
-        let d = Dims::new(2, 1, 1, "size").unwrap();
+        let d = Dims::new(2, 1, 1).unwrap();
         let shape = Shape::new("w", d, &[[0, 0, 0], [1, 0, 0]]).unwrap();
         let mut s = State::new(lib.clone(), shape, Inventory::paper(&lib), 10);
         assert_eq!(blocker(&mut s, Mask::Full, &Analyzer::new(), 10), None);

@@ -318,7 +318,7 @@ mod tests {
     #[test]
     fn mcts_builds_a_small_wall_and_its_plan_checks() {
         let lib = Library::standard();
-        let d = Dims::new(4, 1, 2, "size").unwrap();
+        let d = Dims::new(4, 1, 2).unwrap();
         let cells: Vec<_> = (0..4).flat_map(|x| [[x, 0, 0], [x, 0, 1]]).collect();
         let shape = Shape::new("wall", d, &cells).unwrap();
         let state = State::new(lib.clone(), shape, Inventory::paper(&lib), 60);
@@ -334,7 +334,7 @@ mod tests {
     #[test]
     fn mcts_reports_the_budget() {
         let lib = Library::standard();
-        let d = Dims::new(8, 8, 3, "size").unwrap();
+        let d = Dims::new(8, 8, 3).unwrap();
         let cells: Vec<_> = (0..64).map(|i| [i % 8, i / 8, 0]).collect();
         let shape = Shape::new("slab", d, &cells).unwrap();
         let state = State::new(lib.clone(), shape, Inventory::paper(&lib), 60);

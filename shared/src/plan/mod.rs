@@ -4,9 +4,9 @@
 //! a [`Budget`], so the core stays free of clocks (the CLI passes a wall-clock
 //! budget, tests and the browser may pass a node budget).
 
+pub mod deploy;
 pub mod explain;
 pub mod mcts;
-pub mod policy;
 pub mod search;
 
 use std::fmt;
@@ -216,6 +216,14 @@ impl fmt::Display for PlanError {
             }
         }
     }
+}
+
+/// A learnt ranking of candidates: the search planner tries higher scores
+/// first. Implemented by a trained generalist policy (its logits), so the
+/// planner knows no network.
+pub trait Prior: fmt::Debug + Send + Sync {
+    /// One score per candidate of `state`, in order.
+    fn scores(&self, state: &State, cands: &[Placement]) -> Vec<f32>;
 }
 
 /// A planner maps a start state to a plan.

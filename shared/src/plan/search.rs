@@ -38,10 +38,9 @@
 //!   cantilever, not the cantilever, is what has to change). Odd runs search
 //!   chronologically, so exhaustion is still proved by a run that ends uncut.
 
-use super::{Budget, Impossibility, PlanError, PlanOutcome, Planner, Rejected};
+use super::{Budget, Impossibility, PlanError, PlanOutcome, Planner, Prior, Rejected};
 use crate::env::State;
 use crate::grid::{Cell, VoxelSet};
-use crate::learn::network::{GeneralistNet, Network};
 use crate::mask::robot::Manipulation;
 use crate::mask::stability::StabilityCache;
 use crate::mask::{self, Mask, Rejection, ScoreBoard};
@@ -58,9 +57,9 @@ pub struct SearchPlanner {
     pub seed: u64,
     /// The stability analysis (used by the `full` mask).
     pub analyzer: Analyzer,
-    /// A trained generalist that orders the candidates instead of the
-    /// hand-made rank (`None`: the hand-made rank).
-    pub prior: Option<GeneralistNet>,
+    /// A learnt ranking (a trained generalist) that orders the candidates
+    /// instead of the hand-made rank (`None`: the hand-made rank).
+    pub prior: Option<std::sync::Arc<dyn Prior>>,
 }
 
 impl SearchPlanner {
@@ -83,7 +82,7 @@ struct Search<'a> {
     state: State,
     mask: Mask,
     analyzer: &'a Analyzer,
-    prior: Option<&'a GeneralistNet>,
+    prior: Option<&'a dyn Prior>,
     budget: &'a mut dyn Budget,
     seed: u64,
     noise: i64,
@@ -132,7 +131,7 @@ impl Planner for SearchPlanner {
             state: start,
             mask: self.mask,
             analyzer: &self.analyzer,
-            prior: self.prior.as_ref(),
+            prior: self.prior.as_deref(),
             budget,
             seed: self.seed,
             noise: 0,
@@ -453,11 +452,7 @@ impl Search<'_> {
             may_defer = false;
         }
         let salt = mix(self.seed ^ (self.nodes << 20));
-        let learnt: Option<Vec<f32>> = self.prior.map(|net| {
-            let mut obs = Vec::new();
-            net.observe(&self.state, &cands, &mut obs);
-            net.forward(&[&obs]).logits
-        });
+        let learnt: Option<Vec<f32>> = self.prior.map(|prior| prior.scores(&self.state, &cands));
         let mut ranked: Vec<(i64, u64, Placement)> = cands
             .drain(..)
             .enumerate()
@@ -719,7 +714,7 @@ mod tests {
         // Four 1x1 legs under a one-layer 6x6 top: the middle studs of the top
         // can be reached by no brick that also rests on a leg, and side
         // contacts carry no weight.
-        let d = Dims::new(6, 6, 3, "size").unwrap();
+        let d = Dims::new(6, 6, 3).unwrap();
         let mut cells = Vec::new();
         for (x, y) in [(0, 0), (5, 0), (0, 5), (5, 5)] {
             cells.extend([[x, y, 0], [x, y, 1]]);
@@ -753,7 +748,7 @@ mod tests {
         // Every brick that reaches the overhang is pressed on it with 1 kg;
         // nothing can support it from below (the plate is in the way), so
         // the robot mask fails, and says that the press breaks it.
-        let d = Dims::new(6, 1, 2, "size").unwrap();
+        let d = Dims::new(6, 1, 2).unwrap();
         let mut cells = vec![[0, 0, 0], [1, 0, 0]];
         cells.extend((0..6).map(|x| [x, 0, 1]));
         let lib = Library::standard();

@@ -17,7 +17,7 @@ use crate::rng::Rng;
 /// dropped at a random spot onto whatever is below it (so most rest on
 /// something, and overhangs, cantilevers and collapses arise by chance).
 pub(crate) fn random_structure(lib: &Library, rng: &mut Rng, n: usize) -> Assembly {
-    let dims = Dims::new(10, 10, 12, "size").expect("valid dims");
+    let dims = Dims::new(10, 10, 12).expect("valid dims");
     let mut asm = Assembly::new(dims);
     let mut height = [[0u32; 10]; 10];
     let mut tries = 0;

@@ -1072,7 +1072,7 @@ mod tests {
     use crate::placement::Placement;
 
     fn stack(lib: &Library, spec: &[(u32, u32, u32, u32, u8)]) -> Assembly {
-        let mut asm = Assembly::new(Dims::new(16, 16, 8, "size").unwrap());
+        let mut asm = Assembly::new(Dims::new(16, 16, 8).unwrap());
         for &(id, x, y, z, ori) in spec {
             let k = lib.index_of(id).unwrap();
             asm.place(lib, Placement::new(lib, k, x, y, z, ori))

@@ -237,7 +237,7 @@ mod tests {
 
     #[test]
     fn backpropagation_through_the_whole_network_matches_finite_differences() {
-        let d = Dims::new(3, 3, 1, "size").unwrap();
+        let d = Dims::new(3, 3, 1).unwrap();
         let mut net = PaperNet::new(d, 6, 11);
         // Larger output weights, so that every layer's gradient is well above
         // the finite differences' noise.
@@ -260,7 +260,7 @@ mod tests {
 
     #[test]
     fn the_network_maps_an_observation_to_logits_and_a_value() {
-        let d = Dims::new(4, 3, 2, "size").unwrap();
+        let d = Dims::new(4, 3, 2).unwrap();
         let mut net = PaperNet::new(d, 50, 7);
         let x = vec![0.5; observation_len(d)];
         let (l, v, _) = net.forward(&x, 1);
