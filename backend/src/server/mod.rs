@@ -17,7 +17,6 @@ use std::sync::Arc;
 use axum::extract::{DefaultBodyLimit, State};
 use axum::http::{header, StatusCode, Uri};
 use axum::response::{Html, IntoResponse, Response};
-use axum::routing::{get, post};
 use axum::Router;
 use brickplan_shared::brick::Library;
 use tokio::sync::watch;
@@ -60,31 +59,7 @@ pub struct AppState {
 
 /// The router: the API under `/api/v1`, the web app elsewhere.
 pub fn router(state: Arc<AppState>) -> Router {
-    use api::*;
-    let api = Router::new()
-        .route("/health", get(health))
-        .route("/library", get(library))
-        .route("/openapi.json", get(openapi))
-        .route("/plan", post(plan))
-        .route("/check", post(check))
-        .route("/stability", post(stability))
-        .route("/mask", post(mask_actions))
-        .route("/generate", post(generate))
-        .route("/designs", post(create_design).get(list_designs))
-        .route(
-            "/designs/{id}",
-            get(get_design).put(put_design).delete(delete_design),
-        )
-        .route(
-            "/designs/{id}/plans",
-            post(create_design_plan).get(list_design_plans),
-        )
-        .route("/designs/{id}/plans/{pid}/export", get(export_design_plan))
-        .route("/jobs", get(list_jobs).post(create_job))
-        .route("/jobs/{id}", get(get_job).delete(cancel_job))
-        .route("/jobs/{id}/events", get(job_events))
-        .route("/policies", get(list_policies))
-        .route("/policies/{id}", get(get_policy))
+    let api = api::router()
         .fallback(api_not_found)
         .layer(axum::middleware::map_response(json_errors));
     Router::new()

@@ -1,0 +1,218 @@
+//! Saved designs, the plans stored with them, and their exports.
+
+use super::*;
+
+/// The resource's routes (under `/api/v1`).
+pub fn router() -> Router<Arc<AppState>> {
+    Router::new()
+        .route("/designs", post(create_design).get(list_designs))
+        .route(
+            "/designs/{id}",
+            get(get_design).put(put_design).delete(delete_design),
+        )
+        .route(
+            "/designs/{id}/plans",
+            post(create_design_plan).get(list_design_plans),
+        )
+        .route("/designs/{id}/plans/{pid}/export", get(export_design_plan))
+}
+
+/// `POST /designs` body.
+#[derive(Debug, Deserialize, ToSchema)]
+pub struct DesignRequest {
+    /// A name for people.
+    pub name: String,
+    /// The shape.
+    #[schema(value_type = Object)]
+    pub shape: Value,
+    /// Free text.
+    pub notes: Option<String>,
+}
+
+/// `PUT /designs/{id}` body: the fields to change.
+#[derive(Debug, Deserialize, ToSchema)]
+pub struct DesignUpdate {
+    /// New name.
+    pub name: Option<String>,
+    /// New shape.
+    #[schema(value_type = Option<Object>)]
+    pub shape: Option<Value>,
+    /// New notes.
+    pub notes: Option<String>,
+}
+
+fn check_name(name: &str) -> Result<(), ApiError> {
+    if name.trim().is_empty() || name.len() > 200 {
+        return Err(ApiError::invalid(
+            "name",
+            "name: expected 1..=200 characters",
+        ));
+    }
+    Ok(())
+}
+
+/// Stores a design; answers it with its `id`.
+#[utoipa::path(post, path = "/api/v1/designs", request_body = DesignRequest,
+    responses((status = 201, description = "The stored design `{id, name, shape, notes, created, updated}`"), (status = 422, body = ErrorBody)))]
+pub async fn create_design(
+    State(s): State<Arc<AppState>>,
+    JsonBody(r): JsonBody<DesignRequest>,
+) -> Result<Response, ApiError> {
+    check_name(&r.name)?;
+    let shape = write_shape(&shape_of(&r.shape, &s.library, false)?);
+    let d =
+        s.db.create_design(&r.name, &shape, r.notes.as_deref().unwrap_or(""))?;
+    Ok((StatusCode::CREATED, Json(d)).into_response())
+}
+
+/// Every design (without shapes).
+#[utoipa::path(get, path = "/api/v1/designs", responses((status = 200, description = "`[{id, name, notes, created, updated}]`")))]
+pub async fn list_designs(State(s): State<Arc<AppState>>) -> Result<Json<Value>, ApiError> {
+    Ok(Json(Value::Array(s.db.designs()?)))
+}
+
+/// One design.
+#[utoipa::path(get, path = "/api/v1/designs/{id}", params(("id" = i64, Path, description = "Design id")),
+    responses((status = 200, description = "The design"), (status = 404, body = ErrorBody)))]
+pub async fn get_design(
+    State(s): State<Arc<AppState>>,
+    Path(id): Path<i64>,
+) -> Result<Json<Value>, ApiError> {
+    s.db.design(id)?
+        .map(Json)
+        .ok_or_else(|| ApiError::not_found("design", id))
+}
+
+/// Changes a design's name, shape or notes.
+#[utoipa::path(put, path = "/api/v1/designs/{id}", params(("id" = i64, Path, description = "Design id")), request_body = DesignUpdate,
+    responses((status = 200, description = "The updated design"), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
+pub async fn put_design(
+    State(s): State<Arc<AppState>>,
+    Path(id): Path<i64>,
+    JsonBody(r): JsonBody<DesignUpdate>,
+) -> Result<Json<Value>, ApiError> {
+    if let Some(n) = &r.name {
+        check_name(n)?;
+    }
+    let shape = r
+        .shape
+        .as_ref()
+        .map(|v| shape_of(v, &s.library, false).map(|sh| write_shape(&sh)))
+        .transpose()?;
+    if !s
+        .db
+        .update_design(id, r.name.as_deref(), shape.as_ref(), r.notes.as_deref())?
+    {
+        return Err(ApiError::not_found("design", id));
+    }
+    s.db.design(id)?
+        .map(Json)
+        .ok_or_else(|| ApiError::not_found("design", id))
+}
+
+/// Deletes a design and its plans.
+#[utoipa::path(delete, path = "/api/v1/designs/{id}", params(("id" = i64, Path, description = "Design id")),
+    responses((status = 204, description = "Deleted"), (status = 404, body = ErrorBody)))]
+pub async fn delete_design(
+    State(s): State<Arc<AppState>>,
+    Path(id): Path<i64>,
+) -> Result<StatusCode, ApiError> {
+    if s.db.delete_design(id)? {
+        Ok(StatusCode::NO_CONTENT)
+    } else {
+        Err(ApiError::not_found("design", id))
+    }
+}
+
+/// `POST /designs/{id}/plans` body.
+#[derive(Debug, Deserialize, ToSchema)]
+pub struct DesignPlanRequest {
+    /// A plan document (as `POST /plan` answers it) to store with the design.
+    #[schema(value_type = Object)]
+    pub plan: Value,
+}
+
+/// Stores a plan with a design (it must build the design's shape under the
+/// plan's mask, or `full`).
+#[utoipa::path(post, path = "/api/v1/designs/{id}/plans", params(("id" = i64, Path, description = "Design id")), request_body = DesignPlanRequest,
+    responses((status = 201, description = "`{id, design_id, created, plan}`"), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
+pub async fn create_design_plan(
+    State(s): State<Arc<AppState>>,
+    Path(id): Path<i64>,
+    JsonBody(r): JsonBody<DesignPlanRequest>,
+) -> Result<Response, ApiError> {
+    let design =
+        s.db.design(id)?
+            .ok_or_else(|| ApiError::not_found("design", id))?;
+    let target = shape_of(&design["shape"], &s.library, true)?;
+    let plan = plan_of(&r.plan, &s.library, "plan")?;
+    let mask = mask_of(r.plan.get("mask").and_then(Value::as_str))?;
+    let state = ops::start_state(s.library.clone(), target, None, Some(usize::MAX));
+    let ticket = s.pool.admit()?;
+    let (valid, report) = s
+        .pool
+        .run(ticket, move || ops::check(state, &plan, mask))
+        .await?;
+    if !valid {
+        return Err(ApiError::invalid_with(
+            "the plan does not build the design under its mask",
+            report["fault"].clone(),
+        ));
+    }
+    let stored = s.db.create_plan(id, &r.plan)?;
+    Ok((StatusCode::CREATED, Json(stored)).into_response())
+}
+
+/// The plans stored with a design.
+#[utoipa::path(get, path = "/api/v1/designs/{id}/plans", params(("id" = i64, Path, description = "Design id")),
+    responses((status = 200, description = "`[{id, design_id, created, plan}]`"), (status = 404, body = ErrorBody)))]
+pub async fn list_design_plans(
+    State(s): State<Arc<AppState>>,
+    Path(id): Path<i64>,
+) -> Result<Json<Value>, ApiError> {
+    if s.db.design(id)?.is_none() {
+        return Err(ApiError::not_found("design", id));
+    }
+    Ok(Json(Value::Array(s.db.plans(id)?)))
+}
+
+/// `?format=` of an export.
+#[derive(Debug, Deserialize)]
+pub struct ExportQuery {
+    /// `ldraw`, `bricklink` or `csv`.
+    pub format: Option<String>,
+}
+
+/// A stored plan as LDraw build steps (`.ldr`), a BrickLink wanted list
+/// (XML) or a CSV bill of materials.
+#[utoipa::path(get, path = "/api/v1/designs/{id}/plans/{pid}/export",
+    params(("id" = i64, Path, description = "Design id"), ("pid" = i64, Path, description = "Plan id"),
+           ("format" = String, Query, description = "ldraw, bricklink or csv")),
+    responses((status = 200, description = "The file"), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
+pub async fn export_design_plan(
+    State(s): State<Arc<AppState>>,
+    Path((id, pid)): Path<(i64, i64)>,
+    Query(q): Query<ExportQuery>,
+) -> Result<Response, ApiError> {
+    let format = q.format.as_deref().unwrap_or("ldraw");
+    let doc =
+        s.db.plan(id, pid)?
+            .ok_or_else(|| ApiError::not_found("plan", pid))?;
+    let plan = plan_of(&doc, &s.library, "plan")?;
+    let text =
+        ops::export(&plan, &s.library, format).map_err(|e| ApiError::invalid("format", e))?;
+    let (mime, ext) = match format {
+        "ldraw" => ("text/plain; charset=utf-8", "ldr"),
+        "bricklink" => ("application/xml", "xml"),
+        _ => ("text/csv", "csv"),
+    };
+    let file = format!("attachment; filename=\"design{id}-plan{pid}.{ext}\"");
+    Ok((
+        [
+            (header::CONTENT_TYPE, mime.to_string()),
+            (header::CONTENT_DISPOSITION, file),
+        ],
+        text,
+    )
+        .into_response())
+}

@@ -1,0 +1,212 @@
+//! The REST API under `/api/v1`, a module and a router per resource:
+//! [`solve`] (plan, check, stability, mask, generate), [`designs`] (and
+//! their stored plans and exports), [`jobs`] (plan and training jobs, their
+//! Server-Sent Events) and [`policies`]. Handlers are thin: they parse the
+//! interchange formats with the shared crate, hand solves to the pool, and
+//! answer JSON. Here: the limits every resource shares, the request
+//! helpers, health, the library and the OpenAPI document (generated from the
+//! `#[utoipa::path]` attributes).
+
+pub mod designs;
+pub mod jobs;
+pub mod policies;
+pub mod solve;
+
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+use std::time::Duration;
+
+use axum::extract::{Path, Query, State};
+use axum::http::{header, StatusCode};
+use axum::response::sse::{Event, KeepAlive, Sse};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use axum::{Json, Router};
+use brickplan_shared::brick::{Inventory, Library};
+use brickplan_shared::env::{State as PlanState, DEFAULT_MAX_STEPS};
+use brickplan_shared::format::library::{read_inventory, write_library};
+use brickplan_shared::format::plan::{read_plan, write_step, Plan};
+use brickplan_shared::format::policy::read_policy;
+use brickplan_shared::format::shape::{read_shape, write_shape};
+use brickplan_shared::grid::{Dims, Shape, MAX_SIDE};
+use brickplan_shared::mask::robot::RobotModel;
+use brickplan_shared::mask::{self, Mask};
+use brickplan_shared::plan::deploy::PolicyPlanner;
+use brickplan_shared::plan::explain::{limits_hit, why_no_plan, LimitHit};
+use brickplan_shared::plan::{PlanError, PlannerKind};
+use brickplan_shared::stability::Analyzer;
+use futures_util::stream::{self, Stream};
+use serde::Deserialize;
+use serde_json::{json, Value};
+use utoipa::{OpenApi, ToSchema};
+
+use super::error::{ApiError, JsonBody};
+use super::jobs::{JobView, SolveBudget};
+use super::AppState;
+use crate::ops::{self, PlanSettings};
+
+/// Largest side of a grid the solver endpoints accept (`plan`, `mask`,
+/// `check`, `generate`).
+pub const SOLVE_SIDE: u32 = 64;
+/// Longest synchronous solve, seconds.
+pub const SYNC_LIMIT_S: f64 = 60.0;
+/// Longest asynchronous solve (a job), seconds.
+pub const ASYNC_LIMIT_S: f64 = 600.0;
+/// Default solve time, seconds.
+pub const DEFAULT_LIMIT_S: f64 = 10.0;
+/// Most shapes one `generate` call makes.
+pub const GENERATE_MAX: usize = 100;
+/// Most bricks a structure (`stability`) or a replayed plan (`check`,
+/// `mask`) may have: each step is a stability LP.
+pub const STEPS_MAX: usize = 1024;
+/// Most target voxels `mask` enumerates actions for.
+pub const MASK_VOXELS_MAX: usize = 4096;
+
+fn at_most_steps(plan: &Plan, field: &str) -> Result<(), ApiError> {
+    if plan.steps.len() > STEPS_MAX {
+        return Err(ApiError::invalid_with(
+            format!("{field} too long"),
+            json!({ "steps": plan.steps.len(), "limit": STEPS_MAX }),
+        ));
+    }
+    Ok(())
+}
+
+#[derive(OpenApi)]
+#[openapi(
+    info(
+        title = "brickplan",
+        description = "Physically executable LEGO assembly sequences: plan, check, analyse; designs, plans and jobs."
+    ),
+    paths(
+        health,
+        library,
+        openapi,
+        solve::plan,
+        solve::check,
+        solve::stability,
+        solve::mask_actions,
+        solve::generate,
+        designs::create_design,
+        designs::list_designs,
+        designs::get_design,
+        designs::put_design,
+        designs::delete_design,
+        designs::create_design_plan,
+        designs::list_design_plans,
+        jobs::list_jobs,
+        jobs::create_job,
+        jobs::get_job,
+        jobs::cancel_job,
+        jobs::job_events,
+        policies::list_policies,
+        policies::get_policy,
+    ),
+    components(schemas(
+        solve::PlanRequest,
+        solve::CheckRequest,
+        solve::StabilityRequest,
+        solve::MaskRequest,
+        solve::GenerateRequest,
+        designs::DesignRequest,
+        designs::DesignUpdate,
+        designs::DesignPlanRequest,
+        jobs::JobRequest,
+        ErrorBody
+    ))
+)]
+pub struct ApiDoc;
+
+/// Every error body.
+#[derive(ToSchema)]
+#[allow(dead_code)]
+pub struct ErrorBody {
+    /// What went wrong, in one line.
+    error: String,
+    /// The field, reason or limit.
+    #[schema(value_type = Object)]
+    detail: Value,
+}
+
+fn mask_of(name: Option<&str>) -> Result<Mask, ApiError> {
+    name.map_or(Ok(Mask::Full), |m| {
+        m.parse().map_err(|e: String| ApiError::invalid("mask", e))
+    })
+}
+
+fn shape_of(v: &Value, library: &Library, solve: bool) -> Result<Shape, ApiError> {
+    let shape =
+        read_shape(v, library).map_err(|e| ApiError::invalid("shape", format!("shape.{e}")))?;
+    let d = shape.dims();
+    if solve && (d.x > SOLVE_SIDE || d.y > SOLVE_SIDE || d.z > SOLVE_SIDE) {
+        return Err(ApiError::invalid_with(
+            "shape too large to solve",
+            json!({ "size": [d.x, d.y, d.z], "limit": [SOLVE_SIDE, SOLVE_SIDE, SOLVE_SIDE] }),
+        ));
+    }
+    Ok(shape)
+}
+
+fn plan_of(v: &Value, library: &Library, field: &str) -> Result<Plan, ApiError> {
+    read_plan(v, library).map_err(|e| ApiError::invalid(field.to_string(), format!("{field}.{e}")))
+}
+
+fn inventory_of(
+    v: Option<&Value>,
+    library: &Library,
+) -> Result<Option<brickplan_shared::brick::Inventory>, ApiError> {
+    v.map(|v| read_inventory(v, library))
+        .transpose()
+        .map_err(|e| ApiError::invalid("inventory", format!("inventory.{e}")))
+}
+
+fn time_limit(seconds: Option<f64>, max: f64) -> Result<Duration, ApiError> {
+    let s = seconds.unwrap_or(DEFAULT_LIMIT_S);
+    if !(s.is_finite() && s > 0.0 && s <= max) {
+        return Err(ApiError::invalid_with(
+            "time_limit_s out of range",
+            json!({ "time_limit_s": s, "min_exclusive": 0, "max": max }),
+        ));
+    }
+    Ok(Duration::from_secs_f64(s))
+}
+
+/// Every resource's routes, to be nested under `/api/v1`.
+pub fn router() -> Router<Arc<AppState>> {
+    Router::new()
+        .route("/health", get(health))
+        .route("/library", get(library))
+        .route("/openapi.json", get(openapi))
+        .merge(solve::router())
+        .merge(designs::router())
+        .merge(jobs::router())
+        .merge(policies::router())
+}
+
+/// Liveness and load.
+#[utoipa::path(get, path = "/api/v1/health", responses((status = 200, description = "The server is up")))]
+pub async fn health(State(s): State<Arc<AppState>>) -> Json<Value> {
+    Json(json!({
+        "status": "ok",
+        "version": env!("CARGO_PKG_VERSION"),
+        "workers": s.pool.workers,
+        "queue_limit": s.pool.queue,
+        "load": s.pool.load(),
+        "interrupted_at_start": s.interrupted_at_start,
+    }))
+}
+
+/// The brick library (the standard eight kinds).
+#[utoipa::path(get, path = "/api/v1/library", responses((status = 200, description = "Brick kinds: id, name, size, mass, LDraw part, colour")))]
+pub async fn library(State(s): State<Arc<AppState>>) -> Json<Value> {
+    Json(write_library(&s.library))
+}
+
+/// This document.
+#[utoipa::path(get, path = "/api/v1/openapi.json", responses((status = 200, description = "OpenAPI 3 document")))]
+pub async fn openapi() -> Response {
+    match ApiDoc::openapi().to_json() {
+        Ok(text) => ([(header::CONTENT_TYPE, "application/json")], text).into_response(),
+        Err(e) => ApiError::internal(e).into_response(),
+    }
+}

@@ -1,0 +1,28 @@
+//! Trained policies stored by training jobs.
+
+use super::*;
+
+/// The resource's routes (under `/api/v1`).
+pub fn router() -> Router<Arc<AppState>> {
+    Router::new()
+        .route("/policies", get(list_policies))
+        .route("/policies/{id}", get(get_policy))
+}
+
+/// Every stored policy, newest first (without weights).
+#[utoipa::path(get, path = "/api/v1/policies", responses((status = 200, description = "`[{id, job_id, shape, mask, trained_steps, builds, created}]`")))]
+pub async fn list_policies(State(s): State<Arc<AppState>>) -> Result<Json<Value>, ApiError> {
+    Ok(Json(Value::Array(s.db.policies()?)))
+}
+
+/// One policy file (`brickplan-policy`), for `brickplan plan --planner policy`.
+#[utoipa::path(get, path = "/api/v1/policies/{id}", params(("id" = i64, Path, description = "Policy id")),
+    responses((status = 200, description = "The policy document"), (status = 404, body = ErrorBody)))]
+pub async fn get_policy(
+    State(s): State<Arc<AppState>>,
+    Path(id): Path<i64>,
+) -> Result<Json<Value>, ApiError> {
+    s.db.policy(id)?
+        .map(Json)
+        .ok_or_else(|| ApiError::not_found("policy", id))
+}

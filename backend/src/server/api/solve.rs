@@ -1,0 +1,494 @@
+//! Solves: plan (synchronously or as a job), check, stability, mask, generate.
+
+use super::jobs::{accepted, finish_job};
+use super::*;
+
+/// The resource's routes (under `/api/v1`).
+pub fn router() -> Router<Arc<AppState>> {
+    Router::new()
+        .route("/plan", post(plan))
+        .route("/check", post(check))
+        .route("/stability", post(stability))
+        .route("/mask", post(mask_actions))
+        .route("/generate", post(generate))
+}
+
+/// `POST /plan` body.
+#[derive(Debug, Deserialize, ToSchema)]
+pub struct PlanRequest {
+    /// The target shape `{name, size, voxels}` (or a StableLego task graph).
+    #[schema(value_type = Object)]
+    pub shape: Value,
+    /// `intuitive`, `operable`, `heuristic`, `full` (default) or `robot`.
+    pub mask: Option<String>,
+    /// `search` (default), `mcts`, or `policy` (a stored policy, `policy_id`).
+    pub planner: Option<String>,
+    /// With planner `policy`: the stored policy (`GET /api/v1/policies`).
+    pub policy_id: Option<i64>,
+    /// Inventory `{"<id>": count}` (`null`: unlimited); by default the
+    /// paper's counts for a shape at the paper's scale, else unlimited.
+    #[schema(value_type = Option<Object>)]
+    pub inventory: Option<Value>,
+    /// Step limit; by default 60 (the paper's) for a shape at the paper's
+    /// scale, else one step per voxel.
+    pub max_steps: Option<usize>,
+    /// Planner seed.
+    pub seed: Option<u64>,
+    /// Seconds (default 10; at most 60, or 600 for a job).
+    pub time_limit_s: Option<f64>,
+    /// MCTS rollouts per decision.
+    pub iterations: Option<u32>,
+    /// Robot model for the `robot` mask.
+    #[schema(value_type = Option<Object>)]
+    pub robot: Option<Value>,
+}
+
+/// `?async=true` turns a solve into a job.
+#[derive(Debug, Deserialize)]
+pub struct AsyncQuery {
+    /// Answer 202 with a job instead of waiting.
+    #[serde(rename = "async", default)]
+    pub run_async: bool,
+}
+
+/// A parsed plan request.
+pub struct PlanJob {
+    state: PlanState,
+    settings: PlanSettings,
+    limit: Duration,
+    /// Planner `policy`: the stored policy as a planner.
+    policy: Option<PolicyPlanner>,
+}
+
+/// The stored policy `id` as a planner for `target` under `mask` (a
+/// vanilla-RL policy deploys unmasked).
+fn stored_policy(
+    db: &crate::server::db::Db,
+    id: Option<i64>,
+    target: &Shape,
+    library: &Library,
+    mask: Mask,
+) -> Result<PolicyPlanner, ApiError> {
+    let id = id.ok_or_else(|| {
+        ApiError::invalid(
+            "policy_id",
+            "policy_id: planner \"policy\" needs a stored policy's id (GET /api/v1/policies)",
+        )
+    })?;
+    let doc = db
+        .policy(id)?
+        .ok_or_else(|| ApiError::not_found("policy", id))?;
+    let (net, meta) =
+        read_policy(&doc).map_err(|e| ApiError::internal(format!("stored policy {id}: {e}")))?;
+    ops::policy_planner(net, &meta, target, library, mask)
+        .map_err(|e| ApiError::invalid("policy_id", format!("policy_id: policy {id} was {e}")))
+}
+
+fn parse_plan_request(
+    r: &PlanRequest,
+    library: &Library,
+    db: &crate::server::db::Db,
+    max_limit: f64,
+) -> Result<PlanJob, ApiError> {
+    let target = shape_of(&r.shape, library, true)?;
+    let mask = mask_of(r.mask.as_deref())?;
+    let (planner, policy) = match r.planner.as_deref() {
+        None => (PlannerKind::Search, None),
+        Some("policy") => (
+            PlannerKind::Search,
+            Some(stored_policy(db, r.policy_id, &target, library, mask)?),
+        ),
+        Some(p) => (
+            p.parse()
+                .map_err(|e: String| ApiError::invalid("planner", e))?,
+            None,
+        ),
+    };
+    let inventory = inventory_of(r.inventory.as_ref(), library)?;
+    if r.max_steps.is_some_and(|n| !(1..=10_000).contains(&n)) {
+        return Err(ApiError::invalid(
+            "max_steps",
+            "max_steps: expected 1..=10000",
+        ));
+    }
+    let mut state = ops::start_state(library.clone(), target, inventory, r.max_steps);
+    if let Some(v) = &r.robot {
+        let model: RobotModel = serde_json::from_value(v.clone())
+            .map_err(|e| ApiError::invalid("robot", format!("robot: {e}")))?;
+        model
+            .validate()
+            .map_err(|e| ApiError::invalid("robot", format!("robot.{e}")))?;
+        state.robot = model;
+    }
+    Ok(PlanJob {
+        state,
+        settings: PlanSettings {
+            mask,
+            planner,
+            seed: r.seed.unwrap_or(0),
+            iterations: r
+                .iterations
+                .unwrap_or(brickplan_shared::plan::mcts::DEFAULT_ITERATIONS),
+        },
+        limit: time_limit(r.time_limit_s, max_limit)?,
+        policy,
+    })
+}
+
+/// A failed plan as an error body: the reason in words and its kind.
+fn no_plan(e: &PlanError, start: &PlanState, mask: Mask) -> Value {
+    let kind = match e {
+        PlanError::TimeLimit { .. } => "time_limit",
+        PlanError::Impossible(_) => "impossible",
+        PlanError::Exhausted { .. } => "exhausted",
+        PlanError::PolicyStuck { .. } => "policy_stuck",
+    };
+    let mut detail =
+        json!({ "kind": kind, "reason": why_no_plan(start, e, mask, &Analyzer::new()) });
+    if let PlanError::TimeLimit {
+        best_covered,
+        target,
+        ..
+    } = e
+    {
+        detail["best_covered"] = json!(best_covered);
+        detail["target"] = json!(target);
+    }
+    // The limits it ran into, by the request field that raises each.
+    let limits: Vec<Value> = limits_hit(start, e)
+        .iter()
+        .map(|hit| match hit {
+            LimitHit::Steps { limit, needed } => json!({
+                "field": "max_steps", "value": limit, "needed": needed, "reason": hit.to_string(),
+            }),
+            LimitHit::Inventory { ran_out, .. } => json!({
+                "field": "inventory", "ran_out": ran_out, "reason": hit.to_string(),
+            }),
+        })
+        .collect();
+    if !limits.is_empty() {
+        detail["limits"] = json!(limits);
+    }
+    json!({ "error": "no plan", "detail": detail })
+}
+
+fn solve_plan(job: PlanJob, ctl: Option<Arc<crate::server::jobs::JobCtl>>) -> Result<Value, Value> {
+    let mut budget = SolveBudget::new(job.limit, ctl);
+    let mask = job.settings.mask;
+    let out = match job.policy {
+        Some(mut p) => ops::plan_with(
+            job.state,
+            &mut p,
+            "policy",
+            mask,
+            job.settings.seed,
+            &mut budget,
+        ),
+        None => ops::plan(job.state, job.settings, &mut budget),
+    };
+    match out {
+        Ok(doc) => {
+            let stats = doc["stats"].clone();
+            Ok(json!({ "plan": doc, "stats": stats }))
+        }
+        Err(no) => Err(no_plan(&no.error, &no.start, mask)),
+    }
+}
+
+/// Plans a shape: synchronously within the time budget, or as a job with
+/// `?async=true` (202 with the job; follow `/jobs/{id}/events`).
+#[utoipa::path(post, path = "/api/v1/plan", request_body = PlanRequest,
+    params(("async" = Option<bool>, Query, description = "Run as a job")),
+    responses(
+        (status = 200, description = "`{plan, stats}`"),
+        (status = 202, description = "The job (with `?async=true`)"),
+        (status = 422, description = "Invalid request, or no plan (`detail.kind`, `detail.reason`)", body = ErrorBody),
+        (status = 503, description = "Solver queue full (Retry-After)", body = ErrorBody),
+    ))]
+pub async fn plan(
+    State(s): State<Arc<AppState>>,
+    Query(q): Query<AsyncQuery>,
+    JsonBody(r): JsonBody<PlanRequest>,
+) -> Result<Response, ApiError> {
+    let max = if q.run_async {
+        ASYNC_LIMIT_S
+    } else {
+        SYNC_LIMIT_S
+    };
+    let job = parse_plan_request(&r, &s.library, &s.db, max)?;
+    let ticket = s.pool.admit()?;
+    if q.run_async {
+        let request = serde_json::to_value(
+            json!({ "shape": r.shape, "mask": r.mask, "planner": r.planner,
+                "policy_id": r.policy_id }),
+        )
+        .unwrap_or(Value::Null);
+        let id = s.db.create_job("plan", &request)?;
+        let ctl = s.jobs.start(id);
+        let state = s.clone();
+        tokio::spawn(async move {
+            let ctl2 = ctl.clone();
+            let out = state
+                .pool
+                .run(ticket, move || {
+                    ctl2.view.send_modify(|v| v.status = "running");
+                    solve_plan(job, Some(ctl2))
+                })
+                .await;
+            let (status, result, error) = match out {
+                Ok(Ok(doc)) => ("done", Some(doc), None),
+                Ok(Err(_)) if ctl.cancel.load(Ordering::Relaxed) => (
+                    "cancelled",
+                    None,
+                    Some(json!({ "error": "cancelled", "detail": "cancelled by a client" })),
+                ),
+                Ok(Err(e)) => ("failed", None, Some(e)),
+                Err(e) => (
+                    "failed",
+                    None,
+                    Some(json!({ "error": e.error, "detail": e.detail })),
+                ),
+            };
+            finish_job(&state, &ctl, id, status, result, error);
+        });
+        return accepted(&s, id);
+    }
+    match s.pool.run(ticket, move || solve_plan(job, None)).await? {
+        Ok(doc) => Ok(Json(doc).into_response()),
+        Err(body) => Ok((StatusCode::UNPROCESSABLE_ENTITY, Json(body)).into_response()),
+    }
+}
+
+/// `POST /check` body.
+#[derive(Debug, Deserialize, ToSchema)]
+pub struct CheckRequest {
+    /// The target shape.
+    #[schema(value_type = Object)]
+    pub shape: Value,
+    /// The plan to replay.
+    #[schema(value_type = Object)]
+    pub plan: Value,
+    /// The mask (default `full`).
+    pub mask: Option<String>,
+    /// Inventory `{"<id>": count}` (`null`: unlimited); by default the
+    /// paper's counts for a shape at the paper's scale, else unlimited.
+    #[schema(value_type = Option<Object>)]
+    pub inventory: Option<Value>,
+    /// Step limit; by default 60 (the paper's) for a shape at the paper's
+    /// scale, else one step per voxel.
+    pub max_steps: Option<usize>,
+}
+
+/// Replays a plan and checks every step against the mask.
+#[utoipa::path(post, path = "/api/v1/check", request_body = CheckRequest,
+    responses((status = 200, description = "`{valid, mask, steps, fault}`"), (status = 422, body = ErrorBody)))]
+pub async fn check(
+    State(s): State<Arc<AppState>>,
+    JsonBody(r): JsonBody<CheckRequest>,
+) -> Result<Json<Value>, ApiError> {
+    let target = shape_of(&r.shape, &s.library, true)?;
+    let plan = plan_of(&r.plan, &s.library, "plan")?;
+    at_most_steps(&plan, "plan")?;
+    let mask = mask_of(r.mask.as_deref())?;
+    let inventory = inventory_of(r.inventory.as_ref(), &s.library)?;
+    let state = ops::start_state(s.library.clone(), target, inventory, r.max_steps);
+    let ticket = s.pool.admit()?;
+    let (_, report) = s
+        .pool
+        .run(ticket, move || ops::check(state, &plan, mask))
+        .await?;
+    Ok(Json(report))
+}
+
+/// `POST /stability` body.
+#[derive(Debug, Deserialize, ToSchema)]
+pub struct StabilityRequest {
+    /// The structure: a plan document (order does not matter).
+    #[schema(value_type = Object)]
+    pub structure: Value,
+}
+
+/// StableLego's force model on a structure: per-brick scores, the weakest
+/// brick and why.
+#[utoipa::path(post, path = "/api/v1/stability", request_body = StabilityRequest,
+    responses((status = 200, description = "`{scores, stable, weakest, weakest_reason, ...}`"), (status = 422, body = ErrorBody)))]
+pub async fn stability(
+    State(s): State<Arc<AppState>>,
+    JsonBody(r): JsonBody<StabilityRequest>,
+) -> Result<Json<Value>, ApiError> {
+    let plan = plan_of(&r.structure, &s.library, "structure")?;
+    at_most_steps(&plan, "structure")?;
+    let library = s.library.clone();
+    let ticket = s.pool.admit()?;
+    let out = s
+        .pool
+        .run(ticket, move || ops::stability(&plan, &library))
+        .await?;
+    out.map(Json)
+        .map_err(|e| ApiError::invalid("structure", format!("structure.{e}")))
+}
+
+/// `POST /mask` body.
+#[derive(Debug, Deserialize, ToSchema)]
+pub struct MaskRequest {
+    /// The target shape.
+    #[schema(value_type = Object)]
+    pub shape: Value,
+    /// The steps taken so far (a plan document; may be empty).
+    #[schema(value_type = Option<Object>)]
+    pub plan_so_far: Option<Value>,
+    /// The mask (default `full`).
+    pub mask: Option<String>,
+    /// Also list every rejected candidate covering an uncovered voxel, with
+    /// the constraint and reason.
+    #[serde(default)]
+    pub reasons: bool,
+}
+
+/// The valid actions after a partial build, and on request why every other
+/// candidate is rejected.
+#[utoipa::path(post, path = "/api/v1/mask", request_body = MaskRequest,
+    responses((status = 200, description = "`{valid: [placement], rejected?: [{placement, constraint, reason}]}`"), (status = 422, body = ErrorBody)))]
+pub async fn mask_actions(
+    State(s): State<Arc<AppState>>,
+    JsonBody(r): JsonBody<MaskRequest>,
+) -> Result<Json<Value>, ApiError> {
+    let target = shape_of(&r.shape, &s.library, true)?;
+    let mask = mask_of(r.mask.as_deref())?;
+    if target.voxels.len() > MASK_VOXELS_MAX {
+        return Err(ApiError::invalid_with(
+            "shape too large for the mask",
+            json!({ "voxels": target.voxels.len(), "limit": MASK_VOXELS_MAX }),
+        ));
+    }
+    let so_far = match &r.plan_so_far {
+        Some(v) => {
+            let p = plan_of(v, &s.library, "plan_so_far")?;
+            at_most_steps(&p, "plan_so_far")?;
+            p.steps
+        }
+        None => Vec::new(),
+    };
+    let library = s.library.clone();
+    let ticket = s.pool.admit()?;
+    let reasons = r.reasons;
+    s.pool
+        .run(ticket, move || {
+            let mut state = ops::start_state(library.clone(), target, None, Some(usize::MAX));
+            let analyzer = Analyzer::new();
+            for (i, p) in so_far.iter().enumerate() {
+                if let Err(rej) = mask::check_step(&mut state, p, mask, &analyzer) {
+                    return Err(ApiError::invalid(
+                        "plan_so_far is not valid under the mask",
+                        format!("plan_so_far.steps[{i}]: {rej}"),
+                    ));
+                }
+                state.apply(*p);
+            }
+            let valid = mask::valid_actions(&mut state, mask, &analyzer);
+            let mut out = json!({
+                "mask": mask.name(),
+                "steps_so_far": so_far.len(),
+                "valid": valid.iter().map(|p| write_step(p, &library)).collect::<Vec<_>>(),
+            });
+            if reasons {
+                let mut seen = std::collections::HashSet::new();
+                let mut rejected = Vec::new();
+                let cells: Vec<_> = state
+                    .target
+                    .voxels
+                    .iter()
+                    .filter(|c| !state.built.contains(*c))
+                    .collect();
+                for c in cells {
+                    for p in mask::placements_covering(&state, c) {
+                        if valid.contains(&p) || !seen.insert(p) {
+                            continue;
+                        }
+                        if let Err(rej) = mask::check_step(&mut state, &p, mask, &analyzer) {
+                            rejected.push(json!({
+                                "placement": write_step(&p, &library),
+                                "constraint": rej.constraint().name(),
+                                "reason": rej.to_string(),
+                            }));
+                        }
+                    }
+                }
+                out["rejected"] = Value::Array(rejected);
+            }
+            Ok(out)
+        })
+        .await?
+        .map(Json)
+}
+
+/// `POST /generate` body.
+#[derive(Debug, Deserialize, ToSchema)]
+pub struct GenerateRequest {
+    /// Shapes to make (1..=100).
+    pub count: usize,
+    /// Largest number of bricks per shape (default 30).
+    pub max_steps: Option<usize>,
+    /// Seed (default 0).
+    pub seed: Option<u64>,
+    /// Workspace `[X, Y, Z]` (default `[20, 20, 10]`).
+    pub size: Option<[u32; 3]>,
+}
+
+/// Random buildable shapes grown under the full mask, each with its witness
+/// plan.
+#[utoipa::path(post, path = "/api/v1/generate", request_body = GenerateRequest,
+    responses((status = 200, description = "`{shapes: [{shape, plan}]}`"), (status = 422, body = ErrorBody)))]
+pub async fn generate(
+    State(s): State<Arc<AppState>>,
+    JsonBody(r): JsonBody<GenerateRequest>,
+) -> Result<Json<Value>, ApiError> {
+    if !(1..=GENERATE_MAX).contains(&r.count) {
+        return Err(ApiError::invalid(
+            "count",
+            format!("count: expected 1..={GENERATE_MAX}"),
+        ));
+    }
+    let max_steps = r.max_steps.unwrap_or(30);
+    if !(1..=60).contains(&max_steps) {
+        return Err(ApiError::invalid("max_steps", "max_steps: expected 1..=60"));
+    }
+    let [x, y, z] = r.size.unwrap_or([20, 20, 10]);
+    if [x, y, z]
+        .iter()
+        .any(|&v| v == 0 || v > SOLVE_SIDE.min(MAX_SIDE))
+    {
+        return Err(ApiError::invalid(
+            "size",
+            format!("size: each side in 1..={SOLVE_SIDE}"),
+        ));
+    }
+    let dims =
+        Dims::new(x, y, z).map_err(|e| ApiError::invalid("size", e.at("size").to_string()))?;
+    let (count, seed) = (r.count, r.seed.unwrap_or(0));
+    let library = s.library.clone();
+    let ticket = s.pool.admit()?;
+    s.pool
+        .run(ticket, move || {
+            let inventory = brickplan_shared::brick::Inventory::paper(&library);
+            let analyzer = Analyzer::new();
+            let mut shapes = Vec::new();
+            for i in 0..count {
+                let name = format!("gen_{i:03}");
+                let (shape, plan) = ops::generate_one(
+                    &name,
+                    &library,
+                    &inventory,
+                    dims,
+                    max_steps,
+                    (seed, i),
+                    &analyzer,
+                )
+                .map_err(|e| ApiError::invalid("generate", e.to_string()))?;
+                shapes.push(json!({ "shape": shape, "plan": plan }));
+            }
+            Ok(json!({ "shapes": shapes }))
+        })
+        .await?
+        .map(Json)
+}
