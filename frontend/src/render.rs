@@ -87,12 +87,6 @@ fn cube() -> Vec<[f32; 6]> {
     v
 }
 
-fn bytes<T: Copy>(v: &[T]) -> &[u8] {
-    // SAFETY: `T` is a plain `#[repr(C)]` aggregate of f32 (no padding, no
-    // pointers); the slice is read as the bytes it occupies.
-    unsafe { std::slice::from_raw_parts(v.as_ptr().cast::<u8>(), std::mem::size_of_val(v)) }
-}
-
 /// The GPU objects, kept in egui's callback resources.
 pub struct Renderer {
     opaque: wgpu::RenderPipeline,
@@ -197,7 +191,8 @@ impl Renderer {
             usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        rs.queue.write_buffer(&vertices, 0, bytes(&cube));
+        rs.queue
+            .write_buffer(&vertices, 0, bytemuck::cast_slice(&cube));
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("uniforms"),
             size: 80,
@@ -273,14 +268,14 @@ impl egui_wgpu::CallbackTrait for Frame {
             u[c * 4..c * 4 + 4].copy_from_slice(col);
         }
         u[16..20].copy_from_slice(&[0.4, -0.6, 0.8, 0.0]);
-        queue.write_buffer(&r.uniforms, 0, bytes(&u));
+        queue.write_buffer(&r.uniforms, 0, bytemuck::cast_slice(&u));
         if r.generation != self.generation {
             if self.boxes.len() > r.capacity {
                 r.capacity = self.boxes.len().next_power_of_two();
                 r.instances = Renderer::instance_buffer(device, r.capacity);
             }
             if !self.boxes.is_empty() {
-                queue.write_buffer(&r.instances, 0, bytes(&self.boxes));
+                queue.write_buffer(&r.instances, 0, bytemuck::cast_slice(self.boxes.as_slice()));
             }
             r.generation = self.generation;
             r.solid = self.solid as u32;
@@ -288,7 +283,7 @@ impl egui_wgpu::CallbackTrait for Frame {
         }
         let overlay = &self.overlay[..self.overlay.len().min(MAX_OVERLAY)];
         if !overlay.is_empty() {
-            queue.write_buffer(&r.overlay, 0, bytes(overlay));
+            queue.write_buffer(&r.overlay, 0, bytemuck::cast_slice(overlay));
         }
         r.overlay_count = overlay.len() as u32;
         Vec::new()

@@ -11,7 +11,7 @@ use crate::camera::LAYER_HEIGHT;
 
 /// One box: its lower corner and size in world units and its colour
 /// (linear-ish RGBA, alpha < 1 is drawn as a ghost).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 pub struct BoxInstance {
     /// Lower corner (x, y, z) in world space.
