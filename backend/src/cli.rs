@@ -7,7 +7,7 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
+use brickplan_shared::env::{BuildState, DEFAULT_MAX_STEPS};
 use brickplan_shared::grid::{Dims, MAX_SIDE};
 use brickplan_shared::learn::network::Policy;
 use brickplan_shared::limits;
@@ -384,7 +384,7 @@ enum VerbError {
     Io(#[from] std::io::Error),
 }
 
-fn start_state(shape: &Path, c: &Common) -> Result<State, InputError> {
+fn start_state(shape: &Path, c: &Common) -> Result<BuildState, InputError> {
     let (library, lib_inv) = io::library(c.library.as_deref())?;
     let inventory = io::inventory(c.inventory.as_deref(), &library, lib_inv)?;
     let target = io::shape(shape, &library)?;
@@ -394,7 +394,7 @@ fn start_state(shape: &Path, c: &Common) -> Result<State, InputError> {
         .map(|n| io::at_least_one(n, "--max-steps"))
         .transpose()?;
     let (inventory, max_steps) = limits::resolve(&target, &library, inventory, max_steps);
-    let mut state = State::new(library, target, inventory, max_steps);
+    let mut state = BuildState::new(library, target, inventory, max_steps);
     state.robot = robot;
     Ok(state)
 }
@@ -493,13 +493,13 @@ fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, 
         let inventory = io::inventory(common.inventory.as_deref(), &library, lib_inv)?;
         let max_steps = io::at_least_one(a.max_steps, "--max-steps")?;
         let set = evaluation::read_set(&a.shape, &library)?;
-        let starts: Vec<State> = set
+        let starts: Vec<BuildState> = set
             .shapes
             .into_iter()
             .map(|(_, shape)| {
                 let (inv, steps) =
                     limits::resolve(&shape, &library, inventory.clone(), Some(max_steps));
-                State::new(library.clone(), shape, inv, steps)
+                BuildState::new(library.clone(), shape, inv, steps)
             })
             .collect();
         (starts, set.name)

@@ -14,7 +14,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::env::State;
+use brickplan_shared::env::BuildState;
 use brickplan_shared::format::plan::{write_plan, Plan, PlanReport};
 use brickplan_shared::grid::Shape;
 use brickplan_shared::learn::network::Policy;
@@ -263,7 +263,7 @@ fn run_one(
     shape: &Shape,
 ) -> ShapeResult {
     let (inventory, max_steps) = cfg.limits(shape);
-    let state = State::new(
+    let state = BuildState::new(
         cfg.library.clone(),
         shape.clone(),
         inventory.clone(),

@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::env::State;
+use brickplan_shared::env::BuildState;
 use brickplan_shared::format::plan::{
     structure_assembly, write_manipulation, write_outcome, write_plan, write_step, Plan, PlanReport,
 };
@@ -72,13 +72,13 @@ pub struct NoPlan {
     /// Why.
     pub error: PlanError,
     /// Where the planner began.
-    pub start: State,
+    pub start: BuildState,
 }
 
 /// Plans from `state` within `budget`: the plan document (with `stats`), or
 /// the planner's error.
 pub fn plan(
-    state: State,
+    state: BuildState,
     settings: PlanSettings,
     budget: &mut dyn Budget,
 ) -> Result<Value, Box<NoPlan>> {
@@ -97,7 +97,7 @@ pub fn plan(
 
 /// Plans from `state` with `planner` (named `name` in the document).
 pub fn plan_with(
-    state: State,
+    state: BuildState,
     planner: &mut dyn Planner,
     name: &str,
     mask: Mask,
@@ -123,7 +123,7 @@ pub fn plan_with(
 
 /// Replays `plan` on `state` under `mask`: whether it is valid, and the
 /// report (`valid`, `mask`, per-step scores and manipulations, `fault`).
-pub fn check(state: State, plan: &Plan, mask: Mask) -> (bool, Value) {
+pub fn check(state: BuildState, plan: &Plan, mask: Mask) -> (bool, Value) {
     let library = state.library.clone();
     let report = check_plan(state, &plan.steps, mask, &Analyzer::new());
     let valid = report.fault.is_none();
@@ -254,8 +254,8 @@ pub fn start_state(
     target: brickplan_shared::grid::Shape,
     inventory: Option<Inventory>,
     max_steps: Option<usize>,
-) -> State {
+) -> BuildState {
     let (inventory, max_steps) =
         brickplan_shared::limits::resolve(&target, &library, inventory, max_steps);
-    State::new(library, target, inventory, max_steps)
+    BuildState::new(library, target, inventory, max_steps)
 }

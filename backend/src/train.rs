@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use brickplan_shared::env::State;
+use brickplan_shared::env::BuildState;
 use brickplan_shared::learn::imitate::{demonstrations, imitate_epoch, imitation_loss};
 use brickplan_shared::learn::network::{GeneralistNet, Policy};
 use brickplan_shared::learn::nn::Adam;
@@ -212,7 +212,7 @@ pub enum TrainError {
 /// hears every curve point (for a progress bar or an event stream) and may
 /// stop training by returning `false`.
 pub fn train(
-    starts: &[State],
+    starts: &[BuildState],
     s: &TrainSettings,
     on_point: &mut dyn FnMut(&CurvePoint) -> bool,
 ) -> Result<Trained, TrainError> {
@@ -236,7 +236,7 @@ pub fn train(
     let probes = &starts[..starts.len().min(PROBES)];
     let mut opt = Adam::new(s.ppo.lr);
     let envs_n = s.ppo.envs.max(1);
-    let shared: std::sync::Arc<[State]> = starts.to_vec().into();
+    let shared: std::sync::Arc<[BuildState]> = starts.to_vec().into();
     let mut envs: Vec<Env> = (0..envs_n)
         .map(|i| {
             let mut e = Env::over(
@@ -356,7 +356,7 @@ pub fn train(
 fn warm_start(
     net: &mut Policy,
     opt: &mut Adam,
-    starts: &[State],
+    starts: &[BuildState],
     mask: Mask,
     epochs: usize,
     batch: usize,
@@ -397,7 +397,7 @@ mod tests {
         let lib = Library::standard();
         let d = Dims::new(2, 2, 2).unwrap();
         let cells: Vec<[u32; 3]> = (0..8).map(|i| d.cell(i)).collect();
-        let start = State::new(
+        let start = BuildState::new(
             lib.clone(),
             Shape::new("cube", d, &cells).unwrap(),
             Inventory::paper(&lib),

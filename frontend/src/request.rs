@@ -4,7 +4,7 @@
 //! from the page and one from `POST /api/v1/plan` look the same to the app.
 
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::env::State;
+use brickplan_shared::env::BuildState;
 use brickplan_shared::format::library::{read_inventory, write_inventory};
 use brickplan_shared::format::parse;
 use brickplan_shared::format::plan::{read_plan, write_outcome};
@@ -102,7 +102,7 @@ fn plan_inner(
     let limit = v["time_limit_s"].as_f64().unwrap_or(10.0).clamp(0.1, 600.0);
     let (inventory, max_steps) =
         brickplan_shared::limits::resolve(&shape, &library, inventory, max_steps);
-    let state = State::new(library.clone(), shape, inventory, max_steps);
+    let state = BuildState::new(library.clone(), shape, inventory, max_steps);
     let started = now();
     let mut clock = Clock {
         now,

@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 
 use brickplan_shared::brick::{Inventory, KindIx, Library};
-use brickplan_shared::env::State;
+use brickplan_shared::env::BuildState;
 use brickplan_shared::grid::{Cell, Shape, VoxelSet};
 use brickplan_shared::mask::{self, Mask, ScoreBoard};
 use brickplan_shared::placement::Placement;
@@ -31,7 +31,7 @@ pub struct Stepper {
     stress: BTreeMap<usize, Vec<f64>>,
     /// The plan replayed up to some step, its force model warm, for the
     /// stress scores (the same replay as `check`'s, so the scores agree).
-    replay: Option<(State, ScoreBoard)>,
+    replay: Option<(BuildState, ScoreBoard)>,
 }
 
 /// What "Why not here?" found for one placement.
@@ -96,8 +96,8 @@ impl Stepper {
     }
 
     /// The state after the shown steps.
-    pub fn state(&self, library: &Library) -> State {
-        let mut s = State::new(
+    pub fn state(&self, library: &Library) -> BuildState {
+        let mut s = BuildState::new(
             library.clone(),
             self.shape.clone(),
             self.inventory.clone(),
@@ -131,7 +131,7 @@ impl Stepper {
         let step = self.step;
         if !self.stress.contains_key(&step) {
             let (state, board) = self.replay.get_or_insert_with(|| {
-                let s = State::new(
+                let s = BuildState::new(
                     library.clone(),
                     self.shape.clone(),
                     self.inventory.clone(),
@@ -215,7 +215,7 @@ mod tests {
             .1;
         let shape = read_shape(&parse(text).unwrap(), &lib).unwrap();
         let inv = Inventory::paper(&lib);
-        let state = State::new(lib.clone(), shape.clone(), inv.clone(), 60);
+        let state = BuildState::new(lib.clone(), shape.clone(), inv.clone(), 60);
         let o = SearchPlanner::new(Mask::Full, 0)
             .plan(state, &mut NodeBudget(20_000))
             .unwrap();

@@ -6,7 +6,7 @@
 //! trainer runs a batch of environments per core).
 
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
+use brickplan_shared::env::{BuildState, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::{parse, shape::read_shape};
 use brickplan_shared::learn::network::GeneralistNet;
 use brickplan_shared::learn::nn::Adam;
@@ -29,7 +29,7 @@ fn bench(c: &mut Criterion) {
         &lib,
     )
     .unwrap();
-    let start = State::new(
+    let start = BuildState::new(
         lib.clone(),
         shape,
         Inventory::paper(&lib),

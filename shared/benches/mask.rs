@@ -4,7 +4,7 @@
 //! witness plan (the paper: about 0.2 s per step).
 
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
+use brickplan_shared::env::{BuildState, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::plan::read_plan;
 use brickplan_shared::format::{parse, shape::read_shape};
 use brickplan_shared::mask::{valid_actions, Mask};
@@ -21,7 +21,7 @@ fn bench(c: &mut Criterion) {
     let shape = read_shape(&read("lamp.json"), &lib).unwrap();
     assert_eq!(shape.voxels.len(), 100);
     let plan = read_plan(&read("lamp.plan.json"), &lib).unwrap();
-    let mut state = State::new(
+    let mut state = BuildState::new(
         lib.clone(),
         shape,
         Inventory::paper(&lib),

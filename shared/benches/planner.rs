@@ -6,7 +6,7 @@
 //! large model alone: `cargo bench -p brickplan-shared --bench planner -- plan_large/house`.
 
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
+use brickplan_shared::env::{BuildState, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::{parse, shape::read_shape};
 use brickplan_shared::limits;
 use brickplan_shared::mask::Mask;
@@ -55,7 +55,7 @@ fn bench(c: &mut Criterion) {
     for (name, shape) in shapes() {
         g.bench_function(&name, |b| {
             b.iter(|| {
-                let state = State::new(
+                let state = BuildState::new(
                     lib.clone(),
                     shape.clone(),
                     Inventory::paper(&lib),
@@ -73,7 +73,7 @@ fn bench(c: &mut Criterion) {
         g.bench_function(&name, |b| {
             b.iter(|| {
                 let (inventory, max_steps) = limits::resolve(&shape, &lib, None, None);
-                let state = State::new(lib.clone(), shape.clone(), inventory, max_steps);
+                let state = BuildState::new(lib.clone(), shape.clone(), inventory, max_steps);
                 let mut p = SearchPlanner::new(Mask::Full, 0);
                 p.plan(state, &mut NodeBudget(10_000_000)).expect("plans")
             })

@@ -13,7 +13,7 @@
 use std::time::{Duration, Instant};
 
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::env::{State, DEFAULT_MAX_STEPS};
+use brickplan_shared::env::{BuildState, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::library::read_library;
 use brickplan_shared::format::parse;
 use brickplan_shared::format::plan::{read_plan, structure_assembly};
@@ -64,7 +64,7 @@ fn main() {
         let d = asm.dims();
         let dims = Dims::new(d.x, d.y, d.z).unwrap();
         let shape = Shape::new(case["name"].as_str().unwrap(), dims, &cells).unwrap();
-        let state = State::new(
+        let state = BuildState::new(
             lib.clone(),
             shape,
             Inventory::paper(&lib),

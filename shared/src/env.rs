@@ -7,8 +7,8 @@
 use crate::assembly::Assembly;
 use crate::brick::{Inventory, Library};
 use crate::grid::{Shape, VoxelSet};
-use crate::mask::robot::RobotModel;
 use crate::placement::Placement;
+use crate::robot::RobotModel;
 use crate::stability::{Analysis, Analyzer, ForceModel};
 
 /// The paper's step limit (what a shape at the paper's scale gets when none
@@ -17,7 +17,7 @@ pub const DEFAULT_MAX_STEPS: usize = crate::limits::PAPER_MAX_STEPS;
 
 /// A build in progress.
 #[derive(Debug, Clone)]
-pub struct State {
+pub struct BuildState {
     /// The brick library.
     pub library: Library,
     /// The target shape.
@@ -50,11 +50,11 @@ pub struct Transition {
     pub truncated: bool,
 }
 
-impl State {
+impl BuildState {
     /// The start state: nothing built.
     pub fn new(library: Library, target: Shape, inventory: Inventory, max_steps: usize) -> Self {
         let dims = target.dims();
-        State {
+        BuildState {
             library,
             assembly: Assembly::new(dims),
             built: VoxelSet::new(dims),
@@ -144,7 +144,7 @@ impl State {
         }
     }
 
-    /// Undoes the last [`State::apply`].
+    /// Undoes the last [`BuildState::apply`].
     pub fn undo(&mut self) -> Option<Placement> {
         let b = self.assembly.pop()?;
         if let Some(f) = &mut self.forces {
@@ -162,7 +162,7 @@ impl State {
     }
 }
 
-impl State {
+impl BuildState {
     /// StableLego's analysis of the component of brick `b`, from the force
     /// model that follows the build: warm from the previous analysis (the
     /// model is made from the assembly on first use, and again when
@@ -195,7 +195,7 @@ mod tests {
         let d = Dims::new(4, 2, 2).unwrap();
         let shape = Shape::new("s", d, &[[0, 0, 0], [1, 0, 0], [0, 0, 1], [1, 0, 1]]).unwrap();
         let inv = Inventory::paper(&lib);
-        let mut s = State::new(lib.clone(), shape, inv, 2);
+        let mut s = BuildState::new(lib.clone(), shape, inv, 2);
         let k12 = lib.index_of(9).unwrap();
         let t = s.apply(Placement::new(&lib, k12, 0, 0, 0, 1));
         assert_eq!(t.reward, 0.5);

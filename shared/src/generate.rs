@@ -11,7 +11,7 @@
 //! y (the plate is unbounded, so translation changes nothing physical).
 
 use crate::brick::{Inventory, Library};
-use crate::env::State;
+use crate::env::BuildState;
 use crate::error::Result;
 use crate::grid::{Cell, Dims, Shape};
 use crate::mask::{self, Mask, ScoreBoard};
@@ -45,7 +45,7 @@ pub fn generate(
 ) -> Result<Generated> {
     let all: Vec<Cell> = (0..dims.volume()).map(|i| dims.cell(i)).collect();
     let space = Shape::new(name, dims, &all)?;
-    let mut state = State::new(library.clone(), space, inventory.clone(), max_steps.max(1));
+    let mut state = BuildState::new(library.clone(), space, inventory.clone(), max_steps.max(1));
     let length = 1 + rng.below(max_steps.max(1));
     let mut board = ScoreBoard::default();
     let mut scores = Vec::new();
@@ -72,7 +72,7 @@ pub fn generate(
 
 /// Placements that pass C ∧ I ∧ O and could be linked to the plate, within
 /// the stride of the last brick (anywhere on the plate for the first).
-fn candidates(state: &State, last: Option<&Placement>) -> Vec<Placement> {
+fn candidates(state: &BuildState, last: Option<&Placement>) -> Vec<Placement> {
     let dims = state.target.dims();
     let (xs, ys, zs) = match last {
         None => (0..dims.x, 0..dims.y, 0..1),
@@ -151,7 +151,8 @@ mod tests {
             let g = generate("g", &lib, &inv, dims, 12, &mut Rng::new(seed), &an).unwrap();
             assert!(!g.steps.is_empty() && g.steps.len() <= 12);
             assert_eq!(g.step_scores.len(), g.steps.len());
-            let state = State::new(lib.clone(), g.shape.clone(), inv.clone(), DEFAULT_MAX_STEPS);
+            let state =
+                BuildState::new(lib.clone(), g.shape.clone(), inv.clone(), DEFAULT_MAX_STEPS);
             let report = check_plan(state, &g.steps, Mask::Full, &an);
             assert_eq!(report.fault, None, "seed {seed}");
             // Consecutive bricks stay within the stride.

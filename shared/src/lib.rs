@@ -32,6 +32,7 @@ pub mod metrics;
 pub mod placement;
 pub mod plan;
 pub mod rng;
+pub mod robot;
 pub mod stability;
 
 pub use error::{Error, Result};

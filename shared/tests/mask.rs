@@ -2,7 +2,7 @@
 //! accept and where it must reject; then the presets and plan checking.
 
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::env::State;
+use brickplan_shared::env::BuildState;
 use brickplan_shared::grid::{Dims, Shape};
 use brickplan_shared::mask::{self, check_plan, Mask, PlanFault, Rejection};
 use brickplan_shared::placement::Placement;
@@ -21,20 +21,20 @@ fn at(id: u32, x: u32, y: u32, z: u32, ori: u8) -> Placement {
 }
 
 /// A state whose target is the box `[0, x) × [0, y) × [0, z)`.
-fn boxed(x: u32, y: u32, z: u32) -> State {
+fn boxed(x: u32, y: u32, z: u32) -> BuildState {
     let d = Dims::new(x, y, z).unwrap();
     let cells: Vec<_> = (0..z)
         .flat_map(|k| (0..y).flat_map(move |j| (0..x).map(move |i| [i, j, k])))
         .collect();
     let shape = Shape::new("box", d, &cells).unwrap();
-    State::new(lib(), shape, Inventory::paper(&lib()), 60)
+    BuildState::new(lib(), shape, Inventory::paper(&lib()), 60)
 }
 
 #[test]
 fn task_accepts_inside_rejects_outside() {
     let d = Dims::new(4, 4, 2).unwrap();
     let shape = Shape::new("l", d, &[[0, 0, 0], [1, 0, 0], [0, 1, 0]]).unwrap();
-    let s = State::new(lib(), shape, Inventory::paper(&lib()), 60);
+    let s = BuildState::new(lib(), shape, Inventory::paper(&lib()), 60);
     assert!(mask::task::check(&s, &at(9, 0, 0, 0, 1)).is_ok());
     assert_eq!(
         mask::task::check(&s, &at(12, 0, 0, 0, 0)),
@@ -140,7 +140,7 @@ fn stability_rejects_a_heavy_cantilever_and_names_the_brick() {
         .flat_map(|z| [[0, 0, z], [1, 0, z], [0, 1, z], [1, 1, z]])
         .collect();
     let shape = Shape::new("box", d, &cells).unwrap();
-    let mut s = State::new(heavy.clone(), shape, Inventory::unlimited(&heavy), 60);
+    let mut s = BuildState::new(heavy.clone(), shape, Inventory::unlimited(&heavy), 60);
     // On a 2x2: it stands (golden: 0).
     s.apply(Placement::new(
         &heavy,
@@ -269,7 +269,7 @@ fn cheap_stage_then_costly_accepts_exactly_what_check_step_accepts() {
             |f: String| parse(&std::fs::read_to_string(format!("{root}{f}")).unwrap()).unwrap();
         let shape = read_shape(&read(format!("{name}.json")), &lib()).unwrap();
         let plan = read_plan(&read(format!("{name}.plan.json")), &lib()).unwrap();
-        let mut state = State::new(lib(), shape, Inventory::paper(&lib()), 60);
+        let mut state = BuildState::new(lib(), shape, Inventory::paper(&lib()), 60);
         for step in &plan.steps {
             let open: Vec<_> = state
                 .target

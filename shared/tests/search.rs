@@ -7,14 +7,14 @@
 use std::path::PathBuf;
 
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::env::State;
+use brickplan_shared::env::BuildState;
 use brickplan_shared::format::parse;
 use brickplan_shared::format::shape::read_shape;
 use brickplan_shared::mask::{check_plan, Mask};
 use brickplan_shared::plan::{search::SearchPlanner, NodeBudget, Planner};
 use brickplan_shared::stability::Analyzer;
 
-fn state(set: &str, name: &str) -> State {
+fn state(set: &str, name: &str) -> BuildState {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../assets/benchmarks")
         .join(set)
@@ -22,7 +22,7 @@ fn state(set: &str, name: &str) -> State {
     let lib = Library::standard();
     let text = std::fs::read_to_string(&path).unwrap();
     let shape = read_shape(&parse(&text).unwrap(), &lib).unwrap();
-    State::new(lib.clone(), shape, Inventory::paper(&lib), 60)
+    BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 60)
 }
 
 fn plans_within(set: &str, name: &str, nodes: u64) {

@@ -687,7 +687,7 @@ fn a_training_job_streams_its_curve_and_stores_the_policy() {
     assert_eq!(meta.mask, "full");
     let lib = brickplan_shared::brick::Library::standard();
     let shape = brickplan_shared::format::shape::read_shape(&cube, &lib).unwrap();
-    let start = brickplan_shared::env::State::new(
+    let start = brickplan_shared::env::BuildState::new(
         lib.clone(),
         shape,
         brickplan_shared::brick::Inventory::paper(&lib),

@@ -172,7 +172,7 @@ pub fn write_plan(r: &PlanReport<'_>, library: &Library) -> Value {
 /// The plan document of a planner's outcome from `start` (the shape's name,
 /// its inventory and library), with `stats` `{nodes, lp_solves, plan_ms}`.
 pub fn write_outcome(
-    start: &crate::env::State,
+    start: &crate::env::BuildState,
     outcome: &crate::plan::PlanOutcome,
     mask: &str,
     planner: &str,

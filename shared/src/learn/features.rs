@@ -21,7 +21,7 @@
 //! which is what the lazy mask avoids. The connection counts and the lever
 //! arm stand in for it; S itself still masks every action taken.
 
-use crate::env::State;
+use crate::env::BuildState;
 use crate::grid::Dims;
 use crate::placement::Placement;
 
@@ -44,7 +44,7 @@ pub struct Context {
 
 impl Context {
     /// The context of `state`.
-    pub fn new(state: &State) -> Self {
+    pub fn new(state: &BuildState) -> Self {
         let dims = state.target.dims();
         let mut occupied = vec![false; dims.volume()];
         for b in state.assembly.bricks() {
@@ -111,7 +111,7 @@ impl Context {
 
 /// Appends the features of every placement of `cands` (in order) to `out`,
 /// [`FEATURES`] per candidate.
-pub fn features(state: &State, cands: &[Placement], out: &mut Vec<f32>) {
+pub fn features(state: &BuildState, cands: &[Placement], out: &mut Vec<f32>) {
     out.clear();
     out.reserve(cands.len() * FEATURES);
     let ctx = Context::new(state);
@@ -121,7 +121,7 @@ pub fn features(state: &State, cands: &[Placement], out: &mut Vec<f32>) {
     }
 }
 
-fn candidate(state: &State, ctx: &Context, p: &Placement, many: f32, out: &mut Vec<f32>) {
+fn candidate(state: &BuildState, ctx: &Context, p: &Placement, many: f32, out: &mut Vec<f32>) {
     let f = p.footprint(&state.library);
     let (x0, y0, x1, y1) = (f.x0 as i64, f.y0 as i64, f.x1 as i64, f.y1 as i64);
     let z = f.z as i64;
@@ -268,7 +268,7 @@ mod tests {
         let cells: Vec<[u32; 3]> = (0..2)
             .flat_map(|z| (0..4).map(move |x| [x, 0, z]))
             .collect();
-        let mut s = State::new(
+        let mut s = BuildState::new(
             lib.clone(),
             Shape::new("bar", d, &cells).unwrap(),
             Inventory::paper(&lib),

@@ -6,7 +6,7 @@
 //! Data enters as start states with their plans; it leaves as updated
 //! weights. Nothing here reads files or clocks.
 
-use crate::env::State;
+use crate::env::BuildState;
 use crate::mask::Mask;
 use crate::placement::Placement;
 use crate::rng::Rng;
@@ -34,7 +34,7 @@ pub struct Demo {
 /// the demonstration.
 pub fn demonstrations<N: Network>(
     net: &N,
-    start: &State,
+    start: &BuildState,
     plan: &[Placement],
     mask: Mask,
 ) -> Vec<Demo> {
@@ -124,7 +124,7 @@ mod tests {
     #[test]
     fn imitating_the_search_planner_lowers_the_loss_and_builds_the_shapes() {
         let lib = Library::standard();
-        let shapes: Vec<State> = [
+        let shapes: Vec<BuildState> = [
             include_str!("../../../assets/benchmarks/selfsup/selfsup_045.shape.json"),
             include_str!("../../../assets/benchmarks/selfsup/selfsup_004.shape.json"),
             include_str!("../../../assets/benchmarks/selfsup/selfsup_011.shape.json"),
@@ -133,7 +133,7 @@ mod tests {
         .map(|t| {
             let shape =
                 crate::format::shape::read_shape(&crate::format::parse(t).unwrap(), &lib).unwrap();
-            State::new(lib.clone(), shape, Inventory::paper(&lib), 60)
+            BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 60)
         })
         .collect();
         let mut net = GeneralistNet::new(2);

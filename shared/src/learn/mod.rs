@@ -19,7 +19,7 @@
 //!   by maximum likelihood.
 //!
 //! Data enters as observations and valid-action lists that the caller builds
-//! from a [`crate::env::State`] and a mask; it leaves as updated weights.
+//! from a [`crate::env::BuildState`] and a mask; it leaves as updated weights.
 //! The network sits behind plain forward/backward calls, so another backend
 //! (a GPU one) can stand in for [`nn`] without touching [`ppo`].
 

@@ -17,7 +17,7 @@
 //!
 //! [`Policy`] is either, as read from a policy file.
 
-use crate::env::State;
+use crate::env::BuildState;
 use crate::placement::Placement;
 use crate::rng::Rng;
 
@@ -51,11 +51,11 @@ pub trait Network {
     /// Activations kept for the backward pass.
     type Acts;
     /// The observation of `state` whose candidate actions are `cands`.
-    fn observe(&self, state: &State, cands: &[Placement], out: &mut Vec<f32>);
+    fn observe(&self, state: &BuildState, cands: &[Placement], out: &mut Vec<f32>);
     /// The action id of candidate `i`, placement `p`, of `state`.
-    fn action_id(&self, state: &State, i: usize, p: &Placement) -> u32;
+    fn action_id(&self, state: &BuildState, i: usize, p: &Placement) -> u32;
     /// The action ids of every candidate of `state`, in order.
-    fn action_ids(&self, state: &State, cands: &[Placement]) -> Vec<u32> {
+    fn action_ids(&self, state: &BuildState, cands: &[Placement]) -> Vec<u32> {
         cands
             .iter()
             .enumerate()
@@ -74,11 +74,11 @@ pub trait Network {
 impl Network for PaperNet {
     type Acts = Activations;
 
-    fn observe(&self, state: &State, _cands: &[Placement], out: &mut Vec<f32>) {
+    fn observe(&self, state: &BuildState, _cands: &[Placement], out: &mut Vec<f32>) {
         observe(state, out);
     }
 
-    fn action_id(&self, state: &State, _i: usize, p: &Placement) -> u32 {
+    fn action_id(&self, state: &BuildState, _i: usize, p: &Placement) -> u32 {
         p.action_index(state.target.dims()) as u32
     }
 
@@ -131,7 +131,7 @@ pub struct GeneralistActs {
 
 impl crate::plan::Prior for GeneralistNet {
     /// The network's logits over the candidates.
-    fn scores(&self, state: &State, cands: &[Placement]) -> Vec<f32> {
+    fn scores(&self, state: &BuildState, cands: &[Placement]) -> Vec<f32> {
         let mut obs = Vec::new();
         self.observe(state, cands, &mut obs);
         self.forward(&[&obs]).logits
@@ -155,11 +155,11 @@ impl GeneralistNet {
 impl Network for GeneralistNet {
     type Acts = GeneralistActs;
 
-    fn observe(&self, state: &State, cands: &[Placement], out: &mut Vec<f32>) {
+    fn observe(&self, state: &BuildState, cands: &[Placement], out: &mut Vec<f32>) {
         features(state, cands, out);
     }
 
-    fn action_id(&self, _state: &State, i: usize, _p: &Placement) -> u32 {
+    fn action_id(&self, _state: &BuildState, i: usize, _p: &Placement) -> u32 {
         i as u32
     }
 
@@ -273,14 +273,14 @@ impl Policy {
 impl Network for Policy {
     type Acts = PolicyActs;
 
-    fn observe(&self, state: &State, cands: &[Placement], out: &mut Vec<f32>) {
+    fn observe(&self, state: &BuildState, cands: &[Placement], out: &mut Vec<f32>) {
         match self {
             Policy::Paper(n) => Network::observe(n, state, cands, out),
             Policy::Generalist(n) => n.observe(state, cands, out),
         }
     }
 
-    fn action_id(&self, state: &State, i: usize, p: &Placement) -> u32 {
+    fn action_id(&self, state: &BuildState, i: usize, p: &Placement) -> u32 {
         match self {
             Policy::Paper(n) => n.action_id(state, i, p),
             Policy::Generalist(n) => n.action_id(state, i, p),

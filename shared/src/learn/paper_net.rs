@@ -8,7 +8,7 @@
 //! before the softmax (Huang & Ontañón), so they have probability 0 and no
 //! gradient flows through them.
 
-use crate::env::State;
+use crate::env::BuildState;
 use crate::grid::Dims;
 use crate::rng::Rng;
 
@@ -21,7 +21,7 @@ pub fn observation_len(dims: Dims) -> usize {
 
 /// The observation of `state`: per layer z, channel 2z is the built voxels
 /// and channel 2z+1 the target, each an image of y rows and x columns.
-pub fn observe(state: &State, out: &mut Vec<f32>) {
+pub fn observe(state: &BuildState, out: &mut Vec<f32>) {
     let d = state.target.dims();
     let x = d.x as usize;
     out.clear();

@@ -15,7 +15,7 @@
 
 use std::sync::{Arc, Mutex};
 
-use crate::env::State;
+use crate::env::BuildState;
 use crate::mask::stability::StabilityCache;
 use crate::mask::{self, Mask};
 use crate::placement::Placement;
@@ -41,13 +41,13 @@ pub enum MaskMode {
 
 /// The placements of `state` that pass `mask`'s cheap constraints (and, for
 /// masks with S, the path to the plate).
-pub fn cheap_candidates(state: &State, mask: Mask) -> Vec<Placement> {
+pub fn cheap_candidates(state: &BuildState, mask: Mask) -> Vec<Placement> {
     mask::cheap_actions(state, mask.cheap_stage())
 }
 
 /// Every placement inside `state`'s workspace (vanilla RL's action space;
 /// square kinds once, not once per orientation).
-pub fn all_placements(state: &State) -> Vec<Placement> {
+pub fn all_placements(state: &BuildState) -> Vec<Placement> {
     let dims = state.target.dims();
     let lib = &state.library;
     (0..Placement::action_count(lib, dims))
@@ -59,12 +59,12 @@ pub fn all_placements(state: &State) -> Vec<Placement> {
 
 /// The actions of `state` that pass `mask`'s cheap constraints (and, for
 /// masks with S, the path to the plate) as flat indices, ascending.
-pub fn cheap_valid(state: &State, mask: Mask) -> Vec<u32> {
+pub fn cheap_valid(state: &BuildState, mask: Mask) -> Vec<u32> {
     flat_ascending(&cheap_candidates(state, mask), state)
 }
 
 /// The flat action indices of `cands` in `state`'s workspace, ascending.
-fn flat_ascending(cands: &[Placement], state: &State) -> Vec<u32> {
+fn flat_ascending(cands: &[Placement], state: &BuildState) -> Vec<u32> {
     let dims = state.target.dims();
     let mut v: Vec<u32> = cands.iter().map(|p| p.action_index(dims) as u32).collect();
     v.sort_unstable();
@@ -73,7 +73,7 @@ fn flat_ascending(cands: &[Placement], state: &State) -> Vec<u32> {
 
 /// Whether `p` passes S (and U) on `state`.
 fn passes_expensive(
-    state: &mut State,
+    state: &mut BuildState,
     mask: Mask,
     p: &Placement,
     cache: &mut StabilityCache,
@@ -85,7 +85,7 @@ fn passes_expensive(
 /// The valid actions of `state` under `mask` as flat indices, ascending; S
 /// goes through `cache`.
 pub fn valid_actions(
-    state: &mut State,
+    state: &mut BuildState,
     mask: Mask,
     cache: &mut StabilityCache,
     analyzer: &Analyzer,
@@ -96,7 +96,7 @@ pub fn valid_actions(
 
 /// The placements of `state` valid under `mask`; S goes through `cache`.
 fn valid_candidates(
-    state: &mut State,
+    state: &mut BuildState,
     mask: Mask,
     cache: &mut StabilityCache,
     analyzer: &Analyzer,
@@ -113,8 +113,8 @@ fn valid_candidates(
 /// returned.
 #[derive(Debug)]
 pub struct Env {
-    starts: Arc<[State]>,
-    state: State,
+    starts: Arc<[BuildState]>,
+    state: BuildState,
     pick: Rng,
     /// The mask that filters the policy (`None`: vanilla RL, every action
     /// allowed and a rejected one ends the episode with a penalty).
@@ -142,19 +142,19 @@ pub struct Env {
 impl Env {
     /// An environment that starts every episode from `start`, with S
     /// checked lazily.
-    pub fn new(start: State, mask: Option<Mask>) -> Self {
+    pub fn new(start: BuildState, mask: Option<Mask>) -> Self {
         Env::with_mode(start, mask, MaskMode::Lazy)
     }
 
     /// An environment with the mask's S checked as `mode` says.
-    pub fn with_mode(start: State, mask: Option<Mask>, mode: MaskMode) -> Self {
+    pub fn with_mode(start: BuildState, mask: Option<Mask>, mode: MaskMode) -> Self {
         Env::over(vec![start].into(), mask, mode, 0)
     }
 
     /// An environment whose episodes start from one of `starts` (not empty;
     /// shared by the environments of a trainer), drawn with a stream seeded
     /// by `seed`.
-    pub fn over(starts: Arc<[State]>, mask: Option<Mask>, mode: MaskMode, seed: u64) -> Self {
+    pub fn over(starts: Arc<[BuildState]>, mask: Option<Mask>, mode: MaskMode, seed: u64) -> Self {
         let mut pick = Rng::new(seed);
         let state = starts[pick.below(starts.len())].clone();
         let mut e = Env {
@@ -402,7 +402,7 @@ impl std::fmt::Display for Stuck {
 /// is taken, and deployment fails at the first one the full mask rejects.
 pub fn deploy<N: Network>(
     net: &N,
-    start: &State,
+    start: &BuildState,
     mask: Option<Mask>,
 ) -> Result<Vec<Placement>, Stuck> {
     let analyzer = Analyzer::new();
@@ -410,7 +410,7 @@ pub fn deploy<N: Network>(
     let mut state = start.clone();
     let mut obs = Vec::new();
     while !state.done() {
-        let stuck = |state: &State, why: String| Stuck {
+        let stuck = |state: &BuildState, why: String| Stuck {
             why,
             partial: state.assembly.placements(),
         };
@@ -523,19 +523,19 @@ mod tests {
     }
 
     /// The start of the 10-step generated shape the learning benches use.
-    fn selfsup_045() -> State {
+    fn selfsup_045() -> BuildState {
         let lib = Library::standard();
         let text = include_str!("../../../assets/benchmarks/selfsup/selfsup_045.shape.json");
         let shape =
             crate::format::shape::read_shape(&crate::format::parse(text).unwrap(), &lib).unwrap();
-        State::new(lib.clone(), shape, Inventory::paper(&lib), 60)
+        BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 60)
     }
 
-    fn pillar() -> State {
+    fn pillar() -> BuildState {
         let lib = Library::standard();
         let d = Dims::new(2, 2, 2).unwrap();
         let cells: Vec<[u32; 3]> = (0..8).map(|i| d.cell(i)).collect();
-        State::new(
+        BuildState::new(
             lib.clone(),
             Shape::new("cube", d, &cells).unwrap(),
             Inventory::paper(&lib),

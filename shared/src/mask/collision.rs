@@ -2,11 +2,11 @@
 
 use super::Rejection;
 use crate::assembly::Obstruction;
-use crate::env::State;
+use crate::env::BuildState;
 use crate::placement::Placement;
 
 /// Accepts `p` when its cells are free and inside the workspace.
-pub fn check(state: &State, p: &Placement) -> Result<(), Rejection> {
+pub fn check(state: &BuildState, p: &Placement) -> Result<(), Rejection> {
     match state.assembly.obstruction(p.footprint(&state.library)) {
         None => Ok(()),
         Some(Obstruction::OutsideWorkspace) => Err(Rejection::OutsideWorkspace),

@@ -23,7 +23,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use crate::brick::KindIx;
-use crate::env::State;
+use crate::env::BuildState;
 use crate::grid::Cell;
 use crate::placement::Placement;
 use crate::stability::{Analysis, Analyzer, Failure};
@@ -271,7 +271,7 @@ impl fmt::Display for Rejection {
 }
 
 /// Checks the cheap constraints of `mask` (everything but S).
-pub fn check_cheap(state: &State, p: &Placement, mask: Mask) -> Result<(), Rejection> {
+pub fn check_cheap(state: &BuildState, p: &Placement, mask: Mask) -> Result<(), Rejection> {
     inventory::check(state, p)?;
     collision::check(state, p)?;
     task::check(state, p)?;
@@ -299,7 +299,7 @@ pub struct Verdict {
 /// [`Mask::cheap_stage`] and then call [`check_costly`], which accepts
 /// exactly the same steps.
 pub fn check_step(
-    state: &mut State,
+    state: &mut BuildState,
     p: &Placement,
     mask: Mask,
     analyzer: &Analyzer,
@@ -312,7 +312,7 @@ pub fn check_step(
 /// placement that passed its cheap ones; S goes through `memo` when one is
 /// given (the same answers, fewer LPs).
 pub fn check_costly(
-    state: &mut State,
+    state: &mut BuildState,
     p: &Placement,
     mask: Mask,
     analyzer: &Analyzer,
@@ -339,7 +339,7 @@ pub fn check_costly(
 
 /// Checks every constraint of `mask`; returns the stability analysis when S ran.
 pub fn check(
-    state: &mut State,
+    state: &mut BuildState,
     p: &Placement,
     mask: Mask,
     analyzer: &Analyzer,
@@ -349,7 +349,9 @@ pub fn check(
 
 /// Every kind left in the inventory with each of its distinct orientations
 /// (square kinds once) and the extent `(dx, dy)` it covers in that orientation.
-pub fn stocked_orientations(state: &State) -> impl Iterator<Item = (KindIx, u8, (u32, u32))> + '_ {
+pub fn stocked_orientations(
+    state: &BuildState,
+) -> impl Iterator<Item = (KindIx, u8, (u32, u32))> + '_ {
     state
         .library
         .bricks
@@ -363,7 +365,7 @@ pub fn stocked_orientations(state: &State) -> impl Iterator<Item = (KindIx, u8, 
 
 /// Every placement (any kind left, any orientation) whose footprint contains
 /// `cell` and lies in the workspace. Square kinds appear once.
-pub fn placements_covering(state: &State, cell: Cell) -> Vec<Placement> {
+pub fn placements_covering(state: &BuildState, cell: Cell) -> Vec<Placement> {
     let dims = state.target.dims();
     let mut out = Vec::new();
     for (kind, ori, (dx, dy)) in stocked_orientations(state) {
@@ -391,7 +393,7 @@ pub fn placements_covering(state: &State, cell: Cell) -> Vec<Placement> {
 
 /// The actions that pass the cheap constraints of `mask` (everything but S),
 /// in flat-index order.
-pub fn cheap_actions(state: &State, mask: Mask) -> Vec<Placement> {
+pub fn cheap_actions(state: &BuildState, mask: Mask) -> Vec<Placement> {
     let dims = state.target.dims();
     // Voxels in cell-index order (z, then y, then x), so that walking them
     // per kind and orientation yields the placements in flat-index order.
@@ -426,7 +428,7 @@ pub fn cheap_actions(state: &State, mask: Mask) -> Vec<Placement> {
 
 /// All valid actions of a state under `mask`, in flat-index order: the cheap
 /// constraints filter every candidate, S runs only on the survivors.
-pub fn valid_actions(state: &mut State, mask: Mask, analyzer: &Analyzer) -> Vec<Placement> {
+pub fn valid_actions(state: &mut BuildState, mask: Mask, analyzer: &Analyzer) -> Vec<Placement> {
     let mut cheap = cheap_actions(state, mask.cheap_stage());
     if mask.runs_stability() || mask.runs_robot() {
         cheap.retain(|p| check_costly(state, p, mask, analyzer, None).is_ok());
@@ -501,7 +503,7 @@ pub struct PlanCheck {
 /// Replays `steps` from an empty build of `state`'s target and checks every
 /// step against `mask`, then that the target is complete.
 pub fn check_plan(
-    mut state: State,
+    mut state: BuildState,
     steps: &[Placement],
     mask: Mask,
     analyzer: &Analyzer,

@@ -3,11 +3,11 @@
 //! occupied below `z = 0`; above the workspace's top layer is free.
 
 use super::Rejection;
-use crate::env::State;
+use crate::env::BuildState;
 use crate::placement::Placement;
 
 /// Accepts `p` when it can be pressed from above or from below.
-pub fn check(state: &State, p: &Placement) -> Result<(), Rejection> {
+pub fn check(state: &BuildState, p: &Placement) -> Result<(), Rejection> {
     let f = p.footprint(&state.library);
     let free = |dz: i32| {
         f.shifted(dz)

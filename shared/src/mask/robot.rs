@@ -15,109 +15,15 @@
 
 use std::fmt;
 
-use serde::{Deserialize, Serialize};
-
 use super::Rejection;
 use crate::assembly::Assembly;
 use crate::brick::Library;
-use crate::env::State;
+use crate::env::BuildState;
 use crate::grid::Cell;
 use crate::placement::Placement;
+// The robot's description lives below the build state, which carries it.
+pub use crate::robot::{Grasp, RobotModel, Volume};
 use crate::stability::{component_of, Analyzer, TIE_THRESHOLD};
-
-/// From which side the gripper holds and presses the brick.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Grasp {
-    /// From above: the press pushes down.
-    Top,
-    /// From below: the press pushes up.
-    Bottom,
-}
-
-impl Grasp {
-    /// `"top"` or `"bottom"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Grasp::Top => "top",
-            Grasp::Bottom => "bottom",
-        }
-    }
-}
-
-/// A box around a brick: margins in studs along the brick's long and short
-/// sides, and a height in layers on one side of it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Volume {
-    /// Studs added on each end of the brick's long side.
-    pub margin_long: u32,
-    /// Studs added on each side of its short side.
-    pub margin_short: u32,
-    /// Layers it reaches beyond the brick.
-    pub height: u32,
-}
-
-/// The robot: how hard it presses and how much room its tools need.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RobotModel {
-    /// Press weight, kg (the paper: 1 kg).
-    pub press_kg: f64,
-    /// Grasp sides to try, in order of preference.
-    pub grasps: Vec<Grasp>,
-    /// The gripper's volume `V_R` on the grasp side (its first layer is `a′`).
-    pub gripper: Volume,
-    /// The support tool's volume behind `a*`.
-    pub support: Volume,
-    /// Support positions tried per step (nearest first).
-    pub max_support_candidates: usize,
-}
-
-impl Default for RobotModel {
-    fn default() -> Self {
-        RobotModel {
-            press_kg: 1.0,
-            grasps: vec![Grasp::Top, Grasp::Bottom],
-            gripper: Volume {
-                margin_long: 0,
-                margin_short: 0,
-                height: 2,
-            },
-            support: Volume {
-                margin_long: 0,
-                margin_short: 0,
-                height: 1,
-            },
-            max_support_candidates: 8,
-        }
-    }
-}
-
-impl RobotModel {
-    /// Checks the model's values; the message names the field.
-    pub fn validate(&self) -> Result<(), String> {
-        if !(self.press_kg.is_finite() && self.press_kg >= 0.0 && self.press_kg <= 100.0) {
-            return Err("press_kg: expected a weight in 0..=100 kg".into());
-        }
-        if self.grasps.is_empty() {
-            return Err("grasps: expected at least one of \"top\", \"bottom\"".into());
-        }
-        if self.gripper.height == 0 || self.support.height == 0 {
-            return Err("gripper.height, support.height: expected at least 1 layer".into());
-        }
-        if self.gripper.height > 16
-            || self.support.height > 16
-            || self.gripper.margin_long.max(self.gripper.margin_short) > 16
-            || self.support.margin_long.max(self.support.margin_short) > 16
-        {
-            return Err("gripper, support: margins and heights must be at most 16".into());
-        }
-        if self.max_support_candidates > 10_000 {
-            return Err("max_support_candidates: expected at most 10000".into());
-        }
-        Ok(())
-    }
-}
 
 /// How the robot performs a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -179,7 +85,7 @@ impl Cuboid {
 /// The footprint of `p` grown by a tool volume's margins (clipped at 0) on
 /// layers `z0..z1`, clipped to the workspace (beyond it is free air, and the
 /// top is open); `None` when it would reach into the base plate (`z0 < 0`).
-fn tool_volume(state: &State, p: &Placement, v: Volume, z0: i64, z1: i64) -> Option<Cuboid> {
+fn tool_volume(state: &BuildState, p: &Placement, v: Volume, z0: i64, z1: i64) -> Option<Cuboid> {
     if z0 < 0 {
         return None;
     }
@@ -201,7 +107,7 @@ fn tool_volume(state: &State, p: &Placement, v: Volume, z0: i64, z1: i64) -> Opt
 }
 
 /// The gripper's volume for `p` grasped from `grasp` (its first layer is `a′`).
-fn gripper_volume(state: &State, p: &Placement, grasp: Grasp) -> Option<Cuboid> {
+fn gripper_volume(state: &BuildState, p: &Placement, grasp: Grasp) -> Option<Cuboid> {
     let z = i64::from(p.z);
     let h = i64::from(state.robot.gripper.height);
     match grasp {
@@ -220,7 +126,7 @@ struct Scratch {
 }
 
 impl Scratch {
-    fn new(state: &State, p: &Placement) -> Self {
+    fn new(state: &BuildState, p: &Placement) -> Self {
         let mut asm = state.assembly.taller(&state.library, 1);
         let new = asm.place(&state.library, *p).ok();
         Scratch { asm, new }
@@ -273,7 +179,11 @@ impl Scratch {
 
 /// Checks U for `p` (which must already pass C): the first grasp side with
 /// room whose press the structure survives, with a support if needed.
-pub fn check(state: &State, p: &Placement, analyzer: &Analyzer) -> Result<Manipulation, Rejection> {
+pub fn check(
+    state: &BuildState,
+    p: &Placement,
+    analyzer: &Analyzer,
+) -> Result<Manipulation, Rejection> {
     let model = &state.robot;
     let z = i64::from(p.z);
     let mut scratch = Scratch::new(state, p);
@@ -324,7 +234,7 @@ pub fn check(state: &State, p: &Placement, analyzer: &Analyzer) -> Result<Manipu
 /// (or `p`) on the side opposite to the press, with room for the support tool
 /// behind it (clear of the structure, `p` and the gripper).
 fn support_candidates(
-    state: &State,
+    state: &BuildState,
     p: &Placement,
     grasp: Grasp,
     gripper: Cuboid,
@@ -407,10 +317,10 @@ mod tests {
     use crate::brick::{Inventory, Library};
     use crate::grid::{Dims, Shape};
 
-    fn state(cells: &[[u32; 3]], dims: Dims) -> State {
+    fn state(cells: &[[u32; 3]], dims: Dims) -> BuildState {
         let lib = Library::standard();
         let shape = Shape::new("s", dims, cells).unwrap();
-        State::new(lib.clone(), shape, Inventory::paper(&lib), 60)
+        BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 60)
     }
 
     #[test]

@@ -10,13 +10,17 @@
 use std::collections::HashMap;
 
 use super::Rejection;
-use crate::env::State;
+use crate::env::BuildState;
 use crate::placement::Placement;
 use crate::stability::{small_component_of, Analysis, Analyzer, Failure};
 
 /// Places `p` tentatively, analyses the component it joins, and takes it back.
 /// Returns the analysis when the step passes. `p` must be collision-free.
-pub fn check(state: &mut State, p: &Placement, analyzer: &Analyzer) -> Result<Analysis, Rejection> {
+pub fn check(
+    state: &mut BuildState,
+    p: &Placement,
+    analyzer: &Analyzer,
+) -> Result<Analysis, Rejection> {
     state.apply(*p);
     let new = state.assembly.len() - 1;
     let a = state.analyse_around(new, analyzer);
@@ -75,7 +79,7 @@ impl StabilityCache {
     /// [`check`] through the cache.
     pub fn check(
         &mut self,
-        state: &mut State,
+        state: &mut BuildState,
         p: &Placement,
         analyzer: &Analyzer,
     ) -> Result<Analysis, Rejection> {
@@ -152,7 +156,7 @@ mod tests {
             .flat_map(|x| (0..2).flat_map(move |y| (0..3).map(move |z| [x, y, z])))
             .collect();
         let shape = Shape::new("s", d, &cells).unwrap();
-        let mut state = State::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        let mut state = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 60);
         let an = Analyzer::new();
         let k14 = lib.index_of(5).unwrap();
         let k11 = lib.index_of(10).unwrap();

@@ -2,7 +2,7 @@
 //! masked distribution (see [`crate::learn::rollout::deploy`]).
 
 use super::{Budget, PlanError, PlanOutcome, Planner};
-use crate::env::State;
+use crate::env::BuildState;
 use crate::learn::network::Policy;
 use crate::learn::rollout::deploy;
 use crate::mask::{check_plan, Mask};
@@ -19,7 +19,11 @@ pub struct PolicyPlanner {
 }
 
 impl Planner for PolicyPlanner {
-    fn plan(&mut self, start: State, _budget: &mut dyn Budget) -> Result<PlanOutcome, PlanError> {
+    fn plan(
+        &mut self,
+        start: BuildState,
+        _budget: &mut dyn Budget,
+    ) -> Result<PlanOutcome, PlanError> {
         // One forward pass and one mask per step, at most `max_steps` steps:
         // bounded, so the budget is not asked.
         let steps = deploy(&self.net, &start, self.mask).map_err(|s| PlanError::PolicyStuck {

@@ -10,7 +10,7 @@
 use std::fmt;
 
 use super::{Impossibility, PlanError};
-use crate::env::State;
+use crate::env::BuildState;
 use crate::grid::Cell;
 use crate::mask::{self, Constraint, Mask, Rejection};
 use crate::placement::Placement;
@@ -69,7 +69,7 @@ impl fmt::Display for Blocker {
 /// LPs); `None` when every voxel looked at has a valid brick or the bound is
 /// reached before a stuck voxel is found.
 pub fn blocker(
-    state: &mut State,
+    state: &mut BuildState,
     mask: Mask,
     analyzer: &Analyzer,
     max_checks: usize,
@@ -127,7 +127,7 @@ pub const EXPLAIN_CHECKS: usize = 200;
 /// policy) by the voxel its deepest partial build is stuck at for good, when
 /// there is one (`start` is the state the planner began from; the partial
 /// build is replayed on a copy).
-pub fn why_no_plan(start: &State, err: &PlanError, mask: Mask, analyzer: &Analyzer) -> String {
+pub fn why_no_plan(start: &BuildState, err: &PlanError, mask: Mask, analyzer: &Analyzer) -> String {
     let best_partial = match err {
         PlanError::TimeLimit { best_partial, .. } => best_partial,
         PlanError::PolicyStuck { partial, .. } => partial,
@@ -202,7 +202,7 @@ impl fmt::Display for LimitHit {
 /// an impossibility names one, and a search that ran out of time did when
 /// its best partial build used every step allowed or every brick of kinds
 /// the rest of the target could have used.
-pub fn limits_hit(start: &State, err: &PlanError) -> Vec<LimitHit> {
+pub fn limits_hit(start: &BuildState, err: &PlanError) -> Vec<LimitHit> {
     let partial = match err {
         PlanError::Impossible(Impossibility::TooFewSteps { needed, max_steps }) => {
             return vec![LimitHit::Steps {
@@ -277,7 +277,7 @@ mod tests {
         let lib = Library::standard();
         let d = Dims::new(1, 1, 3).unwrap();
         let shape = Shape::new("c", d, &[[0, 0, 0], [0, 0, 1], [0, 0, 2]]).unwrap();
-        let mut s = State::new(lib.clone(), shape, Inventory::unlimited(&lib), 10);
+        let mut s = BuildState::new(lib.clone(), shape, Inventory::unlimited(&lib), 10);
         let one = lib.index_of(10).unwrap();
         s.apply(Placement::new(&lib, one, 0, 0, 0, 0));
         // The top brick hangs from nothing in reality, but the state accepts
@@ -295,7 +295,7 @@ mod tests {
         let lib = Library::standard();
         let d = Dims::new(1, 1, 3).unwrap();
         let shape = Shape::new("c", d, &[[0, 0, 0], [0, 0, 1], [0, 0, 2]]).unwrap();
-        let start = State::new(lib.clone(), shape, Inventory::unlimited(&lib), 10);
+        let start = BuildState::new(lib.clone(), shape, Inventory::unlimited(&lib), 10);
         let one = lib.index_of(10).unwrap();
         let err = PlanError::TimeLimit {
             best_covered: 2,
@@ -343,7 +343,7 @@ mod tests {
         let lib = Library::standard();
         let d = Dims::new(2, 1, 1).unwrap();
         let shape = Shape::new("w", d, &[[0, 0, 0], [1, 0, 0]]).unwrap();
-        let mut s = State::new(lib.clone(), shape, Inventory::paper(&lib), 10);
+        let mut s = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 10);
         assert_eq!(blocker(&mut s, Mask::Full, &Analyzer::new(), 10), None);
     }
 }

@@ -16,7 +16,7 @@
 //! a uniform draw among the valid actions.
 
 use super::{Budget, PlanError, PlanOutcome, Planner, Rejected};
-use crate::env::State;
+use crate::env::BuildState;
 use crate::mask::{self, Mask};
 use crate::placement::Placement;
 use crate::rng::Rng;
@@ -94,7 +94,11 @@ struct Tree<'a> {
 }
 
 impl Planner for MctsPlanner {
-    fn plan(&mut self, start: State, budget: &mut dyn Budget) -> Result<PlanOutcome, PlanError> {
+    fn plan(
+        &mut self,
+        start: BuildState,
+        budget: &mut dyn Budget,
+    ) -> Result<PlanOutcome, PlanError> {
         let mut state = start;
         let mut tree = Tree {
             nodes: vec![Node::new(None)],
@@ -160,7 +164,13 @@ impl Planner for MctsPlanner {
 }
 
 impl MctsPlanner {
-    fn outcome(&self, mut state: State, steps: Vec<Placement>, nodes: u64, lp: u64) -> PlanOutcome {
+    fn outcome(
+        &self,
+        mut state: BuildState,
+        steps: Vec<Placement>,
+        nodes: u64,
+        lp: u64,
+    ) -> PlanOutcome {
         while state.undo().is_some() {}
         let (step_scores, manipulations) = if self.mask.runs_stability() {
             let report = mask::check_plan(state, &steps, self.mask, &self.analyzer);
@@ -186,7 +196,7 @@ impl Tree<'_> {
     /// One iteration from `root` (whose state is `state`); leaves `state` as
     /// it was. The budget is asked before every placement the iteration tries,
     /// so an iteration stops mid-rollout when it runs out (`stopped`).
-    fn iterate(&mut self, state: &mut State, root: usize, budget: &mut dyn Budget) {
+    fn iterate(&mut self, state: &mut BuildState, root: usize, budget: &mut dyn Budget) {
         let mut path = vec![root];
         let mut applied = 0usize;
         let mut node = root;
@@ -244,7 +254,7 @@ impl Tree<'_> {
     /// left or the budget ran out.
     fn draw_untried(
         &mut self,
-        state: &mut State,
+        state: &mut BuildState,
         node: usize,
         budget: &mut dyn Budget,
     ) -> Option<Placement> {
@@ -262,7 +272,7 @@ impl Tree<'_> {
     /// The rest of the pipeline (the path to the plate, then S and U) on an
     /// action that passes the preset's own cheap constraints. The tree draws
     /// from those, so that its random order is that of the preset's actions.
-    fn passes_s(&mut self, state: &mut State, p: &Placement) -> bool {
+    fn passes_s(&mut self, state: &mut BuildState, p: &Placement) -> bool {
         if !self.mask.runs_stability() {
             return true;
         }
@@ -288,7 +298,7 @@ impl Tree<'_> {
     }
 
     /// A random rollout under the mask; returns the steps it applied.
-    fn rollout(&mut self, state: &mut State, budget: &mut dyn Budget) -> usize {
+    fn rollout(&mut self, state: &mut BuildState, budget: &mut dyn Budget) -> usize {
         let mut applied = 0;
         while applied < self.lookahead && !state.done() && state.steps() < state.max_steps {
             let mut cands = mask::cheap_actions(state, self.mask);
@@ -321,7 +331,7 @@ mod tests {
         let d = Dims::new(4, 1, 2).unwrap();
         let cells: Vec<_> = (0..4).flat_map(|x| [[x, 0, 0], [x, 0, 1]]).collect();
         let shape = Shape::new("wall", d, &cells).unwrap();
-        let state = State::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        let state = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 60);
         let mut planner = MctsPlanner::new(Mask::Full, 1);
         let out = planner
             .plan(state.clone(), &mut NodeBudget(10_000))
@@ -337,7 +347,7 @@ mod tests {
         let d = Dims::new(8, 8, 3).unwrap();
         let cells: Vec<_> = (0..64).map(|i| [i % 8, i / 8, 0]).collect();
         let shape = Shape::new("slab", d, &cells).unwrap();
-        let state = State::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        let state = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 60);
         let err = MctsPlanner::new(Mask::Operable, 0)
             .plan(state, &mut NodeBudget(0))
             .unwrap_err();

@@ -1,4 +1,4 @@
-//! Planners: from a start [`State`] to a complete, valid sequence of placements.
+//! Planners: from a start [`BuildState`] to a complete, valid sequence of placements.
 //!
 //! [`search::SearchPlanner`] is the training-free planner. Time limits enter as
 //! a [`Budget`], so the core stays free of clocks (the CLI passes a wall-clock
@@ -11,7 +11,7 @@ pub mod search;
 
 use std::fmt;
 
-use crate::env::State;
+use crate::env::BuildState;
 use crate::grid::Cell;
 use crate::placement::Placement;
 
@@ -223,13 +223,17 @@ impl fmt::Display for PlanError {
 /// planner knows no network.
 pub trait Prior: fmt::Debug + Send + Sync {
     /// One score per candidate of `state`, in order.
-    fn scores(&self, state: &State, cands: &[Placement]) -> Vec<f32>;
+    fn scores(&self, state: &BuildState, cands: &[Placement]) -> Vec<f32>;
 }
 
 /// A planner maps a start state to a plan.
 pub trait Planner {
     /// Plans from `start` within `budget`.
-    fn plan(&mut self, start: State, budget: &mut dyn Budget) -> Result<PlanOutcome, PlanError>;
+    fn plan(
+        &mut self,
+        start: BuildState,
+        budget: &mut dyn Budget,
+    ) -> Result<PlanOutcome, PlanError>;
 }
 
 /// The planners brickplan offers, by name.

@@ -39,7 +39,7 @@
 //!   chronologically, so exhaustion is still proved by a run that ends uncut.
 
 use super::{Budget, Impossibility, PlanError, PlanOutcome, Planner, Prior, Rejected};
-use crate::env::State;
+use crate::env::BuildState;
 use crate::grid::{Cell, VoxelSet};
 use crate::mask::robot::Manipulation;
 use crate::mask::stability::StabilityCache;
@@ -79,7 +79,7 @@ impl SearchPlanner {
 const PRIOR_SCALE: f32 = 30.0;
 
 struct Search<'a> {
-    state: State,
+    state: BuildState,
     mask: Mask,
     analyzer: &'a Analyzer,
     prior: Option<&'a dyn Prior>,
@@ -116,7 +116,11 @@ struct Search<'a> {
 }
 
 impl Planner for SearchPlanner {
-    fn plan(&mut self, start: State, budget: &mut dyn Budget) -> Result<PlanOutcome, PlanError> {
+    fn plan(
+        &mut self,
+        start: BuildState,
+        budget: &mut dyn Budget,
+    ) -> Result<PlanOutcome, PlanError> {
         if let Some(why) = impossible(&start, self.mask) {
             return Err(PlanError::Impossible(why));
         }
@@ -232,7 +236,7 @@ const NOISE: i64 = 12;
 
 /// Static proofs that no plan exists (the cheap step bound first: it also
 /// stops huge shapes before any per-voxel work).
-fn impossible(state: &State, mask: Mask) -> Option<Impossibility> {
+fn impossible(state: &BuildState, mask: Mask) -> Option<Impossibility> {
     let needed = steps_lower_bound(state, state.target.voxels.len());
     if needed == usize::MAX {
         let studs = (0..state.library.len())
@@ -275,7 +279,7 @@ fn impossible(state: &State, mask: Mask) -> Option<Impossibility> {
 /// ignored, so this over-approximates what can be built, and a voxel that
 /// no groundable placement covers is a dead end. Returns the flags and the
 /// cells the groundable placements cover.
-fn groundable(state: &State, all: &[Placement], slot: &[u32]) -> (Vec<bool>, VoxelSet) {
+fn groundable(state: &BuildState, all: &[Placement], slot: &[u32]) -> (Vec<bool>, VoxelSet) {
     let dims = state.target.dims();
     let lib = &state.library;
     let feet: Vec<_> = all.iter().map(|p| p.footprint(lib)).collect();
@@ -332,7 +336,7 @@ fn groundable(state: &State, all: &[Placement], slot: &[u32]) -> (Vec<bool>, Vox
 
 /// Per cell of the workspace, its target voxel's slot (`u32::MAX` outside
 /// the target).
-fn voxel_slots(state: &State) -> Vec<u32> {
+fn voxel_slots(state: &BuildState) -> Vec<u32> {
     let dims = state.target.dims();
     let mut slot = vec![u32::MAX; dims.volume()];
     for (i, c) in state.target.voxels.iter().enumerate() {
@@ -341,7 +345,7 @@ fn voxel_slots(state: &State) -> Vec<u32> {
     slot
 }
 
-fn steps_lower_bound(state: &State, cells: usize) -> usize {
+fn steps_lower_bound(state: &BuildState, cells: usize) -> usize {
     crate::limits::steps_lower_bound(&state.library, &state.inventory, cells)
 }
 
@@ -728,7 +732,7 @@ mod tests {
         cells.dedup();
         let lib = Library::standard();
         let shape = Shape::new("t", d, &cells).unwrap();
-        let state = State::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        let state = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 60);
         let err = SearchPlanner::new(Mask::Full, 0)
             .plan(state.clone(), &mut NodeBudget(1000))
             .unwrap_err();
@@ -753,7 +757,7 @@ mod tests {
         cells.extend((0..6).map(|x| [x, 0, 1]));
         let lib = Library::standard();
         let shape = Shape::new("ledge", d, &cells).unwrap();
-        let state = State::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        let state = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 60);
         assert!(SearchPlanner::new(Mask::Full, 0)
             .plan(state.clone(), &mut NodeBudget(10_000))
             .is_ok());

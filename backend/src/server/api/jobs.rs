@@ -215,7 +215,7 @@ pub(super) fn accepted(s: &AppState, id: i64) -> Result<Response, ApiError> {
 /// Trains on the calling (blocking) thread, publishing each curve point;
 /// stores the policy and returns `{policy_id, builds, env_steps, updates, curve}`.
 pub(super) fn run_training(
-    start: &PlanState,
+    start: &BuildState,
     settings: &crate::train::TrainSettings,
     ctl: &crate::server::jobs::JobCtl,
     db: &crate::server::db::Db,

@@ -23,7 +23,7 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::env::{State as PlanState, DEFAULT_MAX_STEPS};
+use brickplan_shared::env::{BuildState, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::library::{read_inventory, write_library};
 use brickplan_shared::format::plan::{read_plan, write_step, Plan};
 use brickplan_shared::format::policy::read_policy;

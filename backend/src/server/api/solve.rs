@@ -53,7 +53,7 @@ pub struct AsyncQuery {
 
 /// A parsed plan request.
 pub struct PlanJob {
-    state: PlanState,
+    state: BuildState,
     settings: PlanSettings,
     limit: Duration,
     /// Planner `policy`: the stored policy as a planner.
@@ -136,7 +136,7 @@ fn parse_plan_request(
 }
 
 /// A failed plan as an error body: the reason in words and its kind.
-fn no_plan(e: &PlanError, start: &PlanState, mask: Mask) -> Value {
+fn no_plan(e: &PlanError, start: &BuildState, mask: Mask) -> Value {
     let kind = match e {
         PlanError::TimeLimit { .. } => "time_limit",
         PlanError::Impossible(_) => "impossible",
