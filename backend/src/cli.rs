@@ -477,10 +477,7 @@ fn raise_hint(hit: &LimitHit) -> String {
 }
 
 fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, VerbError> {
-    let mask = match a.mask.as_str() {
-        "none" => None,
-        m => Some(parse_mask(m).map_err(|e| InputError(format!("--mask: {e}")))?),
-    };
+    let mask = Mask::parse_or_vanilla(&a.mask).map_err(|e| InputError(format!("--mask: {e}")))?;
     let common = Common {
         library: a.library.clone(),
         inventory: a.inventory.clone(),
@@ -590,7 +587,7 @@ fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, 
     let meta = brickplan_shared::format::policy::PolicyMeta {
         shape: name,
         library: starts[0].library.bricks.iter().map(|b| b.id).collect(),
-        mask: mask.map_or("none", Mask::name).to_string(),
+        mask,
         trained_steps: trained.env_steps,
     };
     let doc = brickplan_shared::format::policy::write_policy(&mut net, &meta);
@@ -833,10 +830,7 @@ fn eval_policy(path: &Path) -> Result<evaluation::EvalPolicy, InputError> {
                 .into(),
         ));
     }
-    let mask = match meta.mask.as_str() {
-        "none" => None,
-        m => Some(parse_mask(m).map_err(|e| at(format!("mask: {e}")))?),
-    };
+    let mask = meta.mask;
     let stem = path
         .file_name()
         .and_then(|n| n.to_str())

@@ -114,7 +114,7 @@ impl Row<'_> {
     fn mask(&self) -> &'static str {
         match self {
             Row::Plan(_, m) => m.name(),
-            Row::Policy(p) => p.mask.map_or("none", Mask::name),
+            Row::Policy(p) => Mask::name_or_vanilla(p.mask),
         }
     }
 }

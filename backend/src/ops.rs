@@ -62,7 +62,7 @@ pub fn policy_planner(
     }
     Ok(PolicyPlanner {
         net,
-        mask: (meta.mask != "none").then_some(mask),
+        mask: meta.mask.is_some().then_some(mask),
     })
 }
 

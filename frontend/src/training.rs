@@ -20,7 +20,7 @@ pub fn train_request(
     Ok(json!({
         "kind": "train",
         "shape": shape,
-        "mask": mask.map_or("none", Mask::name),
+        "mask": Mask::name_or_vanilla(mask),
         "steps": steps,
         "network": network,
     })

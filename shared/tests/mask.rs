@@ -347,3 +347,18 @@ fn each_rejection_names_its_constraint_and_letter() {
         assert!(r.to_string().starts_with(name), "{r}");
     }
 }
+
+#[test]
+fn vanilla_rl_is_written_none_and_reads_back_as_no_mask() {
+    for m in [
+        None,
+        Some(Mask::Intuitive),
+        Some(Mask::Full),
+        Some(Mask::Robot),
+    ] {
+        assert_eq!(Mask::parse_or_vanilla(Mask::name_or_vanilla(m)), Ok(m));
+    }
+    assert_eq!(Mask::name_or_vanilla(None), "none");
+    let e = Mask::parse_or_vanilla("nope").unwrap_err();
+    assert!(e.contains("\"none\"") && e.contains("full"), "{e}");
+}

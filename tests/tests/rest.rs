@@ -684,7 +684,7 @@ fn a_training_job_streams_its_curve_and_stores_the_policy() {
     assert_eq!(st, 200);
     let (net, meta) = brickplan_shared::format::policy::read_policy(&doc).unwrap();
     assert_eq!(meta.shape, "cube");
-    assert_eq!(meta.mask, "full");
+    assert_eq!(meta.mask, Some(brickplan_shared::mask::Mask::Full));
     let lib = brickplan_shared::brick::Library::standard();
     let shape = brickplan_shared::format::shape::read_shape(&cube, &lib).unwrap();
     let start = brickplan_shared::env::BuildState::new(

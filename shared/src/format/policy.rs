@@ -23,6 +23,7 @@ use crate::grid::Dims;
 use crate::learn::features::FEATURES;
 use crate::learn::network::{GeneralistNet, Network, Policy};
 use crate::learn::paper_net::PaperNet;
+use crate::mask::Mask;
 
 /// The format tag.
 pub const FORMAT: &str = "brickplan-policy";
@@ -47,8 +48,8 @@ pub struct PolicyMeta {
     pub shape: String,
     /// The library's brick ids, in library order (the action space's kinds).
     pub library: Vec<u32>,
-    /// The mask used in training (`none` for vanilla RL).
-    pub mask: String,
+    /// The mask used in training (`None`: vanilla RL, written `"none"`).
+    pub mask: Option<Mask>,
     /// Environment steps trained.
     pub trained_steps: u64,
 }
@@ -70,7 +71,7 @@ pub fn write_policy(policy: &mut Policy, meta: &PolicyMeta) -> Value {
         "network": policy.name(),
         "shape": meta.shape,
         "library": meta.library,
-        "mask": meta.mask,
+        "mask": Mask::name_or_vanilla(meta.mask),
         "trained_steps": meta.trained_steps,
     });
     match policy {
@@ -149,7 +150,8 @@ pub fn read_policy(v: &Value) -> Result<(Policy, PolicyMeta)> {
     let meta = PolicyMeta {
         shape: v["shape"].as_str().unwrap_or_default().to_string(),
         library,
-        mask: v["mask"].as_str().unwrap_or("full").to_string(),
+        mask: Mask::parse_or_vanilla(v["mask"].as_str().unwrap_or("full"))
+            .map_err(|e| Error::format("mask", e))?,
         trained_steps: v["trained_steps"].as_u64().unwrap_or(0),
     };
     let params = field("params")?
@@ -209,7 +211,7 @@ mod tests {
         let meta = PolicyMeta {
             shape: "s".into(),
             library: vec![2, 3],
-            mask: "full".into(),
+            mask: Some(Mask::Full),
             trained_steps: 512,
         };
         let doc = write_policy(&mut net, &meta);
@@ -241,7 +243,7 @@ mod tests {
         let meta = PolicyMeta {
             shape: "train".into(),
             library: vec![10, 9],
-            mask: "none".into(),
+            mask: None,
             trained_steps: 3,
         };
         let doc = write_policy(&mut net, &meta);

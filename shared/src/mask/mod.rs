@@ -67,6 +67,26 @@ impl Mask {
         }
     }
 
+    /// How documents write "no mask" where a policy is trained or deployed
+    /// without one (vanilla RL): policy files, training requests, the page.
+    pub const VANILLA: &'static str = "none";
+
+    /// The name of a training mask, [`Mask::VANILLA`] for none.
+    pub fn name_or_vanilla(mask: Option<Mask>) -> &'static str {
+        mask.map_or(Self::VANILLA, Mask::name)
+    }
+
+    /// Reads a training mask: a preset's name, or [`Mask::VANILLA`] (`None`).
+    pub fn parse_or_vanilla(s: &str) -> Result<Option<Mask>, String> {
+        if s == Self::VANILLA {
+            Ok(None)
+        } else {
+            s.parse()
+                .map(Some)
+                .map_err(|e: String| format!("{e}, or {:?} for vanilla RL", Self::VANILLA))
+        }
+    }
+
     /// Whether the preset runs S (the stability analysis).
     pub fn runs_stability(self) -> bool {
         matches!(self, Mask::Full | Mask::Robot)

@@ -94,7 +94,7 @@ pub async fn create_job(
         ));
     }
     let mask = match r.mask.as_deref() {
-        Some("none") => None,
+        Some(Mask::VANILLA) => None,
         m => Some(mask_of(m)?),
     };
     let steps = r.steps.unwrap_or(100_000);
@@ -120,7 +120,7 @@ pub async fn create_job(
         Some(Inventory::paper(&s.library)),
         Some(DEFAULT_MAX_STEPS),
     );
-    let request = json!({ "kind": "train", "shape": r.shape, "mask": mask.map_or("none", Mask::name),
+    let request = json!({ "kind": "train", "shape": r.shape, "mask": Mask::name_or_vanilla(mask),
         "steps": steps, "seed": r.seed.unwrap_or(0),
         "network": if network == crate::train::NetworkKind::Paper { "paper" } else { "generalist" } });
     let id = s.db.create_job("train", &request)?;
@@ -233,11 +233,11 @@ pub(super) fn run_training(
     })
     .map_err(|e| e.to_string())?;
     let mut net = trained.net;
-    let mask = settings.mask.map_or("none", Mask::name);
+    let mask = Mask::name_or_vanilla(settings.mask);
     let meta = brickplan_shared::format::policy::PolicyMeta {
         shape: start.target.name.clone(),
         library: start.library.bricks.iter().map(|b| b.id).collect(),
-        mask: mask.to_string(),
+        mask: settings.mask,
         trained_steps: trained.env_steps,
     };
     let doc = brickplan_shared::format::policy::write_policy(&mut net, &meta);
