@@ -123,9 +123,6 @@ pub async fn create_job(
     let request = json!({ "kind": "train", "shape": r.shape, "mask": Mask::name_or_vanilla(mask),
         "steps": steps, "seed": r.seed.unwrap_or(0),
         "network": if network == crate::train::NetworkKind::Paper { "paper" } else { "generalist" } });
-    let id = s.db.create_job("train", &request)?;
-    let ctl = s.jobs.start(id);
-    let state = s.clone();
     let settings = crate::train::TrainSettings {
         network,
         completion_bonus: network.default_completion_bonus(),
@@ -141,29 +138,50 @@ pub async fn create_job(
         mode: brickplan_shared::learn::rollout::MaskMode::Lazy,
         threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
+    run_job(&s, ticket, "train", &request, move |ctl, state, id| {
+        run_training(&start, &settings, ctl, &state.db, id)
+            .map_err(|e| json!({ "error": "training failed", "detail": e }))
+    })
+}
+
+/// Records a job's end (status, result, error) in the database and tells its
+/// watchers; the job leaves the live registry.
+/// The one job runner, for plan and training jobs: stores the job (`kind`,
+/// `request`), runs `work` on the pool (the job is `running` once a worker
+/// takes it), and records how it ended: `done` with the result, `failed`
+/// with the error body, or `cancelled` when a client asked (with the partial
+/// result, if the work left one). Answers `202 Accepted` with the job.
+pub(super) fn run_job<F>(
+    s: &Arc<AppState>,
+    ticket: crate::server::jobs::Ticket,
+    kind: &str,
+    request: &Value,
+    work: F,
+) -> Result<Response, ApiError>
+where
+    F: FnOnce(&Arc<crate::server::jobs::JobCtl>, &AppState, i64) -> Result<Value, Value>
+        + Send
+        + 'static,
+{
+    let id = s.db.create_job(kind, request)?;
+    let ctl = s.jobs.start(id);
+    let state = s.clone();
     tokio::spawn(async move {
-        let ctl2 = ctl.clone();
-        let worker_state = state.clone();
+        let (ctl2, worker_state) = (ctl.clone(), state.clone());
         let out = state
             .pool
             .run(ticket, move || {
                 ctl2.view.send_modify(|v| v.status = "running");
-                run_training(&start, &settings, &ctl2, &worker_state.db, id)
+                work(&ctl2, &worker_state, id)
             })
             .await;
         let cancelled = ctl.cancel.load(Ordering::Relaxed);
+        let cancel_body = || json!({ "error": "cancelled", "detail": "cancelled by a client" });
         let (status, result, error) = match out {
-            Ok(Ok(doc)) if cancelled => (
-                "cancelled",
-                Some(doc),
-                Some(json!({ "error": "cancelled", "detail": "cancelled by a client" })),
-            ),
+            Ok(Ok(doc)) if cancelled => ("cancelled", Some(doc), Some(cancel_body())),
+            Ok(Err(_)) if cancelled => ("cancelled", None, Some(cancel_body())),
             Ok(Ok(doc)) => ("done", Some(doc), None),
-            Ok(Err(e)) => (
-                "failed",
-                None,
-                Some(json!({ "error": "training failed", "detail": e })),
-            ),
+            Ok(Err(e)) => ("failed", None, Some(e)),
             Err(e) => (
                 "failed",
                 None,
@@ -172,12 +190,10 @@ pub async fn create_job(
         };
         finish_job(&state, &ctl, id, status, result, error);
     });
-    accepted(&s, id)
+    accepted(s, id)
 }
 
-/// Records a job's end (status, result, error) in the database and tells its
-/// watchers; the job leaves the live registry.
-pub(super) fn finish_job(
+fn finish_job(
     state: &AppState,
     ctl: &crate::server::jobs::JobCtl,
     id: i64,

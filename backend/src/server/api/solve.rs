@@ -1,6 +1,6 @@
 //! Solves: plan (synchronously or as a job), check, stability, mask, generate.
 
-use super::jobs::{accepted, finish_job};
+use super::jobs::run_job;
 use super::*;
 
 /// The resource's routes (under `/api/v1`).
@@ -223,35 +223,9 @@ pub async fn plan(
                 "policy_id": r.policy_id }),
         )
         .unwrap_or(Value::Null);
-        let id = s.db.create_job("plan", &request)?;
-        let ctl = s.jobs.start(id);
-        let state = s.clone();
-        tokio::spawn(async move {
-            let ctl2 = ctl.clone();
-            let out = state
-                .pool
-                .run(ticket, move || {
-                    ctl2.view.send_modify(|v| v.status = "running");
-                    solve_plan(job, Some(ctl2))
-                })
-                .await;
-            let (status, result, error) = match out {
-                Ok(Ok(doc)) => ("done", Some(doc), None),
-                Ok(Err(_)) if ctl.cancel.load(Ordering::Relaxed) => (
-                    "cancelled",
-                    None,
-                    Some(json!({ "error": "cancelled", "detail": "cancelled by a client" })),
-                ),
-                Ok(Err(e)) => ("failed", None, Some(e)),
-                Err(e) => (
-                    "failed",
-                    None,
-                    Some(json!({ "error": e.error, "detail": e.detail })),
-                ),
-            };
-            finish_job(&state, &ctl, id, status, result, error);
+        return run_job(&s, ticket, "plan", &request, move |ctl, _, _| {
+            solve_plan(job, Some(ctl.clone()))
         });
-        return accepted(&s, id);
     }
     match s.pool.run(ticket, move || solve_plan(job, None)).await? {
         Ok(doc) => Ok(Json(doc).into_response()),
