@@ -528,12 +528,8 @@ fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, 
         return Err(InputError("--warm-start: at most 1000 epochs".into()).into());
     }
     let settings = crate::train::TrainSettings {
-        network,
         completion_bonus,
         warm_start_epochs: a.warm_start,
-        mask,
-        max_steps: steps,
-        seed: a.seed,
         ppo: {
             let d = brickplan_shared::learn::ppo::PpoConfig::default();
             let entropy = a.entropy.unwrap_or(network.default_entropy());
@@ -558,6 +554,7 @@ fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, 
         } else {
             brickplan_shared::learn::rollout::MaskMode::Lazy
         },
+        ..crate::train::TrainSettings::new(network, mask, steps, a.seed)
     };
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = indicatif::ProgressBar::new(steps);
@@ -584,12 +581,7 @@ fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, 
         b.finish_and_clear();
     }
     let mut net = trained.net;
-    let meta = brickplan_shared::format::policy::PolicyMeta {
-        shape: name,
-        library: starts[0].library.bricks.iter().map(|b| b.id).collect(),
-        mask,
-        trained_steps: trained.env_steps,
-    };
+    let meta = settings.policy_meta(&name, &starts[0].library, trained.env_steps);
     let doc = brickplan_shared::format::policy::write_policy(&mut net, &meta);
     io::write(&a.output, &doc.to_string())?;
     if let Some(path) = &a.curve {

@@ -8,7 +8,9 @@
 
 use std::time::Instant;
 
+use brickplan_shared::brick::Library;
 use brickplan_shared::env::BuildState;
+use brickplan_shared::format::policy::PolicyMeta;
 use brickplan_shared::learn::imitate::{demonstrations, imitate_epoch, imitation_loss};
 use brickplan_shared::learn::network::{GeneralistNet, Policy};
 use brickplan_shared::learn::nn::Adam;
@@ -36,6 +38,14 @@ pub enum NetworkKind {
 }
 
 impl NetworkKind {
+    /// Its name (`paper`, `generalist`).
+    pub fn name(self) -> &'static str {
+        match self {
+            NetworkKind::Paper => "paper",
+            NetworkKind::Generalist => "generalist",
+        }
+    }
+
     /// By name (`paper`, `generalist`).
     pub fn parse(name: &str) -> Option<NetworkKind> {
         match name {
@@ -90,6 +100,42 @@ pub struct TrainSettings {
     /// Epochs of imitating the search planner's plans before PPO (0: none;
     /// needs a mask, the teacher's).
     pub warm_start_epochs: usize,
+}
+
+impl TrainSettings {
+    /// The settings a training request gets unless it says otherwise (the
+    /// CLI's `train` and the API's training jobs both start here): the
+    /// network's entropy and completion bonus, PPO's defaults, no warm
+    /// start, S on the drawn action, an early stop once the policy builds
+    /// the shape, a thread per core.
+    pub fn new(network: NetworkKind, mask: Option<Mask>, max_steps: u64, seed: u64) -> Self {
+        TrainSettings {
+            network,
+            mask,
+            max_steps,
+            seed,
+            ppo: PpoConfig {
+                entropy: network.default_entropy(),
+                ..PpoConfig::default()
+            },
+            stop_when_built: true,
+            mode: MaskMode::Lazy,
+            threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            completion_bonus: network.default_completion_bonus(),
+            warm_start_epochs: 0,
+        }
+    }
+
+    /// The metadata of the policy these settings trained on `shape` with
+    /// `library`, after `trained_steps` environment steps.
+    pub fn policy_meta(&self, shape: &str, library: &Library, trained_steps: u64) -> PolicyMeta {
+        PolicyMeta {
+            shape: shape.to_string(),
+            library: library.bricks.iter().map(|b| b.id).collect(),
+            mask: self.mask,
+            trained_steps,
+        }
+    }
 }
 
 /// Search nodes the teacher may spend per shape of a warm start.

@@ -122,22 +122,8 @@ pub async fn create_job(
     );
     let request = json!({ "kind": "train", "shape": r.shape, "mask": Mask::name_or_vanilla(mask),
         "steps": steps, "seed": r.seed.unwrap_or(0),
-        "network": if network == crate::train::NetworkKind::Paper { "paper" } else { "generalist" } });
-    let settings = crate::train::TrainSettings {
-        network,
-        completion_bonus: network.default_completion_bonus(),
-        warm_start_epochs: 0,
-        mask,
-        max_steps: steps,
-        seed: r.seed.unwrap_or(0),
-        ppo: brickplan_shared::learn::ppo::PpoConfig {
-            entropy: network.default_entropy(),
-            ..Default::default()
-        },
-        stop_when_built: true,
-        mode: brickplan_shared::learn::rollout::MaskMode::Lazy,
-        threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+        "network": network.name() });
+    let settings = crate::train::TrainSettings::new(network, mask, steps, r.seed.unwrap_or(0));
     run_job(&s, ticket, "train", &request, move |ctl, state, id| {
         run_training(&start, &settings, ctl, &state.db, id)
             .map_err(|e| json!({ "error": "training failed", "detail": e }))
@@ -250,12 +236,7 @@ pub(super) fn run_training(
     .map_err(|e| e.to_string())?;
     let mut net = trained.net;
     let mask = Mask::name_or_vanilla(settings.mask);
-    let meta = brickplan_shared::format::policy::PolicyMeta {
-        shape: start.target.name.clone(),
-        library: start.library.bricks.iter().map(|b| b.id).collect(),
-        mask: settings.mask,
-        trained_steps: trained.env_steps,
-    };
+    let meta = settings.policy_meta(&start.target.name, &start.library, trained.env_steps);
     let doc = brickplan_shared::format::policy::write_policy(&mut net, &meta);
     let policy_id = db
         .create_policy(
