@@ -99,6 +99,18 @@ pub struct Analysis {
 }
 
 impl Analysis {
+    /// An analysis of no bricks, to be filled component by component.
+    pub(crate) fn empty() -> Self {
+        Analysis {
+            bricks: Vec::new(),
+            scores: Vec::new(),
+            failures: Vec::new(),
+            converged: true,
+            ties_broken: false,
+            lp_solves: 0,
+        }
+    }
+
     /// The largest score (0 for an empty assembly).
     pub fn max_score(&self) -> f64 {
         self.scores.iter().copied().fold(0.0, f64::max)

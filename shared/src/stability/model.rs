@@ -825,7 +825,7 @@ impl ForceModel {
         let ok = self.settle(asm, true);
         let local = self.local_of[b];
         let comp = self.component(asm, local);
-        let mut out = empty_analysis();
+        let mut out = Analysis::empty();
         self.analyse_into(&comp, ok, &mut out);
         out.lp_solves = (self.lp_solves - before) as usize;
         finish(out)
@@ -837,7 +837,7 @@ impl ForceModel {
         let before = self.lp_solves;
         let ok = self.settle(asm, false);
         let mut seen = vec![false; self.bricks.len()];
-        let mut out = empty_analysis();
+        let mut out = Analysis::empty();
         for l in 0..self.bricks.len() {
             if seen[l] {
                 continue;
@@ -1034,17 +1034,6 @@ impl ForceModel {
         self.lp.undo(mark);
         self.optimal = true;
         result
-    }
-}
-
-fn empty_analysis() -> Analysis {
-    Analysis {
-        bricks: Vec::new(),
-        scores: Vec::new(),
-        failures: Vec::new(),
-        converged: true,
-        ties_broken: false,
-        lp_solves: 0,
     }
 }
 

@@ -420,14 +420,7 @@ pub fn previous_analysis(asm: &Assembly, k: &Constants) -> super::Analysis {
             })
             .collect()
     };
-    let mut out = super::Analysis {
-        bricks: Vec::new(),
-        scores: Vec::new(),
-        failures: Vec::new(),
-        converged: true,
-        ties_broken: false,
-        lp_solves: 0,
-    };
+    let mut out = super::Analysis::empty();
     let grounded = asm.grounded();
     for comp in super::components(asm) {
         if comp.iter().all(|&b| asm.on_base(b)) {
