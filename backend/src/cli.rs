@@ -632,23 +632,19 @@ fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, 
 fn check(a: CheckArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let state = start_state(&a.shape, &a.common)?;
     let plan = io::plan(&a.plan, &state.library)?;
-    let (valid, doc) = ops::check(state, &plan, a.common.mask);
+    let doc = ops::check(state, &plan, a.common.mask);
+    let valid = doc.valid;
     if a.json {
         writeln!(out, "{}", io::json_text(&doc, true).trim_end())?;
-    } else if !valid {
-        writeln!(
-            out,
-            "invalid: {}",
-            doc["fault"]["message"].as_str().unwrap_or("")
-        )?;
+    } else if let Some(fault) = &doc.fault {
+        writeln!(out, "invalid: {}", fault.message)?;
     } else {
-        let steps = doc["steps"].as_array().map_or(0, Vec::len);
+        let steps = doc.steps.len();
         write!(out, "valid: {steps} steps pass the {} mask", a.common.mask)?;
-        let worst = doc["steps"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .filter_map(|s| s["max_score"].as_f64())
+        let worst = doc
+            .steps
+            .iter()
+            .filter_map(|s| s.max_score)
             .reduce(f64::max);
         if let Some(worst) = worst {
             write!(out, " (weakest brick at any step scores {worst:.4})")?;
@@ -667,30 +663,24 @@ fn stability(a: StabilityArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         writeln!(out, "{}", io::json_text(&doc, true).trim_end())?;
         return Ok(0);
     }
-    let scores = doc["scores"].as_array().cloned().unwrap_or_default();
-    for (i, s) in scores.iter().enumerate() {
-        let why = doc["failures"][i]
-            .as_str()
+    for (i, s) in doc.scores.iter().enumerate() {
+        let why = doc.failures[i]
+            .as_deref()
             .map(|f| format!("  {f}"))
             .unwrap_or_default();
         writeln!(
             out,
-            "brick {i:>3} ({}): {:.6}{why}",
+            "brick {i:>3} ({}): {s:.6}{why}",
             library.kind(plan.steps[i].kind).name,
-            s.as_f64().unwrap_or(f64::NAN)
         )?;
     }
-    let verdict = if doc["stable"] == true {
-        "stable"
-    } else {
-        "unstable"
-    };
-    let solve_ms = doc["solve_ms"].as_f64().unwrap_or(0.0);
-    match doc["weakest"].as_u64() {
+    let verdict = if doc.stable { "stable" } else { "unstable" };
+    let solve_ms = doc.solve_ms;
+    match doc.weakest {
         Some(b) => writeln!(
             out,
             "{verdict}: weakest brick {b} scores {:.6} ({solve_ms:.2} ms)",
-            doc["max_score"].as_f64().unwrap_or(f64::NAN)
+            doc.max_score
         )?,
         None => writeln!(out, "{verdict}")?,
     }
@@ -709,7 +699,7 @@ fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let width = a.count.saturating_sub(1).max(1).to_string().len().max(3);
     for i in 0..a.count {
         let name = format!("{}_{:0width$}", a.prefix, i);
-        let (shape, doc) = ops::generate_one(
+        let generated = ops::generate_one(
             &name,
             &library,
             &inventory,
@@ -720,9 +710,9 @@ fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         )
         .map_err(|e| InputError(format!("{name}: {e}")))?;
         let shape_path = a.output.join(format!("{name}.shape.json"));
-        io::write(&shape_path, &io::json_text(&shape, false))?;
+        io::write(&shape_path, &io::json_text(&generated.shape, false))?;
         let plan_path = a.output.join(format!("{name}.plan.json"));
-        io::write(&plan_path, &io::json_text(&doc, true))?;
+        io::write(&plan_path, &io::json_text(&generated.plan, true))?;
     }
     writeln!(
         out,

@@ -578,7 +578,7 @@ pub fn write_outputs(
             shape: r.shape.clone(),
             steps: r.steps.clone(),
         };
-        let mut doc = write_plan(
+        let doc = write_plan(
             &PlanReport {
                 plan: &plan,
                 mask: r.mask,
@@ -590,6 +590,7 @@ pub fn write_outputs(
             },
             &cfg.library,
         );
+        let mut doc = serde_json::to_value(doc).unwrap_or_default();
         doc["eval"] = json!({
             "valid_under_full_mask": r.status == Status::Valid,
             "fault": match &r.status { Status::FailsFullCheck(d) => Some(d.clone()), _ => None },

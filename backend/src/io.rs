@@ -109,8 +109,9 @@ pub fn create_dir(path: &Path) -> Result<(), InputError> {
 }
 
 /// A JSON document as text, pretty or compact, with a final newline.
-pub fn json_text(doc: &Value, pretty: bool) -> String {
-    // Serialising a `Value` cannot fail: its map keys are strings.
+pub fn json_text<T: serde::Serialize + ?Sized>(doc: &T, pretty: bool) -> String {
+    // Serialising a `Value` or a typed document cannot fail: map keys are
+    // strings or integers, and no type has a fallible `Serialize`.
     let text = if pretty {
         serde_json::to_string_pretty(doc)
     } else {

@@ -1,13 +1,18 @@
 //! The reports both edges answer with: the CLI prints them (`--json`) and the
-//! REST API returns them. Parsed documents enter, `serde_json::Value`s leave;
-//! nothing here reads files or clocks except the planning time it reports.
+//! REST API returns them. Parsed documents enter, the typed documents of
+//! `format::doc` leave; nothing here reads files or clocks except the
+//! planning time it reports.
 
 use std::time::Instant;
 
 use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::BuildState;
+use brickplan_shared::format::doc::{
+    CheckReport, CheckedStep, FaultDoc, GeneratedDoc, ManipulationDoc, PlacementDoc, PlanDoc,
+    StabilityReport,
+};
 use brickplan_shared::format::plan::{
-    structure_assembly, write_manipulation, write_outcome, write_plan, write_step, Plan, PlanReport,
+    structure_assembly, write_outcome, write_plan, Plan, PlanReport,
 };
 use brickplan_shared::format::policy::PolicyMeta;
 use brickplan_shared::grid::Shape;
@@ -17,7 +22,6 @@ use brickplan_shared::placement::Placement;
 use brickplan_shared::plan::deploy::PolicyPlanner;
 use brickplan_shared::plan::{Budget, PlanError, Planner, PlannerKind};
 use brickplan_shared::stability::Analyzer;
-use serde_json::{json, Value};
 
 /// How a plan was asked for.
 #[derive(Debug, Clone, Copy)]
@@ -81,7 +85,7 @@ pub fn plan(
     state: BuildState,
     settings: PlanSettings,
     budget: &mut dyn Budget,
-) -> Result<Value, Box<NoPlan>> {
+) -> Result<PlanDoc, Box<NoPlan>> {
     let mut planner = settings
         .planner
         .build(settings.mask, settings.seed, settings.iterations);
@@ -103,7 +107,7 @@ pub fn plan_with(
     mask: Mask,
     seed: u64,
     budget: &mut dyn Budget,
-) -> Result<Value, Box<NoPlan>> {
+) -> Result<PlanDoc, Box<NoPlan>> {
     let started = Instant::now();
     match planner.plan(state.clone(), budget) {
         Ok(outcome) => Ok(write_outcome(
@@ -121,55 +125,69 @@ pub fn plan_with(
     }
 }
 
-/// Replays `plan` on `state` under `mask`: whether it is valid, and the
-/// report (`valid`, `mask`, per-step scores and manipulations, `fault`).
-pub fn check(state: BuildState, plan: &Plan, mask: Mask) -> (bool, Value) {
+/// Replays `plan` on `state` under `mask`: the report (`valid`, `mask`,
+/// per-step scores and manipulations, `fault`).
+pub fn check(state: BuildState, plan: &Plan, mask: Mask) -> CheckReport {
     let library = state.library.clone();
     let report = check_plan(state, &plan.steps, mask, &Analyzer::new());
-    let valid = report.fault.is_none();
     let fault = report.fault.as_ref().map(|f| {
-        let mut v = json!({ "message": f.to_string() });
+        let mut doc = FaultDoc {
+            message: f.to_string(),
+            step: None,
+            constraint: None,
+            placement: None,
+            brick: None,
+            score: None,
+            cell: None,
+        };
         if let PlanFault::Step { step, rejection } = f {
-            v["step"] = json!(step);
-            v["constraint"] = json!(rejection.constraint().name());
-            v["placement"] = write_step(&plan.steps[*step], &library);
+            doc.step = Some(*step);
+            doc.constraint = Some(rejection.constraint().name().to_string());
+            doc.placement = Some(PlacementDoc::of(&plan.steps[*step], &library));
             match rejection {
                 Rejection::Stability { brick, score, .. } => {
-                    v["brick"] = json!(brick);
-                    v["score"] = json!(score);
+                    doc.brick = Some(*brick);
+                    doc.score = Some(*score);
                 }
                 Rejection::Collision { brick, cell } => {
-                    v["brick"] = json!(brick);
-                    v["cell"] = json!(cell);
+                    doc.brick = Some(*brick);
+                    doc.cell = Some(*cell);
                 }
-                Rejection::Task { cell } => v["cell"] = json!(cell),
+                Rejection::Task { cell } => doc.cell = Some(*cell),
                 _ => {}
             }
         }
-        v
+        doc
     });
-    let steps: Vec<_> = report
+    let steps = report
         .steps
         .iter()
         .map(|s| {
-            let mut v = json!({ "step": s.step, "max_score": s.max_score });
-            if let Some(m) = &s.manipulation {
-                write_manipulation(&mut v, m, &library);
+            let robot = s
+                .manipulation
+                .as_ref()
+                .map(|m| ManipulationDoc::of(m, &library));
+            CheckedStep {
+                step: s.step,
+                max_score: s.max_score,
+                grasp: robot.map(|m| m.grasp),
+                support: robot.map(|m| m.support),
             }
-            v
         })
         .collect();
-    (
-        valid,
-        json!({ "valid": valid, "mask": mask.name(), "steps": steps, "fault": fault }),
-    )
+    CheckReport {
+        valid: fault.is_none(),
+        mask: mask.name().to_string(),
+        steps,
+        fault,
+    }
 }
 
 /// The stability analysis of a structure (every brick of `plan`, order
 /// irrelevant): per-brick scores, the verdict, the weakest brick and why.
 /// `Err` when the bricks cannot stand together (overlap, outside the grid) or
 /// there are none.
-pub fn stability(plan: &Plan, library: &Library) -> Result<Value, String> {
+pub fn stability(plan: &Plan, library: &Library) -> Result<StabilityReport, String> {
     if plan.steps.is_empty() {
         return Err("steps: the structure has no bricks".into());
     }
@@ -178,24 +196,25 @@ pub fn stability(plan: &Plan, library: &Library) -> Result<Value, String> {
     let analysis = Analyzer::new().analyse(&asm);
     let solve_ms = started.elapsed().as_secs_f64() * 1e3;
     let weakest = analysis.weakest();
-    let failures: Vec<_> = analysis
-        .failures
-        .iter()
-        .map(|f| f.map(|f| f.to_string()))
-        .collect();
-    Ok(json!({
-        "scores": analysis.scores,
-        "stable": analysis.stable(),
-        "passes_mask": analysis.passes(),
-        "max_score": analysis.max_score(),
-        "weakest": weakest.map(|w| w.0),
-        "weakest_reason": weakest.and_then(|w| analysis.failure_of(w.0)).map(|f| f.to_string()),
-        "failures": failures,
-        "converged": analysis.converged,
-        "ties_broken": analysis.ties_broken,
-        "lp_solves": analysis.lp_solves,
-        "solve_ms": solve_ms,
-    }))
+    Ok(StabilityReport {
+        scores: analysis.scores.clone(),
+        stable: analysis.stable(),
+        passes_mask: analysis.passes(),
+        max_score: analysis.max_score(),
+        weakest: weakest.map(|w| w.0),
+        weakest_reason: weakest
+            .and_then(|w| analysis.failure_of(w.0))
+            .map(|f| f.to_string()),
+        failures: analysis
+            .failures
+            .iter()
+            .map(|f| f.map(|f| f.to_string()))
+            .collect(),
+        converged: analysis.converged,
+        ties_broken: analysis.ties_broken,
+        lp_solves: analysis.lp_solves,
+        solve_ms,
+    })
 }
 
 /// Shape `i` of a generated set (seeded by `seed` and `i`): the shape
@@ -208,7 +227,7 @@ pub fn generate_one(
     max_steps: usize,
     (seed, i): (u64, usize),
     analyzer: &Analyzer,
-) -> brickplan_shared::error::Result<(Value, Value)> {
+) -> brickplan_shared::error::Result<GeneratedDoc> {
     use brickplan_shared::rng::{mix, Rng};
     let mut rng = Rng::new(mix(seed ^ mix(i as u64)));
     let g = brickplan_shared::generate::generate(
@@ -231,7 +250,7 @@ pub fn generate_one(
         },
         library,
     );
-    Ok((shape, doc))
+    Ok(GeneratedDoc { shape, plan: doc })
 }
 
 /// A plan exported as `ldraw`, `bricklink` or `csv` text.

@@ -185,22 +185,22 @@ pub const CURVE_HEADER: &str =
     "update,env_steps,seconds,mean_return,episodes,completed,policy_loss,value_loss,entropy,clip_fraction,deploys,deployed,probes,rollout_s,update_s,deploy_s";
 
 impl CurvePoint {
-    /// The point as JSON (for job events).
-    pub fn json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "update": self.update,
-            "env_steps": self.env_steps,
-            "seconds": self.seconds,
-            "mean_return": self.mean_return,
-            "episodes": self.episodes,
-            "completed": self.completed,
-            "policy_loss": self.stats.policy_loss,
-            "value_loss": self.stats.value_loss,
-            "entropy": self.stats.entropy,
-            "deploys": self.deploys,
-            "deployed": self.deployed[0],
-            "probes": self.deployed[1],
-        })
+    /// The point as a typed document (for job events and results).
+    pub fn doc(&self) -> brickplan_shared::format::doc::CurvePointDoc {
+        brickplan_shared::format::doc::CurvePointDoc {
+            update: self.update,
+            env_steps: self.env_steps,
+            seconds: self.seconds,
+            mean_return: self.mean_return,
+            episodes: self.episodes,
+            completed: self.completed,
+            policy_loss: self.stats.policy_loss,
+            value_loss: self.stats.value_loss,
+            entropy: self.stats.entropy,
+            deploys: self.deploys,
+            deployed: self.deployed[0],
+            probes: self.deployed[1],
+        }
     }
 
     /// The point as a CSV row.

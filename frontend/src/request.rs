@@ -5,6 +5,7 @@
 
 use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::BuildState;
+use brickplan_shared::format::doc::{decode, ErrorBody, PlanDoc, PlanRequest};
 use brickplan_shared::format::library::{read_inventory, write_inventory};
 use brickplan_shared::format::parse;
 use brickplan_shared::format::plan::{read_plan, write_outcome};
@@ -16,10 +17,10 @@ use brickplan_shared::plan::explain::why_no_plan;
 use brickplan_shared::plan::search::SearchPlanner;
 use brickplan_shared::plan::{Budget, Planner};
 use brickplan_shared::stability::Analyzer;
-use serde_json::{json, Value};
+use serde_json::Value;
 
-/// The request body: the same fields `POST /api/v1/plan` takes. Without an
-/// inventory the planner picks what suits the shape (`limits`).
+/// The request body: a [`PlanRequest`], as `POST /api/v1/plan` takes it.
+/// Without an inventory the planner picks what suits the shape (`limits`).
 pub fn request(
     shape: &Shape,
     mask: Mask,
@@ -27,15 +28,14 @@ pub fn request(
     library: &Library,
     time_limit_s: f64,
 ) -> String {
-    let mut v = json!({
-        "shape": write_shape(shape),
-        "mask": mask.name(),
-        "time_limit_s": time_limit_s,
-    });
-    if let Some(inv) = inventory {
-        v["inventory"] = write_inventory(inv, library);
-    }
-    v.to_string()
+    let r = PlanRequest {
+        shape: serde_json::to_value(write_shape(shape)).unwrap_or(Value::Null),
+        mask: Some(mask.name().to_string()),
+        time_limit_s: Some(time_limit_s),
+        inventory: inventory.map(|inv| write_inventory(inv, library)),
+        ..PlanRequest::default()
+    };
+    serde_json::to_string(&r).unwrap_or_default()
 }
 
 /// A plan as the app keeps it.
@@ -52,16 +52,20 @@ pub struct Planned {
 /// Plans `request` (see [`request`]) with the search planner; `now` reads a
 /// clock in seconds (the page's), `progress` hears (covered, target) as the
 /// best partial build grows. Returns the answer text: a plan document, or
-/// `{"error", "detail"}` as the server writes it.
+/// an [`ErrorBody`] as the server writes it.
 pub fn plan(
     request: &str,
     now: &dyn Fn() -> f64,
     progress: &mut dyn FnMut(usize, usize),
 ) -> String {
-    match plan_inner(request, now, progress) {
-        Ok(v) => v.to_string(),
-        Err((error, detail)) => json!({ "error": error, "detail": detail }).to_string(),
-    }
+    let text = match plan_inner(request, now, progress) {
+        Ok(doc) => serde_json::to_string(&doc),
+        Err((error, detail)) => serde_json::to_string(&ErrorBody {
+            error,
+            detail: Value::String(detail),
+        }),
+    };
+    text.unwrap_or_default()
 }
 
 struct Clock<'a> {
@@ -84,22 +88,27 @@ fn plan_inner(
     request: &str,
     now: &dyn Fn() -> f64,
     progress: &mut dyn FnMut(usize, usize),
-) -> Result<Value, (String, String)> {
+) -> Result<PlanDoc, (String, String)> {
     let bad = |e: brickplan_shared::Error| ("invalid request".to_string(), e.to_string());
     let library = Library::standard();
-    let v = parse(request).map_err(bad)?;
-    let shape = read_shape(&v["shape"], &library).map_err(bad)?;
-    let mask: Mask = v["mask"]
-        .as_str()
+    let r: PlanRequest = decode(parse(request).map_err(bad)?).map_err(bad)?;
+    let shape = read_shape(&r.shape, &library)
+        .map_err(|e| ("invalid request".to_string(), format!("shape.{e}")))?;
+    let mask: Mask = r
+        .mask
+        .as_deref()
         .unwrap_or("full")
         .parse()
         .map_err(|e: String| ("invalid request".to_string(), e))?;
-    let inventory = match v.get("inventory") {
-        Some(i) if !i.is_null() => Some(read_inventory(i, &library).map_err(bad)?),
-        _ => None,
+    let inventory = match &r.inventory {
+        Some(i) => Some(
+            read_inventory(i, &library)
+                .map_err(|e| ("invalid request".to_string(), format!("inventory.{e}")))?,
+        ),
+        None => None,
     };
-    let max_steps = v["max_steps"].as_u64().map(|n| n.clamp(1, 10_000) as usize);
-    let limit = v["time_limit_s"].as_f64().unwrap_or(10.0).clamp(0.1, 600.0);
+    let max_steps = r.max_steps.map(|n| n.clamp(1, 10_000));
+    let limit = r.time_limit_s.unwrap_or(10.0).clamp(0.1, 600.0);
     let (inventory, max_steps) =
         brickplan_shared::limits::resolve(&shape, &library, inventory, max_steps);
     let state = BuildState::new(library.clone(), shape, inventory, max_steps);
@@ -126,56 +135,47 @@ fn plan_inner(
     }
 }
 
-/// Reads an answer: the plan, or the error and its detail in one line.
+/// Reads an answer: the plan (the in-page planner's [`PlanDoc`], or the
+/// server's `PlanAnswer` that wraps one), or the [`ErrorBody`] in one line.
 pub fn read_answer(text: &str, library: &Library) -> Result<Planned, String> {
     let v = parse(text).map_err(|e| format!("unreadable answer: {e}"))?;
-    if let Some(err) = v.get("error").and_then(Value::as_str) {
-        return Err(error_line(err, v.get("detail")));
+    if v.get("error").is_some() {
+        let e: ErrorBody = decode(v).map_err(|e| format!("unreadable error: {e}"))?;
+        return Err(e.line());
     }
     // The server wraps the document: `{"plan": {...}, "stats": {...}}`.
     let v = match v.get("plan") {
         Some(p) if p.is_object() => p.clone(),
         _ => v,
     };
+    // The steps through the plan reader (ids and orientations checked
+    // against the library); the scores and inventory from the typed document.
     let plan = read_plan(&v, library).map_err(|e| format!("unreadable plan: {e}"))?;
-    let step_scores = v["steps"]
-        .as_array()
-        .map(|s| s.iter().map(|st| st["max_score"].as_f64()).collect())
-        .unwrap_or_default();
-    let inventory = v
-        .get("inventory")
-        .filter(|i| i.is_object())
-        .and_then(|i| read_inventory(i, library).ok());
+    let doc: PlanDoc = decode(v).map_err(|e| format!("unreadable plan: {e}"))?;
+    let inventory = serde_json::to_value(&doc.inventory)
+        .ok()
+        .and_then(|i| read_inventory(&i, library).ok());
     Ok(Planned {
         steps: plan.steps,
-        step_scores,
+        step_scores: doc.steps.iter().map(|s| s.max_score).collect(),
         inventory,
     })
 }
 
-/// `error: detail` from an error body; the detail is text, or (from the
-/// server's planner) an object whose `reason` says it in words.
+/// `error: detail` from an error body (see [`ErrorBody::line`]).
 pub fn error_line(error: &str, detail: Option<&Value>) -> String {
-    let detail = match detail {
-        Some(Value::String(d)) => d.clone(),
-        Some(d @ Value::Object(_)) => d
-            .get("reason")
-            .or_else(|| d.get("message"))
-            .and_then(Value::as_str)
-            .map_or_else(|| d.to_string(), str::to_string),
-        _ => String::new(),
-    };
-    if detail.is_empty() {
-        error.to_string()
-    } else {
-        format!("{error}: {detail}")
+    ErrorBody {
+        error: error.to_string(),
+        detail: detail.cloned().unwrap_or(Value::Null),
     }
+    .line()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use brickplan_shared::grid::Dims;
+    use serde_json::json;
 
     fn counter() -> impl Fn() -> f64 {
         let t = std::cell::Cell::new(0.0);
@@ -214,6 +214,30 @@ mod tests {
         let lib = Library::standard();
         let e = read_answer(&plan("{", &counter(), &mut |_, _| {}), &lib).unwrap_err();
         assert!(e.starts_with("invalid request"), "{e}");
+        // A wrong field is named by its path.
+        let e = read_answer(
+            &plan(
+                r#"{"shape": {"size": [2,2,2], "voxels": [[0,0,0]]}, "max_steps": "ten"}"#,
+                &counter(),
+                &mut |_, _| {},
+            ),
+            &lib,
+        )
+        .unwrap_err();
+        assert!(
+            e.starts_with("invalid request: max_steps: invalid type"),
+            "{e}"
+        );
+        let e = read_answer(
+            &plan(
+                r#"{"shape": {"size": [2,2,2], "voxels": [[0,0,9]]}}"#,
+                &counter(),
+                &mut |_, _| {},
+            ),
+            &lib,
+        )
+        .unwrap_err();
+        assert!(e.starts_with("invalid request: shape.voxels[0]"), "{e}");
         let e = read_answer(
             &plan(
                 r#"{"shape": {"size": [2,2,2], "voxels": [[0,0,0]]}, "mask": "nope"}"#,

@@ -2,8 +2,12 @@
 //! reward curve as the job's polls bring it, the result, and the plot's
 //! geometry. Toolkit-free: `app.rs` draws, `web.rs` talks to the server.
 
+use brickplan_shared::format::doc::{
+    decode, CurvePointDoc, ErrorBody, PlanRequest, TrainRequest, TrainResult,
+};
+use brickplan_shared::format::parse;
 use brickplan_shared::mask::Mask;
-use serde_json::{json, Value};
+use serde_json::Value;
 
 /// The networks a training job may ask for.
 pub const NETWORKS: [&str; 2] = ["paper", "generalist"];
@@ -17,24 +21,28 @@ pub fn train_request(
 ) -> Result<String, String> {
     let shape: Value =
         serde_json::from_str(shape_json).map_err(|e| format!("the design as JSON: {e}"))?;
-    Ok(json!({
-        "kind": "train",
-        "shape": shape,
-        "mask": Mask::name_or_vanilla(mask),
-        "steps": steps,
-        "network": network,
-    })
-    .to_string())
+    let r = TrainRequest {
+        kind: "train".into(),
+        shape,
+        mask: Some(Mask::name_or_vanilla(mask).to_string()),
+        steps: Some(steps),
+        seed: None,
+        network: Some(network.to_string()),
+    };
+    serde_json::to_string(&r).map_err(|e| e.to_string())
 }
 
 /// A plan request (see [`crate::request::request`]) turned into one for the
 /// server's planner `policy` with the stored policy `policy_id`.
 pub fn with_policy(plan_request: &str, policy_id: i64) -> Result<String, String> {
-    let mut v: Value =
-        serde_json::from_str(plan_request).map_err(|e| format!("the plan request: {e}"))?;
-    v["planner"] = json!("policy");
-    v["policy_id"] = json!(policy_id);
-    Ok(v.to_string())
+    let v = parse(plan_request).map_err(|e| format!("the plan request: {e}"))?;
+    let r: PlanRequest = decode(v).map_err(|e| format!("the plan request: {e}"))?;
+    let r = PlanRequest {
+        planner: Some("policy".into()),
+        policy_id: Some(policy_id),
+        ..r
+    };
+    serde_json::to_string(&r).map_err(|e| e.to_string())
 }
 
 /// One point of the reward curve.
@@ -55,26 +63,37 @@ pub struct Curve {
     pub points: Vec<Point>,
 }
 
+impl Point {
+    /// The plotted part of a curve point.
+    pub fn of(p: &CurvePointDoc) -> Point {
+        Point {
+            env_steps: p.env_steps as f64,
+            mean_return: f64::from(p.mean_return),
+            deploys: p.deploys,
+        }
+    }
+}
+
 impl Curve {
-    /// The curve in a job's `progress.curve` or result's `curve` (a list of
-    /// points with `env_steps`, `mean_return`, `deploys`); entries without
-    /// numbers are skipped.
-    pub fn read(v: &Value) -> Curve {
-        let points = v
-            .as_array()
-            .map(|a| {
-                a.iter()
-                    .filter_map(|p| {
-                        Some(Point {
-                            env_steps: p["env_steps"].as_f64()?,
-                            mean_return: p["mean_return"].as_f64()?,
-                            deploys: p["deploys"].as_bool().unwrap_or(false),
-                        })
-                    })
-                    .collect()
-            })
-            .unwrap_or_default();
-        Curve { points }
+    /// The curve of a job's result (or its `progress.curve`).
+    pub fn read(points: &[CurvePointDoc]) -> Curve {
+        Curve {
+            points: points.iter().map(Point::of).collect(),
+        }
+    }
+
+    /// Adds the point a job's `progress` event carries, unless it is not
+    /// past the last one (an event repeats the latest point until the next
+    /// update).
+    pub fn push(&mut self, p: &CurvePointDoc) {
+        let point = Point::of(p);
+        if self
+            .points
+            .last()
+            .is_none_or(|last| point.env_steps > last.env_steps)
+        {
+            self.points.push(point);
+        }
     }
 
     /// The steps axis (0 to the last point) and the return axis (covering
@@ -136,32 +155,51 @@ pub enum TrainStatus {
 
 /// The status a job's end reports: its result, or an error body.
 pub fn read_end(answer: &str) -> (TrainStatus, Curve) {
-    let v: Value = serde_json::from_str(answer).unwrap_or_default();
-    if let Some(e) = v["error"].as_str() {
-        return (
-            TrainStatus::Failed(crate::request::error_line(e, v.get("detail"))),
-            Curve::default(),
-        );
+    let failed = |why: String| (TrainStatus::Failed(why), Curve::default());
+    let v = match parse(answer) {
+        Ok(v) => v,
+        Err(e) => return failed(format!("unreadable answer: {e}")),
+    };
+    if v.get("error").is_some() {
+        return match decode::<ErrorBody>(v) {
+            Ok(e) => failed(e.line()),
+            Err(e) => failed(format!("unreadable error: {e}")),
+        };
     }
-    match v["policy_id"].as_i64() {
-        Some(policy_id) => (
+    match decode::<TrainResult>(v) {
+        Ok(r) => (
             TrainStatus::Done {
-                policy_id,
-                builds: v["builds"].as_bool().unwrap_or(false),
-                env_steps: v["env_steps"].as_u64().unwrap_or(0),
+                policy_id: r.policy_id,
+                builds: r.builds,
+                env_steps: r.env_steps,
             },
-            Curve::read(&v["curve"]),
+            Curve::read(&r.curve),
         ),
-        None => (
-            TrainStatus::Failed("the server answered no policy".into()),
-            Curve::default(),
-        ),
+        Err(e) => failed(format!("the server answered no policy ({e})")),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde_json::json;
+
+    fn point(update: u32, env_steps: u64, mean_return: f32, deploys: bool) -> CurvePointDoc {
+        CurvePointDoc {
+            update,
+            env_steps,
+            seconds: 0.0,
+            mean_return,
+            episodes: 1,
+            completed: 0,
+            policy_loss: 0.0,
+            value_loss: 0.0,
+            entropy: 0.0,
+            deploys,
+            deployed: 0,
+            probes: 1,
+        }
+    }
 
     #[test]
     fn a_request_names_the_shape_mask_steps_and_network() {
@@ -177,26 +215,28 @@ mod tests {
 
     #[test]
     fn a_plan_request_names_the_stored_policy() {
-        let r = with_policy(r#"{"shape":{"size":[1,1,1]},"mask":"full"}"#, 7).unwrap();
+        let r = with_policy(r#"{"shape":{"size":[1,1,1]},"mask":"full","seed":4}"#, 7).unwrap();
         let v: Value = serde_json::from_str(&r).unwrap();
         assert_eq!(
             (v["planner"].as_str(), v["policy_id"].as_i64()),
             (Some("policy"), Some(7))
         );
-        assert_eq!(v["mask"], "full", "the rest is kept");
+        assert_eq!(
+            (&v["mask"], &v["seed"]),
+            (&json!("full"), &json!(4)),
+            "the rest is kept"
+        );
         assert!(with_policy("nope", 1).is_err());
+        let e = with_policy(r#"{"shape":{},"seed":"four"}"#, 1).unwrap_err();
+        assert!(e.contains("seed: invalid type"), "{e}");
     }
 
     #[test]
     fn the_curve_maps_onto_the_plot_with_the_best_return_on_top() {
-        let v = json!([
-            {"env_steps": 256, "mean_return": 0.2, "deploys": false},
-            {"env_steps": 512, "mean_return": 0.8, "deploys": false},
-            {"env_steps": 768, "mean_return": 1.0, "deploys": true},
-            {"update": 4}
-        ]);
-        let c = Curve::read(&v);
-        assert_eq!(c.points.len(), 3, "the entry without numbers is skipped");
+        let mut c = Curve::read(&[point(1, 256, 0.2, false), point(2, 512, 0.8, false)]);
+        c.push(&point(2, 512, 0.8, false));
+        c.push(&point(3, 768, 1.0, true));
+        assert_eq!(c.points.len(), 3, "a repeated point is not added twice");
         assert_eq!(c.first_deploy(), Some(2));
         let s = c.screen(300.0, 100.0);
         assert!(
@@ -213,11 +253,14 @@ mod tests {
 
     #[test]
     fn the_end_of_a_job_reads_as_a_policy_or_a_reason() {
-        let (s, c) = read_end(
-            &json!({"policy_id": 3, "builds": true, "env_steps": 1024,
-                    "curve": [{"env_steps": 1024, "mean_return": 1.0, "deploys": true}]})
-            .to_string(),
-        );
+        let result = TrainResult {
+            policy_id: 3,
+            builds: true,
+            env_steps: 1024,
+            updates: 1,
+            curve: vec![point(1, 1024, 1.0, true)],
+        };
+        let (s, c) = read_end(&serde_json::to_string(&result).unwrap());
         assert_eq!(
             s,
             TrainStatus::Done {
@@ -229,5 +272,7 @@ mod tests {
         assert_eq!(c.points.len(), 1);
         let (s, _) = read_end(&json!({"error": "cancelled", "detail": "by a client"}).to_string());
         assert!(matches!(s, TrainStatus::Failed(w) if w.contains("cancelled")));
+        let (s, _) = read_end(r#"{"policy_id": "3"}"#);
+        assert!(matches!(s, TrainStatus::Failed(w) if w.contains("policy_id: invalid type")));
     }
 }

@@ -17,12 +17,14 @@ pub type Rgb = [u8; 3];
 
 /// One kind of brick.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub struct BrickKind {
     /// StableLego id (`2` is the 2×4).
     pub id: u32,
     /// Human name, `"2x4"`.
     pub name: String,
     /// Size `[a, b]` in studs; with `ori = 0` the brick spans `a` along x and `b` along y.
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<u32>, min_items = 2, max_items = 2))]
     pub size: [u32; 2],
     /// Mass in kilograms.
     pub mass_kg: f64,
@@ -31,6 +33,7 @@ pub struct BrickKind {
     pub ldraw: Option<String>,
     /// Display colour (the paper's figure colours for the standard kinds).
     #[serde(default = "default_colour")]
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<u8>, min_items = 3, max_items = 3))]
     pub colour: Rgb,
 }
 

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 /// From which side the gripper holds and presses the brick.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 #[serde(rename_all = "lowercase")]
 pub enum Grasp {
     /// From above: the press pushes down.
@@ -28,6 +29,7 @@ impl Grasp {
 /// A box around a brick: margins in studs along the brick's long and short
 /// sides, and a height in layers on one side of it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub struct Volume {
     /// Studs added on each end of the brick's long side.
     pub margin_long: u32,
@@ -39,6 +41,7 @@ pub struct Volume {
 
 /// The robot: how hard it presses and how much room its tools need.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct RobotModel {
     /// Press weight, kg (the paper: 1 kg).

@@ -5,8 +5,12 @@
 use std::path::Path;
 use std::sync::Mutex;
 
+use brickplan_shared::format::doc::{JobDoc, JobStatus, ShapeDoc};
+use rusqlite::types::Type;
 use rusqlite::{params, Connection, OptionalExtension};
+use serde::Serialize;
 use serde_json::{json, Value};
+use utoipa::ToSchema;
 
 /// Schema migrations; entry `i` takes the schema from version `i` to `i + 1`.
 const MIGRATIONS: &[&str] = &[
@@ -62,38 +66,93 @@ pub fn now() -> String {
         .unwrap_or_default()
 }
 
-fn parse_json(text: &str) -> Value {
-    serde_json::from_str(text).unwrap_or(Value::Null)
+/// Column `col`'s JSON text as `T`; a row whose text does not parse (written
+/// by hand, or damaged) is a conversion error naming the column, not a
+/// silent `null`.
+fn json_col<T: serde::de::DeserializeOwned>(
+    r: &rusqlite::Row<'_>,
+    col: usize,
+) -> rusqlite::Result<T> {
+    let text: String = r.get(col)?;
+    serde_json::from_str(&text).map_err(|e| damaged(r, col, e))
 }
 
-/// A job as stored.
-#[derive(Debug, Clone)]
-pub struct JobRow {
+/// A stored value that does not read back: the column by name, and why.
+fn damaged(r: &rusqlite::Row<'_>, col: usize, why: impl std::fmt::Display) -> rusqlite::Error {
+    let name = r.as_ref().column_name(col).unwrap_or("?").to_string();
+    rusqlite::Error::FromSqlConversionFailure(
+        col,
+        Type::Text,
+        format!("damaged column {name}: {why}").into(),
+    )
+}
+
+/// An optional JSON column.
+fn json_opt<T: serde::de::DeserializeOwned>(
+    r: &rusqlite::Row<'_>,
+    col: usize,
+) -> rusqlite::Result<Option<T>> {
+    match r.get::<_, Option<String>>(col)? {
+        None => Ok(None),
+        Some(text) => serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|e| damaged(r, col, e)),
+    }
+}
+
+/// A stored design.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct Design {
     /// Id.
     pub id: i64,
-    /// `plan`.
-    pub kind: String,
-    /// `queued`, `running`, `done`, `failed`, `cancelled`, `interrupted`.
-    pub status: String,
-    /// The result document (`done`).
-    pub result: Option<Value>,
-    /// The error body (`failed`, `cancelled`, `interrupted`).
-    pub error: Option<Value>,
+    /// A name for people.
+    pub name: String,
+    /// The shape (absent in the list of designs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shape: Option<ShapeDoc>,
+    /// Free text.
+    pub notes: String,
     /// RFC 3339.
     pub created: String,
     /// RFC 3339.
     pub updated: String,
 }
 
-impl JobRow {
-    /// The job's JSON view.
-    pub fn to_json(&self) -> Value {
-        json!({
-            "id": self.id, "kind": self.kind, "status": self.status,
-            "result": self.result, "error": self.error,
-            "created": self.created, "updated": self.updated,
-        })
-    }
+/// A plan stored with a design.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct StoredPlan {
+    /// Id.
+    pub id: i64,
+    /// The design it builds.
+    pub design_id: i64,
+    /// RFC 3339.
+    pub created: String,
+    /// The plan document as it was posted (brickplan's form or StableLego's).
+    #[schema(value_type = brickplan_shared::format::doc::PlanDoc)]
+    pub plan: Value,
+}
+
+/// A stored policy, without its weights.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct PolicySummary {
+    /// Id.
+    pub id: i64,
+    /// The training job that made it (`null`: imported).
+    pub job_id: Option<i64>,
+    /// The shape it was trained on.
+    pub shape: String,
+    /// The mask it learnt under (`none`: vanilla RL).
+    pub mask: String,
+    /// Environment steps it was trained for.
+    pub trained_steps: i64,
+    /// Whether greedy deployment built the shape.
+    pub builds: bool,
+    /// RFC 3339.
+    pub created: String,
+}
+
+fn json_text<T: Serialize>(doc: &T) -> String {
+    serde_json::to_string(doc).unwrap_or_default()
 }
 
 impl Db {
@@ -140,33 +199,38 @@ impl Db {
     }
 
     /// Stores a design; returns it.
-    pub fn create_design(&self, name: &str, shape: &Value, notes: &str) -> rusqlite::Result<Value> {
+    pub fn create_design(
+        &self,
+        name: &str,
+        shape: &ShapeDoc,
+        notes: &str,
+    ) -> rusqlite::Result<Option<Design>> {
         let t = now();
         let id = self.with(|c| {
             c.execute(
                 "INSERT INTO designs (name, shape, notes, created, updated) VALUES (?1, ?2, ?3, ?4, ?4)",
-                params![name, shape.to_string(), notes, t],
+                params![name, json_text(shape), notes, t],
             )?;
             Ok(c.last_insert_rowid())
         })?;
-        Ok(self.design(id)?.unwrap_or(Value::Null))
+        self.design(id)
     }
 
     /// One design, with its shape.
-    pub fn design(&self, id: i64) -> rusqlite::Result<Option<Value>> {
+    pub fn design(&self, id: i64) -> rusqlite::Result<Option<Design>> {
         self.with(|c| {
             c.query_row(
                 "SELECT id, name, shape, notes, created, updated FROM designs WHERE id = ?1",
                 [id],
                 |r| {
-                    Ok(json!({
-                        "id": r.get::<_, i64>(0)?,
-                        "name": r.get::<_, String>(1)?,
-                        "shape": parse_json(&r.get::<_, String>(2)?),
-                        "notes": r.get::<_, String>(3)?,
-                        "created": r.get::<_, String>(4)?,
-                        "updated": r.get::<_, String>(5)?,
-                    }))
+                    Ok(Design {
+                        id: r.get(0)?,
+                        name: r.get(1)?,
+                        shape: Some(json_col(r, 2)?),
+                        notes: r.get(3)?,
+                        created: r.get(4)?,
+                        updated: r.get(5)?,
+                    })
                 },
             )
             .optional()
@@ -174,18 +238,19 @@ impl Db {
     }
 
     /// Every design, without shapes, oldest first.
-    pub fn designs(&self) -> rusqlite::Result<Vec<Value>> {
+    pub fn designs(&self) -> rusqlite::Result<Vec<Design>> {
         self.with(|c| {
             let mut st =
                 c.prepare("SELECT id, name, notes, created, updated FROM designs ORDER BY id")?;
             let rows = st.query_map([], |r| {
-                Ok(json!({
-                    "id": r.get::<_, i64>(0)?,
-                    "name": r.get::<_, String>(1)?,
-                    "notes": r.get::<_, String>(2)?,
-                    "created": r.get::<_, String>(3)?,
-                    "updated": r.get::<_, String>(4)?,
-                }))
+                Ok(Design {
+                    id: r.get(0)?,
+                    name: r.get(1)?,
+                    shape: None,
+                    notes: r.get(2)?,
+                    created: r.get(3)?,
+                    updated: r.get(4)?,
+                })
             })?;
             rows.collect()
         })
@@ -196,10 +261,10 @@ impl Db {
         &self,
         id: i64,
         name: Option<&str>,
-        shape: Option<&Value>,
+        shape: Option<&ShapeDoc>,
         notes: Option<&str>,
     ) -> rusqlite::Result<bool> {
-        let shape = shape.map(Value::to_string);
+        let shape = shape.map(json_text);
         self.with(|c| {
             let n = c.execute(
                 "UPDATE designs SET name = COALESCE(?2, name), shape = COALESCE(?3, shape),
@@ -216,7 +281,7 @@ impl Db {
     }
 
     /// Stores a plan of a design; returns it.
-    pub fn create_plan(&self, design: i64, plan: &Value) -> rusqlite::Result<Value> {
+    pub fn create_plan(&self, design: i64, plan: &Value) -> rusqlite::Result<StoredPlan> {
         let t = now();
         let id = self.with(|c| {
             c.execute(
@@ -225,21 +290,26 @@ impl Db {
             )?;
             Ok(c.last_insert_rowid())
         })?;
-        Ok(json!({ "id": id, "design_id": design, "created": t, "plan": plan }))
+        Ok(StoredPlan {
+            id,
+            design_id: design,
+            created: t,
+            plan: plan.clone(),
+        })
     }
 
     /// The plans of a design, oldest first.
-    pub fn plans(&self, design: i64) -> rusqlite::Result<Vec<Value>> {
+    pub fn plans(&self, design: i64) -> rusqlite::Result<Vec<StoredPlan>> {
         self.with(|c| {
             let mut st =
                 c.prepare("SELECT id, plan, created FROM plans WHERE design_id = ?1 ORDER BY id")?;
             let rows = st.query_map([design], |r| {
-                Ok(json!({
-                    "id": r.get::<_, i64>(0)?,
-                    "design_id": design,
-                    "plan": parse_json(&r.get::<_, String>(1)?),
-                    "created": r.get::<_, String>(2)?,
-                }))
+                Ok(StoredPlan {
+                    id: r.get(0)?,
+                    design_id: design,
+                    plan: json_col(r, 1)?,
+                    created: r.get(2)?,
+                })
             })?;
             rows.collect()
         })
@@ -251,7 +321,7 @@ impl Db {
             c.query_row(
                 "SELECT plan FROM plans WHERE design_id = ?1 AND id = ?2",
                 [design, id],
-                |r| Ok(parse_json(&r.get::<_, String>(0)?)),
+                |r| json_col(r, 0),
             )
             .optional()
         })
@@ -287,21 +357,21 @@ impl Db {
     }
 
     /// Every policy, newest first, without its weights.
-    pub fn policies(&self) -> rusqlite::Result<Vec<Value>> {
+    pub fn policies(&self) -> rusqlite::Result<Vec<PolicySummary>> {
         self.with(|c| {
             let mut st = c.prepare(
                 "SELECT id, job_id, shape, mask, trained_steps, builds, created FROM policies ORDER BY id DESC",
             )?;
             let rows = st.query_map([], |r| {
-                Ok(json!({
-                    "id": r.get::<_, i64>(0)?,
-                    "job_id": r.get::<_, Option<i64>>(1)?,
-                    "shape": r.get::<_, String>(2)?,
-                    "mask": r.get::<_, String>(3)?,
-                    "trained_steps": r.get::<_, i64>(4)?,
-                    "builds": r.get::<_, bool>(5)?,
-                    "created": r.get::<_, String>(6)?,
-                }))
+                Ok(PolicySummary {
+                    id: r.get(0)?,
+                    job_id: r.get(1)?,
+                    shape: r.get(2)?,
+                    mask: r.get(3)?,
+                    trained_steps: r.get(4)?,
+                    builds: r.get(5)?,
+                    created: r.get(6)?,
+                })
             })?;
             rows.collect()
         })
@@ -311,11 +381,10 @@ impl Db {
     pub fn policy(&self, id: i64) -> rusqlite::Result<Option<Value>> {
         self.with(|c| {
             c.query_row("SELECT doc FROM policies WHERE id = ?1", [id], |r| {
-                r.get::<_, String>(0)
+                json_col(r, 0)
             })
             .optional()
         })
-        .map(|d| d.map(|t| parse_json(&t)))
     }
 
     /// Records a new job as queued; returns its id.
@@ -334,7 +403,7 @@ impl Db {
     pub fn set_job(
         &self,
         id: i64,
-        status: &str,
+        status: JobStatus,
         result: Option<&Value>,
         error: Option<&Value>,
     ) -> rusqlite::Result<()> {
@@ -344,26 +413,31 @@ impl Db {
             c.execute(
                 "UPDATE jobs SET status = ?2, result = COALESCE(?3, result),
                  error = COALESCE(?4, error), updated = ?5 WHERE id = ?1",
-                params![id, status, result, error, now()],
+                params![id, status.name(), result, error, now()],
             )?;
             Ok(())
         })
     }
 
-    fn job_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<JobRow> {
-        Ok(JobRow {
+    fn job_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<JobDoc> {
+        Ok(JobDoc {
             id: r.get(0)?,
             kind: r.get(1)?,
-            status: r.get(2)?,
-            result: r.get::<_, Option<String>>(3)?.map(|t| parse_json(&t)),
-            error: r.get::<_, Option<String>>(4)?.map(|t| parse_json(&t)),
+            status: {
+                let text: String = r.get(2)?;
+                JobStatus::parse(&text)
+                    .ok_or_else(|| damaged(r, 2, format!("unknown job status {text:?}")))?
+            },
+            result: json_opt(r, 3)?,
+            error: json_opt(r, 4)?,
             created: r.get(5)?,
             updated: r.get(6)?,
+            progress: None,
         })
     }
 
     /// One job.
-    pub fn job(&self, id: i64) -> rusqlite::Result<Option<JobRow>> {
+    pub fn job(&self, id: i64) -> rusqlite::Result<Option<JobDoc>> {
         self.with(|c| {
             c.query_row(
                 "SELECT id, kind, status, result, error, created, updated FROM jobs WHERE id = ?1",
@@ -375,7 +449,7 @@ impl Db {
     }
 
     /// Every job, newest first (without results).
-    pub fn jobs(&self) -> rusqlite::Result<Vec<JobRow>> {
+    pub fn jobs(&self) -> rusqlite::Result<Vec<JobDoc>> {
         self.with(|c| {
             let mut st = c.prepare(
                 "SELECT id, kind, status, NULL, error, created, updated FROM jobs ORDER BY id DESC",
@@ -408,21 +482,25 @@ mod tests {
         let path = dir.join("t.sqlite3");
         let _ = std::fs::remove_file(&path);
         let db = Db::open(&path).unwrap();
-        let d = db
-            .create_design("wall", &json!({"name": "wall"}), "")
-            .unwrap();
-        let id = d["id"].as_i64().unwrap();
+        let shape = ShapeDoc {
+            name: "wall".into(),
+            size: [2, 1, 1],
+            voxels: vec![[0, 0, 0], [1, 0, 0]],
+        };
+        let d = db.create_design("wall", &shape, "").unwrap().unwrap();
+        assert_eq!(d.shape.as_ref(), Some(&shape));
+        let id = d.id;
         assert!(db
             .update_design(id, None, None, Some("two layers"))
             .unwrap());
         db.create_plan(id, &json!({"steps": []})).unwrap();
         let job = db.create_job("plan", &json!({})).unwrap();
-        db.set_job(job, "running", None, None).unwrap();
+        db.set_job(job, JobStatus::Running, None, None).unwrap();
         drop(db);
         let db = Db::open(&path).unwrap();
         assert_eq!(db.mark_interrupted().unwrap(), 1);
-        assert_eq!(db.job(job).unwrap().unwrap().status, "interrupted");
-        assert_eq!(db.design(id).unwrap().unwrap()["notes"], "two layers");
+        assert_eq!(db.job(job).unwrap().unwrap().status, JobStatus::Interrupted);
+        assert_eq!(db.design(id).unwrap().unwrap().notes, "two layers");
         assert_eq!(db.plans(id).unwrap().len(), 1);
         assert!(db.delete_design(id).unwrap());
         assert!(
@@ -430,6 +508,39 @@ mod tests {
             "plans go with their design"
         );
         assert!(!db.delete_design(id).unwrap());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_damaged_row_is_an_error_naming_its_column_not_a_null() {
+        let dir = std::env::temp_dir().join(format!("brickplan-db-damage-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.sqlite3");
+        let _ = std::fs::remove_file(&path);
+        let db = Db::open(&path).unwrap();
+        let shape = ShapeDoc {
+            name: "one".into(),
+            size: [1, 1, 1],
+            voxels: vec![[0, 0, 0]],
+        };
+        let id = db.create_design("one", &shape, "").unwrap().unwrap().id;
+        let job = db.create_job("plan", &json!({})).unwrap();
+        db.with(|c| {
+            c.execute(
+                "UPDATE designs SET shape = '{\"name\": 3' WHERE id = ?1",
+                [id],
+            )?;
+            c.execute("UPDATE jobs SET status = 'paused' WHERE id = ?1", [job])
+        })
+        .unwrap();
+        let e = db.design(id).unwrap_err().to_string();
+        assert!(e.contains("damaged column shape: invalid type"), "{e}");
+        let e = db.job(job).unwrap_err().to_string();
+        assert!(
+            e.contains("damaged column status: unknown job status \"paused\""),
+            "{e}"
+        );
+        assert_eq!(db.designs().unwrap().len(), 1, "the list reads no shapes");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -134,8 +134,62 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for JsonBody<T> {
         })?;
         let value: Value = serde_json::from_slice(&bytes)
             .map_err(|e| ApiError::bad_request("malformed JSON", e.to_string()))?;
-        let t = serde_json::from_value(value)
-            .map_err(|e| ApiError::invalid("invalid request", e.to_string()))?;
+        let t = serde_path_to_error::deserialize(value).map_err(|e| {
+            // The field path names what to fix (`shape`, `steps[2].x`); `.`
+            // is the body itself.
+            let path = e.path().to_string();
+            let field = if path == "." { "$".to_string() } else { path };
+            ApiError::invalid("invalid request", format!("{field}: {}", e.inner()))
+        })?;
         Ok(JsonBody(t))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use brickplan_shared::format::doc::PlanRequest;
+
+    async fn body_error<T: DeserializeOwned>(text: &'static str) -> ApiError {
+        let req = Request::builder()
+            .body(axum::body::Body::from(text))
+            .unwrap();
+        match JsonBody::<T>::from_request(req, &()).await {
+            Ok(_) => panic!("{text} was accepted"),
+            Err(e) => e,
+        }
+    }
+
+    #[tokio::test]
+    async fn a_request_field_of_the_wrong_type_is_named_by_its_path() {
+        let e = body_error::<PlanRequest>(r#"{"shape": {}, "max_steps": "ten"}"#).await;
+        assert_eq!(e.status, StatusCode::UNPROCESSABLE_ENTITY);
+        let detail = e.detail.as_str().unwrap_or_default().to_string();
+        assert!(
+            detail.starts_with("max_steps: invalid type: string \"ten\""),
+            "{detail}"
+        );
+        let e = body_error::<PlanRequest>(r#"{"mask": "full"}"#).await;
+        assert_eq!(e.detail, "$: missing field `shape`");
+        let e = body_error::<PlanRequest>(r#"{"shape": {}, "seed": -1}"#).await;
+        assert!(
+            e.detail
+                .as_str()
+                .is_some_and(|d| d.starts_with("seed: invalid value: integer `-1`")),
+            "{}",
+            e.detail
+        );
+        let e =
+            body_error::<PlanRequest>(r#"{"shape": {}, "robot": {"gripper": {"height": "2"}}}"#)
+                .await;
+        assert!(
+            e.detail
+                .as_str()
+                .is_some_and(|d| d.starts_with("robot.gripper.height: invalid type: string")),
+            "{}",
+            e.detail
+        );
+        let e = body_error::<PlanRequest>(r#"{"shape": "#).await;
+        assert_eq!(e.status, StatusCode::BAD_REQUEST, "not JSON at all");
     }
 }

@@ -8,8 +8,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use brickplan_shared::format::doc::{CurvePointDoc, JobEvent, JobStatus};
 use brickplan_shared::plan::Budget;
-use serde_json::{json, Value};
+use serde_json::Value;
 use tokio::sync::{watch, OwnedSemaphorePermit, Semaphore};
 
 use super::error::ApiError;
@@ -74,8 +75,8 @@ impl Pool {
 /// What a job's watchers see.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JobView {
-    /// `queued`, `running`, `done`, `failed`, `cancelled`.
-    pub status: &'static str,
+    /// Where the job is.
+    pub status: JobStatus,
     /// Search nodes so far.
     pub nodes: u64,
     /// Seconds since the solve started.
@@ -87,37 +88,37 @@ pub struct JobView {
     /// The result (`done`) or error body (`failed`, `cancelled`).
     pub outcome: Option<Value>,
     /// Training jobs: the latest point of the reward curve.
-    pub point: Option<Value>,
+    pub point: Option<CurvePointDoc>,
     /// Training jobs: every point of the reward curve so far.
-    pub curve: Vec<Value>,
+    pub curve: Vec<CurvePointDoc>,
 }
 
 impl JobView {
     /// Whether the job has ended.
     pub fn finished(&self) -> bool {
-        matches!(self.status, "done" | "failed" | "cancelled")
+        self.status.finished()
     }
 
-    /// The SSE event name and data for this state.
-    pub fn event(&self) -> (&'static str, Value) {
+    /// The SSE event name (`progress`, `done`, `failed`, `cancelled`) and
+    /// data for this state.
+    pub fn event(&self) -> (&'static str, JobEvent) {
         let name = match self.status {
-            "queued" | "running" => "progress",
-            s => s,
+            JobStatus::Queued | JobStatus::Running => "progress",
+            JobStatus::Interrupted => "failed",
+            s => s.name(),
         };
-        let mut data = json!({
-            "status": self.status, "nodes": self.nodes, "elapsed_s": self.elapsed_s,
-            "best_covered": self.covered.0, "target": self.covered.1, "steps": self.steps,
-        });
-        if let Some(p) = &self.point {
-            data["point"] = p.clone();
-        }
-        if let Some(o) = &self.outcome {
-            data[if self.status == "done" {
-                "result"
-            } else {
-                "error"
-            }] = o.clone();
-        }
+        let done = self.status == JobStatus::Done;
+        let data = JobEvent {
+            status: self.status,
+            nodes: self.nodes,
+            elapsed_s: self.elapsed_s,
+            best_covered: self.covered.0,
+            target: self.covered.1,
+            steps: self.steps,
+            point: self.point,
+            result: self.outcome.clone().filter(|_| done),
+            error: self.outcome.clone().filter(|_| !done),
+        };
         (name, data)
     }
 }
@@ -140,7 +141,7 @@ impl Jobs {
     /// Registers job `id` as queued.
     pub fn start(&self, id: i64) -> Arc<JobCtl> {
         let (view, _) = watch::channel(JobView {
-            status: "queued",
+            status: JobStatus::Queued,
             nodes: 0,
             elapsed_s: 0.0,
             covered: (0, 0),
@@ -209,7 +210,7 @@ impl Budget for SolveBudget {
                 let (nodes, elapsed_s) =
                     (self.nodes, now.duration_since(self.started).as_secs_f64());
                 job.view.send_modify(|v| {
-                    v.status = "running";
+                    v.status = JobStatus::Running;
                     v.nodes = nodes;
                     v.elapsed_s = elapsed_s;
                 });

@@ -130,17 +130,10 @@ pub fn read_inventory(v: &Value, library: &Library) -> Result<Inventory> {
     Ok(Inventory { counts })
 }
 
-/// Writes an inventory as `{"<id>": count}` (unlimited counts as `null`).
+/// Writes an inventory as `{"<id>": count}` (unlimited counts as `null`):
+/// the [`InventoryDoc`](super::doc::InventoryDoc) as a value.
 pub fn write_inventory(inv: &Inventory, library: &Library) -> Value {
-    let mut m = serde_json::Map::new();
-    for (k, b) in library.bricks.iter().enumerate() {
-        let c = inv.count(k);
-        m.insert(
-            b.id.to_string(),
-            if c == u32::MAX { Value::Null } else { json!(c) },
-        );
-    }
-    Value::Object(m)
+    serde_json::to_value(super::doc::inventory_doc(inv, library)).unwrap_or(Value::Null)
 }
 
 #[cfg(test)]

@@ -6,6 +6,7 @@
 //! path of the field that is wrong (`steps[12].ori: expected 0 or 1`). Readers
 //! ignore fields they do not know. No file I/O happens here: callers pass text.
 
+pub mod doc;
 pub mod export;
 mod json;
 pub mod library;

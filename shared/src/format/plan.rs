@@ -3,8 +3,9 @@
 //! Both read brickplan's `{"shape", "steps": [...]}` and StableLego's
 //! task-graph dictionary `{"1": {...}, "2": {...}}` (ordered by numeric key).
 
-use serde_json::{json, Value};
+use serde_json::Value;
 
+use super::doc::{inventory_doc, ManipulationDoc, PlacementDoc, PlanDoc, PlanStats, StepDoc};
 use super::json::{array, join, key_id, object, uint_field};
 use crate::assembly::{Assembly, Obstruction};
 use crate::brick::{Inventory, Library};
@@ -130,43 +131,38 @@ pub fn structure_assembly(plan: &Plan, library: &Library) -> Result<Assembly> {
 }
 
 /// Writes one placement as `{"brick_id", "x", "y", "z", "ori"}`.
-pub fn write_step(p: &Placement, library: &Library) -> Value {
-    json!({
-        "brick_id": library.kind(p.kind).id,
-        "x": p.x,
-        "y": p.y,
-        "z": p.z,
-        "ori": p.ori,
-    })
+pub fn write_step(p: &Placement, library: &Library) -> PlacementDoc {
+    PlacementDoc::of(p, library)
 }
 
 /// Writes a plan with what makes it checkable: mask, planner, inventory and
 /// the weakest brick's score after each step.
-pub fn write_plan(r: &PlanReport<'_>, library: &Library) -> Value {
-    let steps: Vec<Value> = r
+pub fn write_plan(r: &PlanReport<'_>, library: &Library) -> PlanDoc {
+    let steps = r
         .plan
         .steps
         .iter()
         .enumerate()
         .map(|(i, p)| {
-            let mut s = write_step(p, library);
-            if let Some(Some(score)) = r.step_scores.get(i) {
-                s["max_score"] = json!(round6(*score));
-            }
-            if let Some(Some(m)) = r.manipulations.get(i) {
-                write_manipulation(&mut s, m, library);
-            }
-            s
+            StepDoc::new(
+                PlacementDoc::of(p, library),
+                r.step_scores.get(i).copied().flatten().map(round6),
+                r.manipulations
+                    .get(i)
+                    .and_then(Option::as_ref)
+                    .map(|m| ManipulationDoc::of(m, library)),
+            )
         })
         .collect();
-    json!({
-        "shape": r.plan.shape,
-        "mask": r.mask,
-        "planner": r.planner,
-        "seed": r.seed,
-        "inventory": super::library::write_inventory(r.inventory, library),
-        "steps": steps,
-    })
+    PlanDoc {
+        shape: r.plan.shape.clone(),
+        mask: r.mask.to_string(),
+        planner: r.planner.to_string(),
+        seed: r.seed,
+        inventory: inventory_doc(r.inventory, library),
+        steps,
+        stats: None,
+    }
 }
 
 /// The plan document of a planner's outcome from `start` (the shape's name,
@@ -178,7 +174,7 @@ pub fn write_outcome(
     planner: &str,
     seed: u64,
     plan_ms: f64,
-) -> Value {
+) -> PlanDoc {
     let plan = Plan {
         shape: start.target.name.clone(),
         steps: outcome.steps.clone(),
@@ -195,18 +191,12 @@ pub fn write_outcome(
         },
         &start.library,
     );
-    doc["stats"] = json!({
-        "nodes": outcome.nodes,
-        "lp_solves": outcome.lp_solves,
-        "plan_ms": plan_ms,
+    doc.stats = Some(PlanStats {
+        nodes: outcome.nodes,
+        lp_solves: outcome.lp_solves,
+        plan_ms,
     });
     doc
-}
-
-/// Adds `"grasp": "top"|"bottom"` and `"support": placement|null` to a step.
-pub fn write_manipulation(step: &mut Value, m: &Manipulation, library: &Library) {
-    step["grasp"] = json!(m.grasp.name());
-    step["support"] = m.support.map_or(Value::Null, |s| write_step(&s, library));
 }
 
 fn round6(v: f64) -> f64 {

@@ -1,7 +1,9 @@
 //! Shapes: brickplan's `{"name", "size", "voxels"}` and StableLego's task graph
 //! (whose voxels are the union of its bricks).
 
-use serde_json::{json, Value};
+use serde_json::Value;
+
+use super::doc::ShapeDoc;
 
 use super::json::{array, field, object, uint};
 use super::plan::read_plan;
@@ -65,10 +67,13 @@ pub fn read_shape(v: &Value, library: &Library) -> Result<Shape> {
 }
 
 /// Writes brickplan's shape form.
-pub fn write_shape(shape: &Shape) -> Value {
+pub fn write_shape(shape: &Shape) -> ShapeDoc {
     let d = shape.dims();
-    let voxels: Vec<Value> = shape.voxels.iter().map(|c| json!(c)).collect();
-    json!({ "name": shape.name, "size": [d.x, d.y, d.z], "voxels": voxels })
+    ShapeDoc {
+        name: shape.name.clone(),
+        size: [d.x, d.y, d.z],
+        voxels: shape.voxels.iter().collect(),
+    }
 }
 
 #[cfg(test)]
@@ -85,7 +90,10 @@ mod tests {
             &lib,
         )
         .unwrap();
-        assert_eq!(read_shape(&write_shape(&s), &lib).unwrap(), s);
+        assert_eq!(
+            read_shape(&serde_json::to_value(write_shape(&s)).unwrap(), &lib).unwrap(),
+            s
+        );
         let tg = read_shape(
             &parse(r#"{"1": {"brick_id": 9, "x": 0, "y": 0, "z": 0, "ori": 1}}"#).unwrap(),
             &lib,

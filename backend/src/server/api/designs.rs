@@ -53,7 +53,7 @@ fn check_name(name: &str) -> Result<(), ApiError> {
 
 /// Stores a design; answers it with its `id`.
 #[utoipa::path(post, path = "/api/v1/designs", request_body = DesignRequest,
-    responses((status = 201, description = "The stored design `{id, name, shape, notes, created, updated}`"), (status = 422, body = ErrorBody)))]
+    responses((status = 201, description = "The stored design", body = Design), (status = 422, body = ErrorBody)))]
 pub async fn create_design(
     State(s): State<Arc<AppState>>,
     JsonBody(r): JsonBody<DesignRequest>,
@@ -61,23 +61,24 @@ pub async fn create_design(
     check_name(&r.name)?;
     let shape = write_shape(&shape_of(&r.shape, &s.library, false)?);
     let d =
-        s.db.create_design(&r.name, &shape, r.notes.as_deref().unwrap_or(""))?;
+        s.db.create_design(&r.name, &shape, r.notes.as_deref().unwrap_or(""))?
+            .ok_or_else(|| ApiError::internal("the stored design vanished"))?;
     Ok((StatusCode::CREATED, Json(d)).into_response())
 }
 
 /// Every design (without shapes).
-#[utoipa::path(get, path = "/api/v1/designs", responses((status = 200, description = "`[{id, name, notes, created, updated}]`")))]
-pub async fn list_designs(State(s): State<Arc<AppState>>) -> Result<Json<Value>, ApiError> {
-    Ok(Json(Value::Array(s.db.designs()?)))
+#[utoipa::path(get, path = "/api/v1/designs", responses((status = 200, description = "Every design, oldest first, without shapes", body = Vec<Design>)))]
+pub async fn list_designs(State(s): State<Arc<AppState>>) -> Result<Json<Vec<Design>>, ApiError> {
+    Ok(Json(s.db.designs()?))
 }
 
 /// One design.
 #[utoipa::path(get, path = "/api/v1/designs/{id}", params(("id" = i64, Path, description = "Design id")),
-    responses((status = 200, description = "The design"), (status = 404, body = ErrorBody)))]
+    responses((status = 200, description = "The design", body = Design), (status = 404, body = ErrorBody)))]
 pub async fn get_design(
     State(s): State<Arc<AppState>>,
     Path(id): Path<i64>,
-) -> Result<Json<Value>, ApiError> {
+) -> Result<Json<Design>, ApiError> {
     s.db.design(id)?
         .map(Json)
         .ok_or_else(|| ApiError::not_found("design", id))
@@ -85,12 +86,12 @@ pub async fn get_design(
 
 /// Changes a design's name, shape or notes.
 #[utoipa::path(put, path = "/api/v1/designs/{id}", params(("id" = i64, Path, description = "Design id")), request_body = DesignUpdate,
-    responses((status = 200, description = "The updated design"), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
+    responses((status = 200, description = "The updated design", body = Design), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
 pub async fn put_design(
     State(s): State<Arc<AppState>>,
     Path(id): Path<i64>,
     JsonBody(r): JsonBody<DesignUpdate>,
-) -> Result<Json<Value>, ApiError> {
+) -> Result<Json<Design>, ApiError> {
     if let Some(n) = &r.name {
         check_name(n)?;
     }
@@ -135,7 +136,7 @@ pub struct DesignPlanRequest {
 /// Stores a plan with a design (it must build the design's shape under the
 /// plan's mask, or `full`).
 #[utoipa::path(post, path = "/api/v1/designs/{id}/plans", params(("id" = i64, Path, description = "Design id")), request_body = DesignPlanRequest,
-    responses((status = 201, description = "`{id, design_id, created, plan}`"), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
+    responses((status = 201, description = "The stored plan", body = StoredPlan), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
 pub async fn create_design_plan(
     State(s): State<Arc<AppState>>,
     Path(id): Path<i64>,
@@ -144,19 +145,26 @@ pub async fn create_design_plan(
     let design =
         s.db.design(id)?
             .ok_or_else(|| ApiError::not_found("design", id))?;
-    let target = shape_of(&design["shape"], &s.library, true)?;
+    let shape = design
+        .shape
+        .ok_or_else(|| ApiError::internal("a design read without its shape"))?;
+    let target = shape_of(
+        &serde_json::to_value(shape).unwrap_or(Value::Null),
+        &s.library,
+        true,
+    )?;
     let plan = plan_of(&r.plan, &s.library, "plan")?;
     let mask = mask_of(r.plan.get("mask").and_then(Value::as_str))?;
     let state = ops::start_state(s.library.clone(), target, None, Some(usize::MAX));
     let ticket = s.pool.admit()?;
-    let (valid, report) = s
+    let report = s
         .pool
         .run(ticket, move || ops::check(state, &plan, mask))
         .await?;
-    if !valid {
+    if let Some(fault) = report.fault {
         return Err(ApiError::invalid_with(
             "the plan does not build the design under its mask",
-            report["fault"].clone(),
+            serde_json::to_value(fault).unwrap_or(Value::Null),
         ));
     }
     let stored = s.db.create_plan(id, &r.plan)?;
@@ -165,15 +173,15 @@ pub async fn create_design_plan(
 
 /// The plans stored with a design.
 #[utoipa::path(get, path = "/api/v1/designs/{id}/plans", params(("id" = i64, Path, description = "Design id")),
-    responses((status = 200, description = "`[{id, design_id, created, plan}]`"), (status = 404, body = ErrorBody)))]
+    responses((status = 200, description = "The stored plans, oldest first", body = Vec<StoredPlan>), (status = 404, body = ErrorBody)))]
 pub async fn list_design_plans(
     State(s): State<Arc<AppState>>,
     Path(id): Path<i64>,
-) -> Result<Json<Value>, ApiError> {
+) -> Result<Json<Vec<StoredPlan>>, ApiError> {
     if s.db.design(id)?.is_none() {
         return Err(ApiError::not_found("design", id));
     }
-    Ok(Json(Value::Array(s.db.plans(id)?)))
+    Ok(Json(s.db.plans(id)?))
 }
 
 /// `?format=` of an export.

@@ -11,24 +11,22 @@ pub fn router() -> Router<Arc<AppState>> {
         .route("/jobs/{id}/events", get(job_events))
 }
 
-pub(super) fn job_json(s: &AppState, id: i64) -> Result<Value, ApiError> {
-    let row =
+pub(super) fn job_doc(s: &AppState, id: i64) -> Result<JobDoc, ApiError> {
+    let mut job =
         s.db.job(id)?
             .ok_or_else(|| ApiError::not_found("job", id))?;
-    let mut v = row.to_json();
     if let Some(ctl) = s.jobs.get(id) {
         let view = ctl.view.borrow().clone();
-        v["status"] = json!(view.status);
-        v["progress"] = json!({
-            "nodes": view.nodes, "elapsed_s": view.elapsed_s,
-            "best_covered": view.covered.0, "target": view.covered.1,
+        job.status = view.status;
+        job.progress = Some(JobProgress {
+            nodes: view.nodes,
+            elapsed_s: view.elapsed_s,
+            best_covered: view.covered.0,
+            target: view.covered.1,
+            curve: view.curve,
         });
-        if !view.curve.is_empty() {
-            // A training job's reward curve so far (its result holds all of it).
-            v["progress"]["curve"] = Value::Array(view.curve);
-        }
     }
-    Ok(v)
+    Ok(job)
 }
 
 /// Largest workspace a training job may ask for: the paper network's
@@ -38,37 +36,18 @@ pub const TRAIN_CELLS: usize = 4096;
 /// Most environment steps a training job may ask for.
 pub const TRAIN_STEPS_MAX: u64 = 2_000_000;
 
-/// `POST /jobs` body: a training job.
-#[derive(Debug, Deserialize, ToSchema)]
-pub struct JobRequest {
-    /// `train` (plans run as jobs through `POST /plan?async=true`).
-    pub kind: String,
-    /// The shape to train on.
-    #[schema(value_type = Object)]
-    pub shape: Value,
-    /// The mask filtering the policy (default `full`), or `none` for vanilla RL.
-    pub mask: Option<String>,
-    /// Environment steps at most (default 100000).
-    pub steps: Option<u64>,
-    /// Seed (default 0).
-    pub seed: Option<u64>,
-    /// `paper` (default: the paper's network for this shape's workspace) or
-    /// `generalist` (scores candidates from their features; serves any shape).
-    pub network: Option<String>,
-}
-
 /// Starts a training job: PPO with the action mask on one shape. Its events
 /// carry each update's reward-curve point; the result names the stored
 /// policy (`GET /policies/{id}`) and holds the whole curve.
-#[utoipa::path(post, path = "/api/v1/jobs", request_body = JobRequest,
+#[utoipa::path(post, path = "/api/v1/jobs", request_body = TrainRequest,
     responses(
-        (status = 202, description = "The job; follow `/jobs/{id}/events`"),
+        (status = 202, description = "The job; follow `/jobs/{id}/events`", body = JobDoc),
         (status = 422, description = "Invalid request", body = ErrorBody),
         (status = 503, description = "Solver queue full (Retry-After)", body = ErrorBody),
     ))]
 pub async fn create_job(
     State(s): State<Arc<AppState>>,
-    JsonBody(r): JsonBody<JobRequest>,
+    JsonBody(r): JsonBody<TrainRequest>,
 ) -> Result<Response, ApiError> {
     if r.kind != "train" {
         return Err(ApiError::invalid(
@@ -126,6 +105,7 @@ pub async fn create_job(
     let settings = crate::train::TrainSettings::new(network, mask, steps, r.seed.unwrap_or(0));
     run_job(&s, ticket, "train", &request, move |ctl, state, id| {
         run_training(&start, &settings, ctl, &state.db, id)
+            .map(|r| serde_json::to_value(r).unwrap_or(Value::Null))
             .map_err(|e| json!({ "error": "training failed", "detail": e }))
     })
 }
@@ -157,19 +137,19 @@ where
         let out = state
             .pool
             .run(ticket, move || {
-                ctl2.view.send_modify(|v| v.status = "running");
+                ctl2.view.send_modify(|v| v.status = JobStatus::Running);
                 work(&ctl2, &worker_state, id)
             })
             .await;
         let cancelled = ctl.cancel.load(Ordering::Relaxed);
         let cancel_body = || json!({ "error": "cancelled", "detail": "cancelled by a client" });
         let (status, result, error) = match out {
-            Ok(Ok(doc)) if cancelled => ("cancelled", Some(doc), Some(cancel_body())),
-            Ok(Err(_)) if cancelled => ("cancelled", None, Some(cancel_body())),
-            Ok(Ok(doc)) => ("done", Some(doc), None),
-            Ok(Err(e)) => ("failed", None, Some(e)),
+            Ok(Ok(doc)) if cancelled => (JobStatus::Cancelled, Some(doc), Some(cancel_body())),
+            Ok(Err(_)) if cancelled => (JobStatus::Cancelled, None, Some(cancel_body())),
+            Ok(Ok(doc)) => (JobStatus::Done, Some(doc), None),
+            Ok(Err(e)) => (JobStatus::Failed, None, Some(e)),
             Err(e) => (
-                "failed",
+                JobStatus::Failed,
                 None,
                 Some(json!({ "error": e.error, "detail": e.detail })),
             ),
@@ -183,7 +163,7 @@ fn finish_job(
     state: &AppState,
     ctl: &crate::server::jobs::JobCtl,
     id: i64,
-    status: &'static str,
+    status: JobStatus,
     result: Option<Value>,
     error: Option<Value>,
 ) {
@@ -195,10 +175,14 @@ fn finish_job(
     }
     ctl.view.send_modify(|v| {
         v.status = status;
-        v.outcome = if status == "done" { result } else { error };
+        v.outcome = if status == JobStatus::Done {
+            result
+        } else {
+            error
+        };
     });
     state.jobs.end(id);
-    tracing::info!("job {id} {status}");
+    tracing::info!("job {id} {}", status.name());
 }
 
 /// `202 Accepted` with the job row and its location.
@@ -209,27 +193,27 @@ pub(super) fn accepted(s: &AppState, id: i64) -> Result<Response, ApiError> {
     Ok((
         StatusCode::ACCEPTED,
         [(header::LOCATION, format!("/api/v1/jobs/{id}"))],
-        Json(row.to_json()),
+        Json(row),
     )
         .into_response())
 }
 
 /// Trains on the calling (blocking) thread, publishing each curve point;
-/// stores the policy and returns `{policy_id, builds, env_steps, updates, curve}`.
+/// stores the policy and returns what it made.
 pub(super) fn run_training(
     start: &BuildState,
     settings: &crate::train::TrainSettings,
     ctl: &crate::server::jobs::JobCtl,
     db: &crate::server::db::Db,
     job: i64,
-) -> Result<Value, String> {
+) -> Result<TrainResult, String> {
     let began = std::time::Instant::now();
     let trained = crate::train::train(std::slice::from_ref(start), settings, &mut |p| {
         ctl.view.send_modify(|v| {
             v.elapsed_s = began.elapsed().as_secs_f64();
             v.nodes = p.env_steps;
-            v.point = Some(p.json());
-            v.curve.push(p.json());
+            v.point = Some(p.doc());
+            v.curve.push(p.doc());
         });
         !ctl.cancel.load(Ordering::Relaxed)
     })
@@ -248,36 +232,34 @@ pub(super) fn run_training(
             &doc,
         )
         .map_err(|e| format!("cannot store the policy: {e}"))?;
-    Ok(json!({
-        "policy_id": policy_id,
-        "builds": trained.builds,
-        "env_steps": trained.env_steps,
-        "updates": trained.curve.len(),
-        "curve": trained.curve.iter().map(|p| p.json()).collect::<Vec<_>>(),
-    }))
+    Ok(TrainResult {
+        policy_id,
+        builds: trained.builds,
+        env_steps: trained.env_steps,
+        updates: trained.curve.len(),
+        curve: trained.curve.iter().map(|p| p.doc()).collect(),
+    })
 }
 
 /// Every job, newest first (without results).
-#[utoipa::path(get, path = "/api/v1/jobs", responses((status = 200, description = "`[{id, kind, status, error, created, updated}]`")))]
-pub async fn list_jobs(State(s): State<Arc<AppState>>) -> Result<Json<Value>, ApiError> {
-    Ok(Json(Value::Array(
-        s.db.jobs()?.iter().map(|j| j.to_json()).collect(),
-    )))
+#[utoipa::path(get, path = "/api/v1/jobs", responses((status = 200, description = "Every job, newest first (`result` left out)", body = Vec<JobDoc>)))]
+pub async fn list_jobs(State(s): State<Arc<AppState>>) -> Result<Json<Vec<JobDoc>>, ApiError> {
+    Ok(Json(s.db.jobs()?))
 }
 
 /// One job, with its result when done and its progress while running.
 #[utoipa::path(get, path = "/api/v1/jobs/{id}", params(("id" = i64, Path, description = "Job id")),
-    responses((status = 200, description = "The job"), (status = 404, body = ErrorBody)))]
+    responses((status = 200, description = "The job", body = JobDoc), (status = 404, body = ErrorBody)))]
 pub async fn get_job(
     State(s): State<Arc<AppState>>,
     Path(id): Path<i64>,
-) -> Result<Json<Value>, ApiError> {
-    job_json(&s, id).map(Json)
+) -> Result<Json<JobDoc>, ApiError> {
+    job_doc(&s, id).map(Json)
 }
 
 /// Cancels a queued or running job.
 #[utoipa::path(delete, path = "/api/v1/jobs/{id}", params(("id" = i64, Path, description = "Job id")),
-    responses((status = 202, description = "Cancellation requested"), (status = 404, body = ErrorBody), (status = 409, description = "The job has ended", body = ErrorBody)))]
+    responses((status = 202, description = "Cancellation requested", body = JobDoc), (status = 404, body = ErrorBody), (status = 409, description = "The job has ended", body = ErrorBody)))]
 pub async fn cancel_job(
     State(s): State<Arc<AppState>>,
     Path(id): Path<i64>,
@@ -288,7 +270,7 @@ pub async fn cancel_job(
     match s.jobs.get(id) {
         Some(ctl) => {
             ctl.cancel.store(true, Ordering::Relaxed);
-            Ok((StatusCode::ACCEPTED, Json(job_json(&s, id)?)).into_response())
+            Ok((StatusCode::ACCEPTED, Json(job_doc(&s, id)?)).into_response())
         }
         None => Err(ApiError::conflict(
             "the job has ended",
@@ -302,7 +284,7 @@ pub async fn cancel_job(
 /// then one of `done` (with the result), `failed` or `cancelled`; the stream
 /// ends there.
 #[utoipa::path(get, path = "/api/v1/jobs/{id}/events", params(("id" = i64, Path, description = "Job id")),
-    responses((status = 200, description = "text/event-stream"), (status = 404, body = ErrorBody)))]
+    responses((status = 200, description = "text/event-stream: events `progress`, `done`, `failed`, `cancelled`, each with a `JobEvent` as data", content_type = "text/event-stream", body = JobEvent), (status = 404, body = ErrorBody)))]
 pub async fn job_events(
     State(s): State<Arc<AppState>>,
     Path(id): Path<i64>,
@@ -313,10 +295,9 @@ pub async fn job_events(
     let rx = s.jobs.get(id).map(|c| c.view.subscribe());
     // A job that has ended answers its last state once.
     let last = JobView {
-        status: match row.status.as_str() {
-            "done" => "done",
-            "cancelled" => "cancelled",
-            _ => "failed",
+        status: match row.status {
+            JobStatus::Done | JobStatus::Cancelled => row.status,
+            _ => JobStatus::Failed,
         },
         nodes: 0,
         elapsed_s: 0.0,
@@ -363,5 +344,7 @@ pub async fn job_events(
 
 fn sse_event(view: &JobView) -> Event {
     let (name, data) = view.event();
-    Event::default().event(name).data(data.to_string())
+    Event::default()
+        .event(name)
+        .data(serde_json::to_string(&data).unwrap_or_default())
 }

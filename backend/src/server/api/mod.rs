@@ -24,22 +24,27 @@ use axum::routing::{get, post};
 use axum::{Json, Router};
 use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::{BuildState, DEFAULT_MAX_STEPS};
-use brickplan_shared::format::library::{read_inventory, write_library};
+use brickplan_shared::format::doc::{
+    CheckReport, GeneratedDoc, JobDoc, JobEvent, JobProgress, JobStatus, LimitDoc, MaskAnswer,
+    NoPlanDetail, NoPlanKind, PlanAnswer, PlanStats, RejectedDoc, StabilityReport, TrainResult,
+};
+pub use brickplan_shared::format::doc::{ErrorBody, PlanRequest, TrainRequest};
+use brickplan_shared::format::library::read_inventory;
 use brickplan_shared::format::plan::{read_plan, write_step, Plan};
 use brickplan_shared::format::policy::read_policy;
 use brickplan_shared::format::shape::{read_shape, write_shape};
 use brickplan_shared::grid::{Dims, Shape, MAX_SIDE};
-use brickplan_shared::mask::robot::RobotModel;
 use brickplan_shared::mask::{self, Mask};
 use brickplan_shared::plan::deploy::PolicyPlanner;
 use brickplan_shared::plan::explain::{limits_hit, why_no_plan, LimitHit};
 use brickplan_shared::plan::{PlanError, PlannerKind};
 use brickplan_shared::stability::Analyzer;
 use futures_util::stream::{self, Stream};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 use utoipa::{OpenApi, ToSchema};
 
+use super::db::{Design, PolicySummary, StoredPlan};
 use super::error::{ApiError, JsonBody};
 use super::jobs::{JobView, SolveBudget};
 use super::AppState;
@@ -103,7 +108,7 @@ fn at_most_steps(plan: &Plan, field: &str) -> Result<(), ApiError> {
         policies::get_policy,
     ),
     components(schemas(
-        solve::PlanRequest,
+        PlanRequest,
         solve::CheckRequest,
         solve::StabilityRequest,
         solve::MaskRequest,
@@ -111,22 +116,11 @@ fn at_most_steps(plan: &Plan, field: &str) -> Result<(), ApiError> {
         designs::DesignRequest,
         designs::DesignUpdate,
         designs::DesignPlanRequest,
-        jobs::JobRequest,
+        TrainRequest,
         ErrorBody
     ))
 )]
 pub struct ApiDoc;
-
-/// Every error body.
-#[derive(ToSchema)]
-#[allow(dead_code)]
-pub struct ErrorBody {
-    /// What went wrong, in one line.
-    error: String,
-    /// The field, reason or limit.
-    #[schema(value_type = Object)]
-    detail: Value,
-}
 
 fn mask_of(name: Option<&str>) -> Result<Mask, ApiError> {
     name.map_or(Ok(Mask::Full), |m| {
@@ -183,30 +177,115 @@ pub fn router() -> Router<Arc<AppState>> {
         .merge(policies::router())
 }
 
+/// `GET /health`'s answer.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct Health {
+    /// `ok`.
+    pub status: String,
+    /// The server's version.
+    pub version: String,
+    /// Concurrent solves.
+    pub workers: usize,
+    /// Waiting solves allowed.
+    pub queue_limit: usize,
+    /// Solves in flight or waiting.
+    pub load: usize,
+    /// Jobs marked interrupted at start-up.
+    pub interrupted_at_start: usize,
+}
+
 /// Liveness and load.
-#[utoipa::path(get, path = "/api/v1/health", responses((status = 200, description = "The server is up")))]
-pub async fn health(State(s): State<Arc<AppState>>) -> Json<Value> {
-    Json(json!({
-        "status": "ok",
-        "version": env!("CARGO_PKG_VERSION"),
-        "workers": s.pool.workers,
-        "queue_limit": s.pool.queue,
-        "load": s.pool.load(),
-        "interrupted_at_start": s.interrupted_at_start,
-    }))
+#[utoipa::path(get, path = "/api/v1/health", responses((status = 200, description = "The server is up", body = Health)))]
+pub async fn health(State(s): State<Arc<AppState>>) -> Json<Health> {
+    Json(Health {
+        status: "ok".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        workers: s.pool.workers,
+        queue_limit: s.pool.queue,
+        load: s.pool.load(),
+        interrupted_at_start: s.interrupted_at_start,
+    })
+}
+
+/// `GET /library`'s answer (brickplan's library form).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct LibraryAnswer {
+    /// The brick kinds.
+    pub bricks: Vec<brickplan_shared::brick::BrickKind>,
 }
 
 /// The brick library (the standard eight kinds).
-#[utoipa::path(get, path = "/api/v1/library", responses((status = 200, description = "Brick kinds: id, name, size, mass, LDraw part, colour")))]
-pub async fn library(State(s): State<Arc<AppState>>) -> Json<Value> {
-    Json(write_library(&s.library))
+#[utoipa::path(get, path = "/api/v1/library", responses((status = 200, description = "Brick kinds: id, name, size, mass, LDraw part, colour", body = LibraryAnswer)))]
+pub async fn library(State(s): State<Arc<AppState>>) -> Json<LibraryAnswer> {
+    Json(LibraryAnswer {
+        bricks: s.library.bricks.clone(),
+    })
 }
 
 /// This document.
-#[utoipa::path(get, path = "/api/v1/openapi.json", responses((status = 200, description = "OpenAPI 3 document")))]
+#[utoipa::path(get, path = "/api/v1/openapi.json", responses((status = 200, description = "OpenAPI 3 document", body = Object)))]
 pub async fn openapi() -> Response {
     match ApiDoc::openapi().to_json() {
         Ok(text) => ([(header::CONTENT_TYPE, "application/json")], text).into_response(),
         Err(e) => ApiError::internal(e).into_response(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn refs<'a>(v: &'a Value, out: &mut Vec<&'a str>) {
+        match v {
+            Value::Object(m) => {
+                if let Some(Value::String(r)) = m.get("$ref") {
+                    out.push(r);
+                }
+                m.values().for_each(|x| refs(x, out));
+            }
+            Value::Array(a) => a.iter().for_each(|x| refs(x, out)),
+            _ => {}
+        }
+    }
+
+    #[test]
+    fn every_json_answer_has_a_schema_and_every_reference_resolves() {
+        let doc = serde_json::to_value(ApiDoc::openapi()).unwrap();
+        let schemas = &doc["components"]["schemas"];
+        let mut missing = Vec::new();
+        for (path, ops) in doc["paths"].as_object().unwrap() {
+            for (method, op) in ops.as_object().unwrap() {
+                for (status, r) in op["responses"].as_object().unwrap() {
+                    let typed = r["content"]
+                        .as_object()
+                        .is_some_and(|c| c.values().all(|m| !m["schema"].is_null()));
+                    // 204 and file downloads have no JSON body; everything
+                    // else answers a typed document.
+                    let file = path.ends_with("/export") && status == "200";
+                    if status != "204" && !file && !typed {
+                        missing.push(format!("{method} {path} {status}"));
+                    }
+                }
+            }
+        }
+        assert!(missing.is_empty(), "answers without a schema: {missing:?}");
+        let mut all = Vec::new();
+        refs(&doc, &mut all);
+        assert!(all.len() > 20, "{} references", all.len());
+        for r in all {
+            let name = r.trim_start_matches("#/components/schemas/");
+            assert!(schemas.get(name).is_some(), "{r} does not resolve");
+        }
+        for name in [
+            "PlanAnswer",
+            "CheckReport",
+            "StabilityReport",
+            "JobDoc",
+            "ShapeDoc",
+        ] {
+            assert!(schemas.get(name).is_some(), "{name} is in the document");
+        }
+        let status = &schemas["JobStatus"]["enum"];
+        assert_eq!(status.as_array().map(Vec::len), Some(6), "{status}");
     }
 }

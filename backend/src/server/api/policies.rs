@@ -10,14 +10,16 @@ pub fn router() -> Router<Arc<AppState>> {
 }
 
 /// Every stored policy, newest first (without weights).
-#[utoipa::path(get, path = "/api/v1/policies", responses((status = 200, description = "`[{id, job_id, shape, mask, trained_steps, builds, created}]`")))]
-pub async fn list_policies(State(s): State<Arc<AppState>>) -> Result<Json<Value>, ApiError> {
-    Ok(Json(Value::Array(s.db.policies()?)))
+#[utoipa::path(get, path = "/api/v1/policies", responses((status = 200, description = "Every stored policy, newest first", body = Vec<PolicySummary>)))]
+pub async fn list_policies(
+    State(s): State<Arc<AppState>>,
+) -> Result<Json<Vec<PolicySummary>>, ApiError> {
+    Ok(Json(s.db.policies()?))
 }
 
 /// One policy file (`brickplan-policy`), for `brickplan plan --planner policy`.
 #[utoipa::path(get, path = "/api/v1/policies/{id}", params(("id" = i64, Path, description = "Policy id")),
-    responses((status = 200, description = "The policy document"), (status = 404, body = ErrorBody)))]
+    responses((status = 200, description = "The policy document (`brickplan-policy`, docs/formats.md)", body = Object), (status = 404, body = ErrorBody)))]
 pub async fn get_policy(
     State(s): State<Arc<AppState>>,
     Path(id): Path<i64>,

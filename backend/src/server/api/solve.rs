@@ -13,36 +13,6 @@ pub fn router() -> Router<Arc<AppState>> {
         .route("/generate", post(generate))
 }
 
-/// `POST /plan` body.
-#[derive(Debug, Deserialize, ToSchema)]
-pub struct PlanRequest {
-    /// The target shape `{name, size, voxels}` (or a StableLego task graph).
-    #[schema(value_type = Object)]
-    pub shape: Value,
-    /// `intuitive`, `operable`, `heuristic`, `full` (default) or `robot`.
-    pub mask: Option<String>,
-    /// `search` (default), `mcts`, or `policy` (a stored policy, `policy_id`).
-    pub planner: Option<String>,
-    /// With planner `policy`: the stored policy (`GET /api/v1/policies`).
-    pub policy_id: Option<i64>,
-    /// Inventory `{"<id>": count}` (`null`: unlimited); by default the
-    /// paper's counts for a shape at the paper's scale, else unlimited.
-    #[schema(value_type = Option<Object>)]
-    pub inventory: Option<Value>,
-    /// Step limit; by default 60 (the paper's) for a shape at the paper's
-    /// scale, else one step per voxel.
-    pub max_steps: Option<usize>,
-    /// Planner seed.
-    pub seed: Option<u64>,
-    /// Seconds (default 10; at most 60, or 600 for a job).
-    pub time_limit_s: Option<f64>,
-    /// MCTS rollouts per decision.
-    pub iterations: Option<u32>,
-    /// Robot model for the `robot` mask.
-    #[schema(value_type = Option<Object>)]
-    pub robot: Option<Value>,
-}
-
 /// `?async=true` turns a solve into a job.
 #[derive(Debug, Deserialize)]
 pub struct AsyncQuery {
@@ -112,13 +82,11 @@ fn parse_plan_request(
         ));
     }
     let mut state = ops::start_state(library.clone(), target, inventory, r.max_steps);
-    if let Some(v) = &r.robot {
-        let model: RobotModel = serde_json::from_value(v.clone())
-            .map_err(|e| ApiError::invalid("robot", format!("robot: {e}")))?;
+    if let Some(model) = &r.robot {
         model
             .validate()
             .map_err(|e| ApiError::invalid("robot", format!("robot.{e}")))?;
-        state.robot = model;
+        state.robot = model.clone();
     }
     Ok(PlanJob {
         state,
@@ -135,44 +103,67 @@ fn parse_plan_request(
     })
 }
 
-/// A failed plan as an error body: the reason in words and its kind.
-fn no_plan(e: &PlanError, start: &BuildState, mask: Mask) -> Value {
-    let kind = match e {
-        PlanError::TimeLimit { .. } => "time_limit",
-        PlanError::Impossible(_) => "impossible",
-        PlanError::Exhausted { .. } => "exhausted",
-        PlanError::PolicyStuck { .. } => "policy_stuck",
-    };
-    let mut detail =
-        json!({ "kind": kind, "reason": why_no_plan(start, e, mask, &Analyzer::new()) });
-    if let PlanError::TimeLimit {
-        best_covered,
-        target,
-        ..
-    } = e
-    {
-        detail["best_covered"] = json!(best_covered);
-        detail["target"] = json!(target);
-    }
-    // The limits it ran into, by the request field that raises each.
-    let limits: Vec<Value> = limits_hit(start, e)
-        .iter()
-        .map(|hit| match hit {
-            LimitHit::Steps { limit, needed } => json!({
-                "field": "max_steps", "value": limit, "needed": needed, "reason": hit.to_string(),
-            }),
-            LimitHit::Inventory { ran_out, .. } => json!({
-                "field": "inventory", "ran_out": ran_out, "reason": hit.to_string(),
-            }),
-        })
-        .collect();
-    if !limits.is_empty() {
-        detail["limits"] = json!(limits);
-    }
-    json!({ "error": "no plan", "detail": detail })
+/// The error body of a failed plan: `no plan` with why.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct NoPlanBody {
+    /// `no plan`.
+    pub error: String,
+    /// Why, and the limits it ran into.
+    pub detail: NoPlanDetail,
 }
 
-fn solve_plan(job: PlanJob, ctl: Option<Arc<crate::server::jobs::JobCtl>>) -> Result<Value, Value> {
+/// A failed plan as an error body: the reason in words and its kind.
+fn no_plan(e: &PlanError, start: &BuildState, mask: Mask) -> NoPlanBody {
+    let kind = match e {
+        PlanError::TimeLimit { .. } => NoPlanKind::TimeLimit,
+        PlanError::Impossible(_) => NoPlanKind::Impossible,
+        PlanError::Exhausted { .. } => NoPlanKind::Exhausted,
+        PlanError::PolicyStuck { .. } => NoPlanKind::PolicyStuck,
+    };
+    let (best_covered, target) = match e {
+        PlanError::TimeLimit {
+            best_covered,
+            target,
+            ..
+        } => (Some(*best_covered), Some(*target)),
+        _ => (None, None),
+    };
+    // The limits it ran into, by the request field that raises each.
+    let limits = limits_hit(start, e)
+        .iter()
+        .map(|hit| match hit {
+            LimitHit::Steps { limit, needed } => LimitDoc {
+                field: "max_steps".into(),
+                value: Some(*limit),
+                needed: *needed,
+                ran_out: None,
+                reason: hit.to_string(),
+            },
+            LimitHit::Inventory { ran_out, .. } => LimitDoc {
+                field: "inventory".into(),
+                value: None,
+                needed: None,
+                ran_out: Some(ran_out.clone()),
+                reason: hit.to_string(),
+            },
+        })
+        .collect();
+    NoPlanBody {
+        error: "no plan".into(),
+        detail: NoPlanDetail {
+            kind,
+            reason: why_no_plan(start, e, mask, &Analyzer::new()),
+            best_covered,
+            target,
+            limits,
+        },
+    }
+}
+
+fn solve_plan(
+    job: PlanJob,
+    ctl: Option<Arc<crate::server::jobs::JobCtl>>,
+) -> Result<PlanAnswer, NoPlanBody> {
     let mut budget = SolveBudget::new(job.limit, ctl);
     let mask = job.settings.mask;
     let out = match job.policy {
@@ -187,9 +178,13 @@ fn solve_plan(job: PlanJob, ctl: Option<Arc<crate::server::jobs::JobCtl>>) -> Re
         None => ops::plan(job.state, job.settings, &mut budget),
     };
     match out {
-        Ok(doc) => {
-            let stats = doc["stats"].clone();
-            Ok(json!({ "plan": doc, "stats": stats }))
+        Ok(plan) => {
+            let stats = plan.stats.unwrap_or(PlanStats {
+                nodes: 0,
+                lp_solves: 0,
+                plan_ms: 0.0,
+            });
+            Ok(PlanAnswer { plan, stats })
         }
         Err(no) => Err(no_plan(&no.error, &no.start, mask)),
     }
@@ -200,9 +195,9 @@ fn solve_plan(job: PlanJob, ctl: Option<Arc<crate::server::jobs::JobCtl>>) -> Re
 #[utoipa::path(post, path = "/api/v1/plan", request_body = PlanRequest,
     params(("async" = Option<bool>, Query, description = "Run as a job")),
     responses(
-        (status = 200, description = "`{plan, stats}`"),
-        (status = 202, description = "The job (with `?async=true`)"),
-        (status = 422, description = "Invalid request, or no plan (`detail.kind`, `detail.reason`)", body = ErrorBody),
+        (status = 200, description = "The plan and what it cost", body = PlanAnswer),
+        (status = 202, description = "The job (with `?async=true`)", body = JobDoc),
+        (status = 422, description = "No plan (`detail.kind`, `detail.reason`), or an invalid request (an `ErrorBody`)", body = NoPlanBody),
         (status = 503, description = "Solver queue full (Retry-After)", body = ErrorBody),
     ))]
 pub async fn plan(
@@ -225,10 +220,12 @@ pub async fn plan(
         .unwrap_or(Value::Null);
         return run_job(&s, ticket, "plan", &request, move |ctl, _, _| {
             solve_plan(job, Some(ctl.clone()))
+                .map(|a| serde_json::to_value(a).unwrap_or(Value::Null))
+                .map_err(|b| serde_json::to_value(b).unwrap_or(Value::Null))
         });
     }
     match s.pool.run(ticket, move || solve_plan(job, None)).await? {
-        Ok(doc) => Ok(Json(doc).into_response()),
+        Ok(answer) => Ok(Json(answer).into_response()),
         Err(body) => Ok((StatusCode::UNPROCESSABLE_ENTITY, Json(body)).into_response()),
     }
 }
@@ -255,11 +252,11 @@ pub struct CheckRequest {
 
 /// Replays a plan and checks every step against the mask.
 #[utoipa::path(post, path = "/api/v1/check", request_body = CheckRequest,
-    responses((status = 200, description = "`{valid, mask, steps, fault}`"), (status = 422, body = ErrorBody)))]
+    responses((status = 200, description = "Whether every step passes, each step's score, the first fault", body = CheckReport), (status = 422, body = ErrorBody)))]
 pub async fn check(
     State(s): State<Arc<AppState>>,
     JsonBody(r): JsonBody<CheckRequest>,
-) -> Result<Json<Value>, ApiError> {
+) -> Result<Json<CheckReport>, ApiError> {
     let target = shape_of(&r.shape, &s.library, true)?;
     let plan = plan_of(&r.plan, &s.library, "plan")?;
     at_most_steps(&plan, "plan")?;
@@ -267,7 +264,7 @@ pub async fn check(
     let inventory = inventory_of(r.inventory.as_ref(), &s.library)?;
     let state = ops::start_state(s.library.clone(), target, inventory, r.max_steps);
     let ticket = s.pool.admit()?;
-    let (_, report) = s
+    let report = s
         .pool
         .run(ticket, move || ops::check(state, &plan, mask))
         .await?;
@@ -285,11 +282,11 @@ pub struct StabilityRequest {
 /// StableLego's force model on a structure: per-brick scores, the weakest
 /// brick and why.
 #[utoipa::path(post, path = "/api/v1/stability", request_body = StabilityRequest,
-    responses((status = 200, description = "`{scores, stable, weakest, weakest_reason, ...}`"), (status = 422, body = ErrorBody)))]
+    responses((status = 200, description = "Per-brick scores, the verdict, the weakest brick and why", body = StabilityReport), (status = 422, body = ErrorBody)))]
 pub async fn stability(
     State(s): State<Arc<AppState>>,
     JsonBody(r): JsonBody<StabilityRequest>,
-) -> Result<Json<Value>, ApiError> {
+) -> Result<Json<StabilityReport>, ApiError> {
     let plan = plan_of(&r.structure, &s.library, "structure")?;
     at_most_steps(&plan, "structure")?;
     let library = s.library.clone();
@@ -322,11 +319,11 @@ pub struct MaskRequest {
 /// The valid actions after a partial build, and on request why every other
 /// candidate is rejected.
 #[utoipa::path(post, path = "/api/v1/mask", request_body = MaskRequest,
-    responses((status = 200, description = "`{valid: [placement], rejected?: [{placement, constraint, reason}]}`"), (status = 422, body = ErrorBody)))]
+    responses((status = 200, description = "The valid placements (and on request the rejected ones, with why)", body = MaskAnswer), (status = 422, body = ErrorBody)))]
 pub async fn mask_actions(
     State(s): State<Arc<AppState>>,
     JsonBody(r): JsonBody<MaskRequest>,
-) -> Result<Json<Value>, ApiError> {
+) -> Result<Json<MaskAnswer>, ApiError> {
     let target = shape_of(&r.shape, &s.library, true)?;
     let mask = mask_of(r.mask.as_deref())?;
     if target.voxels.len() > MASK_VOXELS_MAX {
@@ -360,11 +357,12 @@ pub async fn mask_actions(
                 state.apply(*p);
             }
             let valid = mask::valid_actions(&mut state, mask, &analyzer);
-            let mut out = json!({
-                "mask": mask.name(),
-                "steps_so_far": so_far.len(),
-                "valid": valid.iter().map(|p| write_step(p, &library)).collect::<Vec<_>>(),
-            });
+            let mut out = MaskAnswer {
+                mask: mask.name().to_string(),
+                steps_so_far: so_far.len(),
+                valid: valid.iter().map(|p| write_step(p, &library)).collect(),
+                rejected: None,
+            };
             if reasons {
                 let mut seen = std::collections::HashSet::new();
                 let mut rejected = Vec::new();
@@ -380,15 +378,15 @@ pub async fn mask_actions(
                             continue;
                         }
                         if let Err(rej) = mask::check_step(&mut state, &p, mask, &analyzer) {
-                            rejected.push(json!({
-                                "placement": write_step(&p, &library),
-                                "constraint": rej.constraint().name(),
-                                "reason": rej.to_string(),
-                            }));
+                            rejected.push(RejectedDoc {
+                                placement: write_step(&p, &library),
+                                constraint: rej.constraint().name().to_string(),
+                                reason: rej.to_string(),
+                            });
                         }
                     }
                 }
-                out["rejected"] = Value::Array(rejected);
+                out.rejected = Some(rejected);
             }
             Ok(out)
         })
@@ -409,14 +407,21 @@ pub struct GenerateRequest {
     pub size: Option<[u32; 3]>,
 }
 
+/// `POST /generate`'s answer.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct GenerateAnswer {
+    /// The shapes, each with its witness plan.
+    pub shapes: Vec<GeneratedDoc>,
+}
+
 /// Random buildable shapes grown under the full mask, each with its witness
 /// plan.
 #[utoipa::path(post, path = "/api/v1/generate", request_body = GenerateRequest,
-    responses((status = 200, description = "`{shapes: [{shape, plan}]}`"), (status = 422, body = ErrorBody)))]
+    responses((status = 200, description = "The shapes, each with its witness plan", body = GenerateAnswer), (status = 422, body = ErrorBody)))]
 pub async fn generate(
     State(s): State<Arc<AppState>>,
     JsonBody(r): JsonBody<GenerateRequest>,
-) -> Result<Json<Value>, ApiError> {
+) -> Result<Json<GenerateAnswer>, ApiError> {
     if !(1..=GENERATE_MAX).contains(&r.count) {
         return Err(ApiError::invalid(
             "count",
@@ -449,7 +454,7 @@ pub async fn generate(
             let mut shapes = Vec::new();
             for i in 0..count {
                 let name = format!("gen_{i:03}");
-                let (shape, plan) = ops::generate_one(
+                let generated = ops::generate_one(
                     &name,
                     &library,
                     &inventory,
@@ -459,9 +464,9 @@ pub async fn generate(
                     &analyzer,
                 )
                 .map_err(|e| ApiError::invalid("generate", e.to_string()))?;
-                shapes.push(json!({ "shape": shape, "plan": plan }));
+                shapes.push(generated);
             }
-            Ok(json!({ "shapes": shapes }))
+            Ok(GenerateAnswer { shapes })
         })
         .await?
         .map(Json)

@@ -1,0 +1,786 @@
+//! The typed documents that cross an edge: what the CLI prints with `--json`,
+//! what the REST API answers, what the page reads back. Each is a serde type
+//! whose field names are the wire names of `docs/formats.md`; with the
+//! `openapi` feature each is also a `utoipa` schema, so the server's OpenAPI
+//! document shows these types rather than prose.
+//!
+//! The inputs with two accepted forms (a shape as voxels or as a StableLego
+//! task graph, a plan as `{"steps"}` or as a StableLego dictionary) keep their
+//! path-tracking readers in [`super::shape`] and [`super::plan`]; the
+//! documents here are what brickplan itself writes, in one form, and
+//! [`decode`] reads any of them back with the path of a wrong field.
+
+use std::collections::BTreeMap;
+
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+
+use crate::brick::{Inventory, Library};
+use crate::error::{Error, Result};
+use crate::grid::Cell;
+use crate::mask::robot::Manipulation;
+use crate::placement::Placement;
+use crate::robot::{Grasp, RobotModel};
+use serde_json::Value;
+
+#[cfg(feature = "openapi")]
+use utoipa::ToSchema;
+
+/// Decodes a typed document from a parsed value; an error names the path of
+/// the field that is wrong (`plan.steps[3].x: invalid type: ...`).
+pub fn decode<T: DeserializeOwned>(v: serde_json::Value) -> Result<T> {
+    serde_path_to_error::deserialize(v).map_err(|e| {
+        let path = e.path().to_string();
+        let path = if path == "." { "$".to_string() } else { path };
+        Error::format(path, e.into_inner().to_string())
+    })
+}
+
+/// An inventory on the wire: `{"<brick id>": count}`, `null` for an
+/// unlimited supply.
+pub type InventoryDoc = BTreeMap<u32, Option<u32>>;
+
+/// `inv` as an [`InventoryDoc`] (every kind of `library`).
+pub fn inventory_doc(inv: &Inventory, library: &Library) -> InventoryDoc {
+    library
+        .bricks
+        .iter()
+        .enumerate()
+        .map(|(k, b)| {
+            let c = inv.count(k);
+            (b.id, (c != u32::MAX).then_some(c))
+        })
+        .collect()
+}
+
+/// A shape in brickplan's form: `{"name", "size": [X, Y, Z], "voxels"}`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct ShapeDoc {
+    /// Its name.
+    pub name: String,
+    /// The workspace `[X, Y, Z]`: studs along x and y, layers along z.
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<u32>, min_items = 3, max_items = 3))]
+    pub size: [u32; 3],
+    /// The target voxels `[x, y, z]`, sorted.
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Vec<u32>>))]
+    pub voxels: Vec<Cell>,
+}
+
+/// A generated shape and its witness plan (`POST /generate`, `brickplan
+/// generate`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct GeneratedDoc {
+    /// The shape.
+    pub shape: ShapeDoc,
+    /// A plan that builds it under the full mask.
+    pub plan: PlanDoc,
+}
+
+/// One placement: `{"brick_id", "x", "y", "z", "ori"}`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct PlacementDoc {
+    /// The brick kind's id in the library.
+    pub brick_id: u32,
+    /// Lowest stud x.
+    pub x: u32,
+    /// Lowest stud y.
+    pub y: u32,
+    /// Layer.
+    pub z: u32,
+    /// Orientation: 0 along x, 1 along y (0 for square kinds).
+    #[serde(default)]
+    pub ori: u8,
+}
+
+impl PlacementDoc {
+    /// `p` with its kind written as the library's id.
+    pub fn of(p: &Placement, library: &Library) -> PlacementDoc {
+        PlacementDoc {
+            brick_id: library.kind(p.kind).id,
+            x: p.x,
+            y: p.y,
+            z: p.z,
+            ori: p.ori,
+        }
+    }
+}
+
+/// How the robot performs a step (mask `robot`): the grasp and the placed
+/// brick that holds the structure during the press (`None`: none needed).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ManipulationDoc {
+    /// `top` or `bottom`.
+    pub grasp: Grasp,
+    /// The support tool's brick, if the press needs one.
+    pub support: Option<PlacementDoc>,
+}
+
+impl ManipulationDoc {
+    /// `m` in wire form.
+    pub fn of(m: &Manipulation, library: &Library) -> ManipulationDoc {
+        ManipulationDoc {
+            grasp: m.grasp,
+            support: m.support.map(|s| PlacementDoc::of(&s, library)),
+        }
+    }
+}
+
+/// `support`: absent (no robot step), `null` (no support needed), or a
+/// placement; serde reads a present `null` as `Some(None)` through this.
+fn present<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> std::result::Result<Option<Option<PlacementDoc>>, D::Error> {
+    Option::<PlacementDoc>::deserialize(d).map(Some)
+}
+
+/// A step of a plan: the placement, the weakest brick's score after it, and
+/// (mask `robot`) how the robot performs it. The fields are flat on the wire
+/// (no `#[serde(flatten)]`, which would lose a wrong field's path).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct StepDoc {
+    /// The brick kind's id in the library.
+    pub brick_id: u32,
+    /// Lowest stud x.
+    pub x: u32,
+    /// Lowest stud y.
+    pub y: u32,
+    /// Layer.
+    pub z: u32,
+    /// Orientation: 0 along x, 1 along y (0 for square kinds).
+    #[serde(default)]
+    pub ori: u8,
+    /// The weakest brick's StableLego score after the step (rounded to 1e-6;
+    /// absent where the mask runs no S).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_score: Option<f64>,
+    /// Mask `robot`: the grasp.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grasp: Option<Grasp>,
+    /// Mask `robot`: the support tool's brick (`null`: none needed).
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<PlacementDoc>))]
+    pub support: Option<Option<PlacementDoc>>,
+}
+
+impl StepDoc {
+    /// A step at `p` with its score and manipulation.
+    pub fn new(p: PlacementDoc, max_score: Option<f64>, robot: Option<ManipulationDoc>) -> StepDoc {
+        StepDoc {
+            brick_id: p.brick_id,
+            x: p.x,
+            y: p.y,
+            z: p.z,
+            ori: p.ori,
+            max_score,
+            grasp: robot.map(|m| m.grasp),
+            support: robot.map(|m| m.support),
+        }
+    }
+
+    /// Where the brick goes.
+    pub fn placement(&self) -> PlacementDoc {
+        PlacementDoc {
+            brick_id: self.brick_id,
+            x: self.x,
+            y: self.y,
+            z: self.z,
+            ori: self.ori,
+        }
+    }
+
+    /// How the robot performs it (mask `robot`).
+    pub fn robot(&self) -> Option<ManipulationDoc> {
+        self.grasp.map(|grasp| ManipulationDoc {
+            grasp,
+            support: self.support.flatten(),
+        })
+    }
+}
+
+/// What a solve cost.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct PlanStats {
+    /// Search nodes (or policy decisions) expanded.
+    pub nodes: u64,
+    /// Stability LPs solved.
+    pub lp_solves: u64,
+    /// Wall time of the solve, milliseconds.
+    pub plan_ms: f64,
+}
+
+/// A plan document: the steps in build order with what makes them checkable.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct PlanDoc {
+    /// Name of the shape it builds.
+    #[serde(default)]
+    pub shape: String,
+    /// The mask every step passed.
+    pub mask: String,
+    /// The planner that found it.
+    pub planner: String,
+    /// The planner's seed.
+    pub seed: u64,
+    /// The inventory at the start.
+    #[cfg_attr(feature = "openapi", schema(value_type = Object))]
+    pub inventory: InventoryDoc,
+    /// The steps, in build order.
+    pub steps: Vec<StepDoc>,
+    /// What the solve cost (absent in a plan written by hand).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stats: Option<PlanStats>,
+}
+
+/// `POST /plan`'s answer: the plan and what it cost.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct PlanAnswer {
+    /// The plan document.
+    pub plan: PlanDoc,
+    /// What the solve cost (as `plan.stats`).
+    pub stats: PlanStats,
+}
+
+/// Why a planner found no plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum NoPlanKind {
+    /// The time limit ran out first.
+    TimeLimit,
+    /// No plan exists (a voxel no brick can cover, too few steps or bricks).
+    Impossible,
+    /// The search tried everything it may.
+    Exhausted,
+    /// A policy reached a state where it could not go on.
+    PolicyStuck,
+}
+
+/// A limit of the request that a failed plan ran into, by the request field
+/// that raises it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct LimitDoc {
+    /// `max_steps` or `inventory`.
+    pub field: String,
+    /// The step limit (`max_steps`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub value: Option<usize>,
+    /// Steps the shape needs at least (`max_steps`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub needed: Option<usize>,
+    /// Brick ids the plan ran out of (`inventory`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ran_out: Option<Vec<u32>>,
+    /// In words.
+    pub reason: String,
+}
+
+/// The detail of a `no plan` error.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct NoPlanDetail {
+    /// Why, in one word.
+    pub kind: NoPlanKind,
+    /// Why, in words (the voxel, the constraint, the limit).
+    pub reason: String,
+    /// Time limit: voxels the best partial build covered.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub best_covered: Option<usize>,
+    /// Time limit: the target's voxels.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<usize>,
+    /// The request's limits it ran into.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub limits: Vec<LimitDoc>,
+}
+
+/// A step that passed a check.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct CheckedStep {
+    /// Its index.
+    pub step: usize,
+    /// The weakest brick's score after it (`null` where S did not run).
+    pub max_score: Option<f64>,
+    /// Mask `robot`: the grasp.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grasp: Option<Grasp>,
+    /// Mask `robot`: the support tool's brick (`null`: none needed).
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<PlacementDoc>))]
+    pub support: Option<Option<PlacementDoc>>,
+}
+
+/// The first fault of a plan that does not check.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct FaultDoc {
+    /// In words.
+    pub message: String,
+    /// The failing step's index (absent for a plan-level fault: too many
+    /// steps, an incomplete build).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step: Option<usize>,
+    /// The constraint it breaks: `task`, `collision`, `inventory`,
+    /// `operability`, `connectivity`, `stability`, `robot`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub constraint: Option<String>,
+    /// The failing step's placement.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub placement: Option<PlacementDoc>,
+    /// The brick involved (a step index): the one overlapped, or the weakest.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub brick: Option<usize>,
+    /// Stability: the weakest brick's score.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub score: Option<f64>,
+    /// The cell involved `[x, y, z]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<Vec<u32>>))]
+    pub cell: Option<Cell>,
+}
+
+/// `check`'s report: whether every step passes the mask and the build is
+/// complete.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct CheckReport {
+    /// Whether the plan checks.
+    pub valid: bool,
+    /// The mask it was checked under.
+    pub mask: String,
+    /// The steps that passed, in order.
+    pub steps: Vec<CheckedStep>,
+    /// The first fault (`null` when valid).
+    pub fault: Option<FaultDoc>,
+}
+
+/// `stability`'s report: StableLego's force model on a structure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct StabilityReport {
+    /// Per brick (in the structure's order), its score in `[0, 1]` (1: fails).
+    pub scores: Vec<f64>,
+    /// Whether every brick holds.
+    pub stable: bool,
+    /// Whether every score is below the mask's threshold.
+    pub passes_mask: bool,
+    /// The weakest brick's score.
+    pub max_score: f64,
+    /// The weakest brick's index.
+    pub weakest: Option<usize>,
+    /// Why the weakest brick fails (if it does).
+    pub weakest_reason: Option<String>,
+    /// Per brick, why it fails (`null`: it holds).
+    pub failures: Vec<Option<String>>,
+    /// Whether the analysis converged.
+    pub converged: bool,
+    /// Whether the ties rule chose among equally cheap force distributions.
+    pub ties_broken: bool,
+    /// Linear programs solved.
+    pub lp_solves: usize,
+    /// Wall time, milliseconds.
+    pub solve_ms: f64,
+}
+
+/// A candidate placement the mask rejects, and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct RejectedDoc {
+    /// The candidate.
+    pub placement: PlacementDoc,
+    /// The constraint that rejects it (`task`, `collision`, ...).
+    pub constraint: String,
+    /// In words.
+    pub reason: String,
+}
+
+/// `mask`'s answer: the valid actions after a partial build.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct MaskAnswer {
+    /// The mask.
+    pub mask: String,
+    /// Steps replayed before enumerating.
+    pub steps_so_far: usize,
+    /// Every placement the mask allows next.
+    pub valid: Vec<PlacementDoc>,
+    /// With `reasons`: every rejected candidate covering an uncovered voxel.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rejected: Option<Vec<RejectedDoc>>,
+}
+
+/// A plan request: the body of `POST /plan`, and what the page hands its
+/// in-page planner. `shape` is either form `read_shape` reads (brickplan's,
+/// or a StableLego task graph) and `inventory` is read against the library,
+/// so both stay values here and their readers name the wrong field.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct PlanRequest {
+    /// The target shape `{name, size, voxels}` (or a StableLego task graph).
+    #[cfg_attr(feature = "openapi", schema(value_type = ShapeDoc))]
+    pub shape: Value,
+    /// `intuitive`, `operable`, `heuristic`, `full` (default) or `robot`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mask: Option<String>,
+    /// `search` (default), `mcts`, or `policy` (a stored policy, `policy_id`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planner: Option<String>,
+    /// With planner `policy`: the stored policy (`GET /api/v1/policies`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub policy_id: Option<i64>,
+    /// Inventory `{"<id>": count}` (a count of `null`: unlimited); by default
+    /// the paper's counts for a shape at the paper's scale, else unlimited.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<std::collections::HashMap<String, Option<u32>>>))]
+    pub inventory: Option<Value>,
+    /// Step limit; by default 60 (the paper's) for a shape at the paper's
+    /// scale, else one step per voxel.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_steps: Option<usize>,
+    /// Planner seed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// Seconds (default 10; at most 60, or 600 for a job).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_limit_s: Option<f64>,
+    /// MCTS rollouts per decision.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iterations: Option<u32>,
+    /// Robot model for the `robot` mask (defaults for fields left out).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<RobotModel>,
+}
+
+/// A training job: the body of `POST /jobs`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct TrainRequest {
+    /// `train` (plans run as jobs through `POST /plan?async=true`).
+    pub kind: String,
+    /// The shape to train on.
+    #[cfg_attr(feature = "openapi", schema(value_type = ShapeDoc))]
+    pub shape: Value,
+    /// The mask filtering the policy (default `full`), or `none` for vanilla RL.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mask: Option<String>,
+    /// Environment steps at most (default 100000).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steps: Option<u64>,
+    /// Seed (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// `paper` (default: the paper's network for this shape's workspace) or
+    /// `generalist` (scores candidates from their features; serves any shape).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub network: Option<String>,
+}
+
+/// Where a job is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+#[serde(rename_all = "lowercase")]
+pub enum JobStatus {
+    /// Waiting for a worker.
+    Queued,
+    /// Solving or training.
+    Running,
+    /// Finished with a result.
+    Done,
+    /// Finished with an error.
+    Failed,
+    /// Cancelled by its client.
+    Cancelled,
+    /// The server stopped while the job was queued or running.
+    Interrupted,
+}
+
+impl JobStatus {
+    /// Every status, in order.
+    pub const ALL: [JobStatus; 6] = [
+        JobStatus::Queued,
+        JobStatus::Running,
+        JobStatus::Done,
+        JobStatus::Failed,
+        JobStatus::Cancelled,
+        JobStatus::Interrupted,
+    ];
+
+    /// The wire name.
+    pub fn name(self) -> &'static str {
+        match self {
+            JobStatus::Queued => "queued",
+            JobStatus::Running => "running",
+            JobStatus::Done => "done",
+            JobStatus::Failed => "failed",
+            JobStatus::Cancelled => "cancelled",
+            JobStatus::Interrupted => "interrupted",
+        }
+    }
+
+    /// The status named `s`.
+    pub fn parse(s: &str) -> Option<JobStatus> {
+        JobStatus::ALL.into_iter().find(|j| j.name() == s)
+    }
+
+    /// Whether the job has ended.
+    pub fn finished(self) -> bool {
+        !matches!(self, JobStatus::Queued | JobStatus::Running)
+    }
+}
+
+/// A job: as stored, and while it runs, its progress.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct JobDoc {
+    /// Id.
+    pub id: i64,
+    /// `plan` or `train`.
+    pub kind: String,
+    /// Where it is.
+    pub status: JobStatus,
+    /// The result (`done`; a cancelled job's partial result): a
+    /// [`PlanAnswer`] or a [`TrainResult`].
+    #[serde(default)]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<Object>))]
+    pub result: Option<Value>,
+    /// The error body (`failed`, `cancelled`, `interrupted`).
+    #[serde(default)]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<Object>))]
+    pub error: Option<Value>,
+    /// RFC 3339.
+    pub created: String,
+    /// RFC 3339.
+    pub updated: String,
+    /// While it runs: how far it is.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub progress: Option<JobProgress>,
+}
+
+/// A running job's progress.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct JobProgress {
+    /// Search nodes (or environment steps) so far.
+    pub nodes: u64,
+    /// Seconds since it started.
+    pub elapsed_s: f64,
+    /// Voxels the best partial build covers.
+    pub best_covered: usize,
+    /// The target's voxels.
+    pub target: usize,
+    /// A training job's reward curve so far (its result holds all of it).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub curve: Vec<CurvePointDoc>,
+}
+
+/// The data of a job's Server-Sent Event: `progress` while it runs, then one
+/// of `done` (with `result`), `failed` or `cancelled` (with `error`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct JobEvent {
+    /// Where the job is.
+    pub status: JobStatus,
+    /// Search nodes (or environment steps) so far.
+    pub nodes: u64,
+    /// Seconds since the solve started.
+    pub elapsed_s: f64,
+    /// Voxels the best partial build covers.
+    pub best_covered: usize,
+    /// The target's voxels.
+    pub target: usize,
+    /// Steps of the best partial build.
+    pub steps: usize,
+    /// Training jobs: the latest point of the reward curve.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub point: Option<CurvePointDoc>,
+    /// `done`: the result.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<Object>))]
+    pub result: Option<Value>,
+    /// `failed`, `cancelled`: the error body.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<Object>))]
+    pub error: Option<Value>,
+}
+
+/// A training job's result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct TrainResult {
+    /// The stored policy (`GET /policies/{id}`).
+    pub policy_id: i64,
+    /// Whether greedy deployment builds the shape.
+    pub builds: bool,
+    /// Environment steps trained.
+    pub env_steps: u64,
+    /// PPO updates.
+    pub updates: usize,
+    /// The reward curve, a point per update.
+    pub curve: Vec<CurvePointDoc>,
+}
+
+/// An error answer: `{"error", "detail"}`. The detail is a line of text, or
+/// an object (a failed plan's [`NoPlanDetail`], a limit, a fault).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct ErrorBody {
+    /// What went wrong, in one line.
+    pub error: String,
+    /// The field, reason or limit.
+    #[serde(default)]
+    #[cfg_attr(feature = "openapi", schema(value_type = Object))]
+    pub detail: Value,
+}
+
+impl ErrorBody {
+    /// `error: detail` in one line; an object detail says it by its
+    /// `reason` or `message`.
+    pub fn line(&self) -> String {
+        let detail = match &self.detail {
+            Value::String(d) => d.clone(),
+            d @ Value::Object(_) => d
+                .get("reason")
+                .or_else(|| d.get("message"))
+                .and_then(Value::as_str)
+                .map_or_else(|| d.to_string(), str::to_string),
+            _ => String::new(),
+        };
+        if detail.is_empty() {
+            self.error.clone()
+        } else {
+            format!("{}: {detail}", self.error)
+        }
+    }
+}
+
+/// One point of a training job's reward curve (one PPO update).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct CurvePointDoc {
+    /// Updates so far.
+    pub update: u32,
+    /// Environment steps so far.
+    pub env_steps: u64,
+    /// Seconds since training began.
+    pub seconds: f64,
+    /// Mean return of the episodes that ended during the update's rollout.
+    pub mean_return: f32,
+    /// Episodes that ended during the rollout.
+    pub episodes: u32,
+    /// Of those, episodes that built the whole shape.
+    pub completed: u32,
+    /// PPO's clipped policy loss.
+    pub policy_loss: f32,
+    /// The value loss.
+    pub value_loss: f32,
+    /// The policy's entropy.
+    pub entropy: f32,
+    /// Whether greedy deployment builds every probe shape after the update.
+    pub deploys: bool,
+    /// Probe shapes greedy deployment builds.
+    pub deployed: u32,
+    /// Probe shapes.
+    pub probes: u32,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn a_step_writes_its_optional_parts_only_when_present() {
+        let at = PlacementDoc {
+            brick_id: 2,
+            x: 1,
+            y: 0,
+            z: 0,
+            ori: 1,
+        };
+        let plain = StepDoc::new(at, None, None);
+        assert_eq!(
+            serde_json::to_value(plain).unwrap(),
+            json!({"brick_id": 2, "x": 1, "y": 0, "z": 0, "ori": 1})
+        );
+        for support in [None, Some(at)] {
+            let m = ManipulationDoc {
+                grasp: Grasp::Bottom,
+                support,
+            };
+            let robot = StepDoc::new(at, Some(0.25), Some(m));
+            let v = serde_json::to_value(robot).unwrap();
+            assert_eq!(v["grasp"], "bottom");
+            assert_eq!(v["support"], serde_json::to_value(support).unwrap());
+            assert_eq!(v["max_score"], 0.25);
+            let back = decode::<StepDoc>(v).unwrap();
+            assert_eq!((back, back.robot()), (robot, Some(m)));
+            assert_eq!(back.placement(), at);
+        }
+        assert_eq!(
+            decode::<StepDoc>(json!({"brick_id": 2, "x": 1, "y": 0, "z": 0, "ori": 1}))
+                .unwrap()
+                .robot(),
+            None
+        );
+    }
+
+    #[test]
+    fn decoding_names_the_path_of_the_wrong_field() {
+        let v = json!({"plan": {"mask": "full", "planner": "search", "seed": 0, "inventory": {},
+            "steps": [{"brick_id": 2, "x": 0, "y": 0, "z": 0}, {"brick_id": 2, "x": "a", "y": 0, "z": 0}]},
+            "stats": {"nodes": 1, "lp_solves": 1, "plan_ms": 1.0}});
+        let e = decode::<PlanAnswer>(v).unwrap_err().to_string();
+        assert!(
+            e.starts_with("plan.steps[1].x: invalid type: string \"a\""),
+            "{e}"
+        );
+        let e = decode::<CheckReport>(json!({"valid": true, "mask": "full", "fault": null}))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "$: missing field `steps`");
+        let e = decode::<JobStatus>(json!("paused"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("$: unknown variant `paused`"), "{e}");
+    }
+
+    #[test]
+    fn job_status_names_round_trip() {
+        for s in JobStatus::ALL {
+            assert_eq!(JobStatus::parse(s.name()), Some(s));
+            assert_eq!(serde_json::to_value(s).unwrap(), json!(s.name()));
+        }
+        assert_eq!(
+            JobStatus::ALL.iter().filter(|s| s.finished()).count(),
+            4,
+            "done, failed, cancelled and interrupted end a job"
+        );
+    }
+
+    #[test]
+    fn an_unlimited_count_is_null_and_keys_are_ids() {
+        let lib = Library::standard();
+        let mut inv = Inventory::unlimited(&lib);
+        inv.counts[0] = 3;
+        let v = serde_json::to_value(inventory_doc(&inv, &lib)).unwrap();
+        let id = lib.bricks[0].id.to_string();
+        assert_eq!(v[&id], 3);
+        let other = lib.bricks[1].id.to_string();
+        assert_eq!(v[&other], serde_json::Value::Null);
+    }
+}
