@@ -351,9 +351,9 @@ impl App {
                     Err(e) => self.notice = Some(e),
                 },
                 Event::Notice(n) => self.notice = Some(n),
-                Event::Curve(points) => {
+                Event::Curve(point) => {
                     if self.training.is_some() {
-                        self.curve = Curve::read(&points);
+                        self.curve.push(&point);
                     }
                 }
                 Event::Trained(answer) => {

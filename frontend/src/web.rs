@@ -8,6 +8,7 @@
 use std::cell::RefCell;
 use std::rc::Rc;
 
+use brickplan_shared::format::doc::{ErrorBody, JobDoc, JobEvent, JobStatus};
 use eframe::egui;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
@@ -38,8 +39,8 @@ pub enum Event {
     Design(String),
     /// A message for the user.
     Notice(String),
-    /// A running training job's reward curve so far (a list of points).
-    Curve(serde_json::Value),
+    /// A running training job's latest reward-curve point.
+    Curve(brickplan_shared::format::doc::CurvePointDoc),
     /// A training job's end: its result or an error body (JSON text).
     Trained(String),
 }
@@ -299,39 +300,70 @@ async fn fetch(method: &str, url: &str, body: Option<&str>) -> Result<(u16, Stri
     Ok((resp.status(), text))
 }
 
-async fn sleep_ms(ms: i32) {
-    let p = js_sys::Promise::new(&mut |resolve, _| {
-        if let Some(w) = window() {
-            let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(&resolve, ms);
-        }
-    });
-    let _ = JsFuture::from(p).await;
-}
-
 fn error_text(status: u16, body: &str) -> String {
-    let v: serde_json::Value = serde_json::from_str(body).unwrap_or_default();
-    match v["error"].as_str() {
-        Some(e) => crate::request::error_line(e, v.get("detail")),
-        None => format!("the server answered {status}"),
+    match serde_json::from_str::<ErrorBody>(body) {
+        Ok(e) => e.line(),
+        Err(_) => format!("the server answered {status}"),
     }
 }
 
-/// A job on the server (a plan or a training), polled until it ends.
+/// A job on the server (a plan or a training), followed through its
+/// Server-Sent Events (`GET /api/v1/jobs/{id}/events`) until it ends.
 pub struct ServerJob {
     cancelled: Rc<RefCell<bool>>,
     job: Rc<RefCell<Option<i64>>>,
+    stream: Rc<RefCell<Option<JobStream>>>,
 }
 
 /// A plan being made on the server.
 pub type ServerPlan = ServerJob;
 
-/// What a poll of a running job tells the page.
+/// What a job's events tell the page.
 #[derive(Clone, Copy)]
 enum Follow {
     /// A plan: the best partial build.
     Plan,
     /// A training: the reward curve so far.
     Training,
+}
+
+impl Follow {
+    /// The error a failed start answers with.
+    fn what(self) -> &'static str {
+        match self {
+            Follow::Plan => "no plan",
+            Follow::Training => "not trained",
+        }
+    }
+
+    /// The job's end as the app's event.
+    fn end(self, answer: String) -> Event {
+        match self {
+            Follow::Plan => Event::Answer(answer),
+            Follow::Training => Event::Trained(answer),
+        }
+    }
+}
+
+/// An open event stream and the listeners that live as long as it does.
+struct JobStream {
+    source: web_sys::EventSource,
+    _listeners: Vec<Closure<dyn FnMut(web_sys::MessageEvent)>>,
+    _on_error: Closure<dyn FnMut(web_sys::Event)>,
+}
+
+impl Drop for JobStream {
+    fn drop(&mut self) {
+        self.source.close();
+    }
+}
+
+fn fail_body(what: &str, detail: String) -> String {
+    serde_json::to_string(&ErrorBody {
+        error: what.to_string(),
+        detail: serde_json::Value::String(detail),
+    })
+    .unwrap_or_default()
 }
 
 impl ServerJob {
@@ -342,30 +374,50 @@ impl ServerJob {
     }
 
     /// Posts `request` as a training job and follows it: [`Event::Curve`]
-    /// after each poll, [`Event::Trained`] at the end.
+    /// at each update, [`Event::Trained`] at the end.
     pub fn train(request: String, inbox: &Inbox) -> Self {
         ServerJob::follow(request, "/api/v1/jobs", Follow::Training, inbox)
     }
 
     fn follow(request: String, path: &'static str, kind: Follow, inbox: &Inbox) -> Self {
-        let cancelled = Rc::new(RefCell::new(false));
-        let job = Rc::new(RefCell::new(None));
-        let (c, j, inbox) = (cancelled.clone(), job.clone(), inbox.clone());
+        let job = ServerJob {
+            cancelled: Rc::new(RefCell::new(false)),
+            job: Rc::new(RefCell::new(None)),
+            stream: Rc::new(RefCell::new(None)),
+        };
+        let (c, j, stream, inbox) = (
+            job.cancelled.clone(),
+            job.job.clone(),
+            job.stream.clone(),
+            inbox.clone(),
+        );
         wasm_bindgen_futures::spawn_local(async move {
-            let answer = follow(&request, path, kind, &c, &j, &inbox).await;
-            if !*c.borrow() {
-                inbox.push(match kind {
-                    Follow::Plan => Event::Answer(answer),
-                    Follow::Training => Event::Trained(answer),
-                });
+            let started = match fetch("POST", path, Some(&request)).await {
+                Ok((202, body)) => serde_json::from_str::<JobDoc>(&body)
+                    .map_err(|e| format!("the server started no job ({e})")),
+                Ok((status, body)) => Err(error_text(status, &body)),
+                Err(e) => Err(e),
+            };
+            if *c.borrow() {
+                return;
+            }
+            match started.and_then(|doc| {
+                *j.borrow_mut() = Some(doc.id);
+                JobStream::open(doc.id, kind, &inbox)
+            }) {
+                Ok(s) => *stream.borrow_mut() = Some(s),
+                Err(e) => inbox.push(kind.end(fail_body(kind.what(), e))),
             }
         });
-        ServerJob { cancelled, job }
+        job
     }
 
-    /// Asks the server to stop the job.
+    /// Asks the server to stop the job, and stops following it.
     pub fn cancel(&self) {
         *self.cancelled.borrow_mut() = true;
+        if let Some(s) = self.stream.borrow().as_ref() {
+            s.source.close();
+        }
         if let Some(id) = *self.job.borrow() {
             wasm_bindgen_futures::spawn_local(async move {
                 let _ = fetch("DELETE", &format!("/api/v1/jobs/{id}"), None).await;
@@ -374,74 +426,83 @@ impl ServerJob {
     }
 }
 
-async fn follow(
-    request: &str,
-    path: &str,
-    kind: Follow,
-    cancelled: &Rc<RefCell<bool>>,
-    job: &Rc<RefCell<Option<i64>>>,
-    inbox: &Inbox,
-) -> String {
-    let what = match kind {
-        Follow::Plan => "no plan",
-        Follow::Training => "not trained",
-    };
-    let fail = |e: String| serde_json::json!({ "error": what, "detail": e }).to_string();
-    let (status, body) = match fetch("POST", path, Some(request)).await {
-        Ok(r) => r,
-        Err(e) => return fail(e),
-    };
-    if status != 202 {
-        return fail(error_text(status, &body));
-    }
-    let v: serde_json::Value = serde_json::from_str(&body).unwrap_or_default();
-    let Some(id) = v["id"].as_i64() else {
-        return fail("the server started no job".into());
-    };
-    *job.borrow_mut() = Some(id);
-    loop {
-        sleep_ms(400).await;
-        if *cancelled.borrow() {
-            return fail("cancelled".into());
-        }
-        let (status, body) = match fetch("GET", &format!("/api/v1/jobs/{id}"), None).await {
-            Ok(r) => r,
-            Err(e) => return fail(e),
+impl JobStream {
+    /// Follows job `id`'s events: progress into `inbox` as it runs, then its
+    /// end (the result, or the error body the synchronous call would answer).
+    fn open(id: i64, kind: Follow, inbox: &Inbox) -> Result<JobStream, String> {
+        let url = format!("/api/v1/jobs/{id}/events");
+        let source = web_sys::EventSource::new(&url)
+            .map_err(|e| format!("cannot follow the job at {url}: {e:?}"))?;
+        let data = |m: &web_sys::MessageEvent| -> Option<JobEvent> {
+            serde_json::from_str(&m.data().as_string()?).ok()
         };
-        if status != 200 {
-            return fail(error_text(status, &body));
-        }
-        let j: serde_json::Value = serde_json::from_str(&body).unwrap_or_default();
-        match j["status"].as_str() {
-            Some("done") => return j["result"].to_string(),
-            Some("queued") | Some("running") => match kind {
-                Follow::Plan => {
-                    if let (Some(c), Some(t)) = (
-                        j["progress"]["best_covered"].as_u64(),
-                        j["progress"]["target"].as_u64(),
-                    ) {
-                        inbox.push(Event::Progress {
-                            covered: c as usize,
-                            target: t as usize,
-                        });
+        let mut listeners = Vec::new();
+        let on_progress = {
+            let inbox = inbox.clone();
+            Closure::<dyn FnMut(web_sys::MessageEvent)>::new(move |m: web_sys::MessageEvent| {
+                let Some(e) = data(&m) else { return };
+                match kind {
+                    Follow::Plan => inbox.push(Event::Progress {
+                        covered: e.best_covered,
+                        target: e.target,
+                    }),
+                    Follow::Training => {
+                        if let Some(p) = e.point {
+                            inbox.push(Event::Curve(p));
+                        }
                     }
                 }
-                Follow::Training => {
-                    inbox.push(Event::Curve(j["progress"]["curve"].clone()));
-                }
-            },
-            _ => {
-                // `error` is the body the synchronous call would have answered.
-                return match &j["error"] {
-                    e @ serde_json::Value::Object(_) => e.to_string(),
-                    e => fail(
-                        e.as_str()
-                            .unwrap_or("the job ended without a result")
-                            .to_string(),
-                    ),
-                };
-            }
+            })
+        };
+        source
+            .add_event_listener_with_callback("progress", on_progress.as_ref().unchecked_ref())
+            .map_err(|e| format!("{e:?}"))?;
+        listeners.push(on_progress);
+        for name in ["done", "failed", "cancelled"] {
+            let (inbox, src) = (inbox.clone(), source.clone());
+            let on_end = Closure::<dyn FnMut(web_sys::MessageEvent)>::new(
+                move |m: web_sys::MessageEvent| {
+                    // The stream ends here; no reconnection.
+                    src.close();
+                    let answer = match data(&m) {
+                        Some(JobEvent {
+                            status: JobStatus::Done,
+                            result: Some(r),
+                            ..
+                        }) => r.to_string(),
+                        Some(JobEvent { error: Some(e), .. }) if e.is_object() => e.to_string(),
+                        Some(e) => fail_body(
+                            kind.what(),
+                            format!("the job ended {} without a result", e.status.name()),
+                        ),
+                        None => fail_body(kind.what(), "an unreadable job event".into()),
+                    };
+                    inbox.push(kind.end(answer));
+                },
+            );
+            source
+                .add_event_listener_with_callback(name, on_end.as_ref().unchecked_ref())
+                .map_err(|e| format!("{e:?}"))?;
+            listeners.push(on_end);
         }
+        // The browser reconnects a dropped stream by itself (the server then
+        // sends the job's current state); a stream it gives up on (the server
+        // gone, or the job unknown) ends the job for the page.
+        let (inbox, src) = (inbox.clone(), source.clone());
+        let on_error = Closure::<dyn FnMut(web_sys::Event)>::new(move |_e: web_sys::Event| {
+            if src.ready_state() == web_sys::EventSource::CLOSED {
+                inbox.push(kind.end(fail_body(
+                    kind.what(),
+                    "the server stopped sending the job's events".into(),
+                )));
+            }
+        });
+        source.set_onerror(Some(on_error.as_ref().unchecked_ref()));
+        Ok(JobStream {
+            source,
+            _listeners: listeners,
+            _on_error: on_error,
+        })
     }
 }
 

@@ -364,14 +364,14 @@ fn the_page_plans_an_example_and_draws_it() {
         "{url}/?shape={}&train=20480&plan=policy",
         percent(&cube.to_string())
     ));
-    let title = browser.wait_title(&["trained"], 180);
-    let status = browser.status();
-    assert_eq!(status["trained"], true, "{title}: {status}");
+    // The status, not the title: the page follows the jobs' event streams,
+    // so the policy's plan may replace the "trained" title within moments.
+    let status = browser.wait_status("the training's end", 180, |s| s.get("trained").is_some());
+    assert_eq!(status["trained"], true, "{status}");
     // Then the page plans the cube on the server with the stored policy: a
     // plan exactly when the training's own deployment built the cube.
-    let title = browser.wait_title(&["planned", "no plan", "failed"], 60);
-    let planned = browser.status();
-    assert_eq!(planned["planned"], planned["builds"], "{title}: {planned}");
+    let planned = browser.wait_status("the policy's plan", 60, |s| s.get("planned").is_some());
+    assert_eq!(planned["planned"], planned["builds"], "{planned}");
     assert_eq!(
         planned["builds"], true,
         "20480 steps build the cube: {planned}"
