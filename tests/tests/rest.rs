@@ -177,6 +177,17 @@ fn every_endpoint_answers() {
         page.as_str().unwrap().contains("frontend/build.sh"),
         "{page}"
     );
+    // Nothing outside the web app's folder is served, however the path is
+    // spelled, and a missing file is a 404.
+    for p in [
+        "/../Cargo.toml",
+        "/%2e%2e/Cargo.toml",
+        "/..%2fCargo.toml",
+        "/nope.js",
+    ] {
+        let (st, _) = get(&s, p);
+        assert_eq!(st, 404, "{p}");
+    }
 
     // Plan, then check the plan, then break it and check again.
     let arch = shape("arch");

@@ -11,7 +11,7 @@ pub mod error;
 pub mod jobs;
 
 use std::net::SocketAddr;
-use std::path::{Component, Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use axum::extract::{DefaultBodyLimit, State};
@@ -20,6 +20,8 @@ use axum::response::{Html, IntoResponse, Response};
 use axum::Router;
 use brickplan_shared::brick::Library;
 use tokio::sync::watch;
+use tower_http::services::ServeDir;
+use tower_http::trace::TraceLayer;
 
 use self::db::Db;
 use self::error::{ApiError, BODY_LIMIT};
@@ -57,15 +59,23 @@ pub struct AppState {
     web: PathBuf,
 }
 
-/// The router: the API under `/api/v1`, the web app elsewhere.
+/// The router: the API under `/api/v1`, the web app's files elsewhere
+/// (`ServeDir`: MIME types, ranges, conditional requests, no path escapes
+/// the folder), every request traced (`RUST_LOG=tower_http=debug` shows
+/// each; failures log as errors).
 pub fn router(state: Arc<AppState>) -> Router {
     let api = api::router()
         .fallback(api_not_found)
         .layer(axum::middleware::map_response(json_errors));
+    let missing = Router::new()
+        .fallback(web_missing)
+        .with_state(state.clone());
+    let files = ServeDir::new(&state.web).fallback(missing);
     Router::new()
         .nest("/api/v1", api)
-        .fallback(web)
+        .fallback_service(files)
         .layer(DefaultBodyLimit::max(BODY_LIMIT))
+        .layer(TraceLayer::new_for_http())
         .with_state(state)
 }
 
@@ -102,43 +112,20 @@ async fn api_not_found(uri: Uri) -> ApiError {
     e
 }
 
-/// The web app's files; a page saying how to build it when it is absent.
-async fn web(State(s): State<Arc<AppState>>, uri: Uri) -> Response {
-    let rel = uri.path().trim_start_matches('/');
-    let rel = if rel.is_empty() { "index.html" } else { rel };
-    let safe = Path::new(rel)
-        .components()
-        .all(|c| matches!(c, Component::Normal(_)));
-    if !safe {
-        return (StatusCode::NOT_FOUND, "not found").into_response();
-    }
-    let path = s.web.join(rel);
-    match tokio::fs::read(&path).await {
-        Ok(bytes) => {
-            let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-            let mime = match ext {
-                "html" => "text/html; charset=utf-8",
-                "js" => "text/javascript",
-                "wasm" => "application/wasm",
-                "css" => "text/css",
-                "json" => "application/json",
-                "png" => "image/png",
-                "svg" => "image/svg+xml",
-                "ico" => "image/x-icon",
-                _ => "application/octet-stream",
-            };
-            ([(header::CONTENT_TYPE, mime)], bytes).into_response()
-        }
-        Err(_) if rel == "index.html" => Html(format!(
+/// What `ServeDir` does not find: a page saying how to build the web app
+/// when its bundle is absent, else 404.
+async fn web_missing(State(s): State<Arc<AppState>>, uri: Uri) -> Response {
+    if matches!(uri.path(), "/" | "/index.html") {
+        return Html(format!(
             "<!doctype html><title>brickplan</title><h1>brickplan</h1>\
              <p>The web app is not built in <code>{}</code>. Build it with \
              <code>frontend/build.sh</code> and reload.</p>\
              <p>The REST API is served under <a href=\"/api/v1/openapi.json\"><code>/api/v1</code></a>.</p>",
             s.web.display()
         ))
-        .into_response(),
-        Err(_) => (StatusCode::NOT_FOUND, "not found").into_response(),
+        .into_response();
     }
+    (StatusCode::NOT_FOUND, "not found").into_response()
 }
 
 /// Runs the server until Ctrl+C or SIGTERM; prints the URL on stdout once
