@@ -1,0 +1,159 @@
+//! The build panel: step through the plan, play it, probe a placement and
+//! why the mask rejects it; the legend.
+
+use super::*;
+
+impl App {
+    pub(super) fn build_panel(&mut self, ui: &mut egui::Ui) {
+        let lib = self.session.library.clone();
+        let Some(st) = self.session.stepper.as_mut() else {
+            ui.weak("Plan the shape to step through its build.");
+            return;
+        };
+        ui.heading("Build");
+        let n = st.len();
+        let mut step = st.step;
+        ui.add(egui::Slider::new(&mut step, 0..=n).text("step"));
+        ui.horizontal(|ui| {
+            if ui.button("⏮").on_hover_text("Home").clicked() {
+                step = 0;
+            }
+            if ui.button("◀").on_hover_text("←").clicked() {
+                step = step.saturating_sub(1);
+                self.playing = false;
+            }
+            let label = if self.playing { "⏸" } else { "▶" };
+            if ui.button(label).on_hover_text("Space").clicked() {
+                if step == n {
+                    step = 0;
+                }
+                self.playing = !self.playing;
+            }
+            if ui.button("▶|").on_hover_text("→").clicked() {
+                step = (step + 1).min(n);
+                self.playing = false;
+            }
+            if ui.button("⏭").on_hover_text("End").clicked() {
+                step = n;
+            }
+        });
+        st.go(step);
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut self.view.heat, "stress heat map");
+            ui.checkbox(&mut self.view.ghosts, "ghost later bricks");
+            ui.checkbox(&mut self.view.studs, "studs");
+        });
+        if let Some((i, p)) = st.current() {
+            let kind = lib.kind(p.kind);
+            let score = st.step_scores.get(i).copied().flatten();
+            ui.label(format!(
+                "step {}: {} at ({}, {}, {}){}",
+                i + 1,
+                kind.name,
+                p.x,
+                p.y,
+                p.z,
+                if p.ori == 1 { ", turned" } else { "" }
+            ));
+            if let Some(s) = score {
+                ui.label(format!("weakest brick after it scores {s:.3}"));
+            }
+        } else {
+            ui.label("nothing built yet");
+        }
+        if self.view.heat {
+            let stress = st.stress(&lib, &self.analyzer);
+            if let Some((b, s)) = stress.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) {
+                ui.label(format!("most loaded: brick of step {} at {s:.3}", b + 1));
+            }
+            heat_legend(ui);
+        }
+        ui.separator();
+        ui.label("Bill of materials so far / inventory left");
+        let bom = st.bill_of_materials(&lib);
+        let left = st.inventory_left(&lib);
+        egui::Grid::new("bom").num_columns(3).show(ui, |ui| {
+            for (k, l) in left {
+                let used = bom.iter().find(|e| e.0 == k).map_or(0, |e| e.1);
+                let kind = lib.kind(k);
+                ui.horizontal(|ui| {
+                    legend_swatch(ui, kind.colour);
+                    ui.label(&kind.name);
+                });
+                ui.label(format!("{used} used"));
+                ui.label(format!("{l} left"));
+                ui.end_row();
+            }
+        });
+        ui.separator();
+        ui.label("Why not here? (hover the view)");
+        ui.horizontal(|ui| {
+            egui::ComboBox::from_id_salt("probe")
+                .selected_text(lib.kind(self.probe.kind).name.clone())
+                .show_ui(ui, |ui| {
+                    for k in 0..lib.len() {
+                        ui.selectable_value(&mut self.probe.kind, k, lib.kind(k).name.clone());
+                    }
+                });
+            ui.selectable_value(&mut self.probe.ori, 0, "along x");
+            ui.selectable_value(&mut self.probe.ori, 1, "along y");
+        });
+        if let Some(w) = &self.probe.why {
+            ui.label(w);
+        }
+        ui.separator();
+        ui.horizontal(|ui| {
+            for (fmt, label, mime) in [
+                ("ldraw", "LDraw .ldr", "text/plain"),
+                ("csv", "BOM .csv", "text/csv"),
+                ("bricklink", "BrickLink XML", "application/xml"),
+            ] {
+                if ui.button(label).clicked() {
+                    let r = self
+                        .session
+                        .export(fmt)
+                        .and_then(|(name, text)| web::download(&name, &text, mime));
+                    if let Err(e) = r {
+                        self.notice = Some(e);
+                    }
+                }
+            }
+        });
+    }
+
+    pub(super) fn legend(&self, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            for k in 0..self.session.library.len() {
+                let kind = self.session.library.kind(k);
+                legend_swatch(ui, kind.colour);
+                ui.label(&kind.name);
+            }
+        });
+    }
+}
+
+pub(super) fn legend_swatch(ui: &mut egui::Ui, c: [u8; 3]) {
+    let (r, _) = ui.allocate_exact_size(egui::vec2(12.0, 12.0), egui::Sense::hover());
+    ui.painter()
+        .rect_filled(r, 2.0, egui::Color32::from_rgb(c[0], c[1], c[2]));
+}
+
+pub(super) fn heat_legend(ui: &mut egui::Ui) {
+    ui.horizontal(|ui| {
+        ui.label("0");
+        for i in 0..=10 {
+            let c = scene::heat(i as f64 / 10.0);
+            let (r, _) = ui.allocate_exact_size(egui::vec2(10.0, 10.0), egui::Sense::hover());
+            ui.painter().rect_filled(
+                r,
+                0.0,
+                egui::Color32::from_rgb(
+                    (c[0] * 255.0) as u8,
+                    (c[1] * 255.0) as u8,
+                    (c[2] * 255.0) as u8,
+                ),
+            );
+        }
+        ui.label("1 (knob capacity)");
+    });
+}

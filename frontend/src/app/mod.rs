@@ -1,0 +1,476 @@
+//! The egui app: sculpt a shape in 3D (or one layer at a time), plan it in the
+//! page or on the server, and step through the build brick by brick.
+//!
+//! Test hooks in the URL: `?example=NAME` opens an example, `?shape=JSON` a
+//! shape, `&plan=1` plans it at once in the page (`&plan=server` on the server), `?bench=N` measures the frame time of an
+//! N-voxel scene; the page reports in its title and `#status` element.
+//!
+//! Input: mouse and touch on the 3D view (left drag orbits, right or middle
+//! drag pans, wheel or pinch zooms, a click sculpts), keyboard shortcuts
+//! (Ctrl+Z undo, Ctrl+Shift+Z or Ctrl+Y redo, ←/→ step, Space play,
+//! Home/End), files by picker or drag-and-drop. The design and the build
+//! live in [`Session`]; `App` keeps what drawing needs beside it, grouped by
+//! concern (sculpt tools, view options, the probe, training, the scene
+//! cache, the test hooks). Here: the app, its events and status reports;
+//! each panel in its own file ([`top_bar`], [`sculpt_panel`],
+//! [`plan_panel`], [`train_panel`], [`build_panel`], [`view_3d`]).
+
+use std::sync::Arc;
+
+use brickplan_shared::brick::{Inventory, KindIx};
+use brickplan_shared::grid::{Cell, Dims};
+use brickplan_shared::mask::Mask;
+use brickplan_shared::stability::Analyzer;
+use eframe::egui;
+
+use crate::camera::{pick, project, Camera, Hit, LAYER_HEIGHT};
+use crate::render::Frame;
+use crate::scene::{self, BoxInstance, BuildLook};
+use crate::session::{Planner, Session, Status};
+use crate::training::{self, Curve, TrainStatus};
+use crate::web::{self, Event, Inbox, ServerJob, ServerPlan, WorkerPlan};
+
+mod build_panel;
+mod plan_panel;
+mod sculpt_panel;
+mod top_bar;
+mod train_panel;
+mod view_3d;
+
+/// What a click in the 3D view does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Tool {
+    Add,
+    Erase,
+    BoxFill,
+    BoxErase,
+}
+
+/// Which half of the app is in front.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Sculpt,
+    Build,
+}
+
+/// A plan in flight.
+enum Running {
+    Page(WorkerPlan),
+    Server(ServerPlan),
+}
+
+/// Frame-time measurement for the test hook (`?bench=N`).
+struct Bench {
+    frames: u32,
+    start: f64,
+    voxels: usize,
+    /// Time spent in `update` over the measured frames.
+    cpu: f64,
+}
+
+/// The app: the session (the design, the plan, the build being stepped) and
+/// what drawing and the browser need beside it, grouped by concern.
+pub struct App {
+    session: Session,
+    inbox: Inbox,
+    analyzer: Analyzer,
+    camera: Camera,
+    mode: Mode,
+    sculpt: SculptTools,
+    view: ViewOptions,
+    probe: Probe,
+    playing: bool,
+    last_tick: f64,
+    running: Option<Running>,
+    train: Training,
+    notice: Option<String>,
+    server_designs: Vec<(i64, String)>,
+    scene: SceneCache,
+    hooks: TestHooks,
+}
+
+/// The sculpt tools: what a click does, a box's first corner, the size form.
+struct SculptTools {
+    tool: Tool,
+    /// The first corner of a box fill or erase.
+    box_corner: Option<Cell>,
+    /// The design's size as the form edits it.
+    size: [u32; 3],
+}
+
+/// How the view draws the design and the build.
+struct ViewOptions {
+    studs: bool,
+    ghosts: bool,
+    /// Colour the built bricks by their stability score.
+    heat: bool,
+    /// Sculpt one layer at a time in a 2D view.
+    layer_mode: bool,
+    layer: u32,
+}
+
+/// The placement probe: a kind and orientation at the hovered cell, and why
+/// the mask rejects it there.
+struct Probe {
+    kind: KindIx,
+    ori: u8,
+    hover: Option<Hit>,
+    why: Option<String>,
+    /// What `why` was computed for: (step, cell, kind, orientation).
+    why_key: Option<(usize, Cell, KindIx, u8)>,
+}
+
+/// Training a policy on the server (`train_panel`): the job, its status and
+/// reward curve, and the form.
+struct Training {
+    job: Option<ServerJob>,
+    status: TrainStatus,
+    curve: Curve,
+    steps: u64,
+    network: usize,
+    vanilla: bool,
+}
+
+/// The 3D scene as last uploaded, and what it was built from.
+struct SceneCache {
+    frame: Option<Frame>,
+    generation: u64,
+    key: Option<SceneKey>,
+}
+
+/// The URL's test hooks and what the page reports about itself (`#status`).
+struct TestHooks {
+    auto_plan: Option<Planner>,
+    /// `?train=STEPS`: start a training job on the server.
+    auto_train: Option<u64>,
+    /// `?plan=policy` (with `train`): plan with the trained policy once stored.
+    auto_policy_plan: bool,
+    bench: Option<Bench>,
+    frame_ms: f64,
+    last_update_ms: f64,
+    /// Milliseconds from navigation start to the end of the first frame's update (0 before).
+    first_frame_ms: f64,
+    /// When the running plan started (`web::now_ms`), for `#status`'s `plan_ms`.
+    plan_started_ms: f64,
+    status: serde_json::Map<String, serde_json::Value>,
+    /// Where the 3D view was drawn last (CSS pixels).
+    view_rect: Option<egui::Rect>,
+}
+
+/// What the drawn boxes depend on (rebuilt when it changes).
+#[derive(Debug, Clone, PartialEq)]
+struct SceneKey {
+    mode: Mode,
+    voxels: usize,
+    design_hash: u64,
+    step: usize,
+    studs: bool,
+    ghosts: bool,
+    heat: bool,
+    steps: usize,
+}
+
+impl App {
+    /// Creates the app, installs the 3D renderer and reads the test hooks
+    /// from the URL (`?example=NAME&plan=1`, `?bench=VOXELS`).
+    pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
+        if let Some(rs) = cc.wgpu_render_state.as_ref() {
+            crate::render::Renderer::install(rs);
+        }
+        let inbox = Inbox::default();
+        inbox.attach(&cc.egui_ctx);
+        let mut session = Session::new();
+        if let Some(name) = web::query("example") {
+            if let Some(i) = session.examples.iter().position(|s| s.name == name) {
+                session.open_example(i);
+            }
+        }
+        let mut notice = None;
+        if let Some(text) = web::query("shape") {
+            if let Err(e) = session.import("shape.json", text.as_bytes()) {
+                notice = Some(e);
+            }
+        }
+        let plan_query = web::query("plan");
+        let auto_policy_plan = plan_query.as_deref() == Some("policy");
+        let auto_plan = plan_query
+            .filter(|p| p != "policy")
+            .map(|p| match p.as_str() {
+                "server" => Planner::Server,
+                _ => Planner::Page,
+            });
+        let auto_train = web::query("train").and_then(|v| v.parse::<u64>().ok());
+        let mut bench = None;
+        if let Some(n) = web::query("bench").and_then(|v| v.parse::<usize>().ok()) {
+            let n = n.clamp(1, 60 * 60 * 60);
+            let side = ((n as f64).cbrt().ceil() as u32).clamp(1, 60);
+            let d = Dims::new(side, side, side).expect("a valid bench size");
+            session.design.resize(d);
+            session.design.name = "bench".into();
+            let mut left = n;
+            'fill: for z in 0..side {
+                for y in 0..side {
+                    for x in 0..side {
+                        if left == 0 {
+                            break 'fill;
+                        }
+                        session.design.add([x, y, z]);
+                        left -= 1;
+                    }
+                }
+            }
+            bench = Some(Bench {
+                frames: 0,
+                start: 0.0,
+                voxels: session.design.voxels().len(),
+                cpu: 0.0,
+            });
+        }
+        let d = session.design.dims();
+        let mut camera = Camera::default();
+        camera.fit(d);
+        let one_by_two = session
+            .library
+            .bricks
+            .iter()
+            .position(|b| b.size == [1, 2])
+            .unwrap_or(0);
+        App {
+            session,
+            inbox,
+            analyzer: Analyzer::new(),
+            camera,
+            mode: Mode::Sculpt,
+            sculpt: SculptTools {
+                tool: Tool::Add,
+                box_corner: None,
+                size: [d.x, d.y, d.z],
+            },
+            view: ViewOptions {
+                studs: true,
+                ghosts: true,
+                heat: false,
+                layer_mode: false,
+                layer: 0,
+            },
+            probe: Probe {
+                kind: one_by_two,
+                ori: 0,
+                hover: None,
+                why: None,
+                why_key: None,
+            },
+            playing: false,
+            last_tick: 0.0,
+            running: None,
+            train: Training {
+                job: None,
+                status: TrainStatus::Idle,
+                curve: Curve::default(),
+                steps: 20_000,
+                network: 0,
+                vanilla: false,
+            },
+            notice,
+            server_designs: Vec::new(),
+            scene: SceneCache {
+                frame: None,
+                generation: 0,
+                key: None,
+            },
+            hooks: TestHooks {
+                auto_plan,
+                auto_train,
+                auto_policy_plan,
+                bench,
+                frame_ms: 0.0,
+                last_update_ms: 0.0,
+                first_frame_ms: 0.0,
+                plan_started_ms: 0.0,
+                status: serde_json::Map::new(),
+                view_rect: None,
+            },
+        }
+    }
+
+    /// Reports `fields` (with `initialised` and the first frame's time) to
+    /// the page's `#status` element, and `title` as the document title.
+    fn report(&mut self, fields: serde_json::Value, title: Option<&str>) {
+        if let serde_json::Value::Object(m) = fields {
+            self.hooks.status.extend(m);
+        }
+        self.hooks.status.insert("initialised".into(), true.into());
+        self.hooks
+            .status
+            .insert("first_frame_ms".into(), self.hooks.first_frame_ms.into());
+        web::report(
+            &serde_json::Value::Object(self.hooks.status.clone()).to_string(),
+            title,
+        );
+    }
+
+    /// Reports the design's size and the 3D view's place when they change.
+    fn report_changes(&mut self) {
+        let voxels = self.session.design.voxels().len();
+        let view = self
+            .hooks
+            .view_rect
+            .map(|r| [r.left(), r.top(), r.right(), r.bottom()]);
+        let changed = self.hooks.status.get("voxels").and_then(|v| v.as_u64())
+            != Some(voxels as u64)
+            || self.hooks.status.get("view") != Some(&serde_json::json!(view));
+        if changed {
+            self.report(serde_json::json!({ "voxels": voxels, "view": view }), None);
+        }
+    }
+
+    fn start_plan(&mut self, at: Planner) {
+        self.cancel_plan();
+        match self.session.start_planning(at) {
+            Ok(req) => {
+                let started = match at {
+                    Planner::Page => WorkerPlan::start(&req, &self.inbox).map(Running::Page),
+                    Planner::Server => Ok(Running::Server(ServerPlan::start(req, &self.inbox))),
+                };
+                match started {
+                    Ok(r) => {
+                        self.running = Some(r);
+                        self.hooks.plan_started_ms = web::now_ms();
+                    }
+                    Err(e) => self.session.finish_planning(
+                        &serde_json::json!({ "error": "no plan", "detail": e }).to_string(),
+                    ),
+                }
+            }
+            Err(e) => self.notice = Some(e),
+        }
+    }
+
+    fn cancel_plan(&mut self) {
+        match self.running.take() {
+            Some(Running::Server(s)) => s.cancel(),
+            Some(Running::Page(w)) => drop(w),
+            None => {}
+        }
+        self.session.cancel_planning();
+    }
+
+    fn handle_events(&mut self) {
+        for e in self.inbox.drain() {
+            match e {
+                Event::Progress { covered, target } => self.session.progress(covered, target),
+                Event::Answer(a) => {
+                    self.running = None;
+                    // A new plan: the probe's last answer no longer holds.
+                    self.probe.why_key = None;
+                    self.session.finish_planning(&a);
+                    if let Status::Planned { steps } = self.session.status {
+                        self.mode = Mode::Build;
+                        let name = self.session.design.name.clone();
+                        let plan_ms = web::now_ms() - self.hooks.plan_started_ms;
+                        self.report(
+                            serde_json::json!({ "planned": true, "shape": name, "steps": steps, "plan_ms": plan_ms }),
+                            Some(&format!("brickplan: planned {name}: {steps} steps")),
+                        );
+                    } else if let Status::Failed(why) = &self.session.status {
+                        let why = why.clone();
+                        self.report(
+                            serde_json::json!({ "planned": false, "error": why }),
+                            Some("brickplan: no plan"),
+                        );
+                    }
+                }
+                Event::File { name, bytes } => match self.session.import(&name, &bytes) {
+                    Ok(()) => self.after_open(),
+                    Err(e) => self.notice = Some(e),
+                },
+                Event::Designs(list) => {
+                    self.notice = Some(format!("{} designs on the server", list.len()));
+                    self.server_designs = list;
+                }
+                Event::Design(text) => match self.session.import("design.json", text.as_bytes()) {
+                    Ok(()) => self.after_open(),
+                    Err(e) => self.notice = Some(e),
+                },
+                Event::Notice(n) => self.notice = Some(n),
+                Event::Curve(point) => {
+                    if self.train.job.is_some() {
+                        self.train.curve.push(&point);
+                    }
+                }
+                Event::Trained(answer) => self.trained(&answer),
+            }
+        }
+    }
+
+    fn after_open(&mut self) {
+        let d = self.session.design.dims();
+        self.sculpt.size = [d.x, d.y, d.z];
+        self.camera.fit(d);
+        self.mode = Mode::Sculpt;
+        self.sculpt.box_corner = None;
+        self.view.layer = self.view.layer.min(d.z.saturating_sub(1));
+    }
+
+    fn edited(&mut self) {
+        if self.session.stepper.is_some() || self.session.status != Status::Idle {
+            self.cancel_plan();
+            self.session.forget_plan();
+        }
+    }
+}
+
+impl eframe::App for App {
+    fn update(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {
+        let began = web::now_ms();
+        self.handle_events();
+        self.shortcuts(ctx);
+        if let Some(at) = self.hooks.auto_plan.take() {
+            self.start_plan(at);
+        }
+        if let Some(steps) = self.hooks.auto_train.take() {
+            self.train.steps = steps.clamp(256, 2_000_000);
+            self.start_training();
+        }
+        self.tick(ctx);
+        egui::TopBottomPanel::top("top").show(ctx, |ui| self.top_bar(ui));
+        egui::TopBottomPanel::bottom("legend").show(ctx, |ui| {
+            self.legend(ui);
+            if let Some(n) = &self.notice {
+                ui.label(n);
+            }
+        });
+        egui::SidePanel::left("sculpt")
+            .resizable(true)
+            .show(ctx, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.sculpt_panel(ui));
+            });
+        egui::SidePanel::right("plan")
+            .resizable(true)
+            .min_width(260.0)
+            .show(ctx, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    self.plan_panel(ui);
+                    self.train_section(ui);
+                    ui.separator();
+                    self.build_panel(ui);
+                });
+            });
+        egui::CentralPanel::default()
+            .frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(32, 34, 40)))
+            .show(ctx, |ui| {
+                if self.view.layer_mode && self.mode == Mode::Sculpt {
+                    self.layer_view(ui);
+                } else {
+                    self.view_3d(ui);
+                }
+            });
+        let end = web::now_ms();
+        self.hooks.last_update_ms = end - began;
+        if self.hooks.first_frame_ms == 0.0 {
+            self.hooks.first_frame_ms = end;
+            self.report(serde_json::json!({}), Some("brickplan: ready"));
+        }
+        self.report_changes();
+    }
+}

@@ -1,0 +1,165 @@
+//! The sculpt panel (tools, layers, the design's size) and the one-layer
+//! view; what a click on the 3D view does to the design.
+
+use super::*;
+
+impl App {
+    pub(super) fn sculpt_panel(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Sculpt");
+        ui.horizontal_wrapped(|ui| {
+            for (t, label, tip) in [
+                (Tool::Add, "Add", "click a face to add a voxel beside it"),
+                (Tool::Erase, "Erase", "click a voxel to erase it"),
+                (Tool::BoxFill, "Box fill", "click two corners"),
+                (Tool::BoxErase, "Box erase", "click two corners"),
+            ] {
+                if ui
+                    .selectable_label(self.sculpt.tool == t, label)
+                    .on_hover_text(tip)
+                    .clicked()
+                {
+                    self.sculpt.tool = t;
+                    self.sculpt.box_corner = None;
+                }
+            }
+        });
+        if let Some(c) = self.sculpt.box_corner {
+            ui.label(format!("first corner {c:?}: click the second"));
+        }
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut self.session.design.mirror.x, "mirror X");
+            ui.checkbox(&mut self.session.design.mirror.y, "mirror Y");
+        });
+        let top = self.session.design.dims().z.saturating_sub(1);
+        ui.checkbox(
+            &mut self.view.layer_mode,
+            "layer slice (paint one layer in 2D)",
+        );
+        ui.add(egui::Slider::new(&mut self.view.layer, 0..=top).text("layer z"));
+        ui.separator();
+        ui.label("Workspace (studs × studs × layers)");
+        ui.horizontal(|ui| {
+            for v in &mut self.sculpt.size {
+                ui.add(egui::DragValue::new(v).range(1..=crate::sculpt::MAX_WORKSPACE));
+            }
+            if ui.button("Apply").clicked() {
+                if let Ok(d) = Dims::new(
+                    self.sculpt.size[0],
+                    self.sculpt.size[1],
+                    self.sculpt.size[2],
+                ) {
+                    self.session.design.resize(d);
+                    self.edited();
+                    self.camera.fit(d);
+                }
+            }
+        });
+        ui.horizontal(|ui| {
+            if ui.button("Clear").clicked() {
+                self.session.design.clear();
+                self.edited();
+            }
+            if ui.button("Fit view").clicked() {
+                self.camera.fit(self.session.design.dims());
+            }
+        });
+    }
+
+    pub(super) fn layer_view(&mut self, ui: &mut egui::Ui) {
+        let d = self.session.design.dims();
+        let z = self.view.layer.min(d.z.saturating_sub(1));
+        let avail = ui.available_size();
+        let cell = (avail.x / d.x as f32)
+            .min(avail.y / d.y as f32)
+            .clamp(4.0, 48.0);
+        let (rect, response) = ui.allocate_exact_size(
+            egui::vec2(cell * d.x as f32, cell * d.y as f32),
+            egui::Sense::click_and_drag(),
+        );
+        let painter = ui.painter_at(rect);
+        let at = |x: u32, y: u32| {
+            egui::Rect::from_min_size(
+                rect.min + egui::vec2(x as f32 * cell, (d.y - 1 - y) as f32 * cell),
+                egui::vec2(cell, cell),
+            )
+        };
+        for y in 0..d.y {
+            for x in 0..d.x {
+                let r = at(x, y).shrink(1.0);
+                if self.session.design.voxels().contains([x, y, z]) {
+                    painter.rect_filled(r, 2.0, egui::Color32::from_rgb(158, 173, 199));
+                } else if z > 0 && self.session.design.voxels().contains([x, y, z - 1]) {
+                    painter.rect_filled(r, 2.0, egui::Color32::from_gray(60));
+                } else {
+                    painter.rect_stroke(
+                        r,
+                        2.0,
+                        egui::Stroke::new(1.0, egui::Color32::from_gray(70)),
+                        egui::StrokeKind::Inside,
+                    );
+                }
+            }
+        }
+        // Paint with the primary button, erase with the secondary.
+        let erase = self.sculpt.tool == Tool::Erase || self.sculpt.tool == Tool::BoxErase;
+        let pointer = response.interact_pointer_pos();
+        if let Some(p) = pointer {
+            let down_primary = ui.input(|i| i.pointer.primary_down());
+            let fill = down_primary != erase;
+            let x = ((p.x - rect.left()) / cell).floor();
+            let y = d.y as f32 - 1.0 - ((p.y - rect.top()) / cell).floor();
+            if x >= 0.0
+                && y >= 0.0
+                && (x as u32) < d.x
+                && (y as u32) < d.y
+                && self
+                    .session
+                    .design
+                    .paint_layer(z, &[(x as u32, y as u32)], fill)
+            {
+                self.edited();
+            }
+        }
+        ui.weak(format!(
+            "layer {z}: drag to paint ({}), the right button does the opposite; the layer below is shaded",
+            if erase { "erase" } else { "fill" }
+        ));
+    }
+
+    pub(super) fn sculpt_click(&mut self) {
+        let Some(c) = self.hover_target() else {
+            return;
+        };
+        let changed = match self.sculpt.tool {
+            Tool::Add => self.session.design.add(c),
+            Tool::Erase => self.session.design.erase(c),
+            Tool::BoxFill | Tool::BoxErase => match self.sculpt.box_corner.take() {
+                None => {
+                    self.sculpt.box_corner = Some(c);
+                    false
+                }
+                Some(a) => self
+                    .session
+                    .design
+                    .fill_box(a, c, self.sculpt.tool == Tool::BoxFill),
+            },
+        };
+        if changed {
+            self.edited();
+        }
+    }
+
+    /// The cell the hovered face designates for the current tool.
+    pub(super) fn hover_target(&self) -> Option<Cell> {
+        let hit = self.probe.hover?;
+        let dims = self.session.design.dims();
+        match (self.mode, self.sculpt.tool) {
+            (Mode::Sculpt, Tool::Add | Tool::BoxFill) => hit.add_cell(dims),
+            (Mode::Sculpt, _) => match hit {
+                Hit::Voxel { cell, .. } => Some(cell),
+                Hit::Plate { .. } => None,
+            },
+            (Mode::Build, _) => hit.add_cell(dims),
+        }
+    }
+}

@@ -1,0 +1,189 @@
+//! The top bar: open, examples, save and export, mode, size; keyboard
+//! shortcuts.
+
+use super::*;
+
+impl App {
+    pub(super) fn shortcuts(&mut self, ctx: &egui::Context) {
+        let (undo, redo, left, right, space, home, end) = ctx.input_mut(|i| {
+            let redo = i.consume_key(
+                egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
+                egui::Key::Z,
+            ) || i.consume_key(egui::Modifiers::COMMAND, egui::Key::Y);
+            let undo = i.consume_key(egui::Modifiers::COMMAND, egui::Key::Z);
+            (
+                undo,
+                redo,
+                i.key_pressed(egui::Key::ArrowLeft),
+                i.key_pressed(egui::Key::ArrowRight),
+                i.key_pressed(egui::Key::Space),
+                i.key_pressed(egui::Key::Home),
+                i.key_pressed(egui::Key::End),
+            )
+        });
+        if ctx.wants_keyboard_input() {
+            return;
+        }
+        if undo && self.session.design.undo() {
+            self.edited();
+        }
+        if redo && self.session.design.redo() {
+            self.edited();
+        }
+        if let Some(st) = self.session.stepper.as_mut() {
+            if left {
+                st.back();
+                self.playing = false;
+            }
+            if right {
+                st.forward();
+                self.playing = false;
+            }
+            if home {
+                st.go(0);
+            }
+            if end {
+                st.go(st.len());
+            }
+            if space {
+                if st.step == st.len() {
+                    st.go(0);
+                }
+                self.playing = !self.playing;
+            }
+        }
+        // Files dropped on the page.
+        let dropped = ctx.input(|i| i.raw.dropped_files.clone());
+        for f in dropped {
+            if let Some(bytes) = f.bytes {
+                self.inbox.push(Event::File {
+                    name: f.name,
+                    bytes: bytes.to_vec(),
+                });
+            }
+        }
+    }
+
+    pub(super) fn top_bar(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            ui.strong("brickplan");
+            ui.separator();
+            ui.selectable_value(&mut self.mode, Mode::Sculpt, "Sculpt");
+            let has_plan = self.session.stepper.is_some();
+            ui.add_enabled_ui(has_plan, |ui| {
+                ui.selectable_value(&mut self.mode, Mode::Build, "Build");
+            });
+            ui.separator();
+            let mut chosen = None;
+            egui::ComboBox::from_id_salt("examples")
+                .selected_text("Examples")
+                .show_ui(ui, |ui| {
+                    for (i, s) in self.session.examples.iter().enumerate() {
+                        if ui.selectable_label(false, &s.name).clicked() {
+                            chosen = Some(i);
+                        }
+                    }
+                });
+            if let Some(i) = chosen {
+                self.cancel_plan();
+                self.session.open_example(i);
+                self.after_open();
+            }
+            if ui.button("Import…").on_hover_text("shape JSON, StableLego task graph or MagicaVoxel .vox (or drop a file on the page)").clicked() {
+                web::pick_file(&self.inbox);
+            }
+            if ui.button("Export shape").clicked() {
+                match self.session.shape_json() {
+                    Ok(t) => {
+                        let name = format!("{}.json", self.session.design.name);
+                        if let Err(e) = web::download(&name, &t, "application/json") {
+                            self.notice = Some(e);
+                        }
+                    }
+                    Err(e) => self.notice = Some(e),
+                }
+            }
+            ui.menu_button("Save / open", |ui| self.storage_menu(ui));
+            ui.separator();
+            if ui
+                .add_enabled(self.session.design.can_undo(), egui::Button::new("Undo"))
+                .on_hover_text("Undo (Ctrl+Z)")
+                .clicked()
+                && self.session.design.undo()
+            {
+                self.edited();
+            }
+            if ui
+                .add_enabled(self.session.design.can_redo(), egui::Button::new("Redo"))
+                .on_hover_text("Redo (Ctrl+Shift+Z, Ctrl+Y)")
+                .clicked()
+                && self.session.design.redo()
+            {
+                self.edited();
+            }
+            ui.separator();
+            ui.label(format!(
+                "{}: {} voxels",
+                self.session.design.name,
+                self.session.design.voxels().len()
+            ));
+            if self.hooks.frame_ms > 0.0 {
+                ui.weak(format!("{:.1} ms/frame", self.hooks.frame_ms));
+            }
+        });
+    }
+
+    pub(super) fn storage_menu(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            ui.label("name");
+            ui.text_edit_singleline(&mut self.session.design.name);
+        });
+        if ui.button("Save in this browser").clicked() {
+            let r = self
+                .session
+                .shape_json()
+                .and_then(|t| web::save_local(&self.session.design.name, &t));
+            self.notice = Some(match r {
+                Ok(()) => format!("kept {} in this browser", self.session.design.name),
+                Err(e) => e,
+            });
+            ui.close();
+        }
+        if ui.button("Save on the server").clicked() {
+            match self.session.shape_json() {
+                Ok(t) => web::save_on_server(self.session.design.name.clone(), t, &self.inbox),
+                Err(e) => self.notice = Some(e),
+            }
+            ui.close();
+        }
+        ui.separator();
+        ui.label("In this browser:");
+        let local = web::local_designs();
+        let mut open = None;
+        for (name, v) in &local {
+            if ui.button(name).clicked() {
+                open = Some(v.to_string());
+            }
+        }
+        if local.is_empty() {
+            ui.weak("(none yet)");
+        }
+        ui.separator();
+        if ui.button("List the server's designs").clicked() {
+            web::list_server_designs(&self.inbox);
+        }
+        for (id, name) in self.server_designs.clone() {
+            if ui.button(format!("#{id} {name}")).clicked() {
+                web::open_server_design(id, &self.inbox);
+                ui.close();
+            }
+        }
+        if let Some(text) = open {
+            match self.session.import("design.json", text.as_bytes()) {
+                Ok(()) => self.after_open(),
+                Err(e) => self.notice = Some(e),
+            }
+            ui.close();
+        }
+    }
+}
