@@ -117,6 +117,7 @@ fn at_most_steps(plan: &Plan, field: &str) -> Result<(), ApiError> {
         designs::DesignUpdate,
         designs::DesignPlanRequest,
         TrainRequest,
+        TrainResult,
         ErrorBody
     ))
 )]
@@ -287,5 +288,111 @@ mod tests {
         }
         let status = &schemas["JobStatus"]["enum"];
         assert_eq!(status.as_array().map(Vec::len), Some(6), "{status}");
+    }
+
+    /// Each typed document and the section of docs/formats.md that documents
+    /// it.
+    const DOCUMENTED: &[(&str, &str)] = &[
+        ("PlacementDoc", "## Coordinates"),
+        ("BrickKind", "## Brick library"),
+        ("LibraryAnswer", "## Brick library"),
+        ("ShapeDoc", "## Shape"),
+        ("PlanDoc", "## Plan (an"),
+        ("StepDoc", "## Plan (an"),
+        ("PlanStats", "## Plan (an"),
+        ("StabilityReport", "## Structure"),
+        ("CheckReport", "## Check report"),
+        ("CheckedStep", "## Check report"),
+        ("FaultDoc", "## Check report"),
+        ("PlanRequest", "## Plan request"),
+        ("PlanAnswer", "## Plan request"),
+        ("NoPlanBody", "## Plan request"),
+        ("NoPlanDetail", "## Plan request"),
+        ("NoPlanKind", "## Plan request"),
+        ("LimitDoc", "## Plan request"),
+        ("ErrorBody", "## Plan request"),
+        ("MaskAnswer", "## Mask answer"),
+        ("RejectedDoc", "## Mask answer"),
+        ("TrainRequest", "## Jobs"),
+        ("JobDoc", "## Jobs"),
+        ("JobStatus", "## Jobs"),
+        ("JobProgress", "## Jobs"),
+        ("JobEvent", "## Jobs"),
+        ("TrainResult", "## Jobs"),
+        ("CurvePointDoc", "## Jobs"),
+        ("Design", "## Stored"),
+        ("StoredPlan", "## Stored"),
+        ("PolicySummary", "## Stored"),
+        ("Health", "## Stored"),
+        ("RobotModel", "## Robot model"),
+        ("Volume", "## Robot model"),
+        ("Grasp", "## Robot model"),
+    ];
+
+    /// Request and answer bodies of one endpoint each, documented by the
+    /// OpenAPI document alone (their fields are documents above).
+    const API_ONLY: &[&str] = &[
+        "CheckRequest",
+        "StabilityRequest",
+        "MaskRequest",
+        "GenerateRequest",
+        "GenerateAnswer",
+        "GeneratedDoc",
+        "DesignRequest",
+        "DesignUpdate",
+        "DesignPlanRequest",
+    ];
+
+    #[test]
+    fn docs_formats_md_names_every_field_of_every_typed_document() {
+        let text = include_str!("../../../../docs/formats.md");
+        let section = |heading: &str| -> &str {
+            let start = text
+                .find(heading)
+                .unwrap_or_else(|| panic!("docs/formats.md has no section {heading:?}"));
+            let rest = &text[start + heading.len()..];
+            &rest[..rest.find("\n## ").unwrap_or(rest.len())]
+        };
+        let doc = serde_json::to_value(ApiDoc::openapi()).unwrap();
+        let schemas = doc["components"]["schemas"].as_object().unwrap();
+        let mut undocumented = Vec::new();
+        for (name, schema) in schemas {
+            if API_ONLY.contains(&name.as_str()) {
+                continue;
+            }
+            let Some((_, heading)) = DOCUMENTED.iter().find(|(n, _)| n == name) else {
+                undocumented.push(format!("{name}: no section"));
+                continue;
+            };
+            let body = section(heading);
+            // Field names (objects) and values (string enums).
+            let mut names: Vec<String> = schema["properties"]
+                .as_object()
+                .map(|p| p.keys().cloned().collect())
+                .unwrap_or_default();
+            names.extend(
+                schema["enum"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|v| v.as_str().map(str::to_string)),
+            );
+            assert!(
+                !names.is_empty() || schema.get("allOf").is_some(),
+                "{name}: no fields in its schema: {schema}"
+            );
+            for f in names {
+                if !(body.contains(&format!("`{f}`")) || body.contains(&format!("\"{f}\""))) {
+                    undocumented.push(format!("{name}.{f} (in {heading})"));
+                }
+            }
+        }
+        assert!(
+            undocumented.is_empty(),
+            "docs/formats.md does not name: {undocumented:#?}"
+        );
+        for (name, _) in DOCUMENTED {
+            assert!(schemas.contains_key(*name), "{name} is not a schema any more");
+        }
     }
 }
