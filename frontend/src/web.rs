@@ -8,7 +8,9 @@
 use std::cell::RefCell;
 use std::rc::Rc;
 
-use brickplan_shared::format::doc::{ErrorBody, JobDoc, JobEvent, JobStatus};
+use brickplan_shared::format::doc::{
+    Design, DesignRequest, ErrorBody, JobDoc, JobEvent, JobStatus,
+};
 use eframe::egui;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
@@ -223,13 +225,10 @@ impl WorkerPlan {
         // A worker that cannot load (or panics) answers with an error, so the
         // page never waits for it forever.
         let on_error = Closure::<dyn FnMut(web_sys::Event)>::new(move |_e: web_sys::Event| {
-            errors.push(Event::Answer(
-                serde_json::json!({
-                    "error": "no plan",
-                    "detail": "the planner's worker failed (see the browser console)",
-                })
-                .to_string(),
-            ));
+            errors.push(Event::Answer(fail_body(
+                "no plan",
+                "the planner's worker failed (see the browser console)".into(),
+            )));
         });
         worker.set_onerror(Some(on_error.as_ref().unchecked_ref()));
         worker
@@ -358,7 +357,8 @@ impl Drop for JobStream {
     }
 }
 
-fn fail_body(what: &str, detail: String) -> String {
+/// An error body `{"error": what, "detail": detail}` as text.
+pub fn fail_body(what: &str, detail: String) -> String {
     serde_json::to_string(&ErrorBody {
         error: what.to_string(),
         detail: serde_json::Value::String(detail),
@@ -510,8 +510,12 @@ impl JobStream {
 pub fn save_on_server(name: String, shape_json: String, inbox: &Inbox) {
     let inbox = inbox.clone();
     wasm_bindgen_futures::spawn_local(async move {
-        let shape: serde_json::Value = serde_json::from_str(&shape_json).unwrap_or_default();
-        let body = serde_json::json!({ "name": name, "shape": shape }).to_string();
+        let request = DesignRequest {
+            name: name.clone(),
+            shape: serde_json::from_str(&shape_json).unwrap_or_default(),
+            notes: None,
+        };
+        let body = serde_json::to_string(&request).unwrap_or_default();
         let msg = match fetch("POST", "/api/v1/designs", Some(&body)).await {
             Ok((201, _)) | Ok((200, _)) => format!("saved {name} on the server"),
             Ok((s, b)) => format!("not saved: {}", error_text(s, &b)),
@@ -526,20 +530,14 @@ pub fn list_server_designs(inbox: &Inbox) {
     let inbox = inbox.clone();
     wasm_bindgen_futures::spawn_local(async move {
         match fetch("GET", "/api/v1/designs", None).await {
-            Ok((200, body)) => {
-                let v: serde_json::Value = serde_json::from_str(&body).unwrap_or_default();
-                let list = v
-                    .as_array()
-                    .map(|a| {
-                        a.iter()
-                            .filter_map(|d| {
-                                Some((d["id"].as_i64()?, d["name"].as_str()?.to_string()))
-                            })
-                            .collect()
-                    })
-                    .unwrap_or_default();
-                inbox.push(Event::Designs(list));
-            }
+            Ok((200, body)) => match serde_json::from_str::<Vec<Design>>(&body) {
+                Ok(list) => {
+                    inbox.push(Event::Designs(
+                        list.into_iter().map(|d| (d.id, d.name)).collect(),
+                    ));
+                }
+                Err(e) => inbox.push(Event::Notice(format!("unreadable list of designs: {e}"))),
+            },
             Ok((s, b)) => inbox.push(Event::Notice(error_text(s, &b))),
             Err(e) => inbox.push(Event::Notice(format!("{e}: working offline"))),
         }
@@ -551,10 +549,15 @@ pub fn open_server_design(id: i64, inbox: &Inbox) {
     let inbox = inbox.clone();
     wasm_bindgen_futures::spawn_local(async move {
         match fetch("GET", &format!("/api/v1/designs/{id}"), None).await {
-            Ok((200, body)) => {
-                let v: serde_json::Value = serde_json::from_str(&body).unwrap_or_default();
-                inbox.push(Event::Design(v["shape"].to_string()));
-            }
+            Ok((200, body)) => match serde_json::from_str::<Design>(&body) {
+                Ok(Design {
+                    shape: Some(shape), ..
+                }) => inbox.push(Event::Design(
+                    serde_json::to_string(&shape).unwrap_or_default(),
+                )),
+                Ok(_) => inbox.push(Event::Notice("the design came without its shape".into())),
+                Err(e) => inbox.push(Event::Notice(format!("unreadable design: {e}"))),
+            },
             Ok((s, b)) => inbox.push(Event::Notice(error_text(s, &b))),
             Err(e) => inbox.push(Event::Notice(e)),
         }

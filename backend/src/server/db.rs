@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::sync::Mutex;
 
-use brickplan_shared::format::doc::{JobDoc, JobStatus, ShapeDoc};
+use brickplan_shared::format::doc::{Design, JobDoc, JobStatus, ShapeDoc};
 use rusqlite::types::Type;
 use rusqlite::{params, Connection, OptionalExtension};
 use serde::Serialize;
@@ -98,24 +98,6 @@ fn json_opt<T: serde::de::DeserializeOwned>(
             .map(Some)
             .map_err(|e| damaged(r, col, e)),
     }
-}
-
-/// A stored design.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct Design {
-    /// Id.
-    pub id: i64,
-    /// A name for people.
-    pub name: String,
-    /// The shape (absent in the list of designs).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub shape: Option<ShapeDoc>,
-    /// Free text.
-    pub notes: String,
-    /// RFC 3339.
-    pub created: String,
-    /// RFC 3339.
-    pub updated: String,
 }
 
 /// A plan stored with a design.

@@ -337,9 +337,7 @@ impl App {
                         self.running = Some(r);
                         self.hooks.plan_started_ms = web::now_ms();
                     }
-                    Err(e) => self.session.finish_planning(
-                        &serde_json::json!({ "error": "no plan", "detail": e }).to_string(),
-                    ),
+                    Err(e) => self.session.finish_planning(&web::fail_body("no plan", e)),
                 }
             }
             Err(e) => self.notice = Some(e),

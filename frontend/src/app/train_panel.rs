@@ -148,9 +148,7 @@ impl App {
                 self.running = Some(Running::Server(ServerPlan::start(r, &self.inbox)));
                 self.hooks.plan_started_ms = web::now_ms();
             }
-            Err(e) => self.session.finish_planning(
-                &serde_json::json!({ "error": "no plan", "detail": e }).to_string(),
-            ),
+            Err(e) => self.session.finish_planning(&web::fail_body("no plan", e)),
         }
     }
 }

@@ -17,18 +17,6 @@ pub fn router() -> Router<Arc<AppState>> {
         .route("/designs/{id}/plans/{pid}/export", get(export_design_plan))
 }
 
-/// `POST /designs` body.
-#[derive(Debug, Deserialize, ToSchema)]
-pub struct DesignRequest {
-    /// A name for people.
-    pub name: String,
-    /// The shape.
-    #[schema(value_type = Object)]
-    pub shape: Value,
-    /// Free text.
-    pub notes: Option<String>,
-}
-
 /// `PUT /designs/{id}` body: the fields to change.
 #[derive(Debug, Deserialize, ToSchema)]
 pub struct DesignUpdate {

@@ -28,7 +28,9 @@ use brickplan_shared::format::doc::{
     CheckReport, GeneratedDoc, JobDoc, JobEvent, JobProgress, JobStatus, LimitDoc, MaskAnswer,
     NoPlanDetail, NoPlanKind, PlanAnswer, PlanStats, RejectedDoc, StabilityReport, TrainResult,
 };
-pub use brickplan_shared::format::doc::{ErrorBody, PlanRequest, TrainRequest};
+pub use brickplan_shared::format::doc::{
+    Design, DesignRequest, ErrorBody, PlanRequest, TrainRequest,
+};
 use brickplan_shared::format::library::read_inventory;
 use brickplan_shared::format::plan::{read_plan, write_step, Plan};
 use brickplan_shared::format::policy::read_policy;
@@ -44,7 +46,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 use utoipa::{OpenApi, ToSchema};
 
-use super::db::{Design, PolicySummary, StoredPlan};
+use super::db::{PolicySummary, StoredPlan};
 use super::error::{ApiError, JsonBody};
 use super::jobs::{JobView, SolveBudget};
 use super::AppState;
@@ -113,7 +115,7 @@ fn at_most_steps(plan: &Plan, field: &str) -> Result<(), ApiError> {
         solve::StabilityRequest,
         solve::MaskRequest,
         solve::GenerateRequest,
-        designs::DesignRequest,
+        DesignRequest,
         designs::DesignUpdate,
         designs::DesignPlanRequest,
         TrainRequest,
@@ -392,7 +394,10 @@ mod tests {
             "docs/formats.md does not name: {undocumented:#?}"
         );
         for (name, _) in DOCUMENTED {
-            assert!(schemas.contains_key(*name), "{name} is not a schema any more");
+            assert!(
+                schemas.contains_key(*name),
+                "{name} is not a schema any more"
+            );
         }
     }
 }
