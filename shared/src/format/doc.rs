@@ -816,4 +816,269 @@ mod tests {
         let other = lib.bricks[1].id.to_string();
         assert_eq!(v[&other], serde_json::Value::Null);
     }
+
+    /// Decoding `sample` with any one field replaced by a value of the wrong
+    /// type fails with an error that starts with that field's path; the
+    /// fields in `any` take any value (a shape or inventory read later by its
+    /// own reader, a result or error body).
+    fn each_wrong_field_is_named<T>(sample: &T, any: &[&str])
+    where
+        T: Serialize + DeserializeOwned + PartialEq + std::fmt::Debug,
+    {
+        let v = serde_json::to_value(sample).unwrap();
+        assert_eq!(&decode::<T>(v.clone()).unwrap(), sample, "round trip");
+        let keys: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+        assert!(!keys.is_empty());
+        for key in keys {
+            if any.contains(&key.as_str()) {
+                continue;
+            }
+            let mut bad = v.clone();
+            bad[&key] = json!({"wrong": [1]});
+            let e = decode::<T>(bad).unwrap_err().to_string();
+            let named = e.starts_with(&format!("{key}:"))
+                || e.starts_with(&format!("{key}."))
+                || e.starts_with(&format!("{key}["));
+            assert!(named, "{}: {key}: {e}", std::any::type_name::<T>());
+        }
+    }
+
+    #[test]
+    fn every_typed_document_names_a_wrong_field_by_its_path() {
+        let at = PlacementDoc {
+            brick_id: 2,
+            x: 1,
+            y: 2,
+            z: 0,
+            ori: 1,
+        };
+        let robot = ManipulationDoc {
+            grasp: Grasp::Top,
+            support: Some(at),
+        };
+        let step = StepDoc::new(at, Some(0.5), Some(robot));
+        let stats = PlanStats {
+            nodes: 3,
+            lp_solves: 2,
+            plan_ms: 1.5,
+        };
+        let shape = ShapeDoc {
+            name: "s".into(),
+            size: [2, 4, 1],
+            voxels: vec![[0, 0, 0]],
+        };
+        let plan = PlanDoc {
+            shape: "s".into(),
+            mask: "full".into(),
+            planner: "search".into(),
+            seed: 1,
+            inventory: [(2, Some(3)), (10, None)].into_iter().collect(),
+            steps: vec![step],
+            stats: Some(stats),
+        };
+        let point = CurvePointDoc {
+            update: 1,
+            env_steps: 64,
+            seconds: 0.5,
+            mean_return: 0.25,
+            episodes: 2,
+            completed: 1,
+            policy_loss: 0.1,
+            value_loss: 0.2,
+            entropy: 0.3,
+            deploys: true,
+            deployed: 1,
+            probes: 1,
+        };
+        each_wrong_field_is_named(&at, &[]);
+        each_wrong_field_is_named(&step, &[]);
+        each_wrong_field_is_named(&stats, &[]);
+        each_wrong_field_is_named(&shape, &[]);
+        each_wrong_field_is_named(&plan, &[]);
+        each_wrong_field_is_named(
+            &GeneratedDoc {
+                shape: shape.clone(),
+                plan: plan.clone(),
+            },
+            &[],
+        );
+        each_wrong_field_is_named(
+            &PlanAnswer {
+                plan: plan.clone(),
+                stats,
+            },
+            &[],
+        );
+        let limit = LimitDoc {
+            field: "inventory".into(),
+            value: Some(3),
+            needed: Some(4),
+            ran_out: Some(vec![2]),
+            reason: "r".into(),
+        };
+        each_wrong_field_is_named(&limit, &[]);
+        each_wrong_field_is_named(
+            &NoPlanDetail {
+                kind: NoPlanKind::TimeLimit,
+                reason: "r".into(),
+                best_covered: Some(1),
+                target: Some(2),
+                limits: vec![limit],
+            },
+            &[],
+        );
+        let fault = FaultDoc {
+            message: "m".into(),
+            step: Some(1),
+            constraint: Some("task".into()),
+            placement: Some(at),
+            brick: Some(0),
+            score: Some(1.0),
+            cell: Some([1, 2, 3]),
+        };
+        each_wrong_field_is_named(&fault, &[]);
+        let checked = CheckedStep {
+            step: 0,
+            max_score: Some(0.1),
+            grasp: Some(Grasp::Bottom),
+            support: Some(None),
+        };
+        each_wrong_field_is_named(&checked, &[]);
+        each_wrong_field_is_named(
+            &CheckReport {
+                valid: false,
+                mask: "full".into(),
+                steps: vec![checked],
+                fault: Some(fault),
+            },
+            &[],
+        );
+        each_wrong_field_is_named(
+            &StabilityReport {
+                scores: vec![0.1],
+                stable: true,
+                passes_mask: true,
+                max_score: 0.1,
+                weakest: Some(0),
+                weakest_reason: Some("w".into()),
+                failures: vec![Some("f".into())],
+                converged: true,
+                ties_broken: false,
+                lp_solves: 1,
+                solve_ms: 0.2,
+            },
+            &[],
+        );
+        let rejected = RejectedDoc {
+            placement: at,
+            constraint: "collision".into(),
+            reason: "r".into(),
+        };
+        each_wrong_field_is_named(&rejected, &[]);
+        each_wrong_field_is_named(
+            &MaskAnswer {
+                mask: "full".into(),
+                steps_so_far: 1,
+                valid: vec![at],
+                rejected: Some(vec![rejected]),
+            },
+            &[],
+        );
+        each_wrong_field_is_named(
+            &PlanRequest {
+                shape: json!({}),
+                mask: Some("full".into()),
+                planner: Some("search".into()),
+                policy_id: Some(1),
+                inventory: Some(json!({})),
+                max_steps: Some(9),
+                seed: Some(2),
+                time_limit_s: Some(1.0),
+                iterations: Some(8),
+                robot: Some(RobotModel::default()),
+            },
+            &["shape", "inventory"],
+        );
+        each_wrong_field_is_named(
+            &TrainRequest {
+                kind: "train".into(),
+                shape: json!({}),
+                mask: Some("none".into()),
+                steps: Some(64),
+                seed: Some(0),
+                network: Some("paper".into()),
+            },
+            &["shape"],
+        );
+        each_wrong_field_is_named(
+            &DesignRequest {
+                name: "d".into(),
+                shape: json!({}),
+                notes: Some("n".into()),
+            },
+            &["shape"],
+        );
+        each_wrong_field_is_named(
+            &Design {
+                id: 1,
+                name: "d".into(),
+                shape: Some(shape),
+                notes: "n".into(),
+                created: "t".into(),
+                updated: "t".into(),
+            },
+            &[],
+        );
+        each_wrong_field_is_named(
+            &JobDoc {
+                id: 1,
+                kind: "plan".into(),
+                status: JobStatus::Running,
+                result: Some(json!({})),
+                error: Some(json!({})),
+                created: "t".into(),
+                updated: "t".into(),
+                progress: Some(JobProgress {
+                    nodes: 1,
+                    elapsed_s: 0.1,
+                    best_covered: 1,
+                    target: 2,
+                    curve: vec![point],
+                }),
+            },
+            &["result", "error"],
+        );
+        each_wrong_field_is_named(
+            &JobEvent {
+                status: JobStatus::Done,
+                nodes: 1,
+                elapsed_s: 0.1,
+                best_covered: 1,
+                target: 2,
+                steps: 1,
+                point: Some(point),
+                result: Some(json!({})),
+                error: Some(json!({})),
+            },
+            &["result", "error"],
+        );
+        each_wrong_field_is_named(
+            &TrainResult {
+                policy_id: 1,
+                builds: true,
+                env_steps: 64,
+                updates: 1,
+                curve: vec![point],
+            },
+            &[],
+        );
+        each_wrong_field_is_named(&point, &[]);
+        each_wrong_field_is_named(
+            &ErrorBody {
+                error: "e".into(),
+                detail: json!("d"),
+            },
+            &["detail"],
+        );
+    }
 }
