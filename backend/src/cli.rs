@@ -746,8 +746,7 @@ fn import(a: ImportArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("vox"));
     let shape = if is_vox {
-        let bytes = std::fs::read(&a.model)
-            .map_err(|e| InputError(format!("{}: cannot read: {e}", a.model.display())))?;
+        let bytes = io::read_bytes(&a.model, io::DOCUMENT_MAX_BYTES)?;
         brickplan_shared::format::vox::read_vox(&bytes, &name)
             .map_err(|e| InputError(format!("{}: {e}", a.model.display())))?
     } else {

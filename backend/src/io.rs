@@ -19,10 +19,49 @@ use serde_json::Value;
 #[error("{0}")]
 pub struct InputError(pub String);
 
+/// The largest document the CLI reads (shapes, plans, libraries,
+/// inventories, robot models, `.vox` models), bytes: a 128³ workspace
+/// filled voxel by voxel is about 25 MB of JSON.
+pub const DOCUMENT_MAX_BYTES: u64 = 64 << 20;
+/// The largest policy file, bytes: the paper network of the largest
+/// workspace a training job may ask for (4,096 cells in one layer) is about
+/// 360 MB of base64.
+pub const POLICY_MAX_BYTES: u64 = 512 << 20;
+
+/// The bytes of `path`, at most `limit` of them: a larger file (or a device
+/// that never ends, like `/dev/zero`) is refused without reading it all.
+pub fn read_bytes(path: &Path, limit: u64) -> Result<Vec<u8>, InputError> {
+    use std::io::Read;
+    let cannot = |e: std::io::Error| InputError(format!("{}: cannot read: {e}", path.display()));
+    let file = std::fs::File::open(path).map_err(cannot)?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(cannot)?;
+    if bytes.len() as u64 > limit {
+        return Err(InputError(format!(
+            "{}: larger than {} MiB, the most this tool reads",
+            path.display(),
+            limit >> 20
+        )));
+    }
+    Ok(bytes)
+}
+
+fn read_json_limited(path: &Path, limit: u64) -> Result<Value, InputError> {
+    let bytes = read_bytes(path, limit)?;
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        InputError(format!(
+            "{}: not UTF-8 text (invalid byte at offset {})",
+            path.display(),
+            e.valid_up_to()
+        ))
+    })?;
+    parse(text).map_err(|e| InputError(format!("{}: {e}", path.display())))
+}
+
 fn read_json(path: &Path) -> Result<Value, InputError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError(format!("{}: cannot read: {e}", path.display())))?;
-    parse(&text).map_err(|e| InputError(format!("{}: {e}", path.display())))
+    read_json_limited(path, DOCUMENT_MAX_BYTES)
 }
 
 /// The library (standard unless a file is given) and the inventory counts the
@@ -79,7 +118,8 @@ pub fn plan(path: &Path, library: &Library) -> Result<Plan, InputError> {
 
 /// A policy file, whatever it was trained for.
 pub fn policy_file(path: &Path) -> Result<(Policy, PolicyMeta), InputError> {
-    read_policy(&read_json(path)?).map_err(|e| InputError(format!("{}: {e}", path.display())))
+    read_policy(&read_json_limited(path, POLICY_MAX_BYTES)?)
+        .map_err(|e| InputError(format!("{}: {e}", path.display())))
 }
 
 /// A robot model (`{"press_kg", "grasps", "gripper", "support", ...}`); the
@@ -88,7 +128,7 @@ pub fn robot(path: Option<&Path>) -> Result<RobotModel, InputError> {
     let Some(path) = path else {
         return Ok(RobotModel::default());
     };
-    let model: RobotModel = serde_json::from_value(read_json(path)?)
+    let model: RobotModel = brickplan_shared::format::doc::decode(read_json(path)?)
         .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
     model
         .validate()

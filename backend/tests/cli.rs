@@ -790,3 +790,54 @@ fn train_a_generalist_on_a_set_evaluate_it_and_plan_any_shape() {
     ]);
     assert_bad_input(&o, "generalist");
 }
+
+/// Files built to hurt: exit 2 with the file and the field named, without
+/// allocating what the file asks for or reading a file that never ends.
+#[test]
+fn hostile_files_exit_2_without_crashing_or_reading_forever() {
+    let shape = assets().join("shapes/arch.json");
+    let shape = shape.to_str().unwrap();
+    for actions in ["1000000000", "18446744073709551615"] {
+        let policy = tmp(
+            &format!("huge-{actions}.policy.json"),
+            &format!(
+                r#"{{"format": "brickplan-policy", "version": 1, "network": "paper",
+                    "size": [6, 1, 4], "library": [2], "actions": {actions}, "params": []}}"#
+            ),
+        );
+        let o = run(&[
+            "plan",
+            shape,
+            "--planner",
+            "policy",
+            "--policy",
+            policy.to_str().unwrap(),
+        ]);
+        assert_bad_input(&o, "actions: a 6×1×4 network with");
+    }
+    // A device that never ends is refused at the size limit.
+    if std::path::Path::new("/dev/zero").exists() {
+        let started = std::time::Instant::now();
+        assert_bad_input(&run(&["plan", "/dev/zero"]), "larger than 64 MiB");
+        assert!(started.elapsed().as_secs() < 60, "{:?}", started.elapsed());
+    }
+    let bad_utf8 =
+        std::env::temp_dir().join(format!("brickplan-cli-{}-latin1.json", std::process::id()));
+    std::fs::write(&bad_utf8, b"{\"name\": \"caf\xe9\"}").unwrap();
+    assert_bad_input(
+        &run(&["plan", bad_utf8.to_str().unwrap()]),
+        "not UTF-8 text (invalid byte at offset 13)",
+    );
+    let robot = tmp("robot.json", r#"{"gripper": {"height": "two"}}"#);
+    assert_bad_input(
+        &run(&[
+            "plan",
+            shape,
+            "--mask",
+            "robot",
+            "--robot",
+            robot.to_str().unwrap(),
+        ]),
+        "robot.json: gripper.height: invalid type: string \"two\"",
+    );
+}

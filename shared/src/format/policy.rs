@@ -122,6 +122,9 @@ pub fn read_policy(v: &Value) -> Result<(Policy, PolicyMeta)> {
             format!("version {version}; this build reads version {VERSION}"),
         ));
     }
+    let params = field("params")?
+        .as_array()
+        .ok_or_else(|| Error::format("params", "a list expected"))?;
     let mut policy = match field("network")?.as_str() {
         Some("paper") => {
             let size = u32_list(field("size")?, "size")?;
@@ -131,8 +134,36 @@ pub fn read_policy(v: &Value) -> Result<(Policy, PolicyMeta)> {
             let dims = Dims::new(size[0], size[1], size[2]).map_err(|e| e.at("size"))?;
             let actions = field("actions")?
                 .as_u64()
-                .ok_or_else(|| Error::format("actions", "a count expected"))?
-                as usize;
+                .and_then(|a| usize::try_from(a).ok())
+                .ok_or_else(|| Error::format("actions", "a count expected"))?;
+            // The network is built (allocated) only once the file's tensors
+            // can hold it: `size` and `actions` are checked against the
+            // weights the file carries, so a file cannot ask for more memory
+            // than its own length.
+            let carried: usize = params
+                .iter()
+                .map(|p| {
+                    p["f32le_base64"]
+                        .as_str()
+                        .map_or(0, |b| b.len() / 4 * 3 / 4)
+                })
+                .sum();
+            match PaperNet::param_count(dims, actions) {
+                Some(n) if n <= carried => {}
+                need => {
+                    return Err(Error::format(
+                        "actions",
+                        format!(
+                            "a {}×{}×{} network with {actions} actions has {} weights; the file \
+                             carries {carried}",
+                            dims.x,
+                            dims.y,
+                            dims.z,
+                            need.map_or("more than 2^64".to_string(), |n| n.to_string())
+                        ),
+                    ));
+                }
+            }
             Policy::Paper(PaperNet::new(dims, actions, 0))
         }
         Some("generalist") => {
@@ -154,9 +185,6 @@ pub fn read_policy(v: &Value) -> Result<(Policy, PolicyMeta)> {
             .map_err(|e| Error::format("mask", e))?,
         trained_steps: v["trained_steps"].as_u64().unwrap_or(0),
     };
-    let params = field("params")?
-        .as_array()
-        .ok_or_else(|| Error::format("params", "a list expected"))?;
     let b64 = base64::engine::general_purpose::STANDARD;
     let names = names(&policy);
     let network = policy.name();
@@ -225,16 +253,38 @@ mod tests {
             .to_string()
             .contains("version"));
         let mut wrong = doc.clone();
-        wrong["actions"] = json!(41);
+        wrong["actions"] = json!(39);
         let e = read_policy(&wrong).unwrap_err().to_string();
         assert!(e.contains("params[8]"), "{e}");
         let mut wrong = doc.clone();
         wrong["size"] = json!([3, "two", 2]);
         let e = read_policy(&wrong).unwrap_err().to_string();
         assert!(e.contains("size[1]"), "{e}");
-        let mut wrong = doc;
+        let mut wrong = doc.clone();
         wrong["format"] = json!("other");
         assert!(read_policy(&wrong).is_err());
+        // Sizes a file cannot back are refused before anything is allocated
+        // (these once aborted on a 512 GB allocation, or overflowed).
+        for actions in [json!(41), json!(1_000_000_000u64), json!(u64::MAX)] {
+            let mut huge = doc.clone();
+            huge["actions"] = actions;
+            let e = read_policy(&huge).unwrap_err().to_string();
+            assert!(e.starts_with("actions: a 3×2×2 network with"), "{e}");
+        }
+        let mut huge = doc;
+        huge["size"] = json!([128, 128, 128]);
+        let e = read_policy(&huge).unwrap_err().to_string();
+        assert!(e.contains("128×128×128"), "{e}");
+    }
+
+    #[test]
+    fn the_paper_networks_weights_are_counted_without_building_it() {
+        for (d, actions) in [((3, 2, 2), 40), ((8, 3, 5), 1920), ((1, 1, 1), 1)] {
+            let dims = Dims::new(d.0, d.1, d.2).unwrap();
+            let mut net = Policy::Paper(PaperNet::new(dims, actions, 1));
+            let built: usize = net.params().iter().map(|p| p.w.len()).sum();
+            assert_eq!(PaperNet::param_count(dims, actions), Some(built));
+        }
     }
 
     #[test]

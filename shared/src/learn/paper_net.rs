@@ -84,6 +84,26 @@ pub const PAPER_KERNEL: usize = 5;
 
 impl PaperNet {
     /// A freshly initialised network for `dims` with `actions` logits.
+    /// How many weights and biases the network of `dims` with `actions`
+    /// logits has, without allocating them (`None` past `usize`): what a
+    /// reader checks a file's tensors against before it builds the network.
+    pub fn param_count(dims: Dims, actions: usize) -> Option<usize> {
+        let (h, w, z) = (dims.y as usize, dims.x as usize, dims.z as usize);
+        let [c1, c2] = PAPER_CHANNELS;
+        let [f1, f2] = PAPER_HIDDEN;
+        let k2 = PAPER_KERNEL * PAPER_KERNEL;
+        let dense = |i: usize, o: usize| i.checked_mul(o)?.checked_add(o);
+        let parts = [
+            dense(2 * z * k2, c1)?,
+            dense(c1 * k2, c2)?,
+            dense(c2.checked_mul(h)?.checked_mul(w)?, f1)?,
+            dense(f1, f2)?,
+            dense(f2, actions)?,
+            dense(f2, 1)?,
+        ];
+        parts.iter().try_fold(0usize, |a, &p| a.checked_add(p))
+    }
+
     pub fn new(dims: Dims, actions: usize, seed: u64) -> Self {
         let mut rng = Rng::new(seed);
         let (h, w) = (dims.y as usize, dims.x as usize);
