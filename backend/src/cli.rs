@@ -157,6 +157,11 @@ struct ServeArgs {
     /// Concurrent solves (default: all cores).
     #[arg(long)]
     workers: Option<usize>,
+    /// A host name the server answers to besides IP addresses and
+    /// `localhost` (repeatable; `*` for any). Other `Host` headers get 403,
+    /// which stops DNS rebinding.
+    #[arg(long = "allow-host", value_name = "HOST")]
+    allow_hosts: Vec<String>,
     /// Solves that may wait for a worker before requests get 503.
     #[arg(long, default_value_t = 128)]
     queue: usize,
@@ -779,6 +784,7 @@ fn serve(a: ServeArgs) -> Result<i32, VerbError> {
         web: a.web,
         workers,
         queue: a.queue,
+        allow_hosts: a.allow_hosts,
     })
     .map_err(|e| InputError(format!("serve: {e:#}")))?;
     Ok(0)

@@ -779,3 +779,68 @@ fn a_training_job_streams_its_curve_and_stores_the_policy() {
     drop(s);
     let _ = std::fs::remove_dir_all(&data);
 }
+
+/// A raw HTTP/1.1 request to the server, for headers a client library sets
+/// itself: the status and the body.
+fn raw(url: &str, request: &str) -> (u16, String) {
+    use std::io::{Read, Write};
+    let addr = url.trim_start_matches("http://").trim_end_matches('/');
+    let mut c = std::net::TcpStream::connect(addr).unwrap();
+    c.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    c.write_all(request.as_bytes()).unwrap();
+    let mut out = String::new();
+    let _ = c.read_to_string(&mut out);
+    let status = out
+        .split_whitespace()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    let body = out.split("\r\n\r\n").nth(1).unwrap_or("").to_string();
+    (status, body)
+}
+
+/// A page on another site can post a form or `text/plain` to the server
+/// without asking (no CORS preflight), and can reach it through a name of
+/// its own that resolves to the server (DNS rebinding): both are refused.
+#[test]
+fn cross_site_writes_and_foreign_hosts_are_refused() {
+    let data = temp_dir("cross-site");
+    let s = Server::start(&data);
+    let body = json!({ "name": "x", "shape": shape("arch") }).to_string();
+    for t in ["text/plain", "application/x-www-form-urlencoded"] {
+        let (st, e) = answer(
+            agent()
+                .post(format!("{}/api/v1/designs", s.url))
+                .header("content-type", t)
+                .send(&body),
+        );
+        assert_error(&e, st, 415);
+    }
+    let (st, list) = get(&s, "/api/v1/designs");
+    assert_eq!((st, list), (200, json!([])), "nothing was stored");
+    let get_health = |host: &str| {
+        raw(
+            &s.url,
+            &format!("GET /api/v1/health HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n"),
+        )
+    };
+    let (st, body) = get_health("evil.example:8080");
+    assert_eq!(st, 403, "{body}");
+    let e: Value = serde_json::from_str(&body).unwrap();
+    assert_eq!(e["error"], "host not allowed", "{e}");
+    assert_eq!(get_health("localhost").0, 200);
+    assert_eq!(get_health("127.0.0.1:1").0, 200);
+    drop(s);
+    // A name the operator allows is answered.
+    let (child, url) = common::serve(
+        &data,
+        &data.join("no-web-app"),
+        &["--allow-host", "bricks.example"],
+    );
+    let s = Server { child, url };
+    let (st, body) = raw(
+        &s.url,
+        "GET /api/v1/health HTTP/1.1\r\nHost: Bricks.Example\r\nConnection: close\r\n\r\n",
+    );
+    assert_eq!(st, 200, "{body}");
+}

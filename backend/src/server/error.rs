@@ -80,6 +80,18 @@ impl ApiError {
         e
     }
 
+    /// 415: a JSON endpoint got a body that does not say it is JSON.
+    pub fn not_json(content_type: Option<&str>) -> Self {
+        ApiError::new(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "expected Content-Type: application/json",
+            Value::String(match content_type {
+                Some(t) => format!("the body is {t:?}"),
+                None => "the request has no Content-Type".into(),
+            }),
+        )
+    }
+
     /// 409: the request conflicts with the resource's state.
     pub fn conflict(error: impl Into<String>, detail: Value) -> Self {
         ApiError::new(StatusCode::CONFLICT, error, detail)
@@ -117,14 +129,35 @@ impl From<rusqlite::Error> for ApiError {
 /// The body limit, bytes (2 MiB).
 pub const BODY_LIMIT: usize = 2 * 1024 * 1024;
 
-/// A JSON request body: 413 over the limit, 400 when it is not JSON, 422 when
-/// it does not have the request's fields and types.
+/// A JSON request body: 415 unless `Content-Type` says JSON (a form or
+/// `text/plain` post from another site's page never reaches a handler), 413
+/// over the limit, 400 when it is not JSON, 422 when it does not have the
+/// request's fields and types (naming the field's path).
 pub struct JsonBody<T>(pub T);
+
+/// Whether a `Content-Type` is JSON: `application/json` or `…+json`, with
+/// any parameters.
+pub fn is_json_type(content_type: &str) -> bool {
+    let mime = content_type
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    mime == "application/json" || (mime.starts_with("application/") && mime.ends_with("+json"))
+}
 
 impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for JsonBody<T> {
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
+        let content_type = req
+            .headers()
+            .get(header::CONTENT_TYPE)
+            .map(|v| v.to_str().unwrap_or("(not text)").to_string());
+        if !content_type.as_deref().is_some_and(is_json_type) {
+            return Err(ApiError::not_json(content_type.as_deref()));
+        }
         let bytes = Bytes::from_request(req, state).await.map_err(|r| {
             if r.status() == StatusCode::PAYLOAD_TOO_LARGE {
                 ApiError::too_large(BODY_LIMIT)
@@ -152,6 +185,7 @@ mod tests {
 
     async fn body_error<T: DeserializeOwned>(text: &'static str) -> ApiError {
         let req = Request::builder()
+            .header(header::CONTENT_TYPE, "application/json; charset=utf-8")
             .body(axum::body::Body::from(text))
             .unwrap();
         match JsonBody::<T>::from_request(req, &()).await {
@@ -191,5 +225,31 @@ mod tests {
         );
         let e = body_error::<PlanRequest>(r#"{"shape": "#).await;
         assert_eq!(e.status, StatusCode::BAD_REQUEST, "not JSON at all");
+    }
+
+    #[tokio::test]
+    async fn a_body_that_does_not_say_json_is_refused_with_415() {
+        for t in [
+            None,
+            Some("text/plain"),
+            Some("application/x-www-form-urlencoded"),
+            Some("multipart/form-data; boundary=x"),
+        ] {
+            let mut b = Request::builder();
+            if let Some(t) = t {
+                b = b.header(header::CONTENT_TYPE, t);
+            }
+            let req = b.body(axum::body::Body::from(r#"{"shape": {}}"#)).unwrap();
+            let e = JsonBody::<PlanRequest>::from_request(req, &()).await.err();
+            assert_eq!(
+                e.map(|e| e.status),
+                Some(StatusCode::UNSUPPORTED_MEDIA_TYPE),
+                "{t:?}"
+            );
+        }
+        assert!(is_json_type("application/json"));
+        assert!(is_json_type("Application/JSON; charset=utf-8"));
+        assert!(is_json_type("application/problem+json"));
+        assert!(!is_json_type("text/json-ish"));
     }
 }

@@ -40,6 +40,8 @@ pub struct ServeConfig {
     pub workers: usize,
     /// Solves that may wait for a worker.
     pub queue: usize,
+    /// Host names answered besides IP addresses and `localhost` (`*`: any).
+    pub allow_hosts: Vec<String>,
 }
 
 /// What every handler shares.
@@ -56,7 +58,63 @@ pub struct AppState {
     pub interrupted_at_start: usize,
     /// Flips to `true` on shutdown (ends event streams).
     pub shutdown: watch::Sender<bool>,
+    /// Host names answered besides IP addresses and `localhost`.
+    pub allow_hosts: Vec<String>,
     web: PathBuf,
+}
+
+/// Whether a request's `Host` may be answered: an IP address, `localhost`,
+/// or a name on the allow-list (`*`: any). A name that resolves to this
+/// server only through someone else's DNS (rebinding) is refused, so a page
+/// on another site cannot reach the API through its own name.
+pub fn host_allowed(host: &str, allow: &[String]) -> bool {
+    let name = match host.strip_prefix('[') {
+        // `[::1]:8080`
+        Some(rest) => {
+            return rest
+                .split(']')
+                .next()
+                .is_some_and(|ip| ip.parse::<std::net::Ipv6Addr>().is_ok())
+        }
+        None => host.rsplit_once(':').map_or(host, |(n, port)| {
+            if port.chars().all(|c| c.is_ascii_digit()) {
+                n
+            } else {
+                host
+            }
+        }),
+    };
+    let name = name.trim_end_matches('.').to_ascii_lowercase();
+    name.parse::<std::net::IpAddr>().is_ok()
+        || name == "localhost"
+        || allow
+            .iter()
+            .any(|a| a == "*" || a.trim_end_matches('.').eq_ignore_ascii_case(&name))
+}
+
+/// Refuses requests whose `Host` is not allowed ([`host_allowed`]) with 403.
+async fn check_host(
+    State(s): State<Arc<AppState>>,
+    req: axum::extract::Request,
+    next: axum::middleware::Next,
+) -> Response {
+    let host = req
+        .headers()
+        .get(header::HOST)
+        .and_then(|h| h.to_str().ok())
+        .map(str::to_string)
+        .or_else(|| req.uri().authority().map(|a| a.to_string()));
+    match host {
+        Some(h) if !host_allowed(&h, &s.allow_hosts) => {
+            let mut e = ApiError::invalid(
+                "host not allowed",
+                format!("{h:?} is not an address of this server; start it with --allow-host NAME to answer to a name"),
+            );
+            e.status = StatusCode::FORBIDDEN;
+            e.into_response()
+        }
+        _ => next.run(req).await,
+    }
 }
 
 /// The router: the API under `/api/v1`, the web app's files elsewhere
@@ -75,6 +133,10 @@ pub fn router(state: Arc<AppState>) -> Router {
         .nest("/api/v1", api)
         .fallback_service(files)
         .layer(DefaultBodyLimit::max(BODY_LIMIT))
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            check_host,
+        ))
         .layer(TraceLayer::new_for_http())
         .with_state(state)
 }
@@ -166,6 +228,7 @@ async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
         jobs: Jobs::default(),
         interrupted_at_start: interrupted,
         shutdown,
+        allow_hosts: cfg.allow_hosts.clone(),
         web: cfg.web.clone(),
     });
     println!(
@@ -208,5 +271,38 @@ async fn shutdown_signal() {
     tokio::select! {
         _ = ctrl_c => {},
         _ = term => {},
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::host_allowed;
+
+    #[test]
+    fn only_addresses_localhost_and_allowed_names_are_answered() {
+        let none: Vec<String> = Vec::new();
+        for ok in [
+            "127.0.0.1:8080",
+            "127.0.0.1",
+            "localhost:8080",
+            "LOCALHOST",
+            "[::1]:8080",
+            "192.168.1.20:80",
+        ] {
+            assert!(host_allowed(ok, &none), "{ok}");
+        }
+        for bad in [
+            "evil.example:8080",
+            "evil.example",
+            "localhost.evil.example",
+            "[evil]:80",
+            "127.0.0.1.evil.example",
+        ] {
+            assert!(!host_allowed(bad, &none), "{bad}");
+        }
+        let named = vec!["bricks.example.org".to_string()];
+        assert!(host_allowed("Bricks.Example.org:443", &named));
+        assert!(!host_allowed("evil.example", &named));
+        assert!(host_allowed("evil.example", &["*".to_string()]));
     }
 }
