@@ -133,6 +133,19 @@ pub struct PolicySummary {
     pub created: String,
 }
 
+/// The rows of a list that read; a row that does not (damaged) is left out
+/// with a warning instead of failing the whole list.
+fn readable<T>(what: &str, rows: impl Iterator<Item = rusqlite::Result<T>>) -> Vec<T> {
+    rows.filter_map(|r| match r {
+        Ok(t) => Some(t),
+        Err(e) => {
+            tracing::warn!("a stored {what} does not read and is left out of the list: {e}");
+            None
+        }
+    })
+    .collect()
+}
+
 fn json_text<T: Serialize>(doc: &T) -> String {
     serde_json::to_string(doc).unwrap_or_default()
 }
@@ -141,6 +154,34 @@ impl Db {
     /// Opens (or creates) the database at `path` and migrates it.
     pub fn open(path: &Path) -> rusqlite::Result<Db> {
         let conn = Connection::open(path)?;
+        // A damaged file is refused at start, before anything is written to
+        // it, rather than failing requests one by one.
+        let damaged = |why: String| {
+            rusqlite::Error::SqliteFailure(
+                rusqlite::ffi::Error::new(rusqlite::ffi::SQLITE_CORRUPT),
+                Some(format!(
+                    "{}: the database is damaged ({why}); restore it from a backup or move it aside",
+                    path.display()
+                )),
+            )
+        };
+        let problems: Vec<String> = conn
+            .prepare("PRAGMA quick_check")
+            .and_then(|mut st| {
+                st.query_map([], |r| r.get::<_, String>(0))?
+                    .collect::<rusqlite::Result<_>>()
+            })
+            .map_err(|e| damaged(e.to_string()))?;
+        if problems.first().map(String::as_str) != Some("ok") {
+            return Err(damaged(
+                problems
+                    .iter()
+                    .take(3)
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join("; "),
+            ));
+        }
         conn.pragma_update(None, "journal_mode", "WAL")?;
         conn.pragma_update(None, "synchronous", "NORMAL")?;
         conn.pragma_update(None, "foreign_keys", "ON")?;
@@ -234,7 +275,7 @@ impl Db {
                     updated: r.get(4)?,
                 })
             })?;
-            rows.collect()
+            Ok(readable("design", rows))
         })
     }
 
@@ -293,7 +334,7 @@ impl Db {
                     created: r.get(2)?,
                 })
             })?;
-            rows.collect()
+            Ok(readable("plan", rows))
         })
     }
 
@@ -355,7 +396,7 @@ impl Db {
                     created: r.get(6)?,
                 })
             })?;
-            rows.collect()
+            Ok(readable("policy", rows))
         })
     }
 
@@ -437,7 +478,7 @@ impl Db {
                 "SELECT id, kind, status, NULL, error, created, updated FROM jobs ORDER BY id DESC",
             )?;
             let rows = st.query_map([], Db::job_row)?;
-            rows.collect()
+            Ok(readable("job", rows))
         })
     }
 }
@@ -494,6 +535,38 @@ mod tests {
     }
 
     #[test]
+    fn a_damaged_file_is_refused_at_open() {
+        let dir = std::env::temp_dir().join(format!("brickplan-db-file-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.sqlite3");
+        let _ = std::fs::remove_file(&path);
+        let db = Db::open(&path).unwrap();
+        let shape = ShapeDoc {
+            name: "one".into(),
+            size: [1, 1, 1],
+            voxels: vec![[0, 0, 0]],
+        };
+        for i in 0..200 {
+            db.create_design(&format!("d{i}"), &shape, &"n".repeat(200))
+                .unwrap();
+        }
+        drop(db);
+        let mut bytes = std::fs::read(&path).unwrap();
+        assert!(bytes.len() > 3 * 4096, "{} bytes", bytes.len());
+        // Scribble over the second page (a b-tree page of the tables).
+        for b in &mut bytes[4096..4096 + 512] {
+            *b = 0xA5;
+        }
+        std::fs::write(&path, &bytes).unwrap();
+        let e = Db::open(&path)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(e.contains("the database is damaged"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn a_damaged_row_is_an_error_naming_its_column_not_a_null() {
         let dir = std::env::temp_dir().join(format!("brickplan-db-damage-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -523,6 +596,20 @@ mod tests {
             "{e}"
         );
         assert_eq!(db.designs().unwrap().len(), 1, "the list reads no shapes");
+        // One unreadable row leaves the list, the others stay.
+        let other = db.create_job("plan", &json!({})).unwrap();
+        let listed: Vec<i64> = db.jobs().unwrap().iter().map(|j| j.id).collect();
+        assert_eq!(listed, vec![other]);
+        db.create_plan(id, &json!({"steps": []})).unwrap();
+        db.create_plan(id, &json!({"steps": []})).unwrap();
+        db.with(|c| {
+            c.execute(
+                "UPDATE plans SET plan = 'not json' WHERE id = (SELECT MIN(id) FROM plans)",
+                [],
+            )
+        })
+        .unwrap();
+        assert_eq!(db.plans(id).unwrap().len(), 1);
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
