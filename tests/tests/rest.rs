@@ -844,3 +844,119 @@ fn cross_site_writes_and_foreign_hosts_are_refused() {
     );
     assert_eq!(st, 200, "{body}");
 }
+
+/// What the server answers to bad requests is what its OpenAPI document
+/// says the operation may answer.
+#[test]
+fn bad_requests_get_statuses_the_openapi_document_lists() {
+    let data = temp_dir("documented");
+    let s = Server::start(&data);
+    let (_, doc) = get(&s, "/api/v1/openapi.json");
+    let big = format!("{{\"shape\": \"{}\"}}", "x".repeat(3 << 20));
+    // (method, template, path, content type, body)
+    let cases: Vec<(&str, &str, String, Option<&str>, String)> = vec![
+        (
+            "post",
+            "/api/v1/plan",
+            "/api/v1/plan".into(),
+            None,
+            String::new(),
+        ),
+        (
+            "post",
+            "/api/v1/plan",
+            "/api/v1/plan".into(),
+            Some("application/json"),
+            String::new(),
+        ),
+        (
+            "post",
+            "/api/v1/plan",
+            "/api/v1/plan".into(),
+            Some("application/json"),
+            "{\"shape\": {}}".into(),
+        ),
+        (
+            "post",
+            "/api/v1/plan",
+            "/api/v1/plan".into(),
+            Some("application/json"),
+            big,
+        ),
+        (
+            "post",
+            "/api/v1/generate",
+            "/api/v1/generate".into(),
+            Some("application/json"),
+            "{\"count\": 0}".into(),
+        ),
+        (
+            "post",
+            "/api/v1/designs",
+            "/api/v1/designs".into(),
+            Some("text/plain"),
+            "{}".into(),
+        ),
+        (
+            "get",
+            "/api/v1/designs/{id}",
+            "/api/v1/designs/9223372036854775808".into(),
+            None,
+            String::new(),
+        ),
+        (
+            "get",
+            "/api/v1/designs/{id}",
+            "/api/v1/designs/5".into(),
+            None,
+            String::new(),
+        ),
+        (
+            "get",
+            "/api/v1/jobs/{id}",
+            "/api/v1/jobs/x".into(),
+            None,
+            String::new(),
+        ),
+        (
+            "delete",
+            "/api/v1/jobs/{id}",
+            "/api/v1/jobs/77".into(),
+            None,
+            String::new(),
+        ),
+        (
+            "get",
+            "/api/v1/designs/{id}/plans/{pid}/export",
+            "/api/v1/designs/1/plans/2/export?format=ldraw".into(),
+            None,
+            String::new(),
+        ),
+    ];
+    for (method, template, path, content_type, body) in cases {
+        let url = format!("{}{path}", s.url);
+        let r = match method {
+            "get" => agent().get(&url).call(),
+            "delete" => agent().delete(&url).call(),
+            _ => {
+                let mut b = agent().post(&url);
+                if let Some(t) = content_type {
+                    b = b.header("content-type", t);
+                }
+                b.send(body.as_str())
+            }
+        };
+        let (status, answer) = answer(r);
+        let listed = &doc["paths"][template][method]["responses"];
+        assert!(
+            listed.get(status.to_string()).is_some(),
+            "{method} {path} ({content_type:?}) answered {status}, which its document does not list: {}; {answer}",
+            listed.as_object().map(|o| o.keys().cloned().collect::<Vec<_>>().join(", ")).unwrap_or_default()
+        );
+        assert!(status >= 400, "{method} {path}: {status}");
+        assert!(
+            answer["error"].is_string(),
+            "{method} {path}: a JSON error body: {answer}"
+        );
+    }
+}

@@ -57,7 +57,8 @@ pub fn inventory_doc(inv: &Inventory, library: &Library) -> InventoryDoc {
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[cfg_attr(feature = "openapi", derive(ToSchema))]
 pub struct ShapeDoc {
-    /// Its name.
+    /// Its name (`shape` when left out).
+    #[serde(default = "default_shape_name")]
     pub name: String,
     /// The workspace `[X, Y, Z]`: studs along x and y, layers along z.
     #[cfg_attr(feature = "openapi", schema(value_type = Vec<u32>, min_items = 3, max_items = 3))]
@@ -65,6 +66,10 @@ pub struct ShapeDoc {
     /// The target voxels `[x, y, z]`, sorted.
     #[cfg_attr(feature = "openapi", schema(value_type = Vec<Vec<u32>>))]
     pub voxels: Vec<Cell>,
+}
+
+fn default_shape_name() -> String {
+    "shape".into()
 }
 
 /// A generated shape and its witness plan (`POST /generate`, `brickplan
@@ -674,9 +679,8 @@ pub struct TrainResult {
 pub struct ErrorBody {
     /// What went wrong, in one line.
     pub error: String,
-    /// The field, reason or limit.
+    /// The field, reason or limit: a line of text, or an object.
     #[serde(default)]
-    #[cfg_attr(feature = "openapi", schema(value_type = Object))]
     pub detail: Value,
 }
 

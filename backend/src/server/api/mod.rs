@@ -101,6 +101,7 @@ fn at_most_steps(plan: &Plan, field: &str) -> Result<(), ApiError> {
         designs::delete_design,
         designs::create_design_plan,
         designs::list_design_plans,
+        designs::export_design_plan,
         jobs::list_jobs,
         jobs::create_job,
         jobs::get_job,
@@ -121,9 +122,70 @@ fn at_most_steps(plan: &Plan, field: &str) -> Result<(), ApiError> {
         TrainRequest,
         TrainResult,
         ErrorBody
-    ))
+    )),
+    modifiers(&CommonErrors)
 )]
 pub struct ApiDoc;
+
+/// The errors every operation of a kind may answer, before or beside its
+/// handler: the `Host` check (403) everywhere; an unreadable body (400),
+/// one over the limit (413) and one that is not JSON (415) wherever a body
+/// is read; a path id that is not a 64-bit integer (400).
+struct CommonErrors;
+
+impl utoipa::Modify for CommonErrors {
+    fn modify(&self, doc: &mut utoipa::openapi::OpenApi) {
+        use utoipa::openapi::{ContentBuilder, Ref, ResponseBuilder};
+        let error = |what: &str| {
+            ResponseBuilder::new()
+                .description(what)
+                .content(
+                    "application/json",
+                    ContentBuilder::new()
+                        .schema(Some(Ref::from_schema_name("ErrorBody")))
+                        .build(),
+                )
+                .build()
+        };
+        for (path, item) in doc.paths.paths.iter_mut() {
+            let has_id = path.contains('{');
+            for op in [
+                &mut item.get,
+                &mut item.put,
+                &mut item.post,
+                &mut item.delete,
+            ]
+            .into_iter()
+            .flatten()
+            {
+                let r = &mut op.responses.responses;
+                let mut add = |status: &str, what: String| {
+                    r.entry(status.to_string())
+                        .or_insert_with(|| error(&what).into());
+                };
+                add(
+                    "403",
+                    "The Host is not an address of this server (`--allow-host`)".into(),
+                );
+                if op.request_body.is_some() {
+                    add(
+                        "400",
+                        "The body is not JSON, or cannot be read (an HTTP-level fault the \
+                         server's HTTP stack answers itself may come without a JSON body)"
+                            .into(),
+                    );
+                    add(
+                        "413",
+                        format!("The body is over {} bytes", super::error::BODY_LIMIT),
+                    );
+                    add("415", "The body's Content-Type is not JSON".into());
+                } else if has_id {
+                    add("400", "A path id is not a 64-bit integer".into());
+                }
+            }
+        }
+    }
+}
 
 fn mask_of(name: Option<&str>) -> Result<Mask, ApiError> {
     name.map_or(Ok(Mask::Full), |m| {
