@@ -434,7 +434,7 @@ fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, Ve
             mask: a.common.mask,
             planner: parse_planner(&a.planner).map_err(InputError)?,
             seed: a.seed,
-            iterations: a.iterations,
+            iterations: io::at_least_one(a.iterations as usize, "--iterations")? as u32,
         };
         ops::plan(state, settings, &mut clock)
     };
@@ -693,6 +693,7 @@ fn stability(a: StabilityArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
 }
 
 fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
+    io::at_least_one(a.count, "--count")?;
     let max_steps = io::at_least_one(a.max_steps, "--max-steps")?;
     let (library, lib_inv) = io::library(a.library.as_deref())?;
     let inventory = io::inventory(a.inventory.as_deref(), &library, lib_inv)?
@@ -893,7 +894,7 @@ fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         time_limit,
         jobs,
         seed: a.seed,
-        iterations: a.iterations.max(1),
+        iterations: io::at_least_one(a.iterations as usize, "--iterations")? as u32,
         max_steps,
         library,
         inventory,

@@ -378,6 +378,10 @@ fn generate_rejects_bad_arguments() {
         &run(&["generate", "--count", "1", "--max-steps", "0", "-o", d]),
         "--max-steps",
     );
+    assert_bad_input(
+        &run(&["generate", "--count", "0", "-o", d]),
+        "--count: expected at least 1",
+    );
 }
 
 #[test]
@@ -462,6 +466,14 @@ fn eval_and_plan_reject_bad_arguments() {
     assert_bad_input(
         &run(&["plan", stairs, "--planner", "astar"]),
         "invalid value 'astar' for '--planner",
+    );
+    assert_bad_input(
+        &run(&["plan", stairs, "--planner", "mcts", "--iterations", "0"]),
+        "--iterations: expected at least 1",
+    );
+    assert_bad_input(
+        &run(&["eval", shapes, "--iterations", "0", "--out", out]),
+        "--iterations: expected at least 1",
     );
     for (file, text, needle) in [
         (

@@ -93,7 +93,7 @@ fn plan_inner(
     let library = Library::standard();
     let r: PlanRequest = decode(parse(request).map_err(bad)?).map_err(bad)?;
     let shape = read_shape(&r.shape, &library)
-        .map_err(|e| ("invalid request".to_string(), format!("shape.{e}")))?;
+        .map_err(|e| ("invalid request".to_string(), e.under("shape").to_string()))?;
     let mask: Mask = r
         .mask
         .as_deref()
@@ -101,10 +101,12 @@ fn plan_inner(
         .parse()
         .map_err(|e: String| ("invalid request".to_string(), e))?;
     let inventory = match &r.inventory {
-        Some(i) => Some(
-            read_inventory(i, &library)
-                .map_err(|e| ("invalid request".to_string(), format!("inventory.{e}")))?,
-        ),
+        Some(i) => Some(read_inventory(i, &library).map_err(|e| {
+            (
+                "invalid request".to_string(),
+                e.under("inventory").to_string(),
+            )
+        })?),
         None => None,
     };
     let max_steps = r.max_steps.map(|n| n.clamp(1, 10_000));

@@ -43,6 +43,31 @@ impl Error {
         }
     }
 
+    /// The same error for a document read as the field `field` of a larger
+    /// one: `steps[2].x` becomes `plan.steps[2].x`, the document itself
+    /// (`$`) becomes `plan`.
+    pub fn under(self, field: &str) -> Self {
+        let join = |path: String| match path.as_str() {
+            "$" | "" => field.to_string(),
+            p if p.starts_with('[') => format!("{field}{p}"),
+            p => format!("{field}.{p}"),
+        };
+        match self {
+            Error::Format { path, message } => Error::Format {
+                path: join(path),
+                message,
+            },
+            Error::UnknownBrick { path, id } => Error::UnknownBrick {
+                path: join(path),
+                id,
+            },
+            Error::OutOfRange { path, message } => Error::OutOfRange {
+                path: join(path),
+                message,
+            },
+        }
+    }
+
     /// A range error at `path`.
     pub fn range(path: impl Into<String>, message: impl Into<String>) -> Self {
         Error::OutOfRange {
@@ -54,3 +79,24 @@ impl Error {
 
 /// Result with the shared crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_error_under_a_field_joins_the_paths() {
+        let e = |p: &str| Error::format(p, "m").under("plan").to_string();
+        assert_eq!(e("$"), "plan: m");
+        assert_eq!(e("steps[2].x"), "plan.steps[2].x: m");
+        assert_eq!(e("[3]"), "plan[3]: m");
+        let u = Error::UnknownBrick {
+            path: "77".into(),
+            id: 77,
+        };
+        assert_eq!(
+            u.under("inventory").to_string(),
+            "inventory.77: unknown brick id 77"
+        );
+    }
+}

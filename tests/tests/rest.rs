@@ -273,6 +273,25 @@ fn bad_input_gets_4xx_with_a_json_error() {
     assert_error(&e, st, 422);
     let (st, e) = post(&s, "/api/v1/plan", &json!({ "shape": arch, "seed": "x" }));
     assert_error(&e, st, 422);
+    assert_eq!(
+        e["detail"], "seed: invalid type: string \"x\", expected u64",
+        "{e}"
+    );
+    let (st, e) = post(
+        &s,
+        "/api/v1/plan",
+        &json!({ "shape": arch, "planner": "mcts", "iterations": 0 }),
+    );
+    assert_error(&e, st, 422);
+    let (st, e) = post(&s, "/api/v1/plan", &json!({ "shape": {} }));
+    assert_error(&e, st, 422);
+    assert!(
+        e["detail"]
+            .as_str()
+            .unwrap_or("")
+            .starts_with("shape: expected a shape"),
+        "{e}"
+    );
     let (st, e) = post(
         &s,
         "/api/v1/plan",

@@ -289,12 +289,26 @@ impl Db {
     ) -> rusqlite::Result<bool> {
         let shape = shape.map(json_text);
         self.with(|c| {
-            let n = c.execute(
+            let tx = c.unchecked_transaction()?;
+            let old: Option<String> = tx
+                .query_row("SELECT shape FROM designs WHERE id = ?1", [id], |r| {
+                    r.get(0)
+                })
+                .optional()?;
+            if old.is_none() {
+                return Ok(false);
+            }
+            tx.execute(
                 "UPDATE designs SET name = COALESCE(?2, name), shape = COALESCE(?3, shape),
                  notes = COALESCE(?4, notes), updated = ?5 WHERE id = ?1",
                 params![id, name, shape, notes, now()],
             )?;
-            Ok(n > 0)
+            // The plans stored with the old shape do not build a new one.
+            if shape.is_some() && shape != old {
+                tx.execute("DELETE FROM plans WHERE design_id = ?1", [id])?;
+            }
+            tx.commit()?;
+            Ok(true)
         })
     }
 
@@ -517,6 +531,21 @@ mod tests {
             .update_design(id, None, None, Some("two layers"))
             .unwrap());
         db.create_plan(id, &json!({"steps": []})).unwrap();
+        // The same shape again keeps the plan; another shape drops it.
+        assert!(db.update_design(id, None, Some(&shape), None).unwrap());
+        assert_eq!(db.plans(id).unwrap().len(), 1);
+        let taller = ShapeDoc {
+            size: [2, 1, 2],
+            ..shape.clone()
+        };
+        assert!(db.update_design(id, None, Some(&taller), None).unwrap());
+        assert!(
+            db.plans(id).unwrap().is_empty(),
+            "the old plan no longer builds it"
+        );
+        assert!(db.update_design(id, None, Some(&shape), None).unwrap());
+        db.create_plan(id, &json!({"steps": []})).unwrap();
+        assert!(!db.update_design(9999, Some("x"), None, None).unwrap());
         let job = db.create_job("plan", &json!({})).unwrap();
         db.set_job(job, JobStatus::Running, None, None).unwrap();
         drop(db);

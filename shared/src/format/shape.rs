@@ -45,7 +45,16 @@ pub fn read_shape(v: &Value, library: &Library) -> Result<Shape> {
         }
         return Shape::new(name, dims, &cells);
     }
-    // A StableLego task graph.
+    // A StableLego task graph: numbered bricks. Anything else says what a
+    // shape is rather than what a plan lacks.
+    let numbered = !obj.is_empty() && obj.keys().all(|k| k.parse::<u64>().is_ok());
+    if !numbered && !obj.contains_key("steps") {
+        return Err(Error::format(
+            "$",
+            "expected a shape {\"size\": [X, Y, Z], \"voxels\": [[x, y, z], …]} or a StableLego \
+             task graph {\"1\": {\"brick_id\", \"x\", \"y\", \"z\", \"ori\"}, …}",
+        ));
+    }
     let plan = read_plan(v, library)?;
     let mut cells = Vec::new();
     let mut ext = [1u32; 3];
@@ -107,6 +116,14 @@ mod tests {
     fn bad_shapes_name_the_field() {
         let lib = Library::standard();
         let cases = [
+            (
+                r#"{}"#,
+                "$: expected a shape {\"size\": [X, Y, Z], \"voxels\": [[x, y, z], …]} or a StableLego task graph {\"1\": {\"brick_id\", \"x\", \"y\", \"z\", \"ori\"}, …}",
+            ),
+            (
+                r#"{"name": "no voxels"}"#,
+                "$: expected a shape {\"size\": [X, Y, Z], \"voxels\": [[x, y, z], …]} or a StableLego task graph {\"1\": {\"brick_id\", \"x\", \"y\", \"z\", \"ori\"}, …}",
+            ),
             (
                 r#"{"size": [4, 4], "voxels": []}"#,
                 "size: expected [X, Y, Z]",

@@ -5,17 +5,42 @@
 use crate::error::{Error, Result};
 use crate::grid::{Dims, Shape};
 
-/// The shape of the first model in a `.vox` file, named `name`, cropped to
-/// the voxels' bounding box in x and y and starting at layer 0 (the model
-/// stands on the plate).
+/// The shape of the model in a `.vox` file, named `name`, cropped to the
+/// voxels' bounding box in x and y and starting at layer 0 (the model
+/// stands on the plate). A file of several models, or a voxel outside its
+/// model's declared size, is an error rather than a shape that silently
+/// differs from the file.
 pub fn read_vox(bytes: &[u8], name: &str) -> Result<Shape> {
     let data = dot_vox::load_bytes(bytes).map_err(|e| Error::format("$", e))?;
-    let model = data
-        .models
-        .first()
-        .ok_or_else(|| Error::format("$", "the file has no model"))?;
+    let model = match data.models.as_slice() {
+        [] => return Err(Error::format("$", "the file has no model")),
+        [m] => m,
+        many => {
+            return Err(Error::format(
+                "models",
+                format!(
+                    "the file has {} models; brickplan imports one (merge them in MagicaVoxel)",
+                    many.len()
+                ),
+            ))
+        }
+    };
     if model.voxels.is_empty() {
         return Err(Error::format("models[0]", "the model has no voxels"));
+    }
+    let size = model.size;
+    if let Some(v) = model
+        .voxels
+        .iter()
+        .find(|v| u32::from(v.x) >= size.x || u32::from(v.y) >= size.y || u32::from(v.z) >= size.z)
+    {
+        return Err(Error::format(
+            "models[0].voxels",
+            format!(
+                "voxel [{}, {}, {}] lies outside the model's size {}×{}×{}",
+                v.x, v.y, v.z, size.x, size.y, size.z
+            ),
+        ));
     }
     let lo = |f: fn(&dot_vox::Voxel) -> u8| model.voxels.iter().map(f).min().unwrap_or(0);
     let hi = |f: fn(&dot_vox::Voxel) -> u8| model.voxels.iter().map(f).max().unwrap_or(0);
@@ -47,20 +72,27 @@ mod tests {
     use super::*;
 
     fn vox(voxels: &[(u8, u8, u8)]) -> Vec<u8> {
+        vox_models(&[voxels], 16)
+    }
+
+    fn vox_models(models: &[&[(u8, u8, u8)]], side: u32) -> Vec<u8> {
         let data = dot_vox::DotVoxData {
             version: 150,
             index_map: Vec::new(),
-            models: vec![dot_vox::Model {
-                size: dot_vox::Size {
-                    x: 16,
-                    y: 16,
-                    z: 16,
-                },
-                voxels: voxels
-                    .iter()
-                    .map(|&(x, y, z)| dot_vox::Voxel { x, y, z, i: 1 })
-                    .collect(),
-            }],
+            models: models
+                .iter()
+                .map(|voxels| dot_vox::Model {
+                    size: dot_vox::Size {
+                        x: side,
+                        y: side,
+                        z: side,
+                    },
+                    voxels: voxels
+                        .iter()
+                        .map(|&(x, y, z)| dot_vox::Voxel { x, y, z, i: 1 })
+                        .collect(),
+                })
+                .collect(),
             palette: Vec::new(),
             materials: Vec::new(),
             scenes: Vec::new(),
@@ -85,5 +117,18 @@ mod tests {
     fn garbage_and_empty_models_are_errors() {
         assert!(read_vox(b"not a vox file", "m").is_err());
         assert!(read_vox(&vox(&[]), "m").is_err());
+    }
+
+    #[test]
+    fn a_second_model_or_a_voxel_past_the_size_is_an_error_not_dropped() {
+        let two = vox_models(&[&[(0, 0, 0)], &[(1, 1, 1)]], 16);
+        let e = read_vox(&two, "m").unwrap_err().to_string();
+        assert!(e.starts_with("models: the file has 2 models"), "{e}");
+        let outside = vox_models(&[&[(0, 0, 0), (5, 0, 0)]], 4);
+        let e = read_vox(&outside, "m").unwrap_err().to_string();
+        assert!(
+            e.contains("voxel [5, 0, 0] lies outside the model's size 4×4×4"),
+            "{e}"
+        );
     }
 }

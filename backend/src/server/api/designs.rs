@@ -72,7 +72,8 @@ pub async fn get_design(
         .ok_or_else(|| ApiError::not_found("design", id))
 }
 
-/// Changes a design's name, shape or notes.
+/// Changes a design's name, shape or notes. A new shape removes the plans
+/// stored with the old one: they no longer build it.
 #[utoipa::path(put, path = "/api/v1/designs/{id}", params(("id" = i64, Path, description = "Design id")), request_body = DesignUpdate,
     responses((status = 200, description = "The updated design", body = Design), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
 pub async fn put_design(

@@ -194,8 +194,8 @@ fn mask_of(name: Option<&str>) -> Result<Mask, ApiError> {
 }
 
 fn shape_of(v: &Value, library: &Library, solve: bool) -> Result<Shape, ApiError> {
-    let shape =
-        read_shape(v, library).map_err(|e| ApiError::invalid("shape", format!("shape.{e}")))?;
+    let shape = read_shape(v, library)
+        .map_err(|e| ApiError::invalid("shape", e.under("shape").to_string()))?;
     let d = shape.dims();
     if solve && (d.x > SOLVE_SIDE || d.y > SOLVE_SIDE || d.z > SOLVE_SIDE) {
         return Err(ApiError::invalid_with(
@@ -207,7 +207,8 @@ fn shape_of(v: &Value, library: &Library, solve: bool) -> Result<Shape, ApiError
 }
 
 fn plan_of(v: &Value, library: &Library, field: &str) -> Result<Plan, ApiError> {
-    read_plan(v, library).map_err(|e| ApiError::invalid(field.to_string(), format!("{field}.{e}")))
+    read_plan(v, library)
+        .map_err(|e| ApiError::invalid(field.to_string(), e.under(field).to_string()))
 }
 
 fn inventory_of(
@@ -216,7 +217,7 @@ fn inventory_of(
 ) -> Result<Option<brickplan_shared::brick::Inventory>, ApiError> {
     v.map(|v| read_inventory(v, library))
         .transpose()
-        .map_err(|e| ApiError::invalid("inventory", format!("inventory.{e}")))
+        .map_err(|e| ApiError::invalid("inventory", e.under("inventory").to_string()))
 }
 
 fn time_limit(seconds: Option<f64>, max: f64) -> Result<Duration, ApiError> {

@@ -75,6 +75,12 @@ fn parse_plan_request(
         ),
     };
     let inventory = inventory_of(r.inventory.as_ref(), library)?;
+    if r.iterations == Some(0) {
+        return Err(ApiError::invalid(
+            "iterations",
+            "iterations: expected at least 1",
+        ));
+    }
     if r.max_steps.is_some_and(|n| !(1..=10_000).contains(&n)) {
         return Err(ApiError::invalid(
             "max_steps",
