@@ -191,6 +191,13 @@ pub fn stability(plan: &Plan, library: &Library) -> Result<StabilityReport, Stri
     if plan.steps.is_empty() {
         return Err("steps: the structure has no bricks".into());
     }
+    let most = brickplan_shared::limits::STRUCTURE_BRICKS_MAX;
+    if plan.steps.len() > most {
+        return Err(format!(
+            "steps: {} bricks; a stability analysis takes at most {most}",
+            plan.steps.len()
+        ));
+    }
     let asm = structure_assembly(plan, library).map_err(|e| e.to_string())?;
     let started = Instant::now();
     let analysis = Analyzer::new().analyse(&asm);

@@ -853,3 +853,25 @@ fn hostile_files_exit_2_without_crashing_or_reading_forever() {
         "robot.json: gripper.height: invalid type: string \"two\"",
     );
 }
+
+#[test]
+fn a_structure_past_the_analysis_limit_exits_2() {
+    let steps: Vec<String> = (0..8193)
+        .map(|i| {
+            format!(
+                r#"{{"brick_id": 10, "x": {}, "y": {}, "z": {}}}"#,
+                i % 64,
+                (i / 64) % 64,
+                i / 4096
+            )
+        })
+        .collect();
+    let f = tmp(
+        "big-structure.json",
+        &format!(r#"{{"steps": [{}]}}"#, steps.join(",")),
+    );
+    assert_bad_input(
+        &run(&["stability", f.to_str().unwrap()]),
+        "steps: 8193 bricks; a stability analysis takes at most 8192",
+    );
+}

@@ -17,6 +17,11 @@ use crate::grid::Shape;
 /// The paper's step limit.
 pub const PAPER_MAX_STEPS: usize = 60;
 
+/// Most bricks one stability analysis takes (`brickplan stability`, and
+/// the API's lower `STEPS_MAX`): an easy 8,192-brick wall solves in about
+/// 4.4 s and 0.45 GB, and the cost grows faster than the count.
+pub const STRUCTURE_BRICKS_MAX: usize = 8192;
+
 /// A lower bound on the steps that cover `cells` voxels with `inventory`:
 /// the largest bricks first, as if every stud could be used. `usize::MAX`
 /// when the inventory holds fewer studs than that.
