@@ -871,7 +871,6 @@ fn bad_requests_get_statuses_the_openapi_document_lists() {
     let data = temp_dir("documented");
     let s = Server::start(&data);
     let (_, doc) = get(&s, "/api/v1/openapi.json");
-    let big = format!("{{\"shape\": \"{}\"}}", "x".repeat(3 << 20));
     // (method, template, path, content type, body)
     let cases: Vec<(&str, &str, String, Option<&str>, String)> = vec![
         (
@@ -894,13 +893,6 @@ fn bad_requests_get_statuses_the_openapi_document_lists() {
             "/api/v1/plan".into(),
             Some("application/json"),
             "{\"shape\": {}}".into(),
-        ),
-        (
-            "post",
-            "/api/v1/plan",
-            "/api/v1/plan".into(),
-            Some("application/json"),
-            big,
         ),
         (
             "post",
@@ -978,4 +970,99 @@ fn bad_requests_get_statuses_the_openapi_document_lists() {
             "{method} {path}: a JSON error body: {answer}"
         );
     }
+    // A body declared over the limit is refused before it is sent.
+    let (status, answer) = raw(
+        &s.url,
+        "POST /api/v1/plan HTTP/1.1\r\nHost: localhost\r\nContent-Type: application/json\r\nContent-Length: 3145728\r\nConnection: close\r\n\r\n",
+    );
+    assert_eq!(status, 413, "{answer}");
+    assert!(doc["paths"]["/api/v1/plan"]["post"]["responses"]
+        .get("413")
+        .is_some());
+}
+
+/// Slow and idle clients are cut off: headers that never end and a kept-alive
+/// connection that sends nothing are closed, a body that does not arrive
+/// gets 408, and one declared over the limit gets 413 before it is sent.
+#[test]
+fn slow_idle_and_oversized_clients_are_cut_off() {
+    use std::io::{Read, Write};
+    let data = temp_dir("slow");
+    let s = Server::start(&data);
+    let addr = s.url.trim_start_matches("http://").to_string();
+    let connect = || {
+        let c = std::net::TcpStream::connect(&addr).unwrap();
+        c.set_read_timeout(Some(Duration::from_secs(40))).unwrap();
+        c
+    };
+    // Each case in its own thread: the server's timeouts run side by side.
+    let trickle = {
+        let mut c = connect();
+        std::thread::spawn(move || {
+            c.write_all(b"GET /api/v1/health HTTP/1.1\r\nHost: localhost\r\nX-Slow: ")
+                .unwrap();
+            let started = Instant::now();
+            let mut buf = Vec::new();
+            let _ = c.read_to_end(&mut buf);
+            (
+                started.elapsed(),
+                String::from_utf8_lossy(&buf).into_owned(),
+            )
+        })
+    };
+    let idle = {
+        let mut c = connect();
+        std::thread::spawn(move || {
+            c.write_all(b"GET /api/v1/health HTTP/1.1\r\nHost: localhost\r\n\r\n")
+                .unwrap();
+            let started = Instant::now();
+            let mut buf = Vec::new();
+            let _ = c.read_to_end(&mut buf);
+            (
+                started.elapsed(),
+                String::from_utf8_lossy(&buf).into_owned(),
+            )
+        })
+    };
+    let stalled_body = {
+        let mut c = connect();
+        std::thread::spawn(move || {
+            c.write_all(
+                b"POST /api/v1/plan HTTP/1.1\r\nHost: localhost\r\nContent-Type: application/json\r\nContent-Length: 100\r\n\r\n{\"shape\"",
+            )
+            .unwrap();
+            let mut buf = [0u8; 4096];
+            let n = c.read(&mut buf).unwrap_or(0);
+            String::from_utf8_lossy(&buf[..n]).into_owned()
+        })
+    };
+    let mut c = connect();
+    c.write_all(
+        b"POST /api/v1/plan HTTP/1.1\r\nHost: localhost\r\nContent-Type: application/json\r\nContent-Length: 3145728\r\n\r\n",
+    )
+    .unwrap();
+    let mut buf = [0u8; 4096];
+    let n = c.read(&mut buf).unwrap_or(0);
+    let head = String::from_utf8_lossy(&buf[..n]).into_owned();
+    assert!(
+        head.starts_with("HTTP/1.1 413"),
+        "declared too large: {head}"
+    );
+    let (waited, answer) = trickle.join().unwrap();
+    assert!(
+        waited < Duration::from_secs(35),
+        "headers that never end: closed after {waited:?}"
+    );
+    assert!(!answer.contains("200 OK"), "{answer}");
+    let (waited, answer) = idle.join().unwrap();
+    assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
+    assert!(
+        waited < Duration::from_secs(35),
+        "an idle kept-alive connection: closed after {waited:?}"
+    );
+    let answer = stalled_body.join().unwrap();
+    assert!(
+        answer.starts_with("HTTP/1.1 408"),
+        "a body that never arrives: {answer}"
+    );
 }

@@ -128,6 +128,8 @@ impl From<rusqlite::Error> for ApiError {
 
 /// The body limit, bytes (2 MiB).
 pub const BODY_LIMIT: usize = 2 * 1024 * 1024;
+/// The longest a request body may take to arrive, whole.
+pub const BODY_READ_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(10);
 
 /// A JSON request body: 415 unless `Content-Type` says JSON (a form or
 /// `text/plain` post from another site's page never reaches a handler), 413
@@ -158,13 +160,33 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for JsonBody<T> {
         if !content_type.as_deref().is_some_and(is_json_type) {
             return Err(ApiError::not_json(content_type.as_deref()));
         }
-        let bytes = Bytes::from_request(req, state).await.map_err(|r| {
-            if r.status() == StatusCode::PAYLOAD_TOO_LARGE {
-                ApiError::too_large(BODY_LIMIT)
-            } else {
-                ApiError::bad_request("cannot read the request body", r.body_text())
-            }
-        })?;
+        // A declared length over the limit is refused before any of it is
+        // read, and a body that does not arrive in time is given up on.
+        let declared = req
+            .headers()
+            .get(header::CONTENT_LENGTH)
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.parse::<u64>().ok());
+        if declared.is_some_and(|n| n > BODY_LIMIT as u64) {
+            return Err(ApiError::too_large(BODY_LIMIT));
+        }
+        let read = tokio::time::timeout(BODY_READ_TIMEOUT, Bytes::from_request(req, state));
+        let bytes = read
+            .await
+            .map_err(|_| {
+                ApiError::new(
+                    StatusCode::REQUEST_TIMEOUT,
+                    "the request body did not arrive in time",
+                    json!({ "limit_s": BODY_READ_TIMEOUT.as_secs() }),
+                )
+            })?
+            .map_err(|r| {
+                if r.status() == StatusCode::PAYLOAD_TOO_LARGE {
+                    ApiError::too_large(BODY_LIMIT)
+                } else {
+                    ApiError::bad_request("cannot read the request body", r.body_text())
+                }
+            })?;
         let value: Value = serde_json::from_slice(&bytes)
             .map_err(|e| ApiError::bad_request("malformed JSON", e.to_string()))?;
         let t = serde_path_to_error::deserialize(value).map_err(|e| {

@@ -6,6 +6,7 @@
 //! Ctrl+C or SIGTERM shut it down gracefully.
 
 pub mod api;
+pub mod conn;
 pub mod db;
 pub mod error;
 pub mod jobs;
@@ -231,6 +232,9 @@ async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
         allow_hosts: cfg.allow_hosts.clone(),
         web: cfg.web.clone(),
     });
+    // Listening for Ctrl+C and SIGTERM before the URL is printed: a client
+    // that starts on the URL may stop the server at once.
+    let signalled = shutdown_signal();
     println!(
         "brickplan serving on http://{local}/ (data in {})",
         cfg.data.display()
@@ -243,34 +247,41 @@ async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
     );
     let app = router(state.clone());
     let signal_state = state.clone();
-    axum::serve(listener, app)
-        .with_graceful_shutdown(async move {
-            shutdown_signal().await;
-            tracing::info!("shutting down");
-            signal_state.shutdown.send_replace(true);
-        })
-        .await?;
+    conn::serve(listener, app, async move {
+        signalled.await;
+        tracing::info!("shutting down");
+        signal_state.shutdown.send_replace(true);
+    })
+    .await;
     Ok(())
 }
 
-async fn shutdown_signal() {
-    let ctrl_c = async {
-        let _ = tokio::signal::ctrl_c().await;
-    };
+/// Ctrl+C or SIGTERM, listened for from the moment this is called (the
+/// handlers are installed before it returns, so a signal that comes before
+/// the future is first polled is not lost).
+fn shutdown_signal() -> impl std::future::Future<Output = ()> {
     #[cfg(unix)]
-    let term = async {
-        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
-            Ok(mut s) => {
-                s.recv().await;
+    {
+        use tokio::signal::unix::{signal, SignalKind};
+        let term = signal(SignalKind::terminate());
+        let int = signal(SignalKind::interrupt());
+        async move {
+            match (term, int) {
+                (Ok(mut term), Ok(mut int)) => {
+                    tokio::select! {
+                        _ = term.recv() => {},
+                        _ = int.recv() => {},
+                    }
+                }
+                _ => {
+                    let _ = tokio::signal::ctrl_c().await;
+                }
             }
-            Err(_) => std::future::pending::<()>().await,
         }
-    };
+    }
     #[cfg(not(unix))]
-    let term = std::future::pending::<()>();
-    tokio::select! {
-        _ = ctrl_c => {},
-        _ = term => {},
+    async {
+        let _ = tokio::signal::ctrl_c().await;
     }
 }
 

@@ -179,6 +179,13 @@ impl utoipa::Modify for CommonErrors {
                         format!("The body is over {} bytes", super::error::BODY_LIMIT),
                     );
                     add("415", "The body's Content-Type is not JSON".into());
+                    add(
+                        "408",
+                        format!(
+                            "The body did not arrive within {} s",
+                            super::error::BODY_READ_TIMEOUT.as_secs()
+                        ),
+                    );
                 } else if has_id {
                     add("400", "A path id is not a 64-bit integer".into());
                 }
