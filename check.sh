@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The one gate, run by CI (through .ci/run) and by developers before they push:
 # formatting, lints, every test, the wasm32 builds of the shared crate and the
-# web app, and the web app in headless Chromium. It installs what it needs
-# (rustfmt, clippy, the wasm32 target, wasm-bindgen-cli, Chromium).
+# web app, the web app in headless Chromium, and a short run of every fuzz
+# target. It installs what it needs (rustfmt, clippy, the wasm32 target,
+# wasm-bindgen-cli, Chromium, the nightly toolchain and cargo-fuzz).
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -43,6 +44,12 @@ step "benchmarks compile"
 # dev-dependency anyway, so the feature costs no extra crate.
 cargo bench -p brickplan-shared --features reference --no-run
 
-# The target folder's size, so a CI log shows how much disk the gate needs.
-du -sh target 2>/dev/null || true
+step "fuzz: every reader, the planner and the stability analysis (10 s each)"
+# Coverage-guided (cargo fuzz, libFuzzer, nightly) from the committed seed
+# corpus; a crash, panic, hang or memory blow-up fails the gate and leaves
+# the input in fuzz/artifacts/. `fuzz/run.sh 600 TARGET` runs one longer.
+fuzz/run.sh 10
+
+# The target folders' size, so a CI log shows how much disk the gate needs.
+du -sh target fuzz/target 2>/dev/null || true
 printf '\nall checks passed\n'

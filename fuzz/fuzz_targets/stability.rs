@@ -1,0 +1,63 @@
+//! The stability analysis on small structures: the bytes place up to 24
+//! bricks (kind, position, orientation) in a 6×6×6 workspace, one at a
+//! time; after each, the build state's warm model and a cold analysis of
+//! the new brick's component give every brick a score in [0, 1] and the
+//! same verdict.
+#![no_main]
+use brickplan_shared::brick::{Inventory, Library};
+use brickplan_shared::env::BuildState;
+use brickplan_shared::grid::{Dims, Shape};
+use brickplan_shared::placement::Placement;
+use brickplan_shared::stability::Analyzer;
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    let library = Library::standard();
+    let Ok(dims) = Dims::new(6, 6, 6) else { return };
+    let mut placed: Vec<Placement> = Vec::new();
+    let mut cells = Vec::new();
+    for chunk in data.chunks_exact(3).take(24) {
+        let kind = usize::from(chunk[0] % library.len() as u8);
+        let p = Placement {
+            kind,
+            x: u32::from(chunk[1] % 6),
+            y: u32::from(chunk[1] / 6 % 6),
+            z: u32::from(chunk[2] % 6),
+            ori: chunk[2] / 6 % 2,
+        };
+        let f = p.footprint(&library);
+        if f.x1 > 6 || f.y1 > 6 {
+            continue;
+        }
+        let new: Vec<_> = f.cells().collect();
+        if new.iter().any(|c| cells.contains(c)) {
+            continue;
+        }
+        cells.extend(new);
+        placed.push(p);
+    }
+    if placed.is_empty() {
+        return;
+    }
+    let Ok(shape) = Shape::new("fuzz", dims, &cells) else {
+        return;
+    };
+    let mut state = BuildState::new(library.clone(), shape, Inventory::unlimited(&library), 64);
+    let analyzer = Analyzer::new();
+    for p in &placed {
+        state.apply(*p);
+        let b = state.assembly.len() - 1;
+        let warm = state.analyse_around(b, &analyzer);
+        let cold = analyzer.analyse_around(&state.assembly, b);
+        for s in warm.scores.iter().chain(&cold.scores) {
+            assert!((0.0..=1.0).contains(s), "score {s}");
+        }
+        assert_eq!(
+            warm.stable(),
+            cold.stable(),
+            "brick {b}: warm {:?} cold {:?} ({placed:?})",
+            warm.scores,
+            cold.scores
+        );
+    }
+});
