@@ -996,11 +996,12 @@ fn slow_idle_and_oversized_clients_are_cut_off() {
         c
     };
     // Each case in its own thread: the server's timeouts run side by side.
-    let trickle = {
+    // A connection that sends `first` then nothing: how long until the
+    // server closes it, and what it answered meanwhile.
+    let wait_for_close = |first: &'static [u8]| {
         let mut c = connect();
         std::thread::spawn(move || {
-            c.write_all(b"GET /api/v1/health HTTP/1.1\r\nHost: localhost\r\nX-Slow: ")
-                .unwrap();
+            c.write_all(first).unwrap();
             let started = Instant::now();
             let mut buf = Vec::new();
             let _ = c.read_to_end(&mut buf);
@@ -1010,20 +1011,8 @@ fn slow_idle_and_oversized_clients_are_cut_off() {
             )
         })
     };
-    let idle = {
-        let mut c = connect();
-        std::thread::spawn(move || {
-            c.write_all(b"GET /api/v1/health HTTP/1.1\r\nHost: localhost\r\n\r\n")
-                .unwrap();
-            let started = Instant::now();
-            let mut buf = Vec::new();
-            let _ = c.read_to_end(&mut buf);
-            (
-                started.elapsed(),
-                String::from_utf8_lossy(&buf).into_owned(),
-            )
-        })
-    };
+    let trickle = wait_for_close(b"GET /api/v1/health HTTP/1.1\r\nHost: localhost\r\nX-Slow: ");
+    let idle = wait_for_close(b"GET /api/v1/health HTTP/1.1\r\nHost: localhost\r\n\r\n");
     let stalled_body = {
         let mut c = connect();
         std::thread::spawn(move || {

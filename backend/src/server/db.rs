@@ -563,18 +563,28 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
-    #[test]
-    fn a_damaged_file_is_refused_at_open() {
-        let dir = std::env::temp_dir().join(format!("brickplan-db-file-{}", std::process::id()));
+    /// A new database in a fresh folder: the folder, the file, the database.
+    fn fresh(name: &str) -> (std::path::PathBuf, std::path::PathBuf, Db) {
+        let dir = std::env::temp_dir().join(format!("brickplan-db-{name}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("t.sqlite3");
         let _ = std::fs::remove_file(&path);
         let db = Db::open(&path).unwrap();
-        let shape = ShapeDoc {
+        (dir, path, db)
+    }
+
+    fn one_voxel() -> ShapeDoc {
+        ShapeDoc {
             name: "one".into(),
             size: [1, 1, 1],
             voxels: vec![[0, 0, 0]],
-        };
+        }
+    }
+
+    #[test]
+    fn a_damaged_file_is_refused_at_open() {
+        let (dir, path, db) = fresh("file");
+        let shape = one_voxel();
         for i in 0..200 {
             db.create_design(&format!("d{i}"), &shape, &"n".repeat(200))
                 .unwrap();
@@ -597,16 +607,8 @@ mod tests {
 
     #[test]
     fn a_damaged_row_is_an_error_naming_its_column_not_a_null() {
-        let dir = std::env::temp_dir().join(format!("brickplan-db-damage-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("t.sqlite3");
-        let _ = std::fs::remove_file(&path);
-        let db = Db::open(&path).unwrap();
-        let shape = ShapeDoc {
-            name: "one".into(),
-            size: [1, 1, 1],
-            voxels: vec![[0, 0, 0]],
-        };
+        let (dir, _, db) = fresh("damage");
+        let shape = one_voxel();
         let id = db.create_design("one", &shape, "").unwrap().unwrap().id;
         let job = db.create_job("plan", &json!({})).unwrap();
         db.with(|c| {
