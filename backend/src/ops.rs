@@ -163,16 +163,13 @@ pub fn check(state: BuildState, plan: &Plan, mask: Mask) -> CheckReport {
         .steps
         .iter()
         .map(|s| {
-            let robot = s
-                .manipulation
-                .as_ref()
-                .map(|m| ManipulationDoc::of(m, &library));
-            CheckedStep {
-                step: s.step,
-                max_score: s.max_score,
-                grasp: robot.map(|m| m.grasp),
-                support: robot.map(|m| m.support),
-            }
+            CheckedStep::new(
+                s.step,
+                s.max_score,
+                s.manipulation
+                    .as_ref()
+                    .map(|m| ManipulationDoc::of(m, &library)),
+            )
         })
         .collect();
     CheckReport {

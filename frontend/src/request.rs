@@ -60,10 +60,7 @@ pub fn plan(
 ) -> String {
     let text = match plan_inner(request, now, progress) {
         Ok(doc) => serde_json::to_string(&doc),
-        Err((error, detail)) => serde_json::to_string(&ErrorBody {
-            error,
-            detail: Value::String(detail),
-        }),
+        Err((error, detail)) => serde_json::to_string(&ErrorBody::new(error, detail)),
     };
     text.unwrap_or_default()
 }
@@ -162,15 +159,6 @@ pub fn read_answer(text: &str, library: &Library) -> Result<Planned, String> {
         step_scores: doc.steps.iter().map(|s| s.max_score).collect(),
         inventory,
     })
-}
-
-/// `error: detail` from an error body (see [`ErrorBody::line`]).
-pub fn error_line(error: &str, detail: Option<&Value>) -> String {
-    ErrorBody {
-        error: error.to_string(),
-        detail: detail.cloned().unwrap_or(Value::Null),
-    }
-    .line()
 }
 
 #[cfg(test)]

@@ -359,11 +359,7 @@ impl Drop for JobStream {
 
 /// An error body `{"error": what, "detail": detail}` as text.
 pub fn fail_body(what: &str, detail: String) -> String {
-    serde_json::to_string(&ErrorBody {
-        error: what.to_string(),
-        detail: serde_json::Value::String(detail),
-    })
-    .unwrap_or_default()
+    serde_json::to_string(&ErrorBody::new(what, detail)).unwrap_or_default()
 }
 
 impl ServerJob {

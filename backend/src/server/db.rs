@@ -9,7 +9,7 @@ use brickplan_shared::format::doc::{Design, JobDoc, JobStatus, ShapeDoc};
 use rusqlite::types::Type;
 use rusqlite::{params, Connection, OptionalExtension};
 use serde::Serialize;
-use serde_json::{json, Value};
+use serde_json::Value;
 use utoipa::ToSchema;
 
 /// Schema migrations; entry `i` takes the schema from version `i` to `i + 1`.
@@ -207,11 +207,10 @@ impl Db {
     /// Jobs that were queued or running when the server stopped are marked
     /// `interrupted`; returns how many.
     pub fn mark_interrupted(&self) -> rusqlite::Result<usize> {
-        let error = json!({
-            "error": "interrupted",
-            "detail": "the server stopped while the job was queued or running",
-        })
-        .to_string();
+        let error = json_text(&brickplan_shared::format::doc::ErrorBody::new(
+            "interrupted",
+            "the server stopped while the job was queued or running",
+        ));
         self.with(|c| {
             c.execute(
                 "UPDATE jobs SET status = 'interrupted', error = ?1, updated = ?2
@@ -500,6 +499,7 @@ impl Db {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde_json::json;
 
     #[test]
     fn timestamps_are_rfc3339() {

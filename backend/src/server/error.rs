@@ -5,6 +5,7 @@ use axum::body::Bytes;
 use axum::extract::{FromRequest, Request};
 use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
+use brickplan_shared::format::doc::ErrorBody;
 use serde::de::DeserializeOwned;
 use serde_json::{json, Value};
 
@@ -108,10 +109,16 @@ impl ApiError {
     }
 }
 
+impl ApiError {
+    /// The answer's body.
+    pub fn body(&self) -> ErrorBody {
+        ErrorBody::new(self.error.clone(), self.detail.clone())
+    }
+}
+
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
-        let body = json!({ "error": self.error, "detail": self.detail });
-        let mut r = (self.status, axum::Json(body)).into_response();
+        let mut r = (self.status, axum::Json(self.body())).into_response();
         if let Some(s) = self.retry_after {
             r.headers_mut()
                 .insert(header::RETRY_AFTER, HeaderValue::from(s));

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use brickplan_shared::format::doc::{CurvePointDoc, JobEvent, JobStatus};
+use brickplan_shared::format::doc::{CurvePointDoc, JobEvent, JobProgress, JobStatus};
 use brickplan_shared::plan::Budget;
 use serde_json::Value;
 use tokio::sync::{watch, OwnedSemaphorePermit, Semaphore};
@@ -97,6 +97,17 @@ impl JobView {
     /// Whether the job has ended.
     pub fn finished(&self) -> bool {
         self.status.finished()
+    }
+
+    /// How far the job is, as `GET /jobs/{id}` shows it.
+    pub fn progress(&self) -> JobProgress {
+        JobProgress {
+            nodes: self.nodes,
+            elapsed_s: self.elapsed_s,
+            best_covered: self.covered.0,
+            target: self.covered.1,
+            curve: self.curve.clone(),
+        }
     }
 
     /// The SSE event name (`progress`, `done`, `failed`, `cancelled`) and

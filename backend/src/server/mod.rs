@@ -160,7 +160,7 @@ async fn json_errors(r: Response) -> Response {
         .map(|b| String::from_utf8_lossy(&b).into_owned())
         .unwrap_or_default();
     let error = status.canonical_reason().unwrap_or("error").to_lowercase();
-    let body = serde_json::json!({ "error": error, "detail": text });
+    let body = brickplan_shared::format::doc::ErrorBody::new(error, text).value();
     parts.headers.remove(header::CONTENT_LENGTH);
     parts.headers.insert(
         header::CONTENT_TYPE,

@@ -53,6 +53,15 @@ pub fn inventory_doc(inv: &Inventory, library: &Library) -> InventoryDoc {
         .collect()
 }
 
+/// A brick library in brickplan's form: `{"bricks": [kind, …]}` (`GET
+/// /library`, and what `read_library` reads besides StableLego's form).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct LibraryAnswer {
+    /// The brick kinds.
+    pub bricks: Vec<crate::brick::BrickKind>,
+}
+
 /// A shape in brickplan's form: `{"name", "size": [X, Y, Z], "voxels"}`.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[cfg_attr(feature = "openapi", derive(ToSchema))]
@@ -66,6 +75,16 @@ pub struct ShapeDoc {
     /// The target voxels `[x, y, z]`, sorted.
     #[cfg_attr(feature = "openapi", schema(value_type = Vec<Vec<u32>>))]
     pub voxels: Vec<Cell>,
+}
+
+impl ShapeDoc {
+    /// The shape this document describes (as `read_shape` checks it: each
+    /// side in range, every voxel inside, none twice).
+    pub fn shape(&self) -> Result<crate::grid::Shape> {
+        let [x, y, z] = self.size;
+        let dims = crate::grid::Dims::new(x, y, z).map_err(|e| e.at("size"))?;
+        crate::grid::Shape::new(self.name.clone(), dims, &self.voxels)
+    }
 }
 
 fn default_shape_name() -> String {
@@ -328,6 +347,18 @@ pub struct CheckedStep {
     )]
     #[cfg_attr(feature = "openapi", schema(value_type = Option<PlacementDoc>))]
     pub support: Option<Option<PlacementDoc>>,
+}
+
+impl CheckedStep {
+    /// Step `step` with its score and manipulation.
+    pub fn new(step: usize, max_score: Option<f64>, robot: Option<ManipulationDoc>) -> CheckedStep {
+        CheckedStep {
+            step,
+            max_score,
+            grasp: robot.map(|m| m.grasp),
+            support: robot.map(|m| m.support),
+        }
+    }
 }
 
 /// The first fault of a plan that does not check.
@@ -685,6 +716,19 @@ pub struct ErrorBody {
 }
 
 impl ErrorBody {
+    /// An error body; the detail is text or a value.
+    pub fn new(error: impl Into<String>, detail: impl Into<Value>) -> ErrorBody {
+        ErrorBody {
+            error: error.into(),
+            detail: detail.into(),
+        }
+    }
+
+    /// The body as a value (what a job stores as its error).
+    pub fn value(&self) -> Value {
+        serde_json::to_value(self).unwrap_or(Value::Null)
+    }
+
     /// `error: detail` in one line; an object detail says it by its
     /// `reason` or `message`.
     pub fn line(&self) -> String {
@@ -794,6 +838,28 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("$: unknown variant `paused`"), "{e}");
+    }
+
+    #[test]
+    fn a_shape_document_is_checked_like_the_shape_reader_checks_it() {
+        let d = crate::grid::Dims::new(2, 1, 2).unwrap();
+        let s = crate::grid::Shape::new("p", d, &[[0, 0, 0], [1, 0, 1]]).unwrap();
+        assert_eq!(crate::format::shape::write_shape(&s).shape().unwrap(), s);
+        let outside = ShapeDoc {
+            name: "o".into(),
+            size: [1, 1, 1],
+            voxels: vec![[0, 0, 3]],
+        };
+        assert!(outside.shape().unwrap_err().to_string().contains("outside"));
+        let too_big = ShapeDoc {
+            size: [1, 1, 999],
+            ..outside
+        };
+        assert!(too_big
+            .shape()
+            .unwrap_err()
+            .to_string()
+            .starts_with("size[2]"));
     }
 
     #[test]

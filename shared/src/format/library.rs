@@ -1,7 +1,7 @@
 //! Brick libraries (brickplan's `{"bricks": [...]}` form and StableLego's
 //! `{"<id>": {"height", "width", "mass", "inventory"}}` form) and inventories.
 
-use serde_json::{json, Value};
+use serde_json::Value;
 
 use super::json::{array, field, join, key_id, number, object, uint, uint_field};
 use crate::brick::{BrickKind, Inventory, Library};
@@ -112,8 +112,10 @@ pub fn read_library(v: &Value) -> Result<LibraryDoc> {
 }
 
 /// Writes brickplan's library form.
-pub fn write_library(library: &Library) -> Value {
-    json!({ "bricks": library.bricks })
+pub fn write_library(library: &Library) -> super::doc::LibraryAnswer {
+    super::doc::LibraryAnswer {
+        bricks: library.bricks.clone(),
+    }
 }
 
 /// Reads an inventory `{"<id>": count}`; kinds it does not name get 0, a
@@ -143,7 +145,9 @@ mod tests {
 
     #[test]
     fn both_library_forms_read_the_same_kinds() {
-        let ours = read_library(&write_library(&Library::standard())).unwrap();
+        let ours =
+            read_library(&serde_json::to_value(write_library(&Library::standard())).unwrap())
+                .unwrap();
         assert_eq!(ours.library, Library::standard());
         let sl = parse(
             r#"{"2": {"height": 2, "width": 4, "mass": 0.00216, "inventory": 7},

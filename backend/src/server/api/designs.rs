@@ -137,10 +137,10 @@ pub async fn create_design_plan(
     let shape = design
         .shape
         .ok_or_else(|| ApiError::internal("a design read without its shape"))?;
-    let target = shape_of(
-        &serde_json::to_value(shape).unwrap_or(Value::Null),
-        &s.library,
-        true,
+    let target = solvable(
+        shape
+            .shape()
+            .map_err(|e| ApiError::internal(format!("stored design {id}: {e}")))?,
     )?;
     let plan = plan_of(&r.plan, &s.library, "plan")?;
     let mask = mask_of(r.plan.get("mask").and_then(Value::as_str))?;

@@ -16,15 +16,9 @@ pub(super) fn job_doc(s: &AppState, id: i64) -> Result<JobDoc, ApiError> {
         s.db.job(id)?
             .ok_or_else(|| ApiError::not_found("job", id))?;
     if let Some(ctl) = s.jobs.get(id) {
-        let view = ctl.view.borrow().clone();
+        let view = ctl.view.borrow();
         job.status = view.status;
-        job.progress = Some(JobProgress {
-            nodes: view.nodes,
-            elapsed_s: view.elapsed_s,
-            best_covered: view.covered.0,
-            target: view.covered.1,
-            curve: view.curve,
-        });
+        job.progress = Some(view.progress());
     }
     Ok(job)
 }
@@ -106,7 +100,7 @@ pub async fn create_job(
     run_job(&s, ticket, "train", &request, move |ctl, state, id| {
         run_training(&start, &settings, ctl, &state.db, id)
             .map(|r| serde_json::to_value(r).unwrap_or(Value::Null))
-            .map_err(|e| json!({ "error": "training failed", "detail": e }))
+            .map_err(|e| ErrorBody::new("training failed", e).value())
     })
 }
 
@@ -142,17 +136,13 @@ where
             })
             .await;
         let cancelled = ctl.cancel.load(Ordering::Relaxed);
-        let cancel_body = || json!({ "error": "cancelled", "detail": "cancelled by a client" });
+        let cancel_body = || ErrorBody::new("cancelled", "cancelled by a client").value();
         let (status, result, error) = match out {
             Ok(Ok(doc)) if cancelled => (JobStatus::Cancelled, Some(doc), Some(cancel_body())),
             Ok(Err(_)) if cancelled => (JobStatus::Cancelled, None, Some(cancel_body())),
             Ok(Ok(doc)) => (JobStatus::Done, Some(doc), None),
             Ok(Err(e)) => (JobStatus::Failed, None, Some(e)),
-            Err(e) => (
-                JobStatus::Failed,
-                None,
-                Some(json!({ "error": e.error, "detail": e.detail })),
-            ),
+            Err(e) => (JobStatus::Failed, None, Some(e.body().value())),
         };
         finish_job(&state, &ctl, id, status, result, error);
     });

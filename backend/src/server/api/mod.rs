@@ -25,13 +25,13 @@ use axum::{Json, Router};
 use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::{BuildState, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::doc::{
-    CheckReport, GeneratedDoc, JobDoc, JobEvent, JobProgress, JobStatus, LimitDoc, MaskAnswer,
+    CheckReport, GeneratedDoc, JobDoc, JobEvent, JobStatus, LibraryAnswer, LimitDoc, MaskAnswer,
     NoPlanDetail, NoPlanKind, PlanAnswer, PlanStats, RejectedDoc, StabilityReport, TrainResult,
 };
 pub use brickplan_shared::format::doc::{
     Design, DesignRequest, ErrorBody, PlanRequest, TrainRequest,
 };
-use brickplan_shared::format::library::read_inventory;
+use brickplan_shared::format::library::{read_inventory, write_library};
 use brickplan_shared::format::plan::{read_plan, write_step, Plan};
 use brickplan_shared::format::policy::read_policy;
 use brickplan_shared::format::shape::{read_shape, write_shape};
@@ -203,8 +203,17 @@ fn mask_of(name: Option<&str>) -> Result<Mask, ApiError> {
 fn shape_of(v: &Value, library: &Library, solve: bool) -> Result<Shape, ApiError> {
     let shape = read_shape(v, library)
         .map_err(|e| ApiError::invalid("shape", e.under("shape").to_string()))?;
+    if solve {
+        solvable(shape)
+    } else {
+        Ok(shape)
+    }
+}
+
+/// `shape`, if the solver endpoints take a workspace that large.
+fn solvable(shape: Shape) -> Result<Shape, ApiError> {
     let d = shape.dims();
-    if solve && (d.x > SOLVE_SIDE || d.y > SOLVE_SIDE || d.z > SOLVE_SIDE) {
+    if d.x > SOLVE_SIDE || d.y > SOLVE_SIDE || d.z > SOLVE_SIDE {
         return Err(ApiError::invalid_with(
             "shape too large to solve",
             json!({ "size": [d.x, d.y, d.z], "limit": [SOLVE_SIDE, SOLVE_SIDE, SOLVE_SIDE] }),
@@ -280,19 +289,10 @@ pub async fn health(State(s): State<Arc<AppState>>) -> Json<Health> {
     })
 }
 
-/// `GET /library`'s answer (brickplan's library form).
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct LibraryAnswer {
-    /// The brick kinds.
-    pub bricks: Vec<brickplan_shared::brick::BrickKind>,
-}
-
 /// The brick library (the standard eight kinds).
 #[utoipa::path(get, path = "/api/v1/library", responses((status = 200, description = "Brick kinds: id, name, size, mass, LDraw part, colour", body = LibraryAnswer)))]
 pub async fn library(State(s): State<Arc<AppState>>) -> Json<LibraryAnswer> {
-    Json(LibraryAnswer {
-        bricks: s.library.bricks.clone(),
-    })
+    Json(write_library(&s.library))
 }
 
 /// This document.
