@@ -2,8 +2,9 @@
 # The one gate, run by CI (through .ci/run) and by developers before they push:
 # formatting, lints, every test, the wasm32 builds of the shared crate and the
 # web app, the web app in headless Chromium, and a short run of every fuzz
-# target. It installs what it needs (rustfmt, clippy, the wasm32 target,
-# wasm-bindgen-cli, Chromium, the nightly toolchain and cargo-fuzz).
+# target, schemathesis against the real server and a short soak. It installs
+# what it needs (rustfmt, clippy, the wasm32 target, wasm-bindgen-cli,
+# Chromium, schemathesis, the nightly toolchain and cargo-fuzz).
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -36,6 +37,15 @@ tests/scripts/browser-deps.sh
 # --workspace: the same feature set as `cargo test --workspace`, so nothing is
 # compiled again but the test itself.
 cargo test --workspace --test browser -- --ignored
+
+step "schemathesis against the real server (every phase and check)"
+# The OpenAPI document's rules (server/api/rules.rs) against what the server
+# does; installs schemathesis (PyPI) into target/schemathesis-venv.
+tests/scripts/schemathesis.sh
+
+step "soak: mixed traffic, kill -9 and restart, acknowledged writes checked (1 min)"
+# `cargo run -p brickplan-e2e --bin soak -- --minutes 30` for a long run.
+cargo run -q -p brickplan-e2e --bin soak -- --minutes 1 --kill-every 10
 
 step "benchmarks compile"
 # Only the shared crate has benchmarks; naming it keeps the server's

@@ -260,15 +260,20 @@ pub fn generate_one(
 /// A plan exported as `ldraw`, `bricklink` or `csv` text.
 pub fn export(plan: &Plan, library: &Library, format: &str) -> Result<String, String> {
     use brickplan_shared::format::export;
-    match format {
-        "ldraw" => Ok(export::ldraw(plan, library)),
-        "bricklink" => Ok(export::bricklink_xml(plan, library)),
-        "csv" => Ok(export::bom_csv(plan, library)),
-        other => Err(format!(
-            "unknown export format {other:?} (expected ldraw, bricklink or csv)"
+    match EXPORT_FORMATS.iter().position(|f| *f == format) {
+        Some(0) => Ok(export::ldraw(plan, library)),
+        Some(1) => Ok(export::bricklink_xml(plan, library)),
+        Some(2) => Ok(export::bom_csv(plan, library)),
+        _ => Err(format!(
+            "unknown export format {format:?} (expected {})",
+            EXPORT_FORMATS.join(", ")
         )),
     }
 }
+
+/// The export formats, by name: LDraw build steps, a BrickLink wanted list,
+/// a CSV bill of materials ([`export`]; the first is the default).
+pub const EXPORT_FORMATS: [&str; 3] = ["ldraw", "bricklink", "csv"];
 
 /// A start state; the inventory and step limit default to what suits the
 /// shape (`limits`: the paper's at the paper's scale).

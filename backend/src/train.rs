@@ -38,6 +38,9 @@ pub enum NetworkKind {
 }
 
 impl NetworkKind {
+    /// Every network.
+    pub const ALL: [NetworkKind; 2] = [NetworkKind::Paper, NetworkKind::Generalist];
+
     /// Its name (`paper`, `generalist`).
     pub fn name(self) -> &'static str {
         match self {
@@ -48,11 +51,7 @@ impl NetworkKind {
 
     /// By name (`paper`, `generalist`).
     pub fn parse(name: &str) -> Option<NetworkKind> {
-        match name {
-            "paper" => Some(NetworkKind::Paper),
-            "generalist" => Some(NetworkKind::Generalist),
-            _ => None,
-        }
+        Self::ALL.into_iter().find(|n| n.name() == name)
     }
 
     /// The entropy coefficient it trains with unless told otherwise: the

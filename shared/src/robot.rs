@@ -77,10 +77,23 @@ impl Default for RobotModel {
 }
 
 impl RobotModel {
+    /// Heaviest press, kg.
+    pub const PRESS_KG_MAX: f64 = 100.0;
+    /// Largest margin or height of a tool's volume, studs or layers.
+    pub const VOLUME_MAX: u32 = 16;
+    /// Most support positions tried per step.
+    pub const SUPPORT_CANDIDATES_MAX: usize = 10_000;
+
     /// Checks the model's values; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
-        if !(self.press_kg.is_finite() && self.press_kg >= 0.0 && self.press_kg <= 100.0) {
-            return Err("press_kg: expected a weight in 0..=100 kg".into());
+        if !(self.press_kg.is_finite()
+            && self.press_kg >= 0.0
+            && self.press_kg <= Self::PRESS_KG_MAX)
+        {
+            return Err(format!(
+                "press_kg: expected a weight in 0..={} kg",
+                Self::PRESS_KG_MAX
+            ));
         }
         if self.grasps.is_empty() {
             return Err("grasps: expected at least one of \"top\", \"bottom\"".into());
@@ -88,15 +101,21 @@ impl RobotModel {
         if self.gripper.height == 0 || self.support.height == 0 {
             return Err("gripper.height, support.height: expected at least 1 layer".into());
         }
-        if self.gripper.height > 16
-            || self.support.height > 16
-            || self.gripper.margin_long.max(self.gripper.margin_short) > 16
-            || self.support.margin_long.max(self.support.margin_short) > 16
+        let m = Self::VOLUME_MAX;
+        if self.gripper.height > m
+            || self.support.height > m
+            || self.gripper.margin_long.max(self.gripper.margin_short) > m
+            || self.support.margin_long.max(self.support.margin_short) > m
         {
-            return Err("gripper, support: margins and heights must be at most 16".into());
+            return Err(format!(
+                "gripper, support: margins and heights must be at most {m}"
+            ));
         }
-        if self.max_support_candidates > 10_000 {
-            return Err("max_support_candidates: expected at most 10000".into());
+        if self.max_support_candidates > Self::SUPPORT_CANDIDATES_MAX {
+            return Err(format!(
+                "max_support_candidates: expected at most {}",
+                Self::SUPPORT_CANDIDATES_MAX
+            ));
         }
         Ok(())
     }

@@ -609,6 +609,12 @@ fn designs_survive_kill_9_and_running_jobs_are_marked_interrupted() {
         &format!("/api/v1/designs/{id}/plans/{pid}/export?format=pdf"),
     );
     assert_error(&e, st, 422);
+    // A misspelt parameter is an error, not a silent LDraw export.
+    let (st, e) = get(
+        &s,
+        &format!("/api/v1/designs/{id}/plans/{pid}/export?fromat=csv"),
+    );
+    assert_error(&e, st, 400);
     let (st, e) = get(
         &s,
         &format!("/api/v1/designs/{id}/plans/999/export?format=csv"),

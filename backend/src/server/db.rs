@@ -110,7 +110,7 @@ pub struct StoredPlan {
     /// RFC 3339.
     pub created: String,
     /// The plan document as it was posted (brickplan's form or StableLego's).
-    #[schema(value_type = brickplan_shared::format::doc::PlanDoc)]
+    #[schema(value_type = Object)]
     pub plan: Value,
 }
 

@@ -114,9 +114,10 @@ impl JobView {
     /// data for this state.
     pub fn event(&self) -> (&'static str, JobEvent) {
         let name = match self.status {
-            JobStatus::Queued | JobStatus::Running => "progress",
-            JobStatus::Interrupted => "failed",
-            s => s.name(),
+            JobStatus::Queued | JobStatus::Running => EVENT_NAMES[0],
+            JobStatus::Done => EVENT_NAMES[1],
+            JobStatus::Failed | JobStatus::Interrupted => EVENT_NAMES[2],
+            JobStatus::Cancelled => EVENT_NAMES[3],
         };
         let done = self.status == JobStatus::Done;
         let data = JobEvent {
@@ -133,6 +134,10 @@ impl JobView {
         (name, data)
     }
 }
+
+/// The names of a job's Server-Sent Events: progress while it runs, then
+/// how it ended (an interrupted job's stream says `failed`).
+pub const EVENT_NAMES: [&str; 4] = ["progress", "done", "failed", "cancelled"];
 
 /// A live job: its cancel flag and the state it publishes.
 pub struct JobCtl {

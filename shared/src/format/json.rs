@@ -48,6 +48,23 @@ pub(crate) fn array<'a>(v: &'a Value, path: &str) -> Result<&'a Vec<Value>> {
         .ok_or_else(|| Error::format(path, format!("expected an array, got {}", kind(v))))
 }
 
+/// `obj[key]` as a string, `default` when absent (a present non-string,
+/// `null` included, is an error).
+pub(crate) fn opt_str<'a>(
+    obj: &'a Map<String, Value>,
+    key: &str,
+    default: &'a str,
+) -> Result<&'a str> {
+    match obj.get(key) {
+        None => Ok(default),
+        Some(Value::String(s)) => Ok(s),
+        Some(v) => Err(Error::format(
+            key,
+            format!("expected a string, got {}", kind(v)),
+        )),
+    }
+}
+
 pub(crate) fn field<'a>(obj: &'a Map<String, Value>, key: &str, path: &str) -> Result<&'a Value> {
     obj.get(key)
         .ok_or_else(|| Error::format(join(path, key), "missing field"))
@@ -90,7 +107,11 @@ pub(crate) fn number(v: &Value, path: &str) -> Result<f64> {
 
 /// An id written as a JSON key (`"12"`).
 pub(crate) fn key_id(key: &str, path: &str) -> Result<u32> {
-    key.trim()
-        .parse::<u32>()
-        .map_err(|_| Error::format(path, format!("expected a numeric key, got {key:?}")))
+    // Digits only: `parse` alone would also take `+1`, which the documents'
+    // schemas (`^[0-9]+$`) do not allow.
+    key.bytes()
+        .all(|b| b.is_ascii_digit())
+        .then(|| key.parse::<u32>().ok())
+        .flatten()
+        .ok_or_else(|| Error::format(path, format!("expected a numeric key, got {key:?}")))
 }

@@ -6,7 +6,7 @@
 use serde_json::Value;
 
 use super::doc::{inventory_doc, ManipulationDoc, PlacementDoc, PlanDoc, PlanStats, StepDoc};
-use super::json::{array, join, key_id, object, uint_field};
+use super::json::{array, join, key_id, object, opt_str, uint_field};
 use crate::assembly::{Assembly, Obstruction};
 use crate::brick::{Inventory, Library};
 use crate::error::{Error, Result};
@@ -47,11 +47,13 @@ pub fn read_plan(v: &Value, library: &Library) -> Result<Plan> {
     let obj = object(v, "$")?;
     if let Some(steps) = obj.get("steps") {
         let list = array(steps, "steps")?;
-        let shape = obj
-            .get("shape")
-            .and_then(Value::as_str)
-            .unwrap_or("")
-            .to_string();
+        let shape = opt_str(obj, "shape", "")?.to_string();
+        // The mask it was planned under, where it says: a preset's name, or
+        // `none` (a vanilla-RL policy's plan in an evaluation's output).
+        if obj.contains_key("mask") {
+            crate::mask::Mask::parse_or_vanilla(opt_str(obj, "mask", "")?)
+                .map_err(|e| Error::format("mask", e))?;
+        }
         let steps = list
             .iter()
             .enumerate()
@@ -233,6 +235,15 @@ mod tests {
     }
 
     #[test]
+    fn a_plan_may_say_it_was_planned_without_a_mask() {
+        let lib = Library::standard();
+        for mask in ["none", "full", "robot"] {
+            let text = format!(r#"{{"mask": "{mask}", "steps": []}}"#);
+            assert!(read_plan(&parse(&text).unwrap(), &lib).is_ok(), "{mask}");
+        }
+    }
+
+    #[test]
     fn errors_name_the_step_field() {
         let lib = Library::standard();
         let cases = [
@@ -256,6 +267,12 @@ mod tests {
                 r#"{"steps": [{"brick_id": 2, "y": 0, "z": 0}]}"#,
                 "steps[0].x: missing field",
             ),
+            (
+                r#"{"mask": "strong", "steps": []}"#,
+                "mask: unknown mask \"strong\" (expected intuitive, operable, heuristic, full or robot), or \"none\" for vanilla RL",
+            ),
+            (r#"{"mask": {}, "steps": []}"#, "mask: expected a string, got an object"),
+            (r#"{"shape": 7, "steps": []}"#, "shape: expected a string, got a number"),
         ];
         for (text, msg) in cases {
             let e = read_plan(&parse(text).unwrap(), &lib).unwrap_err();

@@ -5,7 +5,7 @@ use serde_json::Value;
 
 use super::doc::ShapeDoc;
 
-use super::json::{array, field, object, uint};
+use super::json::{array, field, object, opt_str, uint};
 use super::plan::read_plan;
 use crate::brick::Library;
 use crate::error::{Error, Result};
@@ -15,11 +15,7 @@ use crate::grid::{Cell, Dims, Shape, MAX_SIDE};
 pub fn read_shape(v: &Value, library: &Library) -> Result<Shape> {
     let obj = object(v, "$")?;
     if obj.contains_key("voxels") || obj.contains_key("size") {
-        let name = obj
-            .get("name")
-            .and_then(Value::as_str)
-            .unwrap_or("shape")
-            .to_string();
+        let name = opt_str(obj, "name", "shape")?.to_string();
         let size = array(field(obj, "size", "$")?, "size")?;
         if size.len() != 3 {
             return Err(Error::format("size", "expected [X, Y, Z]"));
@@ -127,6 +123,14 @@ mod tests {
             (
                 r#"{"size": [4, 4], "voxels": []}"#,
                 "size: expected [X, Y, Z]",
+            ),
+            (
+                r#"{"name": 5, "size": [4, 4, 4], "voxels": [[0,0,0]]}"#,
+                "name: expected a string, got a number",
+            ),
+            (
+                r#"{"name": null, "size": [4, 4, 4], "voxels": [[0,0,0]]}"#,
+                "name: expected a string, got null",
             ),
             (
                 r#"{"size": [4, 4, 200], "voxels": [[0,0,0]]}"#,

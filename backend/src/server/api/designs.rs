@@ -23,17 +23,17 @@ pub struct DesignUpdate {
     /// New name.
     pub name: Option<String>,
     /// New shape.
-    #[schema(value_type = Option<Object>)]
+    #[schema(value_type = Option<ShapeDoc>)]
     pub shape: Option<Value>,
     /// New notes.
     pub notes: Option<String>,
 }
 
 fn check_name(name: &str) -> Result<(), ApiError> {
-    if name.trim().is_empty() || name.len() > 200 {
+    if name.trim().is_empty() || name.chars().count() > NAME_MAX {
         return Err(ApiError::invalid(
             "name",
-            "name: expected 1..=200 characters",
+            format!("name: expected 1..={NAME_MAX} characters, not only spaces"),
         ));
     }
     Ok(())
@@ -173,8 +173,10 @@ pub async fn list_design_plans(
     Ok(Json(s.db.plans(id)?))
 }
 
-/// `?format=` of an export.
+/// `?format=` of an export (another parameter is an error: a misspelt
+/// `format` would otherwise export LDraw without a word).
 #[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ExportQuery {
     /// `ldraw`, `bricklink` or `csv`.
     pub format: Option<String>,
@@ -184,14 +186,14 @@ pub struct ExportQuery {
 /// (XML) or a CSV bill of materials.
 #[utoipa::path(get, path = "/api/v1/designs/{id}/plans/{pid}/export",
     params(("id" = i64, Path, description = "Design id"), ("pid" = i64, Path, description = "Plan id"),
-           ("format" = String, Query, description = "ldraw, bricklink or csv")),
+           ("format" = Option<String>, Query, description = "ldraw (default), bricklink or csv")),
     responses((status = 200, description = "The file"), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
 pub async fn export_design_plan(
     State(s): State<Arc<AppState>>,
     Path((id, pid)): Path<(i64, i64)>,
     Query(q): Query<ExportQuery>,
 ) -> Result<Response, ApiError> {
-    let format = q.format.as_deref().unwrap_or("ldraw");
+    let format = q.format.as_deref().unwrap_or(ops::EXPORT_FORMATS[0]);
     let doc =
         s.db.plan(id, pid)?
             .ok_or_else(|| ApiError::not_found("plan", pid))?;

@@ -10,6 +10,7 @@
 pub mod designs;
 pub mod jobs;
 pub mod policies;
+pub mod rules;
 pub mod solve;
 
 use std::sync::atomic::Ordering;
@@ -26,7 +27,8 @@ use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::{BuildState, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::doc::{
     CheckReport, GeneratedDoc, JobDoc, JobEvent, JobStatus, LibraryAnswer, LimitDoc, MaskAnswer,
-    NoPlanDetail, NoPlanKind, PlanAnswer, PlanStats, RejectedDoc, StabilityReport, TrainResult,
+    NoPlanDetail, NoPlanKind, PlanAnswer, PlanStats, RejectedDoc, ShapeDoc, StabilityReport,
+    TrainResult,
 };
 pub use brickplan_shared::format::doc::{
     Design, DesignRequest, ErrorBody, PlanRequest, TrainRequest,
@@ -68,6 +70,14 @@ pub const GENERATE_MAX: usize = 100;
 pub const STEPS_MAX: usize = 1024;
 /// Most target voxels `mask` enumerates actions for.
 pub const MASK_VOXELS_MAX: usize = 4096;
+/// Largest step limit (`max_steps`) of a plan request.
+pub const PLAN_STEPS_MAX: usize = 10_000;
+/// Largest number of bricks per generated shape (`generate`'s `max_steps`).
+pub const GENERATE_STEPS_MAX: usize = 60;
+/// Bricks per generated shape by default.
+pub const GENERATE_STEPS_DEFAULT: usize = 30;
+/// Longest design name, characters.
+pub const NAME_MAX: usize = 200;
 
 fn at_most_steps(plan: &Plan, field: &str) -> Result<(), ApiError> {
     if plan.steps.len() > STEPS_MAX {
@@ -297,11 +307,8 @@ pub async fn library(State(s): State<Arc<AppState>>) -> Json<LibraryAnswer> {
 
 /// This document.
 #[utoipa::path(get, path = "/api/v1/openapi.json", responses((status = 200, description = "OpenAPI 3 document", body = Object)))]
-pub async fn openapi() -> Response {
-    match ApiDoc::openapi().to_json() {
-        Ok(text) => ([(header::CONTENT_TYPE, "application/json")], text).into_response(),
-        Err(e) => ApiError::internal(e).into_response(),
-    }
+pub async fn openapi(State(s): State<Arc<AppState>>) -> Response {
+    Json(rules::document(&s.library)).into_response()
 }
 
 #[cfg(test)]
@@ -323,7 +330,7 @@ mod tests {
 
     #[test]
     fn every_json_answer_has_a_schema_and_every_reference_resolves() {
-        let doc = serde_json::to_value(ApiDoc::openapi()).unwrap();
+        let doc = rules::document(&Library::standard());
         let schemas = &doc["components"]["schemas"];
         let mut missing = Vec::new();
         for (path, ops) in doc["paths"].as_object().unwrap() {
@@ -371,6 +378,8 @@ mod tests {
         ("ShapeDoc", "## Shape"),
         ("PlanDoc", "## Plan (an"),
         ("StepDoc", "## Plan (an"),
+        ("PlanInput", "## Plan (an"),
+        ("StepInput", "## Plan (an"),
         ("PlanStats", "## Plan (an"),
         ("StabilityReport", "## Structure"),
         ("CheckReport", "## Check report"),
@@ -425,7 +434,7 @@ mod tests {
             let rest = &text[start + heading.len()..];
             &rest[..rest.find("\n## ").unwrap_or(rest.len())]
         };
-        let doc = serde_json::to_value(ApiDoc::openapi()).unwrap();
+        let doc = rules::document(&Library::standard());
         let schemas = doc["components"]["schemas"].as_object().unwrap();
         let mut undocumented = Vec::new();
         for (name, schema) in schemas {

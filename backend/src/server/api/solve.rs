@@ -13,8 +13,9 @@ pub fn router() -> Router<Arc<AppState>> {
         .route("/generate", post(generate))
 }
 
-/// `?async=true` turns a solve into a job.
+/// `?async=true` turns a solve into a job (another parameter is an error).
 #[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct AsyncQuery {
     /// Answer 202 with a job instead of waiting.
     #[serde(rename = "async", default)]
@@ -64,7 +65,7 @@ fn parse_plan_request(
     let mask = mask_of(r.mask.as_deref())?;
     let (planner, policy) = match r.planner.as_deref() {
         None => (PlannerKind::Search, None),
-        Some("policy") => (
+        Some(rules::POLICY_PLANNER) => (
             PlannerKind::Search,
             Some(stored_policy(db, r.policy_id, &target, library, mask)?),
         ),
@@ -81,10 +82,12 @@ fn parse_plan_request(
             "iterations: expected at least 1",
         ));
     }
-    if r.max_steps.is_some_and(|n| !(1..=10_000).contains(&n)) {
+    if r.max_steps
+        .is_some_and(|n| !(1..=PLAN_STEPS_MAX).contains(&n))
+    {
         return Err(ApiError::invalid(
             "max_steps",
-            "max_steps: expected 1..=10000",
+            format!("max_steps: expected 1..={PLAN_STEPS_MAX}"),
         ));
     }
     let mut state = ops::start_state(library.clone(), target, inventory, r.max_steps);
@@ -203,6 +206,7 @@ fn solve_plan(
     responses(
         (status = 200, description = "The plan and what it cost", body = PlanAnswer),
         (status = 202, description = "The job (with `?async=true`)", body = JobDoc),
+        (status = 404, description = "Planner `policy`: no stored policy has `policy_id`", body = ErrorBody),
         (status = 422, description = "No plan (`detail.kind`, `detail.reason`), or an invalid request (an `ErrorBody`)", body = NoPlanBody),
         (status = 503, description = "Solver queue full (Retry-After)", body = ErrorBody),
     ))]
@@ -240,7 +244,7 @@ pub async fn plan(
 #[derive(Debug, Deserialize, ToSchema)]
 pub struct CheckRequest {
     /// The target shape.
-    #[schema(value_type = Object)]
+    #[schema(value_type = ShapeDoc)]
     pub shape: Value,
     /// The plan to replay.
     #[schema(value_type = Object)]
@@ -309,7 +313,7 @@ pub async fn stability(
 #[derive(Debug, Deserialize, ToSchema)]
 pub struct MaskRequest {
     /// The target shape.
-    #[schema(value_type = Object)]
+    #[schema(value_type = ShapeDoc)]
     pub shape: Value,
     /// The steps taken so far (a plan document; may be empty).
     #[schema(value_type = Option<Object>)]
@@ -434,9 +438,12 @@ pub async fn generate(
             format!("count: expected 1..={GENERATE_MAX}"),
         ));
     }
-    let max_steps = r.max_steps.unwrap_or(30);
-    if !(1..=60).contains(&max_steps) {
-        return Err(ApiError::invalid("max_steps", "max_steps: expected 1..=60"));
+    let max_steps = r.max_steps.unwrap_or(GENERATE_STEPS_DEFAULT);
+    if !(1..=GENERATE_STEPS_MAX).contains(&max_steps) {
+        return Err(ApiError::invalid(
+            "max_steps",
+            format!("max_steps: expected 1..={GENERATE_STEPS_MAX}"),
+        ));
     }
     let [x, y, z] = r.size.unwrap_or([20, 20, 10]);
     if [x, y, z]
