@@ -100,7 +100,11 @@ proptest! {
     /// drags of the optimal vertex the simplex reaches, and where the
     /// optimum is not unique a mirror image may reach another one; a 2×4
     /// on one corner stud of a 1×1 scores 0.108 one way and 0.137 the
-    /// other. The verdict is decided on the whole optimal face.)
+    /// other, and even the largest score differs: 0.0115 and 0.0268 for a
+    /// 2×2 on a 1×1 at the workspace's edge. StableLego's reference scores
+    /// are the reached vertex's too, so a canonical score, say the smallest
+    /// largest drag on the optimal face, would part from them. The verdict
+    /// is decided on the whole optimal face.)
     #[test]
     fn a_mirrored_structure_gets_the_same_verdict(ps in structure()) {
         let lib = Library::standard();

@@ -349,6 +349,25 @@ fn bad_input_gets_4xx_with_a_json_error() {
     assert_error(&e, st, 405);
     let (st, e) = post(&s, "/api/v1/designs", &json!({ "name": "", "shape": arch }));
     assert_error(&e, st, 422);
+    // Names are counted in characters, as the document's maxLength is.
+    for (name, status) in [
+        ("é".repeat(200), 201),
+        ("é".repeat(201), 422),
+        ("   ".into(), 422),
+    ] {
+        let (st, d) = post(
+            &s,
+            "/api/v1/designs",
+            &json!({ "name": name, "shape": arch }),
+        );
+        assert_eq!(st, status, "{} characters: {d}", name.chars().count());
+    }
+    let (st, e) = post(
+        &s,
+        "/api/v1/plan?async=true&sync=no",
+        &json!({ "shape": arch }),
+    );
+    assert_error(&e, st, 400);
     let (st, e) = post(&s, "/api/v1/generate", &json!({ "count": 0 }));
     assert_error(&e, st, 422);
     let (st, e) = post(

@@ -173,7 +173,10 @@ mod tests {
         for key in ["+2", " 2", "2 ", "", "0x2"] {
             let text = format!(r#"{{"{key}": 3}}"#);
             let e = read_inventory(&parse(&text).unwrap(), &lib).unwrap_err();
-            assert!(e.to_string().contains("expected a numeric key"), "{key:?}: {e}");
+            assert!(
+                e.to_string().contains("expected a numeric key"),
+                "{key:?}: {e}"
+            );
         }
         let inv = read_inventory(&parse(r#"{"2": 3}"#).unwrap(), &lib).unwrap();
         assert_eq!(inv.count(lib.index_of(2).unwrap()), 3);
