@@ -47,6 +47,9 @@ enum Command {
     Serve(ServeArgs),
     /// Export a plan: LDraw build steps, BrickLink wanted list, or CSV bill of materials.
     Export(ExportArgs),
+    /// Building instructions from a plan: steps of a few bricks, each checked
+    /// in any order a person may place them, with pictures (a booklet).
+    Instructions(InstructionsArgs),
     /// Import a MagicaVoxel .vox model or a StableLego task graph as a shape.
     Import(ImportArgs),
     /// Train a policy with PPO and the action mask on a shape or a set of shapes.
@@ -121,11 +124,33 @@ struct ExportArgs {
     /// The plan.
     plan: PathBuf,
     /// `ldraw` (.ldr with one step per brick), `bricklink` (wanted-list XML) or `csv`.
-    #[arg(long, value_parser = ["ldraw", "bricklink", "csv"])]
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(ops::EXPORT_FORMATS))]
     format: String,
     /// Write here instead of stdout.
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
+    /// Brick library (brickplan's or StableLego's form).
+    #[arg(long, value_name = "LIB.json")]
+    library: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+struct InstructionsArgs {
+    /// The plan (any plan document brickplan writes; checked with the mask
+    /// and inventory it records).
+    plan: PathBuf,
+    /// `html`: one self-contained file (pictures inline, print CSS).
+    #[arg(long, default_value = "html", value_parser = clap::builder::PossibleValuesParser::new(ops::INSTRUCTION_FORMATS))]
+    format: String,
+    /// Write the booklet here.
+    #[arg(short, long, value_name = "FILE")]
+    output: PathBuf,
+    /// Bricks per step, `MIN..MAX` or `N` (1 to 7; 1..3 for young builders).
+    #[arg(long, default_value = "1..7", value_parser = brickplan_shared::instructions::StepSize::parse)]
+    bricks_per_step: brickplan_shared::instructions::StepSize,
+    /// Paper size: `a4` or `letter`.
+    #[arg(long, default_value = "a4", value_parser = brickplan_shared::instructions::booklet::Paper::parse)]
+    page: brickplan_shared::instructions::booklet::Paper,
     /// Brick library (brickplan's or StableLego's form).
     #[arg(long, value_name = "LIB.json")]
     library: Option<PathBuf>,
@@ -368,6 +393,7 @@ pub fn run(args: Vec<OsString>, out: &mut dyn Write, err: &mut dyn Write) -> i32
         Command::Eval(a) => eval(a, out),
         Command::Serve(a) => serve(a),
         Command::Export(a) => export(a, out),
+        Command::Instructions(a) => instructions(a, out),
         Command::Import(a) => import(a, out),
         Command::Train(a) => train(a, out, err),
     };
@@ -738,6 +764,16 @@ fn export(a: ExportArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         Some(path) => io::write(path, &text)?,
         None => out.write_all(text.as_bytes())?,
     }
+    Ok(0)
+}
+
+fn instructions(a: InstructionsArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
+    let (library, _) = io::library(a.library.as_deref())?;
+    let doc = io::read_json(&a.plan)?;
+    let (html, steps) = ops::instructions(&doc, &library, None, a.bricks_per_step, a.page)
+        .map_err(|e| InputError(format!("{}: {e}", a.plan.display())))?;
+    io::write(&a.output, &html)?;
+    writeln!(out, "{steps} steps written to {}", a.output.display())?;
     Ok(0)
 }
 

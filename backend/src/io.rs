@@ -60,7 +60,8 @@ fn read_json_limited(path: &Path, limit: u64) -> Result<Value, InputError> {
     parse(text).map_err(|e| InputError(format!("{}: {e}", path.display())))
 }
 
-fn read_json(path: &Path) -> Result<Value, InputError> {
+/// A JSON document (at most [`DOCUMENT_MAX_BYTES`]).
+pub fn read_json(path: &Path) -> Result<Value, InputError> {
     read_json_limited(path, DOCUMENT_MAX_BYTES)
 }
 

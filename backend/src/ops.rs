@@ -271,6 +271,71 @@ pub fn export(plan: &Plan, library: &Library, format: &str) -> Result<String, St
     }
 }
 
+/// The booklet formats, by name (`brickplan instructions --format`, the
+/// API's `?format=`).
+pub const INSTRUCTION_FORMATS: [&str; 1] = ["html"];
+
+/// The instruction booklet of a plan document: its placements grouped into
+/// steps of `size` bricks, each step checked under the mask the document
+/// records (`full` when it records none, or `none`) with the inventory it
+/// records (unlimited when none). `target` is the shape it builds (by
+/// default the cells its bricks fill). The booklet and its number of steps;
+/// an error says why (exit 2, 422).
+pub fn instructions(
+    doc: &serde_json::Value,
+    library: &Library,
+    target: Option<Shape>,
+    size: brickplan_shared::instructions::StepSize,
+    paper: brickplan_shared::instructions::booklet::Paper,
+) -> Result<(String, usize), String> {
+    use brickplan_shared::instructions::{booklet, group_steps};
+    let plan =
+        brickplan_shared::format::plan::read_plan(doc, library).map_err(|e| e.to_string())?;
+    if plan.steps.is_empty() {
+        return Err("steps: the plan has no steps".into());
+    }
+    let mask = match doc.get("mask").and_then(serde_json::Value::as_str) {
+        Some(m) => Mask::parse_or_vanilla(m)?.unwrap_or(Mask::Full),
+        None => Mask::Full,
+    };
+    let inventory = match doc.get("inventory") {
+        Some(v) => brickplan_shared::format::library::read_inventory(v, library)
+            .map_err(|e| e.under("inventory").to_string())?,
+        None => Inventory::unlimited(library),
+    };
+    let target = match target {
+        Some(t) => t,
+        None => {
+            let cells: Vec<[u32; 3]> = plan
+                .steps
+                .iter()
+                .flat_map(|p| p.footprint(library).cells().collect::<Vec<_>>())
+                .collect();
+            let side = |k: usize| cells.iter().map(|c| c[k] + 1).max().unwrap_or(1);
+            let dims = brickplan_shared::grid::Dims::new(side(0), side(1), side(2))
+                .map_err(|e| format!("steps: the bricks reach {e}"))?;
+            Shape::new(plan.shape.clone(), dims, &cells).map_err(|e| format!("steps: {e}"))?
+        }
+    };
+    let title = if plan.shape.is_empty() {
+        target.name.clone()
+    } else {
+        plan.shape.clone()
+    };
+    let start = BuildState::new(library.clone(), target, inventory, plan.steps.len());
+    let steps = group_steps(&start, &plan.steps, mask, size, &Analyzer::new())
+        .map_err(|e| e.to_string())?;
+    let html = booklet::html(&booklet::Booklet {
+        title: &title,
+        library,
+        plan: &plan.steps,
+        steps: &steps,
+        mask,
+        paper,
+    });
+    Ok((html, steps.len()))
+}
+
 /// The export formats, by name: LDraw build steps, a BrickLink wanted list,
 /// a CSV bill of materials ([`export`]; the first is the default).
 pub const EXPORT_FORMATS: [&str; 3] = ["ldraw", "bricklink", "csv"];

@@ -875,3 +875,66 @@ fn a_structure_past_the_analysis_limit_exits_2() {
         "steps: 8193 bricks; a stability analysis takes at most 8192",
     );
 }
+
+#[test]
+fn instructions_write_a_booklet_and_reject_bad_options() {
+    let witness = assets().join("benchmarks/handmade/table.plan.json");
+    let w = witness.to_str().unwrap();
+    let out = std::env::temp_dir().join(format!("brickplan-cli-{}-table.html", std::process::id()));
+    let o = run(&[
+        "instructions",
+        w,
+        "-o",
+        out.to_str().unwrap(),
+        "--bricks-per-step",
+        "1..3",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let html = std::fs::read_to_string(&out).unwrap();
+    let steps = html.matches("class=\"step\"").count();
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        said.starts_with(&format!("{steps} steps written")),
+        "{said}"
+    );
+    assert!(steps > 0 && html.contains("StableLego"), "{steps}");
+    assert_eq!(html.matches("data:image/png;base64,").count(), steps + 1);
+    for bad in ["0..3", "2..9", "lots"] {
+        assert_bad_input(
+            &run(&[
+                "instructions",
+                w,
+                "-o",
+                out.to_str().unwrap(),
+                "--bricks-per-step",
+                bad,
+            ]),
+            "MIN..MAX",
+        );
+    }
+    assert_bad_input(
+        &run(&[
+            "instructions",
+            w,
+            "-o",
+            out.to_str().unwrap(),
+            "--page",
+            "a5",
+        ]),
+        "a4 or letter",
+    );
+    // A plan whose second brick floats fails its mask: exit 2, the step named.
+    let floating = tmp(
+        "floating.plan.json",
+        r#"{"mask": "full", "steps": [{"brick_id": 2, "x": 0, "y": 0, "z": 0}, {"brick_id": 2, "x": 0, "y": 0, "z": 2}]}"#,
+    );
+    assert_bad_input(
+        &run(&[
+            "instructions",
+            floating.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ]),
+        "step 1 of the plan fails the full mask",
+    );
+}

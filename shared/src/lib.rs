@@ -25,6 +25,7 @@ pub mod error;
 pub mod format;
 pub mod generate;
 pub mod grid;
+pub mod instructions;
 pub mod learn;
 pub mod limits;
 pub mod mask;

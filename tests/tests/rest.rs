@@ -628,6 +628,34 @@ fn designs_survive_kill_9_and_running_jobs_are_marked_interrupted() {
         &format!("/api/v1/designs/{id}/plans/{pid}/export?format=pdf"),
     );
     assert_error(&e, st, 422);
+    // Its building instructions: a booklet with its steps, or why not.
+    let mut r = agent()
+        .get(format!(
+            "{}/api/v1/designs/{id}/plans/{pid}/instructions?bricks_per_step=1..3&page=letter",
+            s.url
+        ))
+        .call()
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 200);
+    assert!(r.headers()["content-type"]
+        .to_str()
+        .unwrap()
+        .starts_with("text/html"));
+    let html = r.body_mut().read_to_string().unwrap();
+    assert!(html.matches("class=\"step\"").count() >= 1, "{html:.200}");
+    assert!(html.contains("size: letter"));
+    for (query, status) in [
+        ("bricks_per_step=9", 422),
+        ("page=a5", 422),
+        ("format=pdf", 422),
+        ("pages=2", 400),
+    ] {
+        let (st, e) = get(
+            &s,
+            &format!("/api/v1/designs/{id}/plans/{pid}/instructions?{query}"),
+        );
+        assert_error(&e, st, status);
+    }
     // A misspelt parameter is an error, not a silent LDraw export.
     let (st, e) = get(
         &s,

@@ -15,6 +15,10 @@ pub fn router() -> Router<Arc<AppState>> {
             post(create_design_plan).get(list_design_plans),
         )
         .route("/designs/{id}/plans/{pid}/export", get(export_design_plan))
+        .route(
+            "/designs/{id}/plans/{pid}/instructions",
+            get(design_plan_instructions),
+        )
 }
 
 /// `PUT /designs/{id}` body: the fields to change.
@@ -212,6 +216,89 @@ pub async fn export_design_plan(
             (header::CONTENT_DISPOSITION, file),
         ],
         text,
+    )
+        .into_response())
+}
+
+/// `?format=&bricks_per_step=&page=` of a booklet (another parameter is an
+/// error).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InstructionsQuery {
+    /// `html` (the default).
+    pub format: Option<String>,
+    /// `MIN..MAX` or `N`, 1 to 7 (default `1..7`).
+    pub bricks_per_step: Option<String>,
+    /// `a4` (default) or `letter`.
+    pub page: Option<String>,
+}
+
+/// A stored plan's building instructions: steps of a few bricks, each safe
+/// in any order a person may place them under the plan's mask, with a
+/// picture of the build after each, as one HTML file.
+#[utoipa::path(get, path = "/api/v1/designs/{id}/plans/{pid}/instructions",
+    params(("id" = i64, Path, description = "Design id"), ("pid" = i64, Path, description = "Plan id"),
+           ("format" = Option<String>, Query, description = "html (default)"),
+           ("bricks_per_step" = Option<String>, Query, description = "MIN..MAX or N, 1 to 7 (default 1..7)"),
+           ("page" = Option<String>, Query, description = "a4 (default) or letter")),
+    responses((status = 200, description = "The booklet (text/html)", content_type = "text/html"),
+              (status = 404, body = ErrorBody), (status = 422, body = ErrorBody),
+              (status = 503, description = "Solver queue full (Retry-After)", body = ErrorBody)))]
+pub async fn design_plan_instructions(
+    State(s): State<Arc<AppState>>,
+    Path((id, pid)): Path<(i64, i64)>,
+    Query(q): Query<InstructionsQuery>,
+) -> Result<Response, ApiError> {
+    use brickplan_shared::instructions::{booklet::Paper, StepSize};
+    let format = q.format.as_deref().unwrap_or(ops::INSTRUCTION_FORMATS[0]);
+    if !ops::INSTRUCTION_FORMATS.contains(&format) {
+        return Err(ApiError::invalid(
+            "format",
+            format!(
+                "format: expected {}, got {format:?}",
+                ops::INSTRUCTION_FORMATS.join(", ")
+            ),
+        ));
+    }
+    let size = q
+        .bricks_per_step
+        .as_deref()
+        .map_or(Ok(StepSize::DEFAULT), StepSize::parse)
+        .map_err(|e| ApiError::invalid("bricks_per_step", format!("bricks_per_step: {e}")))?;
+    let paper = q
+        .page
+        .as_deref()
+        .map_or(Ok(Paper::A4), Paper::parse)
+        .map_err(|e| ApiError::invalid("page", format!("page: {e}")))?;
+    let design =
+        s.db.design(id)?
+            .ok_or_else(|| ApiError::not_found("design", id))?;
+    let doc =
+        s.db.plan(id, pid)?
+            .ok_or_else(|| ApiError::not_found("plan", pid))?;
+    let target = design
+        .shape
+        .map(|sh| sh.shape())
+        .transpose()
+        .map_err(|e| ApiError::internal(format!("stored design {id}: {e}")))?;
+    let library = s.library.clone();
+    let ticket = s.pool.admit()?;
+    let (html, _) = s
+        .pool
+        .run(ticket, move || {
+            ops::instructions(&doc, &library, target, size, paper)
+        })
+        .await?
+        .map_err(|e| ApiError::invalid("plan", format!("plan: {e}")))?;
+    Ok((
+        [
+            (header::CONTENT_TYPE, "text/html; charset=utf-8".to_string()),
+            (
+                header::CONTENT_DISPOSITION,
+                format!("inline; filename=\"design{id}-plan{pid}-instructions.html\""),
+            ),
+        ],
+        html,
     )
         .into_response())
 }

@@ -112,6 +112,7 @@ fn at_most_steps(plan: &Plan, field: &str) -> Result<(), ApiError> {
         designs::create_design_plan,
         designs::list_design_plans,
         designs::export_design_plan,
+        designs::design_plan_instructions,
         jobs::list_jobs,
         jobs::create_job,
         jobs::get_job,
@@ -339,9 +340,10 @@ mod tests {
                     let typed = r["content"]
                         .as_object()
                         .is_some_and(|c| c.values().all(|m| !m["schema"].is_null()));
-                    // 204 and file downloads have no JSON body; everything
-                    // else answers a typed document.
-                    let file = path.ends_with("/export") && status == "200";
+                    // 204 and file downloads (exports, booklets) have no
+                    // JSON body; everything else answers a typed document.
+                    let file = (path.ends_with("/export") || path.ends_with("/instructions"))
+                        && status == "200";
                     if status != "204" && !file && !typed {
                         missing.push(format!("{method} {path} {status}"));
                     }

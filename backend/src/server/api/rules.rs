@@ -274,15 +274,32 @@ pub fn apply(doc: &mut Value, library: &Library) {
             { "$ref": "#/components/schemas/ErrorBody" },
         ] });
     }
-    // The export's format.
-    if let Some(params) =
-        doc["paths"]["/api/v1/designs/{id}/plans/{pid}/export"]["get"]["parameters"].as_array_mut()
-    {
-        for p in params.iter_mut().filter(|p| p["name"] == "format") {
-            merge(
-                &mut p["schema"],
-                json!({ "enum": crate::ops::EXPORT_FORMATS }),
-            );
+    // Query parameters: the export's format; the booklet's format, step
+    // size and paper.
+    let largest = brickplan_shared::instructions::StepSize::LARGEST;
+    let booklet = "/api/v1/designs/{id}/plans/{pid}/instructions";
+    for (path, name, rule) in [
+        (
+            "/api/v1/designs/{id}/plans/{pid}/export",
+            "format",
+            json!({ "enum": crate::ops::EXPORT_FORMATS }),
+        ),
+        (
+            booklet,
+            "format",
+            json!({ "enum": crate::ops::INSTRUCTION_FORMATS }),
+        ),
+        (booklet, "page", json!({ "enum": ["a4", "letter"] })),
+        (
+            booklet,
+            "bricks_per_step",
+            json!({ "pattern": format!("^[1-{largest}](\\.\\.=?[1-{largest}])?$") }),
+        ),
+    ] {
+        if let Some(params) = doc["paths"][path]["get"]["parameters"].as_array_mut() {
+            for p in params.iter_mut().filter(|p| p["name"] == name) {
+                merge(&mut p["schema"], rule.clone());
+            }
         }
     }
     // An event of the stream: its name, and its data a `JobEvent` as JSON.
@@ -350,11 +367,10 @@ fn links(doc: &mut Value) {
         "StorePlan": link("create_design_plan", id.clone()),
         "ListPlans": link("list_design_plans", id.clone()),
     });
+    let stored = json!({ "id": "$response.body#/design_id", "pid": "$response.body#/id" });
     let plan_links = json!({
-        "ExportPlan": link("export_design_plan", json!({
-            "id": "$response.body#/design_id",
-            "pid": "$response.body#/id",
-        })),
+        "ExportPlan": link("export_design_plan", stored.clone()),
+        "Instructions": link("design_plan_instructions", stored),
     });
     let job_links = json!({
         "GetJob": link("get_job", id.clone()),

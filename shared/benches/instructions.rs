@@ -1,0 +1,72 @@
+//! The instruction booklet of the large benchmark plans: grouping into steps
+//! (every step checked in every order, `instructions::group_steps`) and the
+//! HTML booklet with its pictures, timed once each (they take seconds, so no
+//! statistics):
+//!
+//! ```text
+//! cargo bench -p brickplan-shared --bench instructions [-- NAME…]
+//! ```
+
+use std::time::Instant;
+
+use brickplan_shared::brick::{Inventory, Library};
+use brickplan_shared::env::BuildState;
+use brickplan_shared::format::{parse, plan::read_plan, shape::read_shape};
+use brickplan_shared::instructions::booklet::{html, Booklet, Paper};
+use brickplan_shared::instructions::{group_steps, StepSize};
+use brickplan_shared::mask::Mask;
+use brickplan_shared::stability::Analyzer;
+
+fn main() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/benchmarks/large/");
+    let asked: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
+    let lib = Library::standard();
+    println!(
+        "{:<12} {:>6} {:>6} {:>10} {:>10} {:>10}",
+        "plan", "bricks", "steps", "group s", "booklet s", "HTML MB"
+    );
+    for name in ["pyramid", "house", "tower", "block"] {
+        if !asked.is_empty() && !asked.iter().any(|a| a == name) {
+            continue;
+        }
+        let read =
+            |f: String| parse(&std::fs::read_to_string(format!("{root}{f}")).unwrap()).unwrap();
+        let shape = read_shape(&read(format!("{name}.json")), &lib).unwrap();
+        let plan = read_plan(&read(format!("{name}.plan.json")), &lib).unwrap();
+        let start = BuildState::new(
+            lib.clone(),
+            shape,
+            Inventory::unlimited(&lib),
+            plan.steps.len(),
+        );
+        let t = Instant::now();
+        let steps = group_steps(
+            &start,
+            &plan.steps,
+            Mask::Full,
+            StepSize::DEFAULT,
+            &Analyzer::new(),
+        )
+        .unwrap();
+        let group = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let text = html(&Booklet {
+            title: name,
+            library: &lib,
+            plan: &plan.steps,
+            steps: &steps,
+            mask: Mask::Full,
+            paper: Paper::A4,
+        });
+        let booklet = t.elapsed().as_secs_f64();
+        println!(
+            "{name:<12} {:>6} {:>6} {group:>10.2} {booklet:>10.2} {:>10.2}",
+            plan.steps.len(),
+            steps.len(),
+            text.len() as f64 / 1e6
+        );
+    }
+}

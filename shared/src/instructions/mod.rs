@@ -1,0 +1,357 @@
+//! Instructions people build from: a plan's placements grouped into steps of
+//! a few bricks each ([`group_steps`]), each step checked to be safe in any
+//! order a person may place its bricks; pictures of the build after each
+//! step ([`picture`]) and the booklet that shows them ([`booklet`]).
+//!
+//! The one-brick-per-step plan stays the source of truth: a step is a run of
+//! consecutive placements of the plan, in the plan's order.
+//!
+//! **What is checked.** Inside a step, a brick *attaches to* an earlier brick
+//! of the same step when their footprints overlap in neighbouring layers (it
+//! sits on it, or hangs under it). A person places a brick after the bricks
+//! it attaches to, but otherwise in any order. So for every set `D` of the
+//! step's bricks that is closed under "attaches to" (every order's prefix is
+//! such a set), and every brick `b` of the step outside `D` whose attached
+//! bricks are all in `D`, `b` must pass the plan's mask (T, C, I, O, S, and U
+//! for the robot mask) when placed on the build before the step plus `D`.
+//! That is every order a person can follow, exactly: at most 2^7 sets for a
+//! step of 7 bricks.
+
+pub mod booklet;
+pub mod picture;
+
+use std::ops::Range;
+
+use crate::env::BuildState;
+use crate::mask::{self, Mask};
+use crate::placement::Placement;
+use crate::stability::Analyzer;
+
+/// Bricks per instruction step (`--bricks-per-step`; the default
+/// 1 to 7, 1 to 3 for young builders).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StepSize {
+    /// Fewest bricks a step aims for (a step ends earlier only where the
+    /// next brick cannot join it safely, or the plan ends).
+    pub min: usize,
+    /// Most bricks in a step.
+    pub max: usize,
+}
+
+impl StepSize {
+    /// Largest `max`: [`order_safe`] checks up to 2^max sets.
+    pub const LARGEST: usize = 7;
+
+    /// The default, 1 to 7 bricks.
+    pub const DEFAULT: StepSize = StepSize { min: 1, max: 7 };
+
+    /// `MIN..MAX` or `N` (1 ≤ MIN ≤ MAX ≤ 7).
+    pub fn parse(s: &str) -> Result<StepSize, String> {
+        let (a, b) = match s.split_once("..") {
+            Some((a, b)) => (a, b.trim_start_matches('=')),
+            None => (s, s),
+        };
+        let n = |t: &str| t.trim().parse::<usize>().ok();
+        match (n(a), n(b)) {
+            (Some(min), Some(max)) if 1 <= min && min <= max && max <= Self::LARGEST => {
+                Ok(StepSize { min, max })
+            }
+            _ => Err(format!(
+                "expected MIN..MAX or N with 1 <= MIN <= MAX <= {}, got {s:?}",
+                Self::LARGEST
+            )),
+        }
+    }
+}
+
+/// Why a plan cannot be grouped.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GroupError {
+    /// The plan itself fails its mask at this step (check it first).
+    #[error("step {step} of the plan fails the {mask} mask: {reason}")]
+    PlanFails {
+        /// 0-based index in the plan.
+        step: usize,
+        /// The mask.
+        mask: Mask,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// Groups `plan` (placed in order from `start`) into instruction steps of
+/// `size` bricks, each safe in any order under `mask` (see the module's
+/// docs). Bricks of one layer and one region stay together: once a step has
+/// `size.min` bricks, it ends where the next brick changes layer, and once
+/// it has half of `size.max` too, where the next brick lies more than
+/// [`REGION_GAP`] studs from the step's bricks.
+pub fn group_steps(
+    start: &BuildState,
+    plan: &[Placement],
+    mask: Mask,
+    size: StepSize,
+    analyzer: &Analyzer,
+) -> Result<Vec<Range<usize>>, GroupError> {
+    let mut state = start.clone();
+    let mut steps = Vec::new();
+    let mut i = 0;
+    while i < plan.len() {
+        // The plan's own order must pass: the step's first brick.
+        if let Err(r) = mask::check_step(&mut state, &plan[i], mask, analyzer) {
+            return Err(GroupError::PlanFails {
+                step: i,
+                mask,
+                reason: r.to_string(),
+            });
+        }
+        let mut end = i + 1;
+        while end < plan.len() && end - i < size.max {
+            let n = end - i;
+            if n >= size.min && plan[end].z != plan[end - 1].z {
+                break;
+            }
+            if n >= size.min.max(size.max / 2) && !near(&state, &plan[i..end], &plan[end]) {
+                break;
+            }
+            // The orders without the new brick were checked already.
+            if !orders_with_last_safe(&mut state, &plan[i..=end], mask, analyzer) {
+                break;
+            }
+            end += 1;
+        }
+        for p in &plan[i..end] {
+            state.apply(*p);
+        }
+        steps.push(i..end);
+        i = end;
+    }
+    Ok(steps)
+}
+
+/// Studs between a brick and the rest of its step beyond which it starts a
+/// new step (once the step has its fewest bricks).
+pub const REGION_GAP: u32 = 2;
+
+fn near(state: &BuildState, step: &[Placement], next: &Placement) -> bool {
+    let lib = &state.library;
+    let n = next.footprint(lib);
+    step.iter().any(|p| {
+        let f = p.footprint(lib);
+        let gap_x = f.x0.saturating_sub(n.x1).max(n.x0.saturating_sub(f.x1));
+        let gap_y = f.y0.saturating_sub(n.y1).max(n.y0.saturating_sub(f.y1));
+        gap_x.max(gap_y) <= REGION_GAP
+    })
+}
+
+/// Whether `b` attaches to `a`: their footprints overlap in neighbouring
+/// layers (it sits on `a` or hangs under it).
+fn attaches(state: &BuildState, b: &Placement, a: &Placement) -> bool {
+    let lib = &state.library;
+    let (f, g) = (b.footprint(lib), a.footprint(lib));
+    f.z.abs_diff(g.z) == 1 && f.x0 < g.x1 && g.x0 < f.x1 && f.y0 < g.y1 && g.y0 < f.y1
+}
+
+/// Whether the bricks of `step`, placed on `state`, pass `mask` in every
+/// order a person may place them (the module's docs). `state` is left as
+/// it was.
+pub fn order_safe(
+    state: &mut BuildState,
+    step: &[Placement],
+    mask: Mask,
+    analyzer: &Analyzer,
+) -> bool {
+    (1..=step.len()).all(|n| orders_with_last_safe(state, &step[..n], mask, analyzer))
+}
+
+/// [`order_safe`] for the placements that involve the step's last brick
+/// (it is placed, or it is among those placed before): what joining it to
+/// a step that is order-safe without it adds.
+fn orders_with_last_safe(
+    state: &mut BuildState,
+    step: &[Placement],
+    mask: Mask,
+    analyzer: &Analyzer,
+) -> bool {
+    let k = step.len();
+    let last = k - 1;
+    debug_assert!(k <= StepSize::LARGEST);
+    // needs[b]: the earlier bricks of the step that b attaches to, and
+    // those they attach to (transitively), as a bit set.
+    let mut needs = vec![0u32; k];
+    for b in 0..k {
+        for a in 0..b {
+            if attaches(state, &step[b], &step[a]) {
+                needs[b] |= (1 << a) | needs[a];
+            }
+        }
+    }
+    for set in 0u32..(1 << k) {
+        // Closed: every member's needs are in it.
+        if (0..k).any(|b| set & (1 << b) != 0 && needs[b] & !set != 0) {
+            continue;
+        }
+        // Without the last brick, only placing it is new; it must be ready.
+        if set & (1 << last) == 0 && needs[last] & !set != 0 {
+            continue;
+        }
+        let placed: Vec<usize> = (0..k).filter(|b| set & (1 << b) != 0).collect();
+        for &b in &placed {
+            state.apply(step[b]);
+        }
+        let has_last = set & (1 << last) != 0;
+        let ok = (0..k)
+            .filter(|&b| set & (1 << b) == 0 && needs[b] & !set == 0)
+            .filter(|&b| has_last || b == last)
+            .all(|b| mask::check_step(state, &step[b], mask, analyzer).is_ok());
+        for _ in &placed {
+            state.undo();
+        }
+        if !ok {
+            return false;
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::brick::{Inventory, Library};
+    use crate::grid::{Dims, Shape};
+
+    fn state_for(plan: &[Placement], lib: &Library, dims: Dims) -> BuildState {
+        let cells: Vec<_> = plan
+            .iter()
+            .flat_map(|p| p.footprint(lib).cells().collect::<Vec<_>>())
+            .collect();
+        let shape = Shape::new("t", dims, &cells).unwrap();
+        BuildState::new(lib.clone(), shape, Inventory::unlimited(lib), 1000)
+    }
+
+    fn kind(lib: &Library, id: u32) -> usize {
+        lib.index_of(id).unwrap()
+    }
+
+    #[test]
+    fn step_sizes_parse_and_bad_ones_say_why() {
+        assert_eq!(StepSize::parse("1..3"), Ok(StepSize { min: 1, max: 3 }));
+        assert_eq!(StepSize::parse("2..=5"), Ok(StepSize { min: 2, max: 5 }));
+        assert_eq!(StepSize::parse("4"), Ok(StepSize { min: 4, max: 4 }));
+        for bad in ["0..3", "3..2", "1..8", "x", ""] {
+            let e = StepSize::parse(bad).unwrap_err();
+            assert!(e.contains("MIN..MAX"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_row_on_the_plate_is_one_step_and_a_new_layer_starts_another() {
+        let lib = Library::standard();
+        let b24 = kind(&lib, 2);
+        let mut plan: Vec<Placement> = (0..3)
+            .map(|i| Placement {
+                kind: b24,
+                x: 4 * i,
+                y: 0,
+                z: 0,
+                ori: 1,
+            })
+            .collect();
+        plan.push(Placement {
+            kind: b24,
+            x: 2,
+            y: 0,
+            z: 1,
+            ori: 1,
+        });
+        let start = state_for(&plan, &lib, Dims::new(12, 2, 2).unwrap());
+        let analyzer = Analyzer::new();
+        let size = StepSize { min: 3, max: 7 };
+        let steps = group_steps(&start, &plan, Mask::Full, size, &analyzer).unwrap();
+        assert_eq!(steps, vec![0..3, 3..4]);
+        let size = StepSize { min: 1, max: 2 };
+        let steps = group_steps(&start, &plan, Mask::Full, size, &analyzer).unwrap();
+        assert_eq!(steps, vec![0..2, 2..3, 3..4]);
+    }
+
+    #[test]
+    fn a_brick_an_unattached_brick_of_its_step_could_block_splits_the_step() {
+        // The robot's gripper reaches a stud beyond the brick. A 1x1 on the
+        // plate (b) and a 1x1 on the layer above beside it (c, on d): c does
+        // not attach to b, so a person may place c first, and then b cannot
+        // be gripped. Under the full mask (no gripper) either order works.
+        let lib = Library::standard();
+        let b11 = kind(&lib, 10);
+        let d = Placement {
+            kind: b11,
+            x: 1,
+            y: 0,
+            z: 0,
+            ori: 0,
+        };
+        let b = Placement {
+            kind: b11,
+            x: 0,
+            y: 0,
+            z: 0,
+            ori: 0,
+        };
+        let c = Placement {
+            kind: b11,
+            x: 1,
+            y: 0,
+            z: 1,
+            ori: 0,
+        };
+        let mut state = state_for(&[d, b, c], &lib, Dims::new(3, 1, 3).unwrap());
+        state.robot.gripper = crate::robot::Volume {
+            margin_long: 1,
+            margin_short: 1,
+            height: 2,
+        };
+        let analyzer = Analyzer::new();
+        state.apply(d);
+        assert!(order_safe(&mut state, &[b, c], Mask::Full, &analyzer));
+        assert!(!order_safe(&mut state, &[b, c], Mask::Robot, &analyzer));
+        // The plan's own order passes the robot mask, so it is a plan; the
+        // grouping keeps b and c apart.
+        assert!(mask::check_step(&mut state, &b, Mask::Robot, &analyzer).is_ok());
+        state.undo();
+        let steps = group_steps(
+            &state,
+            &[d, b, c],
+            Mask::Robot,
+            StepSize::DEFAULT,
+            &analyzer,
+        )
+        .unwrap();
+        assert!(
+            !steps.iter().any(|s| s.contains(&1) && s.contains(&2)),
+            "{steps:?}"
+        );
+        assert_eq!(steps.iter().map(|s| s.len()).sum::<usize>(), 3);
+    }
+
+    #[test]
+    fn a_plan_that_fails_its_mask_is_refused() {
+        let lib = Library::standard();
+        let b24 = kind(&lib, 2);
+        // Floating: layer 1 with nothing under it.
+        let plan = vec![Placement {
+            kind: b24,
+            x: 0,
+            y: 0,
+            z: 1,
+            ori: 1,
+        }];
+        let start = state_for(&plan, &lib, Dims::new(4, 2, 2).unwrap());
+        let e = group_steps(
+            &start,
+            &plan,
+            Mask::Full,
+            StepSize::DEFAULT,
+            &Analyzer::new(),
+        )
+        .unwrap_err();
+        assert!(matches!(e, GroupError::PlanFails { step: 0, .. }), "{e}");
+    }
+}

@@ -1,0 +1,610 @@
+//! Pictures of a build, drawn without a GPU or a browser: a three-quarter
+//! view (from the +x, +y side, above) of the bricks placed so far, as vector
+//! shapes — filled faces, brick edges, studs — that [`Picture::svg`] writes
+//! as SVG (the HTML booklet) and a PDF writer can draw as paths.
+//!
+//! Bricks are drawn cell by cell (a stud × a layer), only the faces no other
+//! cell covers (top, +x and +y), in order of depth along the view direction
+//! (nearer cells later): a painter's order of equal cells. Edges are drawn
+//! where a face meets another brick or the air, so bricks stay apart even in
+//! one colour. The step's new bricks are drawn in full colour with dark
+//! edges; earlier bricks are washed out. A new brick with nothing under it
+//! and a built brick over it is pressed on from below: an arrow points up at
+//! it.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+
+use crate::brick::{Library, Rgb};
+use crate::placement::Placement;
+
+/// A layer's height in studs (a brick is 9.6 mm tall, a stud pitch 8 mm).
+const LAYER: f64 = 1.2;
+/// cos 30°, sin 30°.
+const COS: f64 = 0.866_025_403_784_438_6;
+const SIN: f64 = 0.5;
+
+/// A filled polygon with an optional outline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Face {
+    /// Corners, screen units (studs), y down.
+    pub points: Vec<[f64; 2]>,
+    /// Fill.
+    pub fill: Rgb,
+    /// Whether it belongs to a brick the step adds.
+    pub new: bool,
+}
+
+/// A line segment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Edge {
+    /// From, to.
+    pub ends: [[f64; 2]; 2],
+    /// Colour.
+    pub colour: Rgb,
+    /// Width, screen units.
+    pub width: f64,
+}
+
+/// Something drawn, in order.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Shape {
+    /// A face.
+    Face(Face),
+    /// An edge.
+    Edge(Edge),
+    /// A stud's top: an ellipse (centre, radii, fill).
+    Stud([f64; 2], [f64; 2], Rgb),
+}
+
+/// A drawn picture: shapes in painter's order and their bounds.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Picture {
+    /// In order, back to front.
+    pub shapes: Vec<Shape>,
+    /// `[min_x, min_y, max_x, max_y]`.
+    pub bounds: [f64; 4],
+}
+
+fn project(x: f64, y: f64, z: f64) -> [f64; 2] {
+    [(x - y) * COS, (x + y) * SIN - z * LAYER]
+}
+
+/// `c` washed out towards white (earlier bricks).
+fn washed(c: Rgb) -> Rgb {
+    c.map(|v| (v as f64 * 0.35 + 255.0 * 0.65).round() as u8)
+}
+
+fn shade(c: Rgb, f: f64) -> Rgb {
+    c.map(|v| (v as f64 * f).round().clamp(0.0, 255.0) as u8)
+}
+
+/// The build of `placed` (in order) with `new` (indices into `placed`)
+/// highlighted.
+pub fn draw(placed: &[Placement], new: &[usize], library: &Library) -> Picture {
+    // Cell → brick index.
+    let mut owner: HashMap<(i64, i64, i64), usize> = HashMap::new();
+    for (i, p) in placed.iter().enumerate() {
+        for c in p.footprint(library).cells() {
+            owner.insert((c[0] as i64, c[1] as i64, c[2] as i64), i);
+        }
+    }
+    let is_new = |i: usize| new.contains(&i);
+    let mut cells: Vec<((i64, i64, i64), usize)> = owner.iter().map(|(c, b)| (*c, *b)).collect();
+    // Depth along the view direction (1, 1, 2 sin 30° / LAYER) = (1, 1, 5/6).
+    cells.sort_by_key(|((x, y, z), _)| (6 * (x + y) + 5 * z, *z, *x));
+    let mut shapes = Vec::new();
+    for ((x, y, z), b) in cells {
+        let kind = library.kind(placed[b].kind);
+        let base = if is_new(b) {
+            kind.colour
+        } else {
+            washed(kind.colour)
+        };
+        let edge_colour = if is_new(b) {
+            [20, 20, 20]
+        } else {
+            [150, 150, 150]
+        };
+        let width = if is_new(b) { 0.06 } else { 0.03 };
+        let other = |dx: i64, dy: i64, dz: i64| owner.get(&(x + dx, y + dy, z + dz)) != Some(&b);
+        let empty = |dx: i64, dy: i64, dz: i64| !owner.contains_key(&(x + dx, y + dy, z + dz));
+        let (fx, fy, fz) = (x as f64, y as f64, z as f64);
+        let mut face = |corners: [[f64; 3]; 4], fill: Rgb, edges: [bool; 4]| {
+            let pts: Vec<[f64; 2]> = corners.iter().map(|c| project(c[0], c[1], c[2])).collect();
+            shapes.push(Shape::Face(Face {
+                points: pts.clone(),
+                fill,
+                new: is_new(b),
+            }));
+            for k in 0..4 {
+                if edges[k] {
+                    shapes.push(Shape::Edge(Edge {
+                        ends: [pts[k], pts[(k + 1) % 4]],
+                        colour: edge_colour,
+                        width,
+                    }));
+                }
+            }
+        };
+        // +x face (x + 1), +y face (y + 1), then the top.
+        if empty(1, 0, 0) {
+            let xx = fx + 1.0;
+            face(
+                [
+                    [xx, fy, fz],
+                    [xx, fy + 1.0, fz],
+                    [xx, fy + 1.0, fz + 1.0],
+                    [xx, fy, fz + 1.0],
+                ],
+                shade(base, 0.78),
+                [true, other(0, 1, 0), true, other(0, -1, 0)],
+            );
+        }
+        if empty(0, 1, 0) {
+            let yy = fy + 1.0;
+            face(
+                [
+                    [fx, yy, fz],
+                    [fx + 1.0, yy, fz],
+                    [fx + 1.0, yy, fz + 1.0],
+                    [fx, yy, fz + 1.0],
+                ],
+                shade(base, 0.62),
+                [true, other(1, 0, 0), true, other(-1, 0, 0)],
+            );
+        }
+        if empty(0, 0, 1) {
+            let zz = fz + 1.0;
+            face(
+                [
+                    [fx, fy, zz],
+                    [fx + 1.0, fy, zz],
+                    [fx + 1.0, fy + 1.0, zz],
+                    [fx, fy + 1.0, zz],
+                ],
+                base,
+                [
+                    other(0, -1, 0),
+                    other(1, 0, 0),
+                    other(0, 1, 0),
+                    other(-1, 0, 0),
+                ],
+            );
+            let c = project(fx + 0.5, fy + 0.5, zz);
+            shapes.push(Shape::Stud(
+                [c[0], c[1] - 0.1],
+                [0.3 * COS * 1.2, 0.3 * SIN * 1.2],
+                shade(base, 1.12),
+            ));
+        }
+    }
+    // Pressed on from below: nothing under it, a built brick over it.
+    for &i in new {
+        let p = &placed[i];
+        let f = p.footprint(library);
+        if f.z == 0 {
+            continue;
+        }
+        let under = f
+            .cells()
+            .any(|c| owner.contains_key(&(c[0] as i64, c[1] as i64, c[2] as i64 - 1)));
+        let over = f.cells().any(|c| {
+            owner
+                .get(&(c[0] as i64, c[1] as i64, c[2] as i64 + 1))
+                .is_some_and(|&o| o < i)
+        });
+        if !under && over {
+            let cx = (f.x0 + f.x1) as f64 / 2.0;
+            let cy = (f.y0 + f.y1) as f64 / 2.0;
+            let tip = project(cx, cy, f.z as f64);
+            let tail = [tip[0], tip[1] + 2.2];
+            let red = [200, 30, 30];
+            let w = 0.12;
+            for ends in [
+                [tail, [tip[0], tip[1] + 0.2]],
+                [[tip[0] - 0.35, tip[1] + 0.6], [tip[0], tip[1] + 0.2]],
+                [[tip[0] + 0.35, tip[1] + 0.6], [tip[0], tip[1] + 0.2]],
+            ] {
+                shapes.push(Shape::Edge(Edge {
+                    ends,
+                    colour: red,
+                    width: w,
+                }));
+            }
+        }
+    }
+    let mut b = [f64::MAX, f64::MAX, f64::MIN, f64::MIN];
+    let mut grow = |p: &[f64; 2]| {
+        b[0] = b[0].min(p[0]);
+        b[1] = b[1].min(p[1]);
+        b[2] = b[2].max(p[0]);
+        b[3] = b[3].max(p[1]);
+    };
+    for s in &shapes {
+        match s {
+            Shape::Face(f) => f.points.iter().for_each(&mut grow),
+            Shape::Edge(e) => e.ends.iter().for_each(&mut grow),
+            Shape::Stud(c, r, _) => {
+                grow(&[c[0] - r[0], c[1] - r[1]]);
+                grow(&[c[0] + r[0], c[1] + r[1]]);
+            }
+        }
+    }
+    if shapes.is_empty() {
+        b = [0.0, 0.0, 1.0, 1.0];
+    }
+    Picture { shapes, bounds: b }
+}
+
+fn hex(c: Rgb) -> String {
+    format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+}
+
+impl Picture {
+    /// The picture as an SVG element `width` CSS pixels wide (height to
+    /// scale), with a small margin.
+    pub fn svg(&self, width: f64) -> String {
+        let [x0, y0, x1, y1] = self.bounds;
+        let m = 0.3;
+        let (w, h) = (x1 - x0 + 2.0 * m, y1 - y0 + 2.0 * m);
+        let height = width * h / w;
+        let mut out = String::new();
+        let _ = write!(
+            out,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="{:.3} {:.3} {w:.3} {h:.3}" stroke-linejoin="round">"#,
+            x0 - m,
+            y0 - m
+        );
+        for s in &self.shapes {
+            match s {
+                Shape::Face(f) => {
+                    let pts: Vec<String> = f
+                        .points
+                        .iter()
+                        .map(|p| format!("{:.3},{:.3}", p[0], p[1]))
+                        .collect();
+                    let c = hex(f.fill);
+                    let _ = write!(
+                        out,
+                        r#"<polygon points="{}" fill="{c}" stroke="{c}" stroke-width="0.02"/>"#,
+                        pts.join(" ")
+                    );
+                }
+                Shape::Edge(e) => {
+                    let _ = write!(
+                        out,
+                        r#"<line x1="{:.3}" y1="{:.3}" x2="{:.3}" y2="{:.3}" stroke="{}" stroke-width="{:.3}" stroke-linecap="round"/>"#,
+                        e.ends[0][0],
+                        e.ends[0][1],
+                        e.ends[1][0],
+                        e.ends[1][1],
+                        hex(e.colour),
+                        e.width
+                    );
+                }
+                Shape::Stud(c, r, fill) => {
+                    let _ = write!(
+                        out,
+                        r#"<ellipse cx="{:.3}" cy="{:.3}" rx="{:.3}" ry="{:.3}" fill="{}" stroke="{}" stroke-width="0.02"/>"#,
+                        c[0],
+                        c[1],
+                        r[0],
+                        r[1],
+                        hex(*fill),
+                        hex(shade(*fill, 0.8))
+                    );
+                }
+            }
+        }
+        out.push_str("</svg>");
+        out
+    }
+}
+
+/// An RGB image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Raster {
+    /// Pixels across.
+    pub width: u32,
+    /// Pixels down.
+    pub height: u32,
+    /// Row-major RGB.
+    pub rgb: Vec<u8>,
+}
+
+impl Raster {
+    /// The pixel at `(x, y)`.
+    pub fn pixel(&self, x: u32, y: u32) -> Rgb {
+        let i = 3 * (y as usize * self.width as usize + x as usize);
+        [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
+    }
+
+    /// As a PNG file.
+    pub fn png(&self) -> Vec<u8> {
+        let mut out = Vec::new();
+        {
+            let mut enc = png::Encoder::new(&mut out, self.width, self.height);
+            enc.set_color(png::ColorType::Rgb);
+            enc.set_depth(png::BitDepth::Eight);
+            enc.set_compression(png::Compression::Best);
+            if let Ok(mut w) = enc.write_header() {
+                let _ = w.write_image_data(&self.rgb);
+            }
+        }
+        out
+    }
+}
+
+/// Supersampling per axis.
+const SUPER: usize = 3;
+
+/// A white canvas drawn at `SUPER`× and averaged down.
+struct Canvas {
+    w: usize,
+    h: usize,
+    px: Vec<Rgb>,
+    /// Screen units → canvas pixels: `(p - origin) * scale`.
+    origin: [f64; 2],
+    scale: f64,
+}
+
+impl Canvas {
+    fn at(&self, p: [f64; 2]) -> [f64; 2] {
+        [
+            (p[0] - self.origin[0]) * self.scale,
+            (p[1] - self.origin[1]) * self.scale,
+        ]
+    }
+
+    /// Fills a convex polygon (canvas pixels), pixel centres inside.
+    fn fill_convex(&mut self, pts: &[[f64; 2]], c: Rgb) {
+        if pts.len() < 3 {
+            return;
+        }
+        let (mut y0, mut y1) = (f64::MAX, f64::MIN);
+        for p in pts {
+            y0 = y0.min(p[1]);
+            y1 = y1.max(p[1]);
+        }
+        let rows = (y0 - 0.5).ceil().max(0.0) as usize
+            ..((y1 - 0.5).floor() + 1.0).clamp(0.0, self.h as f64) as usize;
+        for row in rows {
+            let y = row as f64 + 0.5;
+            let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+            for k in 0..pts.len() {
+                let (a, b) = (pts[k], pts[(k + 1) % pts.len()]);
+                if (a[1] <= y && y < b[1]) || (b[1] <= y && y < a[1]) {
+                    let x = a[0] + (y - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
+                    lo = lo.min(x);
+                    hi = hi.max(x);
+                }
+            }
+            if lo > hi {
+                continue;
+            }
+            let from = (lo - 0.5).ceil().max(0.0) as usize;
+            let to = ((hi - 0.5).floor() + 1.0).clamp(0.0, self.w as f64) as usize;
+            for col in from..to {
+                self.px[row * self.w + col] = c;
+            }
+        }
+    }
+
+    fn line(&mut self, a: [f64; 2], b: [f64; 2], width: f64, c: Rgb) {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len = (dx * dx + dy * dy).sqrt().max(1e-9);
+        let (nx, ny) = (-dy / len * width / 2.0, dx / len * width / 2.0);
+        let (ex, ey) = (dx / len * width / 2.0, dy / len * width / 2.0);
+        self.fill_convex(
+            &[
+                [a[0] + nx - ex, a[1] + ny - ey],
+                [b[0] + nx + ex, b[1] + ny + ey],
+                [b[0] - nx + ex, b[1] - ny + ey],
+                [a[0] - nx - ex, a[1] - ny - ey],
+            ],
+            c,
+        );
+    }
+
+    fn ellipse(&mut self, centre: [f64; 2], r: [f64; 2], c: Rgb) {
+        let n = 24;
+        let pts: Vec<[f64; 2]> = (0..n)
+            .map(|k| {
+                let t = k as f64 / n as f64 * std::f64::consts::TAU;
+                [centre[0] + r[0] * t.cos(), centre[1] + r[1] * t.sin()]
+            })
+            .collect();
+        self.fill_convex(&pts, c);
+    }
+}
+
+impl Picture {
+    /// The picture as an image `width` pixels wide (height to scale, at
+    /// most `width`), antialiased by supersampling.
+    pub fn raster(&self, width: u32) -> Raster {
+        let [x0, y0, x1, y1] = self.bounds;
+        let m = 0.3;
+        let (w, h) = (x1 - x0 + 2.0 * m, y1 - y0 + 2.0 * m);
+        let width = width.max(8);
+        let scale = (width as f64 / w).min(width as f64 / h);
+        let out_w = ((w * scale).ceil() as u32).max(1);
+        let out_h = ((h * scale).ceil() as u32).max(1);
+        let (cw, ch) = (out_w as usize * SUPER, out_h as usize * SUPER);
+        let mut canvas = Canvas {
+            w: cw,
+            h: ch,
+            px: vec![[255, 255, 255]; cw * ch],
+            origin: [x0 - m, y0 - m],
+            scale: scale * SUPER as f64,
+        };
+        for s in &self.shapes {
+            match s {
+                Shape::Face(f) => {
+                    let pts: Vec<[f64; 2]> = f.points.iter().map(|p| canvas.at(*p)).collect();
+                    canvas.fill_convex(&pts, f.fill);
+                }
+                Shape::Edge(e) => {
+                    let (a, b) = (canvas.at(e.ends[0]), canvas.at(e.ends[1]));
+                    let wpx = (e.width * canvas.scale).max(SUPER as f64 * 0.6);
+                    canvas.line(a, b, wpx, e.colour);
+                }
+                Shape::Stud(c, r, fill) => {
+                    let c = canvas.at(*c);
+                    let r = [r[0] * canvas.scale, r[1] * canvas.scale];
+                    canvas.ellipse(c, [r[0] + 1.0, r[1] + 1.0], shade(*fill, 0.8));
+                    canvas.ellipse(c, r, *fill);
+                }
+            }
+        }
+        let mut rgb = Vec::with_capacity(out_w as usize * out_h as usize * 3);
+        for y in 0..out_h as usize {
+            for x in 0..out_w as usize {
+                let mut sum = [0u32; 3];
+                for sy in 0..SUPER {
+                    for sx in 0..SUPER {
+                        let p = canvas.px[(y * SUPER + sy) * cw + x * SUPER + sx];
+                        for k in 0..3 {
+                            sum[k] += p[k] as u32;
+                        }
+                    }
+                }
+                let n = (SUPER * SUPER) as u32;
+                rgb.extend(sum.map(|v| ((v + n / 2) / n) as u8));
+            }
+        }
+        Raster {
+            width: out_w,
+            height: out_h,
+            rgb,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn new_bricks_are_drawn_in_their_colour_and_earlier_ones_washed_out() {
+        let lib = Library::standard();
+        let b24 = lib.index_of(2).unwrap();
+        let b22 = lib.index_of(12).unwrap();
+        let placed = [
+            Placement {
+                kind: b24,
+                x: 0,
+                y: 0,
+                z: 0,
+                ori: 0,
+            },
+            Placement {
+                kind: b22,
+                x: 0,
+                y: 0,
+                z: 1,
+                ori: 0,
+            },
+        ];
+        let pic = draw(&placed, &[1], &lib);
+        let faces: Vec<&Face> = pic
+            .shapes
+            .iter()
+            .filter_map(|s| match s {
+                Shape::Face(f) => Some(f),
+                _ => None,
+            })
+            .collect();
+        assert!(!faces.is_empty());
+        let new_tops: Vec<Rgb> = faces.iter().filter(|f| f.new).map(|f| f.fill).collect();
+        let old: Vec<Rgb> = faces.iter().filter(|f| !f.new).map(|f| f.fill).collect();
+        assert!(new_tops.contains(&lib.kind(b22).colour));
+        assert!(!old.is_empty());
+        // No earlier face has a new brick's colour.
+        assert!(
+            old.iter().all(|c| !new_tops.contains(c)),
+            "{old:?} vs {new_tops:?}"
+        );
+        // 2x2 on 2x4: 4 top cells of the 2x2, 4 uncovered of the 2x4.
+        let studs = pic
+            .shapes
+            .iter()
+            .filter(|s| matches!(s, Shape::Stud(..)))
+            .count();
+        assert_eq!(studs, 8);
+        let svg = pic.svg(200.0);
+        assert!(svg.starts_with("<svg") && svg.ends_with("</svg>"));
+        assert_eq!(svg.matches("<ellipse").count(), 8);
+        // The image: not blank; the new brick's top colour is there, and
+        // the earlier brick's washed colour, and they differ.
+        let img = pic.raster(240);
+        assert!(img.width <= 240 && img.height <= 240 && img.width > 100);
+        let count = |c: Rgb| {
+            (0..img.height)
+                .flat_map(|y| (0..img.width).map(move |x| (x, y)))
+                .filter(|&(x, y)| img.pixel(x, y) == c)
+                .count()
+        };
+        let new_top = lib.kind(b22).colour;
+        let old_top = washed(lib.kind(b24).colour);
+        assert_ne!(new_top, old_top);
+        assert!(count(new_top) > 200, "{}", count(new_top));
+        assert!(count(old_top) > 50, "{}", count(old_top));
+        assert!(count([255, 255, 255]) < (img.width * img.height) as usize);
+        let png = img.png();
+        assert_eq!(&png[1..4], b"PNG");
+    }
+
+    #[test]
+    fn a_brick_pressed_on_from_below_gets_an_arrow() {
+        let lib = Library::standard();
+        let b11 = lib.index_of(10).unwrap();
+        let b24 = lib.index_of(2).unwrap();
+        let red = |p: &Picture| {
+            p.shapes
+                .iter()
+                .filter(|s| matches!(s, Shape::Edge(e) if e.colour == [200, 30, 30]))
+                .count()
+        };
+        // A 1x1 hung under the far end of a 2x4 that rests on a column.
+        let hanging = [
+            Placement {
+                kind: b11,
+                x: 0,
+                y: 0,
+                z: 0,
+                ori: 0,
+            },
+            Placement {
+                kind: b11,
+                x: 0,
+                y: 0,
+                z: 1,
+                ori: 0,
+            },
+            Placement {
+                kind: b24,
+                x: 0,
+                y: 0,
+                z: 2,
+                ori: 1,
+            },
+            Placement {
+                kind: b11,
+                x: 3,
+                y: 0,
+                z: 1,
+                ori: 0,
+            },
+        ];
+        assert_eq!(red(&draw(&hanging, &[3], &lib)), 3);
+        // The same brick set on the plate gets none.
+        let on_plate = [
+            hanging[0],
+            hanging[1],
+            hanging[2],
+            Placement { z: 0, ..hanging[3] },
+        ];
+        assert_eq!(red(&draw(&on_plate, &[3], &lib)), 0);
+    }
+}
