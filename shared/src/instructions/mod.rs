@@ -185,32 +185,58 @@ fn orders_with_last_safe(
             }
         }
     }
-    for set in 0u32..(1 << k) {
-        // Closed: every member's needs are in it.
-        if (0..k).any(|b| set & (1 << b) != 0 && needs[b] & !set != 0) {
-            continue;
+    // Depth first over the closed sets in index order (a brick's needs
+    // come before it, so every set reached is closed): one placement and one
+    // undo per set, not one per member.
+    let mut cx = Dfs {
+        state,
+        step,
+        needs: &needs,
+        mask,
+        analyzer,
+    };
+    cx.visit(0, 0)
+}
+
+struct Dfs<'a> {
+    state: &'a mut BuildState,
+    step: &'a [Placement],
+    needs: &'a [u32],
+    mask: Mask,
+    analyzer: &'a Analyzer,
+}
+
+impl Dfs<'_> {
+    /// Bricks `j..` decided below `set` (placed on the state): every check
+    /// passes.
+    fn visit(&mut self, j: usize, set: u32) -> bool {
+        let k = self.step.len();
+        if j == k {
+            return self.check(set);
         }
-        // Without the last brick, only placing it is new; it must be ready.
-        if set & (1 << last) == 0 && needs[last] & !set != 0 {
-            continue;
-        }
-        let placed: Vec<usize> = (0..k).filter(|b| set & (1 << b) != 0).collect();
-        for &b in &placed {
-            state.apply(step[b]);
-        }
-        let has_last = set & (1 << last) != 0;
-        let ok = (0..k)
-            .filter(|&b| set & (1 << b) == 0 && needs[b] & !set == 0)
-            .filter(|&b| has_last || b == last)
-            .all(|b| mask::check_step(state, &step[b], mask, analyzer).is_ok());
-        for _ in &placed {
-            state.undo();
-        }
-        if !ok {
+        if !self.visit(j + 1, set) {
             return false;
         }
+        if self.needs[j] & !set != 0 {
+            return true;
+        }
+        self.state.apply(self.step[j]);
+        let ok = self.visit(j + 1, set | (1 << j));
+        self.state.undo();
+        ok
     }
-    true
+
+    /// The checks new with the last brick on the build plus `set`: placing
+    /// the last brick, or any brick once the last is in.
+    fn check(&mut self, set: u32) -> bool {
+        let k = self.step.len();
+        let last = k - 1;
+        let has_last = set & (1 << last) != 0;
+        (0..k)
+            .filter(|&b| set & (1 << b) == 0 && self.needs[b] & !set == 0)
+            .filter(|&b| has_last || b == last)
+            .all(|b| mask::check_step(self.state, &self.step[b], self.mask, self.analyzer).is_ok())
+    }
 }
 
 #[cfg(test)]
