@@ -173,7 +173,6 @@ fn orders_with_last_safe(
     analyzer: &Analyzer,
 ) -> bool {
     let k = step.len();
-    let last = k - 1;
     debug_assert!(k <= StepSize::LARGEST);
     // needs[b]: the earlier bricks of the step that b attaches to, and
     // those they attach to (transitively), as a bit set.
