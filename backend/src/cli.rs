@@ -126,6 +126,10 @@ struct ExportArgs {
     /// `ldraw` (.ldr with one step per brick), `bricklink` (wanted-list XML) or `csv`.
     #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(ops::EXPORT_FORMATS))]
     format: String,
+    /// LDraw: one `0 STEP` per instruction step of `MIN..MAX` bricks (as
+    /// `instructions` groups them) instead of one per brick.
+    #[arg(long, value_parser = brickplan_shared::instructions::StepSize::parse)]
+    bricks_per_step: Option<brickplan_shared::instructions::StepSize>,
     /// Write here instead of stdout.
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
@@ -757,9 +761,26 @@ fn generate(a: GenerateArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
 
 fn export(a: ExportArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let (library, _) = io::library(a.library.as_deref())?;
-    let plan = io::plan(&a.plan, &library)?;
-    let text = ops::export(&plan, &library, &a.format)
-        .map_err(|e| InputError(format!("--format: {e}")))?;
+    let text = match a.bricks_per_step {
+        Some(size) => {
+            if a.format != ops::EXPORT_FORMATS[0] {
+                return Err(InputError(format!(
+                    "--bricks-per-step: only with --format {}",
+                    ops::EXPORT_FORMATS[0]
+                ))
+                .into());
+            }
+            let doc = io::read_json(&a.plan)?;
+            let s = ops::instruction_steps(&doc, &library, None, size)
+                .map_err(|e| InputError(format!("{}: {e}", a.plan.display())))?;
+            brickplan_shared::format::export::ldraw_steps(&s.plan, &library, Some(&s.steps))
+        }
+        None => {
+            let plan = io::plan(&a.plan, &library)?;
+            ops::export(&plan, &library, &a.format)
+                .map_err(|e| InputError(format!("--format: {e}")))?
+        }
+    };
     match &a.output {
         Some(path) => io::write(path, &text)?,
         None => out.write_all(text.as_bytes())?,

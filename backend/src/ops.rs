@@ -275,20 +275,17 @@ pub fn export(plan: &Plan, library: &Library, format: &str) -> Result<String, St
 /// API's `?format=`).
 pub const INSTRUCTION_FORMATS: [&str; 1] = ["html"];
 
-/// The instruction booklet of a plan document: its placements grouped into
-/// steps of `size` bricks, each step checked under the mask the document
-/// records (`full` when it records none, or `none`) with the inventory it
-/// records (unlimited when none). `target` is the shape it builds (by
-/// default the cells its bricks fill). The booklet and its number of steps;
-/// an error says why (exit 2, 422).
-pub fn instructions(
+/// A plan document's instruction steps: its placements grouped into steps
+/// of `size` bricks, each step checked under the mask the document records
+/// (`full` when it records none, or `none`) with the inventory it records
+/// (unlimited when none). `target` is the shape it builds (by default the
+/// cells its bricks fill). An error says why (exit 2, 422).
+pub fn instruction_steps(
     doc: &serde_json::Value,
     library: &Library,
     target: Option<Shape>,
     size: brickplan_shared::instructions::StepSize,
-    paper: brickplan_shared::instructions::booklet::Paper,
-) -> Result<(String, usize), String> {
-    use brickplan_shared::instructions::{booklet, group_steps};
+) -> Result<InstructionSteps, String> {
     let plan =
         brickplan_shared::format::plan::read_plan(doc, library).map_err(|e| e.to_string())?;
     if plan.steps.is_empty() {
@@ -323,17 +320,54 @@ pub fn instructions(
         plan.shape.clone()
     };
     let start = BuildState::new(library.clone(), target, inventory, plan.steps.len());
-    let steps = group_steps(&start, &plan.steps, mask, size, &Analyzer::new())
-        .map_err(|e| e.to_string())?;
-    let html = booklet::html(&booklet::Booklet {
-        title: &title,
-        library,
-        plan: &plan.steps,
-        steps: &steps,
+    let steps = brickplan_shared::instructions::group_steps(
+        &start,
+        &plan.steps,
         mask,
+        size,
+        &Analyzer::new(),
+    )
+    .map_err(|e| e.to_string())?;
+    Ok(InstructionSteps {
+        plan,
+        steps,
+        mask,
+        title,
+    })
+}
+
+/// A plan cut into instruction steps ([`instruction_steps`]).
+pub struct InstructionSteps {
+    /// The plan, one brick per placement.
+    pub plan: Plan,
+    /// Its steps: runs of the plan.
+    pub steps: Vec<std::ops::Range<usize>>,
+    /// The mask each step was checked with.
+    pub mask: Mask,
+    /// The model's name.
+    pub title: String,
+}
+
+/// The instruction booklet of a plan document ([`instruction_steps`]) and
+/// its number of steps.
+pub fn instructions(
+    doc: &serde_json::Value,
+    library: &Library,
+    target: Option<Shape>,
+    size: brickplan_shared::instructions::StepSize,
+    paper: brickplan_shared::instructions::booklet::Paper,
+) -> Result<(String, usize), String> {
+    use brickplan_shared::instructions::booklet;
+    let s = instruction_steps(doc, library, target, size)?;
+    let html = booklet::html(&booklet::Booklet {
+        title: &s.title,
+        library,
+        plan: &s.plan.steps,
+        steps: &s.steps,
+        mask: s.mask,
         paper,
     });
-    Ok((html, steps.len()))
+    Ok((html, s.steps.len()))
 }
 
 /// The export formats, by name: LDraw build steps, a BrickLink wanted list,

@@ -43,15 +43,42 @@ const LAYER: i64 = 24;
 
 /// The plan as an LDraw model with one step per placement.
 pub fn ldraw(plan: &Plan, library: &Library) -> String {
+    ldraw_steps(plan, library, None)
+}
+
+/// The plan as an LDraw model with one `0 STEP` per instruction step
+/// (runs of the plan, [`crate::instructions::group_steps`]), or per
+/// placement when `steps` is `None`.
+pub fn ldraw_steps(
+    plan: &Plan,
+    library: &Library,
+    steps: Option<&[std::ops::Range<usize>]>,
+) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "0 {}", plan.shape);
     let _ = writeln!(out, "0 Name: {}.ldr", plan.shape);
     let _ = writeln!(out, "0 Author: brickplan");
-    let _ = writeln!(
-        out,
-        "0 // {} steps; each brick is one step, in build order",
-        plan.steps.len()
-    );
+    match steps {
+        Some(s) => {
+            let _ = writeln!(
+                out,
+                "0 // {} bricks in {} instruction steps, in build order",
+                plan.steps.len(),
+                s.len()
+            );
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "0 // {} steps; each brick is one step, in build order",
+                plan.steps.len()
+            );
+        }
+    }
+    let ends_step = |i: usize| match steps {
+        Some(s) => s.iter().any(|r| r.end == i + 1),
+        None => true,
+    };
     for (i, p) in plan.steps.iter().enumerate() {
         let kind = library.kind(p.kind);
         let (dx, dy) = kind.extent(p.ori);
@@ -79,7 +106,9 @@ pub fn ldraw(plan: &Plan, library: &Library) -> String {
                 );
             }
         }
-        let _ = writeln!(out, "0 STEP");
+        if ends_step(i) {
+            let _ = writeln!(out, "0 STEP");
+        }
     }
     out
 }
@@ -234,6 +263,10 @@ mod tests {
         let (back, marks) = read_ldraw(&text, &lib).unwrap();
         assert_eq!(marks, 4);
         assert_eq!(back, plan.steps);
+        // One STEP per instruction step: the same bricks, fewer marks.
+        let grouped = ldraw_steps(&plan, &lib, Some(&[0..3, 3..4]));
+        let (back, marks) = read_ldraw(&grouped, &lib).unwrap();
+        assert_eq!((back, marks), (plan.steps.clone(), 2));
     }
 
     #[test]
