@@ -76,13 +76,7 @@ fn parts(placements: &[Placement]) -> BTreeMap<KindIx, usize> {
 
 /// A picture of one brick of `kind` (the callouts and the bill of materials).
 fn brick_icon(library: &Library, kind: KindIx, width: f64) -> String {
-    let p = Placement {
-        kind,
-        x: 0,
-        y: 0,
-        z: 0,
-        ori: 0,
-    };
+    let p = Placement::new(library, kind, 0, 0, 0, 0);
     draw(&[p], &[0], library).svg(width)
 }
 
@@ -153,7 +147,11 @@ td, th {{ padding: 1mm 3mm; border-bottom: 1px solid #ddd; text-align: left; }}
         b.steps.len(),
         escape(&checked_with(b.mask))
     );
-    // Steps.
+    // Steps; each kind's callout picture drawn once.
+    let icons: BTreeMap<KindIx, String> = parts(b.plan)
+        .into_keys()
+        .map(|k| (k, brick_icon(lib, k, 46.0)))
+        .collect();
     out.push_str("<main class=\"steps\">\n");
     for (n, range) in b.steps.iter().enumerate() {
         let new: Vec<usize> = range.clone().collect();
@@ -165,11 +163,7 @@ td, th {{ padding: 1mm 3mm; border-bottom: 1px solid #ddd; text-align: left; }}
             n + 1
         );
         for (kind, count) in parts(&b.plan[range.clone()]) {
-            let _ = write!(
-                out,
-                r#"<span class="part">{}{count}×</span>"#,
-                brick_icon(lib, kind, 46.0)
-            );
+            let _ = write!(out, r#"<span class="part">{}{count}×</span>"#, icons[&kind]);
         }
         let _ = writeln!(
             out,
@@ -217,27 +211,9 @@ mod tests {
         let b24 = lib.index_of(2).unwrap();
         let b11 = lib.index_of(10).unwrap();
         let plan = [
-            Placement {
-                kind: b24,
-                x: 0,
-                y: 0,
-                z: 0,
-                ori: 1,
-            },
-            Placement {
-                kind: b24,
-                x: 4,
-                y: 0,
-                z: 0,
-                ori: 1,
-            },
-            Placement {
-                kind: b11,
-                x: 3,
-                y: 0,
-                z: 1,
-                ori: 0,
-            },
+            Placement::new(&lib, b24, 0, 0, 0, 1),
+            Placement::new(&lib, b24, 4, 0, 0, 1),
+            Placement::new(&lib, b11, 3, 0, 1, 0),
         ];
         let steps = [0..2, 2..3];
         let html = html(&Booklet {

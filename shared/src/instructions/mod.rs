@@ -273,21 +273,9 @@ mod tests {
         let lib = Library::standard();
         let b24 = kind(&lib, 2);
         let mut plan: Vec<Placement> = (0..3)
-            .map(|i| Placement {
-                kind: b24,
-                x: 4 * i,
-                y: 0,
-                z: 0,
-                ori: 1,
-            })
+            .map(|i| Placement::new(&lib, b24, 4 * i, 0, 0, 1))
             .collect();
-        plan.push(Placement {
-            kind: b24,
-            x: 2,
-            y: 0,
-            z: 1,
-            ori: 1,
-        });
+        plan.push(Placement::new(&lib, b24, 2, 0, 1, 1));
         let start = state_for(&plan, &lib, Dims::new(12, 2, 2).unwrap());
         let analyzer = Analyzer::new();
         let size = StepSize { min: 3, max: 7 };
@@ -306,27 +294,9 @@ mod tests {
         // be gripped. Under the full mask (no gripper) either order works.
         let lib = Library::standard();
         let b11 = kind(&lib, 10);
-        let d = Placement {
-            kind: b11,
-            x: 1,
-            y: 0,
-            z: 0,
-            ori: 0,
-        };
-        let b = Placement {
-            kind: b11,
-            x: 0,
-            y: 0,
-            z: 0,
-            ori: 0,
-        };
-        let c = Placement {
-            kind: b11,
-            x: 1,
-            y: 0,
-            z: 1,
-            ori: 0,
-        };
+        let d = Placement::new(&lib, b11, 1, 0, 0, 0);
+        let b = Placement::new(&lib, b11, 0, 0, 0, 0);
+        let c = Placement::new(&lib, b11, 1, 0, 1, 0);
         let mut state = state_for(&[d, b, c], &lib, Dims::new(3, 1, 3).unwrap());
         state.robot.gripper = crate::robot::Volume {
             margin_long: 1,
@@ -361,13 +331,7 @@ mod tests {
         let lib = Library::standard();
         let b24 = kind(&lib, 2);
         // Floating: layer 1 with nothing under it.
-        let plan = vec![Placement {
-            kind: b24,
-            x: 0,
-            y: 0,
-            z: 1,
-            ori: 1,
-        }];
+        let plan = vec![Placement::new(&lib, b24, 0, 0, 1, 1)];
         let start = state_for(&plan, &lib, Dims::new(4, 2, 2).unwrap());
         let e = group_steps(
             &start,

@@ -491,20 +491,8 @@ mod tests {
         let b24 = lib.index_of(2).unwrap();
         let b22 = lib.index_of(12).unwrap();
         let placed = [
-            Placement {
-                kind: b24,
-                x: 0,
-                y: 0,
-                z: 0,
-                ori: 0,
-            },
-            Placement {
-                kind: b22,
-                x: 0,
-                y: 0,
-                z: 1,
-                ori: 0,
-            },
+            Placement::new(&lib, b24, 0, 0, 0, 0),
+            Placement::new(&lib, b22, 0, 0, 1, 0),
         ];
         let pic = draw(&placed, &[1], &lib);
         let faces: Vec<&Face> = pic
@@ -568,34 +556,10 @@ mod tests {
         };
         // A 1x1 hung under the far end of a 2x4 that rests on a column.
         let hanging = [
-            Placement {
-                kind: b11,
-                x: 0,
-                y: 0,
-                z: 0,
-                ori: 0,
-            },
-            Placement {
-                kind: b11,
-                x: 0,
-                y: 0,
-                z: 1,
-                ori: 0,
-            },
-            Placement {
-                kind: b24,
-                x: 0,
-                y: 0,
-                z: 2,
-                ori: 1,
-            },
-            Placement {
-                kind: b11,
-                x: 3,
-                y: 0,
-                z: 1,
-                ori: 0,
-            },
+            Placement::new(&lib, b11, 0, 0, 0, 0),
+            Placement::new(&lib, b11, 0, 0, 1, 0),
+            Placement::new(&lib, b24, 0, 0, 2, 1),
+            Placement::new(&lib, b11, 3, 0, 1, 0),
         ];
         assert_eq!(red(&draw(&hanging, &[3], &lib)), 3);
         // The same brick set on the plate gets none.

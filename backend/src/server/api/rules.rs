@@ -33,6 +33,11 @@ pub fn document(library: &Library) -> Value {
     doc
 }
 
+/// The library's brick ids.
+fn brick_ids(library: &Library) -> Vec<u32> {
+    (0..library.len()).map(|k| library.kind(k).id).collect()
+}
+
 fn masks() -> Vec<Value> {
     Mask::PRESETS.iter().map(|m| json!(m.name())).collect()
 }
@@ -75,7 +80,7 @@ fn reference(schema: &str, description: &str) -> Value {
 /// `(schema, property, rule)`: each rule is merged into the property's
 /// schema (a property that may be `null` keeps `null` among its `enum`).
 fn rules(library: &Library) -> Vec<(&'static str, &'static str, Value)> {
-    let ids: Vec<u32> = (0..library.len()).map(|k| library.kind(k).id).collect();
+    let ids = brick_ids(library);
     // Seeds are u64: `format: int64` would cap them at 2^63 - 1.
     let seed = json!({ "format": "uint64", "minimum": 0, "maximum": u64::MAX });
     let planners: Vec<Value> = PlannerKind::ALL
@@ -209,7 +214,7 @@ fn rules(library: &Library) -> Vec<(&'static str, &'static str, Value)> {
 /// The schemas only the rules name: a plan and a step as the readers take
 /// them.
 fn components(library: &Library) -> Vec<(&'static str, Value)> {
-    let ids: Vec<u32> = (0..library.len()).map(|k| library.kind(k).id).collect();
+    let ids = brick_ids(library);
     let coordinate = json!({ "type": "integer", "minimum": 0, "maximum": MAX_SIDE - 1 });
     vec![
         (
