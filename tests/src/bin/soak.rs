@@ -239,7 +239,29 @@ struct Expect {
     plans: HashSet<i64>,
 }
 
+/// The `id`s of a JSON list of resources.
+fn ids(list: &Value) -> HashSet<i64> {
+    list.as_array()
+        .map(|a| a.iter().filter_map(|r| r["id"].as_i64()).collect())
+        .unwrap_or_default()
+}
+
 impl Expect {
+    /// A read (or a 404 of a write) saw `got`: it must be one of the
+    /// possibilities, and is now the one. Says why not otherwise.
+    fn observe(&mut self, got: Option<Content>) -> Result<(), String> {
+        let ok = self.may_be.contains(&got);
+        let was = std::mem::replace(&mut self.may_be, vec![got]);
+        if ok {
+            Ok(())
+        } else {
+            Err(format!(
+                "reads {:?}, expected one of {was:?}",
+                self.may_be[0]
+            ))
+        }
+    }
+
     fn settled(&self) -> Option<&Option<Content>> {
         match self.may_be.as_slice() {
             [one] => Some(one),
@@ -545,11 +567,10 @@ impl Client {
                 self.write_acknowledged(true);
             }
             Outcome::Answer(404, _, _) => {
-                if !e.may_be.contains(&None) {
-                    let message = format!("update design {id}: 404, but it was acknowledged");
+                if let Err(why) = e.observe(None) {
+                    let message = format!("update design {id}: 404: {why}");
                     self.shared.tally.lock().unwrap().fail(message);
                 }
-                e.may_be = vec![None];
             }
             Outcome::Lost => {
                 let mut more: Vec<Option<Content>> = e.may_be.iter().map(applied).collect();
@@ -586,11 +607,13 @@ impl Client {
             Outcome::Answer(404, _, _) => None,
             _ => return,
         };
-        if !e.may_be.contains(&got) {
-            let message = format!("design {id} reads {got:?}, expected one of {:?}", e.may_be);
-            self.shared.tally.lock().unwrap().fail(message);
+        if let Err(why) = e.observe(got) {
+            self.shared
+                .tally
+                .lock()
+                .unwrap()
+                .fail(format!("design {id} {why}"));
         }
-        e.may_be = vec![got];
     }
 
     fn check_plans(&mut self, id: i64, out: &Outcome) {
@@ -598,10 +621,7 @@ impl Client {
             return;
         };
         if let Outcome::Answer(200, _, list) = out {
-            let listed: HashSet<i64> = list
-                .as_array()
-                .map(|a| a.iter().filter_map(|p| p["id"].as_i64()).collect())
-                .unwrap_or_default();
+            let listed = ids(list);
             let missing: Vec<&i64> = e.plans.difference(&listed).collect();
             if !missing.is_empty() {
                 let message = format!("design {id}: acknowledged plans {missing:?} are not listed");
@@ -624,11 +644,10 @@ impl Client {
                 self.write_acknowledged(true);
             }
             Outcome::Answer(404, _, _) => {
-                if !e.may_be.contains(&None) {
-                    let message = format!("delete design {id}: 404, but it was acknowledged");
+                if let Err(why) = e.observe(None) {
+                    let message = format!("delete design {id}: 404: {why}");
                     self.shared.tally.lock().unwrap().fail(message);
                 }
-                e.may_be = vec![None];
             }
             Outcome::Lost => {
                 e.may_be.push(None);
@@ -756,10 +775,7 @@ impl Client {
         let out = self.call("GET", "/api/v1/designs", None);
         self.record("list designs", &out);
         if let Outcome::Answer(200, _, list) = &out {
-            let listed: HashSet<i64> = list
-                .as_array()
-                .map(|a| a.iter().filter_map(|d| d["id"].as_i64()).collect())
-                .unwrap_or_default();
+            let listed = ids(list);
             for (id, e) in &self.designs {
                 if let Some(settled) = e.settled() {
                     if settled.is_some() != listed.contains(id) {
@@ -972,10 +988,7 @@ fn verify(
     let agent = agent();
     let get = |path: &str| request(&agent, "GET", &format!("{url}{path}"), None);
     let listed: HashSet<i64> = match get("/api/v1/designs") {
-        Outcome::Answer(200, _, list) => list
-            .as_array()
-            .map(|a| a.iter().filter_map(|d| d["id"].as_i64()).collect())
-            .unwrap_or_default(),
+        Outcome::Answer(200, _, list) => ids(&list),
         _ => {
             tally.fail("GET /designs after the last restart failed".into());
             return;
@@ -1017,12 +1030,9 @@ fn verify(
                         if let Outcome::Answer(200, _, plans) =
                             get(&format!("/api/v1/designs/{id}/plans"))
                         {
-                            let ids: HashSet<i64> = plans
-                                .as_array()
-                                .map(|a| a.iter().filter_map(|p| p["id"].as_i64()).collect())
-                                .unwrap_or_default();
+                            let listed = ids(&plans);
                             for pid in &e.plans {
-                                if ids.contains(pid) {
+                                if listed.contains(pid) {
                                     report.plans_checked += 1;
                                 } else {
                                     tally
