@@ -4,50 +4,29 @@
 //! each passes the order check again, and the booklet has one step element
 //! per step.
 #![no_main]
+use brickplan_fuzz::{tiny_shape, Nodes};
 use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::BuildState;
-use brickplan_shared::grid::{Dims, Shape};
 use brickplan_shared::instructions::booklet::{html, Booklet, Paper};
 use brickplan_shared::instructions::{group_steps, order_safe, StepSize};
 use brickplan_shared::mask::Mask;
 use brickplan_shared::plan::search::SearchPlanner;
-use brickplan_shared::plan::{Budget, Planner};
+use brickplan_shared::plan::Planner;
 use brickplan_shared::stability::Analyzer;
 use libfuzzer_sys::fuzz_target;
 
-struct Nodes(u32);
-
-impl Budget for Nodes {
-    fn exhausted(&mut self) -> bool {
-        self.0 = self.0.saturating_sub(1);
-        self.0 == 0
-    }
-}
-
 fuzz_target!(|data: &[u8]| {
     let [a, b, c, bits @ ..] = data else { return };
-    let (x, y, z) = (
-        u32::from(a % 4) + 1,
-        u32::from(a / 4 % 4) + 1,
-        u32::from(b % 3) + 1,
-    );
-    let Ok(dims) = Dims::new(x, y, z) else { return };
-    let cells: Vec<[u32; 3]> = (0..x * y * z)
-        .map(|i| [i % x, i / x % y, i / (x * y)])
-        .enumerate()
-        .filter(|(i, _)| bits.get(i / 8).is_some_and(|byte| byte >> (i % 8) & 1 == 1))
-        .map(|(_, c)| c)
-        .collect();
-    if cells.is_empty() {
-        return;
-    }
-    let max = usize::from(c % 7) + 1;
-    let size = StepSize { min: usize::from(c / 7) % max + 1, max };
-    let mask = [Mask::Full, Mask::Operable][usize::from(b / 3) % 2];
-    let library = Library::standard();
-    let Ok(shape) = Shape::new("fuzz", dims, &cells) else {
+    let Some(shape) = tiny_shape(*a, *b, bits) else {
         return;
     };
+    let max = usize::from(c % 7) + 1;
+    let size = StepSize {
+        min: usize::from(c / 7) % max + 1,
+        max,
+    };
+    let mask = [Mask::Full, Mask::Operable][usize::from(b / 3) % 2];
+    let library = Library::standard();
     let start = BuildState::new(library.clone(), shape, Inventory::paper(&library), 60);
     let mut planner = SearchPlanner::new(mask, u64::from(*b));
     let Ok(outcome) = planner.plan(start.clone(), &mut Nodes(2000)) else {
@@ -61,7 +40,10 @@ fuzz_target!(|data: &[u8]| {
     let mut state = start.clone();
     for s in &steps {
         assert!((1..=size.max).contains(&s.len()), "{s:?} for {size:?}");
-        assert!(order_safe(&mut state, &plan[s.clone()], mask, &analyzer), "{s:?}");
+        assert!(
+            order_safe(&mut state, &plan[s.clone()], mask, &analyzer),
+            "{s:?}"
+        );
         for p in &plan[s.clone()] {
             state.apply(*p);
         }
