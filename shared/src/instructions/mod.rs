@@ -23,6 +23,7 @@ pub mod picture;
 use std::ops::Range;
 
 use crate::env::BuildState;
+use crate::mask::stability::StabilityCache;
 use crate::mask::{self, Mask};
 use crate::placement::Placement;
 use crate::stability::Analyzer;
@@ -93,11 +94,12 @@ pub fn group_steps(
     analyzer: &Analyzer,
 ) -> Result<Vec<Range<usize>>, GroupError> {
     let mut state = start.clone();
+    let mut memo = memo();
     let mut steps = Vec::new();
     let mut i = 0;
     while i < plan.len() {
         // The plan's own order must pass: the step's first brick.
-        if let Err(r) = mask::check_step(&mut state, &plan[i], mask, analyzer) {
+        if let Err(r) = check(&mut state, &plan[i], mask, analyzer, &mut memo) {
             return Err(GroupError::PlanFails {
                 step: i,
                 mask,
@@ -114,7 +116,7 @@ pub fn group_steps(
                 break;
             }
             // The orders without the new brick were checked already.
-            if !orders_with_last_safe(&mut state, &plan[i..=end], mask, analyzer) {
+            if !orders_with_last_safe(&mut state, &plan[i..=end], mask, analyzer, &mut memo) {
                 break;
             }
             end += 1;
@@ -160,7 +162,30 @@ pub fn order_safe(
     mask: Mask,
     analyzer: &Analyzer,
 ) -> bool {
-    (1..=step.len()).all(|n| orders_with_last_safe(state, &step[..n], mask, analyzer))
+    let mut memo = memo();
+    (1..=step.len()).all(|n| orders_with_last_safe(state, &step[..n], mask, analyzer, &mut memo))
+}
+
+/// The S memo of one grouping. A step's orders meet the same structures
+/// many times (the build plus a set of the step's bricks is reached by
+/// every order of that set), and the grouping of a step meets again the
+/// structures its growing step met; every analysis is of a whole model's
+/// component, so any size is worth keeping. The memo is exact (keyed by the
+/// component's placements).
+fn memo() -> StabilityCache {
+    StabilityCache::with_max_bricks(usize::MAX)
+}
+
+/// [`mask::check_step`] with S through `memo`.
+fn check(
+    state: &mut BuildState,
+    p: &Placement,
+    mask: Mask,
+    analyzer: &Analyzer,
+    memo: &mut StabilityCache,
+) -> Result<(), mask::Rejection> {
+    mask::check_cheap(state, p, mask)?;
+    mask::check_costly(state, p, mask, analyzer, Some(memo)).map(|_| ())
 }
 
 /// [`order_safe`] for the placements that involve the step's last brick
@@ -171,6 +196,7 @@ fn orders_with_last_safe(
     step: &[Placement],
     mask: Mask,
     analyzer: &Analyzer,
+    memo: &mut StabilityCache,
 ) -> bool {
     let k = step.len();
     debug_assert!(k <= StepSize::LARGEST);
@@ -193,6 +219,7 @@ fn orders_with_last_safe(
         needs: &needs,
         mask,
         analyzer,
+        memo,
     };
     cx.visit(0, 0)
 }
@@ -203,6 +230,7 @@ struct Dfs<'a> {
     needs: &'a [u32],
     mask: Mask,
     analyzer: &'a Analyzer,
+    memo: &'a mut StabilityCache,
 }
 
 impl Dfs<'_> {
@@ -234,7 +262,16 @@ impl Dfs<'_> {
         (0..k)
             .filter(|&b| set & (1 << b) == 0 && self.needs[b] & !set == 0)
             .filter(|&b| has_last || b == last)
-            .all(|b| mask::check_step(self.state, &self.step[b], self.mask, self.analyzer).is_ok())
+            .all(|b| {
+                check(
+                    self.state,
+                    &self.step[b],
+                    self.mask,
+                    self.analyzer,
+                    self.memo,
+                )
+                .is_ok()
+            })
     }
 }
 

@@ -50,9 +50,11 @@ struct Entry {
 }
 
 /// Memoised S checks, keyed by the placements of the component.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct StabilityCache {
     map: HashMap<Vec<Placement>, Entry>,
+    /// Largest component memoised (larger ones are analysed every time).
+    max_bricks: usize,
     /// Placements held by the keys.
     held: usize,
     /// Checks answered from the cache.
@@ -70,10 +72,30 @@ const CACHE_PLACEMENTS: usize = 2_000_000;
 /// rarely meets the same large component twice.
 pub const MEMO_MAX_BRICKS: usize = 64;
 
+impl Default for StabilityCache {
+    fn default() -> Self {
+        Self::with_max_bricks(MEMO_MAX_BRICKS)
+    }
+}
+
 impl StabilityCache {
-    /// An empty cache.
+    /// An empty cache for components of up to [`MEMO_MAX_BRICKS`] bricks.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// An empty cache for components of up to `max_bricks` bricks: for a
+    /// caller that meets the same large structures again and again (the
+    /// instruction steps' orders), where one analysis costs far more than
+    /// the key.
+    pub fn with_max_bricks(max_bricks: usize) -> Self {
+        StabilityCache {
+            map: HashMap::new(),
+            max_bricks,
+            held: 0,
+            hits: 0,
+            misses: 0,
+        }
     }
 
     /// [`check`] through the cache.
@@ -85,7 +107,7 @@ impl StabilityCache {
     ) -> Result<Analysis, Rejection> {
         state.apply(*p);
         let new = state.assembly.len() - 1;
-        let Some(comp) = small_component_of(&state.assembly, new, MEMO_MAX_BRICKS) else {
+        let Some(comp) = small_component_of(&state.assembly, new, self.max_bricks) else {
             self.misses += 1;
             let a = state.analyse_around(new, analyzer);
             state.undo();

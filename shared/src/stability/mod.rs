@@ -258,18 +258,37 @@ pub fn component_of(asm: &Assembly, b: usize) -> Vec<usize> {
 /// The component containing brick `b`, sorted, when it has at most `limit`
 /// bricks (the search stops as soon as it finds more).
 pub fn small_component_of(asm: &Assembly, b: usize, limit: usize) -> Option<Vec<usize>> {
+    // Membership by a linear scan while the component is small (no
+    // allocation the size of the assembly for the planner's many small
+    // components), by a bit per brick once it is not (the scan would make
+    // a large component quadratic).
+    const SCAN: usize = 32;
     let mut comp = vec![b];
+    let mut seen: Vec<bool> = Vec::new();
     let mut stack = vec![b];
     let mut nb = Vec::new();
     while let Some(c) = stack.pop() {
         contact_neighbours(asm, c, &mut nb);
         for &o in &nb {
-            if !comp.contains(&o) {
+            let known = if seen.is_empty() {
+                comp.contains(&o)
+            } else {
+                seen[o]
+            };
+            if !known {
                 if comp.len() == limit {
                     return None;
                 }
                 comp.push(o);
                 stack.push(o);
+                if !seen.is_empty() {
+                    seen[o] = true;
+                } else if comp.len() > SCAN {
+                    seen = vec![false; asm.len()];
+                    for &m in &comp {
+                        seen[m] = true;
+                    }
+                }
             }
         }
     }
