@@ -143,7 +143,8 @@ struct InstructionsArgs {
     /// The plan (any plan document brickplan writes; checked with the mask
     /// and inventory it records).
     plan: PathBuf,
-    /// `html`: one self-contained file (pictures inline, print CSS).
+    /// `html`: one self-contained file (pictures inline, print CSS); `pdf`:
+    /// the same pages as a PDF (vector pictures).
     #[arg(long, default_value = "html", value_parser = clap::builder::PossibleValuesParser::new(ops::INSTRUCTION_FORMATS))]
     format: String,
     /// Write the booklet here.
@@ -791,9 +792,10 @@ fn export(a: ExportArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
 fn instructions(a: InstructionsArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let (library, _) = io::library(a.library.as_deref())?;
     let doc = io::read_json(&a.plan)?;
-    let (html, steps) = ops::instructions(&doc, &library, None, a.bricks_per_step, a.page)
-        .map_err(|e| InputError(format!("{}: {e}", a.plan.display())))?;
-    io::write(&a.output, &html)?;
+    let (booklet, steps) =
+        ops::instructions(&doc, &library, None, a.bricks_per_step, a.page, &a.format)
+            .map_err(|e| InputError(format!("{}: {e}", a.plan.display())))?;
+    io::write_bytes(&a.output, &booklet)?;
     writeln!(out, "{steps} steps written to {}", a.output.display())?;
     Ok(0)
 }

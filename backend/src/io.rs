@@ -143,6 +143,12 @@ pub fn write(path: &Path, text: &str) -> Result<(), InputError> {
         .map_err(|e| InputError(format!("{}: cannot write: {e}", path.display())))
 }
 
+/// [`write`] for bytes.
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), InputError> {
+    std::fs::write(path, bytes)
+        .map_err(|e| InputError(format!("{}: cannot write: {e}", path.display())))
+}
+
 /// Creates a folder and its parents; a failure names the folder.
 pub fn create_dir(path: &Path) -> Result<(), InputError> {
     std::fs::create_dir_all(path)

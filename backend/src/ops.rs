@@ -273,7 +273,15 @@ pub fn export(plan: &Plan, library: &Library, format: &str) -> Result<String, St
 
 /// The booklet formats, by name (`brickplan instructions --format`, the
 /// API's `?format=`).
-pub const INSTRUCTION_FORMATS: [&str; 1] = ["html"];
+pub const INSTRUCTION_FORMATS: [&str; 2] = ["html", "pdf"];
+
+/// A booklet format's media type and file extension.
+pub fn instruction_media(format: &str) -> (&'static str, &'static str) {
+    match format {
+        "pdf" => ("application/pdf", "pdf"),
+        _ => ("text/html; charset=utf-8", "html"),
+    }
+}
 
 /// A plan document's instruction steps: its placements grouped into steps
 /// of `size` bricks, each step checked under the mask the document records
@@ -348,26 +356,37 @@ pub struct InstructionSteps {
     pub title: String,
 }
 
-/// The instruction booklet of a plan document ([`instruction_steps`]) and
-/// its number of steps.
+/// The instruction booklet of a plan document ([`instruction_steps`]) in
+/// `format` (one of [`INSTRUCTION_FORMATS`]) and its number of steps.
 pub fn instructions(
     doc: &serde_json::Value,
     library: &Library,
     target: Option<Shape>,
     size: brickplan_shared::instructions::StepSize,
     paper: brickplan_shared::instructions::booklet::Paper,
-) -> Result<(String, usize), String> {
-    use brickplan_shared::instructions::booklet;
+    format: &str,
+) -> Result<(Vec<u8>, usize), String> {
+    use brickplan_shared::instructions::{booklet, pdf};
+    if !INSTRUCTION_FORMATS.contains(&format) {
+        return Err(format!(
+            "format: expected {}, got {format:?}",
+            INSTRUCTION_FORMATS.join(", ")
+        ));
+    }
     let s = instruction_steps(doc, library, target, size)?;
-    let html = booklet::html(&booklet::Booklet {
+    let b = booklet::Booklet {
         title: &s.title,
         library,
         plan: &s.plan.steps,
         steps: &s.steps,
         mask: s.mask,
         paper,
-    });
-    Ok((html, s.steps.len()))
+    };
+    let bytes = match format {
+        "pdf" => pdf::pdf(&b),
+        _ => booklet::html(&b).into_bytes(),
+    };
+    Ok((bytes, s.steps.len()))
 }
 
 /// The export formats, by name: LDraw build steps, a BrickLink wanted list,

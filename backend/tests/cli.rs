@@ -899,6 +899,37 @@ fn instructions_write_a_booklet_and_reject_bad_options() {
     );
     assert!(steps > 0 && html.contains("StableLego"), "{steps}");
     assert_eq!(html.matches("data:image/png;base64,").count(), steps + 1);
+    // The PDF: the same steps (a page per six, the cover, the parts).
+    let pdf_out = out.with_extension("pdf");
+    let o = run(&[
+        "instructions",
+        w,
+        "--format",
+        "pdf",
+        "-o",
+        pdf_out.to_str().unwrap(),
+        "--bricks-per-step",
+        "1..3",
+        "--page",
+        "letter",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let pdf = std::fs::read(&pdf_out).unwrap();
+    assert!(pdf.starts_with(b"%PDF-") && pdf.ends_with(b"%%EOF"));
+    let pages = 1 + steps.div_ceil(6) + 1;
+    assert!(String::from_utf8_lossy(&pdf).contains(&format!("/Count {pages}")));
+    assert!(String::from_utf8_lossy(&pdf).contains("/MediaBox [0 0 612 792]"));
+    assert_bad_input(
+        &run(&[
+            "instructions",
+            w,
+            "--format",
+            "docx",
+            "-o",
+            out.to_str().unwrap(),
+        ]),
+        "docx",
+    );
     for bad in ["0..3", "2..9", "lots"] {
         assert_bad_input(
             &run(&[

@@ -1,6 +1,6 @@
 //! The instruction booklet of the large benchmark plans: grouping into steps
 //! (every step checked in every order, `instructions::group_steps`) and the
-//! HTML booklet with its pictures, timed once each (they take seconds, so no
+//! booklet with its pictures, HTML and PDF, timed once each (they take seconds, so no
 //! statistics):
 //!
 //! ```text
@@ -13,6 +13,7 @@ use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::BuildState;
 use brickplan_shared::format::{parse, plan::read_plan, shape::read_shape};
 use brickplan_shared::instructions::booklet::{html, Booklet, Paper};
+use brickplan_shared::instructions::pdf::pdf;
 use brickplan_shared::instructions::{group_steps, StepSize};
 use brickplan_shared::mask::Mask;
 use brickplan_shared::stability::Analyzer;
@@ -25,8 +26,8 @@ fn main() {
         .collect();
     let lib = Library::standard();
     println!(
-        "{:<12} {:>6} {:>6} {:>10} {:>10} {:>10}",
-        "plan", "bricks", "steps", "group s", "booklet s", "HTML MB"
+        "{:<12} {:>6} {:>6} {:>9} {:>8} {:>8} {:>8} {:>8}",
+        "plan", "bricks", "steps", "group s", "HTML s", "HTML MB", "PDF s", "PDF MB"
     );
     for name in ["pyramid", "house", "tower", "block"] {
         if !asked.is_empty() && !asked.iter().any(|a| a == name) {
@@ -52,21 +53,26 @@ fn main() {
         )
         .unwrap();
         let group = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let text = html(&Booklet {
+        let b = Booklet {
             title: name,
             library: &lib,
             plan: &plan.steps,
             steps: &steps,
             mask: Mask::Full,
             paper: Paper::A4,
-        });
-        let booklet = t.elapsed().as_secs_f64();
+        };
+        let t = Instant::now();
+        let text = html(&b);
+        let html_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let bytes = pdf(&b);
+        let pdf_s = t.elapsed().as_secs_f64();
         println!(
-            "{name:<12} {:>6} {:>6} {group:>10.2} {booklet:>10.2} {:>10.2}",
+            "{name:<12} {:>6} {:>6} {group:>9.2} {html_s:>8.2} {:>8.2} {pdf_s:>8.2} {:>8.2}",
             plan.steps.len(),
             steps.len(),
-            text.len() as f64 / 1e6
+            text.len() as f64 / 1e6,
+            bytes.len() as f64 / 1e6
         );
     }
 }

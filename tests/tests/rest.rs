@@ -644,10 +644,25 @@ fn designs_survive_kill_9_and_running_jobs_are_marked_interrupted() {
     let html = r.body_mut().read_to_string().unwrap();
     assert!(html.matches("class=\"step\"").count() >= 1, "{html:.200}");
     assert!(html.contains("size: letter"));
+    // The same booklet as a PDF.
+    let mut r = agent()
+        .get(format!(
+            "{}/api/v1/designs/{id}/plans/{pid}/instructions?format=pdf&bricks_per_step=1..3",
+            s.url
+        ))
+        .call()
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 200);
+    assert_eq!(r.headers()["content-type"], "application/pdf");
+    let pdf = r.body_mut().read_to_vec().unwrap();
+    assert!(pdf.starts_with(b"%PDF-"));
+    let steps = html.matches("class=\"step\"").count();
+    let pages = 1 + steps.div_ceil(6) + 1;
+    assert!(String::from_utf8_lossy(&pdf).contains(&format!("/Count {pages}")));
     for (query, status) in [
         ("bricks_per_step=9", 422),
         ("page=a5", 422),
-        ("format=pdf", 422),
+        ("format=docx", 422),
         ("pages=2", 400),
     ] {
         let (st, e) = get(

@@ -34,6 +34,14 @@ impl Paper {
         }
     }
 
+    /// Width and height, mm.
+    pub fn size_mm(self) -> [f64; 2] {
+        match self {
+            Paper::A4 => [210.0, 297.0],
+            Paper::Letter => [215.9, 279.4],
+        }
+    }
+
     fn css(self) -> &'static str {
         match self {
             Paper::A4 => "A4",
@@ -106,100 +114,194 @@ pub fn checked_with(mask: Mask) -> String {
     }
 }
 
-/// The booklet as HTML.
+/// Steps on a page of the booklet: two columns of three, the same in the
+/// HTML and the PDF.
+pub const STEPS_PER_PAGE: usize = 6;
+
+/// Rows of the parts list on a page.
+pub const PARTS_PER_PAGE: usize = 14;
+
+/// A page of the booklet: the one layout both the HTML and the PDF follow.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Page {
+    /// The finished model, its name, brick and step counts, what every step
+    /// was checked with.
+    Cover,
+    /// These instruction steps (indices into [`Booklet::steps`]).
+    Steps(Range<usize>),
+    /// These rows of the parts list (indices into [`Booklet::parts`]); the
+    /// last parts page ends with the brick total.
+    Parts(Range<usize>),
+}
+
+impl Booklet<'_> {
+    /// The pages, in order: the cover, the steps [`STEPS_PER_PAGE`] to a
+    /// page, the parts list [`PARTS_PER_PAGE`] rows to a page.
+    pub fn pages(&self) -> Vec<Page> {
+        let mut pages = vec![Page::Cover];
+        let n = self.steps.len();
+        pages.extend(
+            (0..n)
+                .step_by(STEPS_PER_PAGE)
+                .map(|s| Page::Steps(s..(s + STEPS_PER_PAGE).min(n))),
+        );
+        let k = self.parts().len();
+        pages.extend(
+            (0..k.max(1))
+                .step_by(PARTS_PER_PAGE)
+                .map(|s| Page::Parts(s..(s + PARTS_PER_PAGE).min(k))),
+        );
+        pages
+    }
+
+    /// The parts list: each kind of the plan with its count, by kind index.
+    pub fn parts(&self) -> Vec<(KindIx, usize)> {
+        parts(self.plan).into_iter().collect()
+    }
+
+    /// The parts of step `n`.
+    pub fn step_parts(&self, n: usize) -> Vec<(KindIx, usize)> {
+        parts(&self.plan[self.steps[n].clone()])
+            .into_iter()
+            .collect()
+    }
+
+    /// The build after step `n`, its new bricks highlighted.
+    pub fn step_picture(&self, n: usize) -> super::picture::Picture {
+        let range = self.steps[n].clone();
+        let new: Vec<usize> = range.clone().collect();
+        draw(&self.plan[..range.end], &new, self.library)
+    }
+
+    /// The finished model.
+    pub fn cover_picture(&self) -> super::picture::Picture {
+        let all: Vec<usize> = (0..self.plan.len()).collect();
+        draw(self.plan, &all, self.library)
+    }
+
+    /// The cover's count line.
+    pub fn facts(&self) -> String {
+        format!("{} bricks in {} steps", self.plan.len(), self.steps.len())
+    }
+}
+
+/// The booklet as HTML: one `<section class="page">` per [`Page`].
 pub fn html(b: &Booklet<'_>) -> String {
     let lib = b.library;
     let title = escape(b.title);
     let mut out = String::new();
+    // Printed, a page is the paper less its margins, and its steps share
+    // it in three rows, as in the PDF.
+    let page_h = b.paper.size_mm()[1] - 2.0 * MARGIN_MM;
     let _ = write!(
         out,
         r#"<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{title} — building instructions</title>
 <style>
-@page {{ size: {paper}; margin: 12mm; }}
+@page {{ size: {paper}; margin: {MARGIN_MM}mm; }}
 body {{ font-family: system-ui, sans-serif; color: #222; margin: 0 auto; max-width: 190mm; }}
-.cover, .bom {{ break-after: page; text-align: center; padding-top: 10mm; }}
+.page {{ break-after: page; margin-bottom: 8mm; }}
+.page:last-child {{ break-after: auto; }}
+.cover, .bom {{ text-align: center; padding-top: 6mm; }}
 .cover h1 {{ font-size: 28pt; margin: 0 0 4mm; }}
 .cover .facts {{ font-size: 13pt; margin: 4mm 0; }}
-.steps {{ display: grid; grid-template-columns: 1fr 1fr; gap: 6mm; }}
-.step {{ break-inside: avoid; border: 1px solid #ccc; border-radius: 3mm; padding: 3mm; }}
+.steps {{ display: grid; grid-template-columns: 1fr 1fr; grid-auto-rows: 1fr; gap: 6mm; }}
+.step {{ break-inside: avoid; border: 1px solid #ccc; border-radius: 3mm; padding: 3mm;
+  display: flex; flex-direction: column; min-height: 0; }}
 .step h2 {{ font-size: 20pt; margin: 0; }}
 .callout {{ display: flex; flex-wrap: wrap; gap: 2mm; align-items: center; background: #f3f3f3;
   border-radius: 2mm; padding: 1.5mm; margin: 1mm 0 2mm; }}
 .part {{ display: flex; align-items: center; gap: 1mm; font-weight: 600; }}
-.picture {{ text-align: center; }}
+.picture {{ text-align: center; flex: 1; min-height: 0; }}
 .picture img {{ max-width: 100%; height: auto; }}
+@media print {{
+  .page {{ height: {page_h:.1}mm; overflow: hidden; margin: 0; }}
+  .steps {{ grid-template-rows: repeat(3, 1fr); }}
+  .step .picture img {{ max-height: 100%; width: auto; object-fit: contain; }}
+  .cover .picture img {{ max-height: {cover_h:.0}mm; width: auto; }}
+}}
 table {{ margin: 0 auto; border-collapse: collapse; }}
 td, th {{ padding: 1mm 3mm; border-bottom: 1px solid #ddd; text-align: left; }}
 </style></head><body>
 "#,
-        paper = b.paper.css()
+        paper = b.paper.css(),
+        cover_h = page_h - 60.0,
     );
-    // Cover.
-    let all: Vec<usize> = (0..b.plan.len()).collect();
-    let _ = write!(
-        out,
-        r#"<section class="cover"><h1>{title}</h1><div class="picture">{}</div>
-<p class="facts">{} bricks in {} steps</p><p class="facts">{}</p></section>
-"#,
-        image(&draw(b.plan, &all, lib), 640, "the finished model"),
-        b.plan.len(),
-        b.steps.len(),
-        escape(&checked_with(b.mask))
-    );
-    // Steps; each kind's callout picture drawn once.
     let icons: BTreeMap<KindIx, String> = parts(b.plan)
         .into_keys()
         .map(|k| (k, brick_icon(lib, k, 46.0)))
         .collect();
-    out.push_str("<main class=\"steps\">\n");
-    for (n, range) in b.steps.iter().enumerate() {
-        let new: Vec<usize> = range.clone().collect();
-        let placed = &b.plan[..range.end];
-        let _ = write!(
-            out,
-            r#"<section class="step" data-step="{}"><h2>{}</h2><div class="callout">"#,
-            n + 1,
-            n + 1
-        );
-        for (kind, count) in parts(&b.plan[range.clone()]) {
-            let _ = write!(out, r#"<span class="part">{}{count}×</span>"#, icons[&kind]);
+    let all_parts = b.parts();
+    for page in b.pages() {
+        match page {
+            Page::Cover => {
+                let _ = write!(
+                    out,
+                    r#"<section class="page cover"><h1>{title}</h1><div class="picture">{}</div>
+<p class="facts">{}</p><p class="facts">{}</p></section>
+"#,
+                    image(&b.cover_picture(), 640, "the finished model"),
+                    b.facts(),
+                    escape(&checked_with(b.mask))
+                );
+            }
+            Page::Steps(range) => {
+                out.push_str("<main class=\"page steps\">\n");
+                for n in range {
+                    let _ = write!(
+                        out,
+                        r#"<section class="step" data-step="{}"><h2>{}</h2><div class="callout">"#,
+                        n + 1,
+                        n + 1
+                    );
+                    for (kind, count) in b.step_parts(n) {
+                        let _ =
+                            write!(out, r#"<span class="part">{}{count}×</span>"#, icons[&kind]);
+                    }
+                    let _ = writeln!(
+                        out,
+                        "</div><div class=\"picture\">{}</div></section>",
+                        image(
+                            &b.step_picture(n),
+                            360,
+                            &format!("the build after step {}", n + 1)
+                        )
+                    );
+                }
+                out.push_str("</main>\n");
+            }
+            Page::Parts(rows) => {
+                let last = rows.end == all_parts.len();
+                out.push_str(
+                    "<section class=\"page bom\"><h2>Parts</h2><table>\
+                     <tr><th></th><th>Brick</th><th>LDraw part</th><th>Colour</th><th>Count</th></tr>\n",
+                );
+                for &(kind, count) in &all_parts[rows] {
+                    let k = lib.kind(kind);
+                    let (_, _, colour) = part_colour(k);
+                    let _ = writeln!(
+                        out,
+                        "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{count}</td></tr>",
+                        brick_icon(lib, kind, 40.0),
+                        escape(&k.name),
+                        escape(k.ldraw.as_deref().unwrap_or("—")),
+                        colour
+                    );
+                }
+                out.push_str("</table>");
+                if last {
+                    let _ = write!(out, "<p>{} bricks</p>", b.plan.len());
+                }
+                out.push_str("</section>\n");
+            }
         }
-        let _ = writeln!(
-            out,
-            "</div><div class=\"picture\">{}</div></section>",
-            image(
-                &draw(placed, &new, lib),
-                360,
-                &format!("the build after step {}", n + 1)
-            )
-        );
     }
-    out.push_str("</main>\n");
-    // Bill of materials.
-    out.push_str(
-        "<section class=\"bom\" style=\"break-before: page\"><h2>Parts</h2><table>\
-         <tr><th></th><th>Brick</th><th>LDraw part</th><th>Colour</th><th>Count</th></tr>\n",
-    );
-    for (kind, count) in parts(b.plan) {
-        let k = lib.kind(kind);
-        let (_, _, colour) = part_colour(k);
-        let _ = writeln!(
-            out,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{count}</td></tr>",
-            brick_icon(lib, kind, 40.0),
-            escape(&k.name),
-            escape(k.ldraw.as_deref().unwrap_or("—")),
-            colour
-        );
-    }
-    let _ = write!(
-        out,
-        "</table><p>{} bricks</p></section>\n</body></html>\n",
-        b.plan.len()
-    );
+    out.push_str("</body></html>\n");
     out
 }
+
+/// The margin of a printed page, mm.
+pub const MARGIN_MM: f64 = 12.0;
 
 #[cfg(test)]
 mod tests {
@@ -236,6 +338,40 @@ mod tests {
         assert!(html.contains("<td>1x1</td><td>3005</td><td>Purple</td><td>1</td>"));
         // A picture per step and the cover's, as PNG.
         assert_eq!(html.matches("data:image/png;base64,").count(), 3);
+        // Cover, one page of steps, one of parts.
+        assert_eq!(
+            html.matches("<section class=\"page ").count()
+                + html.matches("<main class=\"page ").count(),
+            3
+        );
+    }
+
+    #[test]
+    fn pages_hold_six_steps_and_the_parts_list_follows() {
+        let lib = Library::standard();
+        let b11 = lib.index_of(10).unwrap();
+        let plan: Vec<Placement> = (0..13)
+            .map(|i| Placement::new(&lib, b11, i, 0, 0, 0))
+            .collect();
+        let steps: Vec<Range<usize>> = (0..13).map(|i| i..i + 1).collect();
+        let b = Booklet {
+            title: "row",
+            library: &lib,
+            plan: &plan,
+            steps: &steps,
+            mask: Mask::Full,
+            paper: Paper::A4,
+        };
+        assert_eq!(
+            b.pages(),
+            vec![
+                Page::Cover,
+                Page::Steps(0..6),
+                Page::Steps(6..12),
+                Page::Steps(12..13),
+                Page::Parts(0..1)
+            ]
+        );
     }
 
     #[test]

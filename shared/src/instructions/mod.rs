@@ -18,6 +18,7 @@
 //! step of 7 bricks.
 
 pub mod booklet;
+pub mod pdf;
 pub mod picture;
 
 use std::ops::Range;

@@ -237,6 +237,11 @@ pub fn draw(placed: &[Placement], new: &[usize], library: &Library) -> Picture {
     Picture { shapes, bounds: b }
 }
 
+/// The outline of a stud's top of fill `c`.
+pub(crate) fn stud_rim(c: Rgb) -> Rgb {
+    shade(c, 0.8)
+}
+
 fn hex(c: Rgb) -> String {
     format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
 }
@@ -292,7 +297,7 @@ impl Picture {
                         r[0],
                         r[1],
                         hex(*fill),
-                        hex(shade(*fill, 0.8))
+                        hex(stud_rim(*fill))
                     );
                 }
             }

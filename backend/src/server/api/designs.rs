@@ -238,10 +238,11 @@ pub struct InstructionsQuery {
 /// picture of the build after each, as one HTML file.
 #[utoipa::path(get, path = "/api/v1/designs/{id}/plans/{pid}/instructions",
     params(("id" = i64, Path, description = "Design id"), ("pid" = i64, Path, description = "Plan id"),
-           ("format" = Option<String>, Query, description = "html (default)"),
+           ("format" = Option<String>, Query, description = "html (default) or pdf"),
            ("bricks_per_step" = Option<String>, Query, description = "MIN..MAX or N, 1 to 7 (default 1..7)"),
            ("page" = Option<String>, Query, description = "a4 (default) or letter")),
-    responses((status = 200, description = "The booklet (text/html)", content_type = "text/html"),
+    responses((status = 200, description = "The booklet: text/html, or application/pdf for format=pdf",
+               content(("text/html"), ("application/pdf"))),
               (status = 404, body = ErrorBody), (status = 422, body = ErrorBody),
               (status = 503, description = "Solver queue full (Retry-After)", body = ErrorBody)))]
 pub async fn design_plan_instructions(
@@ -250,8 +251,11 @@ pub async fn design_plan_instructions(
     Query(q): Query<InstructionsQuery>,
 ) -> Result<Response, ApiError> {
     use brickplan_shared::instructions::{booklet::Paper, StepSize};
-    let format = q.format.as_deref().unwrap_or(ops::INSTRUCTION_FORMATS[0]);
-    if !ops::INSTRUCTION_FORMATS.contains(&format) {
+    let format = q
+        .format
+        .clone()
+        .unwrap_or_else(|| ops::INSTRUCTION_FORMATS[0].to_string());
+    if !ops::INSTRUCTION_FORMATS.contains(&format.as_str()) {
         return Err(ApiError::invalid(
             "format",
             format!(
@@ -283,22 +287,23 @@ pub async fn design_plan_instructions(
         .map_err(|e| ApiError::internal(format!("stored design {id}: {e}")))?;
     let library = s.library.clone();
     let ticket = s.pool.admit()?;
-    let (html, _) = s
+    let (media, ext) = ops::instruction_media(&format);
+    let (booklet, _) = s
         .pool
         .run(ticket, move || {
-            ops::instructions(&doc, &library, target, size, paper)
+            ops::instructions(&doc, &library, target, size, paper, &format)
         })
         .await?
         .map_err(|e| ApiError::invalid("plan", format!("plan: {e}")))?;
     Ok((
         [
-            (header::CONTENT_TYPE, "text/html; charset=utf-8".to_string()),
+            (header::CONTENT_TYPE, media.to_string()),
             (
                 header::CONTENT_DISPOSITION,
-                format!("inline; filename=\"design{id}-plan{pid}-instructions.html\""),
+                format!("inline; filename=\"design{id}-plan{pid}-instructions.{ext}\""),
             ),
         ],
-        html,
+        booklet,
     )
         .into_response())
 }
