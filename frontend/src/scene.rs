@@ -120,6 +120,9 @@ pub fn voxels(v: &VoxelSet, out: &mut Vec<BoxInstance>) {
 pub struct BuildLook<'a> {
     /// Steps built.
     pub step: usize,
+    /// The last bricks built that are the shown step's (lightened): one, or
+    /// an instruction step's.
+    pub current: usize,
     /// Per built brick, its stress score (colours by stress when given).
     pub stress: Option<&'a [f64]>,
     /// Draw the bricks not built yet as ghosts.
@@ -148,8 +151,8 @@ pub fn bricks(
         };
         if !built {
             colour[3] = 0.18;
-        } else if i + 1 == look.step {
-            // The current brick: lightened towards white.
+        } else if i + look.current >= look.step {
+            // The current bricks: lightened towards white.
             for c in &mut colour[..3] {
                 *c = *c * 0.55 + 0.45;
             }
@@ -198,6 +201,7 @@ mod tests {
         let mut out = Vec::new();
         let look = BuildLook {
             step: 2,
+            current: 1,
             stress: None,
             ghosts: true,
             studs: false,
@@ -230,6 +234,11 @@ mod tests {
         assert_eq!(out.len(), 2 + 16);
         let solid = order(&mut out);
         assert_eq!(solid, out.len());
+        // An instruction step of two bricks: both lightened.
+        out.clear();
+        bricks(&steps, &lib, BuildLook { current: 2, ..look }, &mut out);
+        assert_eq!(out[0].colour, out[1].colour);
+        assert_ne!(out[0].colour, base);
     }
 
     #[test]
@@ -245,6 +254,7 @@ mod tests {
             &lib,
             BuildLook {
                 step: 1,
+                current: 1,
                 stress: Some(&scores),
                 ghosts: false,
                 studs: false,

@@ -1,13 +1,17 @@
 //! Stepping through a plan: the build after step k, each brick's stress
 //! score there, the parts of the current step, the running bill of materials,
 //! the inventory left, and why a brick cannot go at a position ("Why not
-//! here?"). Independent of the GUI (tested natively).
+//! here?"); the plan grouped into instruction steps (the Instructions view)
+//! and its booklet. Independent of the GUI (tested natively).
 
 use std::collections::BTreeMap;
+use std::ops::Range;
 
 use brickplan_shared::brick::{Inventory, KindIx, Library};
 use brickplan_shared::env::BuildState;
 use brickplan_shared::grid::{Cell, Shape, VoxelSet};
+use brickplan_shared::instructions::booklet::{self, Booklet, Paper};
+use brickplan_shared::instructions::{group_steps, pdf, StepSize};
 use brickplan_shared::mask::{self, Mask, ScoreBoard};
 use brickplan_shared::placement::Placement;
 use brickplan_shared::stability::Analyzer;
@@ -32,6 +36,9 @@ pub struct Stepper {
     /// The plan replayed up to some step, its force model warm, for the
     /// stress scores (the same replay as `check`'s, so the scores agree).
     replay: Option<(BuildState, ScoreBoard)>,
+    /// The plan's instruction steps, once grouped, and the size they were
+    /// grouped with.
+    grouped: Option<(StepSize, Vec<Range<usize>>)>,
 }
 
 /// What "Why not here?" found for one placement.
@@ -63,6 +70,107 @@ impl Stepper {
             step,
             stress: BTreeMap::new(),
             replay: None,
+            grouped: None,
+        }
+    }
+
+    /// Groups the plan into instruction steps of `size` bricks, each safe
+    /// in any order under the plan's mask (`instructions::group_steps`);
+    /// kept until another size is asked for.
+    pub fn group(
+        &mut self,
+        library: &Library,
+        size: StepSize,
+        analyzer: &Analyzer,
+    ) -> Result<&[Range<usize>], String> {
+        if self.grouped.as_ref().is_none_or(|g| g.0 != size) {
+            let start = BuildState::new(
+                library.clone(),
+                self.shape.clone(),
+                self.inventory.clone(),
+                self.steps.len().max(1),
+            );
+            let steps = group_steps(&start, &self.steps, self.mask, size, analyzer)
+                .map_err(|e| e.to_string())?;
+            self.grouped = Some((size, steps));
+        }
+        Ok(self.instruction_steps().unwrap_or(&[]))
+    }
+
+    /// The instruction steps, once grouped.
+    pub fn instruction_steps(&self) -> Option<&[Range<usize>]> {
+        self.grouped.as_ref().map(|g| g.1.as_slice())
+    }
+
+    /// The instruction steps shown: the number of the last step whose bricks
+    /// are all built (0 = none).
+    pub fn instruction_step(&self) -> usize {
+        self.instruction_steps()
+            .map_or(0, |s| s.iter().take_while(|r| r.end <= self.step).count())
+    }
+
+    /// Shows the build after instruction step `k` (0 = nothing built;
+    /// clamped).
+    pub fn go_instruction(&mut self, k: usize) {
+        let end = match self.instruction_steps() {
+            Some(s) if k > 0 => s[k.min(s.len()) - 1].end,
+            _ => 0,
+        };
+        self.go(end);
+    }
+
+    /// Bricks the view highlights as the shown step's: the instruction
+    /// step's when the build ends one (and `instructions` is on), else the
+    /// last brick.
+    pub fn highlighted(&self, instructions: bool) -> usize {
+        let k = self.instruction_step();
+        match self.instruction_steps() {
+            Some(s) if instructions && k > 0 && s[k - 1].end == self.step => s[k - 1].len(),
+            _ => usize::from(self.step > 0),
+        }
+    }
+
+    /// The parts of instruction step `k` (1-based): kind and count.
+    pub fn instruction_parts(&self, k: usize) -> Vec<(KindIx, u32)> {
+        let mut m: BTreeMap<KindIx, u32> = BTreeMap::new();
+        if let Some(r) = self
+            .instruction_steps()
+            .and_then(|s| k.checked_sub(1).and_then(|i| s.get(i)))
+        {
+            for p in &self.steps[r.clone()] {
+                *m.entry(p.kind).or_insert(0) += 1;
+            }
+        }
+        m.into_iter().collect()
+    }
+
+    /// The booklet of the grouped steps as `format` (`html` or `pdf`): its
+    /// file name and bytes.
+    pub fn booklet(
+        &self,
+        library: &Library,
+        format: &str,
+        paper: Paper,
+    ) -> Result<(String, Vec<u8>), String> {
+        let steps = self
+            .instruction_steps()
+            .ok_or("group the plan into instruction steps first")?;
+        let b = Booklet {
+            title: &self.shape.name,
+            library,
+            plan: &self.steps,
+            steps,
+            mask: self.mask,
+            paper,
+        };
+        let name = &self.shape.name;
+        match format {
+            "html" => Ok((
+                format!("{name}.instructions.html"),
+                booklet::html(&b).into_bytes(),
+            )),
+            "pdf" => Ok((format!("{name}.instructions.pdf"), pdf::pdf(&b))),
+            other => Err(format!("unknown booklet format {other}")),
         }
     }
 
@@ -223,6 +331,46 @@ mod tests {
             lib,
             Stepper::new(shape, inv, Mask::Full, o.steps, o.step_scores),
         )
+    }
+
+    #[test]
+    fn instruction_steps_cover_the_plan_and_step_through_it() {
+        let (lib, mut s) = planned("arch");
+        let an = Analyzer::new();
+        assert!(
+            s.booklet(&lib, "pdf", Paper::A4).is_err(),
+            "not grouped yet"
+        );
+        let size = StepSize { min: 1, max: 3 };
+        let steps = s.group(&lib, size, &an).unwrap().to_vec();
+        assert!(steps.len() < s.len(), "{steps:?}");
+        assert!(steps.iter().all(|r| (1..=3).contains(&r.len())));
+        assert_eq!(steps.last().unwrap().end, s.len());
+        // At the complete build: the last instruction step, all its bricks
+        // highlighted.
+        assert_eq!(s.instruction_step(), steps.len());
+        assert_eq!(s.highlighted(true), steps.last().unwrap().len());
+        assert_eq!(s.highlighted(false), 1);
+        s.go_instruction(1);
+        assert_eq!(s.step, steps[0].end);
+        assert_eq!(s.instruction_step(), 1);
+        let parts: u32 = s.instruction_parts(1).iter().map(|p| p.1).sum();
+        assert_eq!(parts as usize, steps[0].len());
+        // Mid-step the build highlights its last brick only.
+        if steps[1].len() > 1 {
+            s.go(steps[1].start + 1);
+            assert_eq!(s.instruction_step(), 1);
+            assert_eq!(s.highlighted(true), 1);
+        }
+        s.go_instruction(0);
+        assert_eq!((s.step, s.highlighted(true)), (0, 0));
+        let (name, html) = s.booklet(&lib, "html", Paper::A4).unwrap();
+        assert!(name.ends_with(".instructions.html"));
+        let html = String::from_utf8(html).unwrap();
+        assert_eq!(html.matches("class=\"step\"").count(), steps.len());
+        let (_, pdf) = s.booklet(&lib, "pdf", Paper::Letter).unwrap();
+        assert!(pdf.starts_with(b"%PDF-"));
+        assert!(s.booklet(&lib, "docx", Paper::A4).is_err());
     }
 
     #[test]

@@ -11,9 +11,90 @@ impl App {
             return;
         };
         ui.heading("Build");
+        // Instruction steps: a few bricks each, safe in any order.
+        ui.horizontal(|ui| {
+            let was = self.view.instructions;
+            ui.checkbox(&mut self.view.instructions, "instruction steps")
+                .on_hover_text(
+                    "Step through the plan a few bricks at a time, as a booklet shows it: \
+                     each step checked to stand in any order its bricks are placed",
+                );
+            let before = self.view.step_size;
+            egui::ComboBox::from_id_salt("step_size")
+                .selected_text(size_label(self.view.step_size))
+                .show_ui(ui, |ui| {
+                    for size in [StepSize::DEFAULT, StepSize { min: 1, max: 3 }] {
+                        ui.selectable_value(&mut self.view.step_size, size, size_label(size));
+                    }
+                });
+            if self.view.instructions && (!was || before != self.view.step_size) {
+                let at = st.step;
+                match st.group(&lib, self.view.step_size, &self.analyzer) {
+                    // Show the instruction step the build is in.
+                    Ok(steps) => {
+                        let k = steps.iter().take_while(|r| r.end < at).count();
+                        st.go_instruction(k + 1);
+                    }
+                    Err(e) => {
+                        self.view.instructions = false;
+                        self.notice = Some(format!("cannot group the plan: {e}"));
+                    }
+                }
+            }
+        });
+        let grouped = st.instruction_steps().map(<[_]>::len);
+        if let (true, Some(count)) = (self.view.instructions, grouped) {
+            let mut k = st.instruction_step();
+            ui.add(egui::Slider::new(&mut k, 0..=count).text("instruction step"));
+            ui.horizontal(|ui| {
+                if ui.button("⏮").clicked() {
+                    k = 0;
+                }
+                if ui.button("◀").clicked() {
+                    k = k.saturating_sub(1);
+                }
+                if ui.button("▶|").clicked() {
+                    k = (k + 1).min(count);
+                }
+                if ui.button("⏭").clicked() {
+                    k = count;
+                }
+            });
+            if k != st.instruction_step() {
+                self.playing = false;
+                st.go_instruction(k);
+            }
+            if k > 0 {
+                ui.horizontal_wrapped(|ui| {
+                    ui.label(format!("step {k} of {count}: add"));
+                    for (kind, n) in st.instruction_parts(k) {
+                        let kind = lib.kind(kind);
+                        legend_swatch(ui, kind.colour);
+                        ui.label(format!("{n}× {}", kind.name));
+                    }
+                });
+            }
+            ui.horizontal(|ui| {
+                ui.label("booklet:");
+                for (fmt, label, mime) in [
+                    ("html", "HTML", "text/html"),
+                    ("pdf", "PDF", "application/pdf"),
+                ] {
+                    if ui.button(label).clicked() {
+                        let r = st
+                            .booklet(&lib, fmt, Paper::A4)
+                            .and_then(|(name, bytes)| web::download_bytes(&name, &bytes, mime));
+                        if let Err(e) = r {
+                            self.notice = Some(e);
+                        }
+                    }
+                }
+            });
+            ui.separator();
+        }
         let n = st.len();
         let mut step = st.step;
-        ui.add(egui::Slider::new(&mut step, 0..=n).text("step"));
+        ui.add(egui::Slider::new(&mut step, 0..=n).text("brick"));
         ui.horizontal(|ui| {
             if ui.button("⏮").on_hover_text("Home").clicked() {
                 step = 0;
@@ -130,6 +211,10 @@ impl App {
             }
         });
     }
+}
+
+fn size_label(size: StepSize) -> String {
+    format!("{} to {} bricks", size.min, size.max)
 }
 
 pub(super) fn legend_swatch(ui: &mut egui::Ui, c: [u8; 3]) {

@@ -19,6 +19,8 @@ use std::sync::Arc;
 
 use brickplan_shared::brick::{Inventory, KindIx};
 use brickplan_shared::grid::{Cell, Dims};
+use brickplan_shared::instructions::booklet::Paper;
+use brickplan_shared::instructions::StepSize;
 use brickplan_shared::mask::Mask;
 use brickplan_shared::stability::Analyzer;
 use eframe::egui;
@@ -104,6 +106,10 @@ struct ViewOptions {
     ghosts: bool,
     /// Colour the built bricks by their stability score.
     heat: bool,
+    /// Step through instruction steps (a few bricks each) instead of bricks.
+    instructions: bool,
+    /// Their size.
+    step_size: StepSize,
     /// Sculpt one layer at a time in a 2D view.
     layer_mode: bool,
     layer: u32,
@@ -168,6 +174,7 @@ struct SceneKey {
     ghosts: bool,
     heat: bool,
     steps: usize,
+    highlighted: usize,
 }
 
 impl App {
@@ -250,6 +257,8 @@ impl App {
                 studs: true,
                 ghosts: true,
                 heat: false,
+                instructions: false,
+                step_size: StepSize::DEFAULT,
                 layer_mode: false,
                 layer: 0,
             },

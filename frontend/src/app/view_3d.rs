@@ -11,6 +11,7 @@ impl App {
             voxels: self.session.design.voxels().len(),
             design_hash: hash_cells(self.session.design.voxels().iter()),
             step: st.map_or(0, |s| s.step),
+            highlighted: st.map_or(0, |s| s.highlighted(self.view.instructions)),
             studs: self.view.studs,
             ghosts: self.view.ghosts,
             heat: self.view.heat,
@@ -40,6 +41,7 @@ impl App {
                 };
                 let look = BuildLook {
                     step: st.step,
+                    current: st.highlighted(self.view.instructions),
                     stress: stress.as_deref(),
                     ghosts: self.view.ghosts,
                     studs: self.view.studs,
