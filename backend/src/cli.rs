@@ -772,9 +772,8 @@ fn export(a: ExportArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
                 .into());
             }
             let doc = io::read_json(&a.plan)?;
-            let s = ops::instruction_steps(&doc, &library, None, size)
-                .map_err(|e| InputError(format!("{}: {e}", a.plan.display())))?;
-            brickplan_shared::format::export::ldraw_steps(&s.plan, &library, Some(&s.steps))
+            ops::ldraw_instruction_steps(&doc, &library, None, size)
+                .map_err(|e| InputError(format!("{}: {e}", a.plan.display())))?
         }
         None => {
             let plan = io::plan(&a.plan, &library)?;

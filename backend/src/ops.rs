@@ -389,6 +389,22 @@ pub fn instructions(
     Ok((bytes, s.steps.len()))
 }
 
+/// A plan document as LDraw with one `0 STEP` per instruction step
+/// ([`instruction_steps`] of `size` bricks) instead of one per brick.
+pub fn ldraw_instruction_steps(
+    doc: &serde_json::Value,
+    library: &Library,
+    target: Option<Shape>,
+    size: brickplan_shared::instructions::StepSize,
+) -> Result<String, String> {
+    let s = instruction_steps(doc, library, target, size)?;
+    Ok(brickplan_shared::format::export::ldraw_steps(
+        &s.plan,
+        library,
+        Some(&s.steps),
+    ))
+}
+
 /// The export formats, by name: LDraw build steps, a BrickLink wanted list,
 /// a CSV bill of materials ([`export`]; the first is the default).
 pub const EXPORT_FORMATS: [&str; 3] = ["ldraw", "bricklink", "csv"];

@@ -659,6 +659,24 @@ fn designs_survive_kill_9_and_running_jobs_are_marked_interrupted() {
     let steps = html.matches("class=\"step\"").count();
     let pages = 1 + steps.div_ceil(6) + 1;
     assert!(String::from_utf8_lossy(&pdf).contains(&format!("/Count {pages}")));
+    // The LDraw export with one 0 STEP per instruction step.
+    let mut r = agent()
+        .get(format!(
+            "{}/api/v1/designs/{id}/plans/{pid}/export?bricks_per_step=1..3",
+            s.url
+        ))
+        .call()
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 200);
+    let ldr = r.body_mut().read_to_string().unwrap();
+    assert_eq!(ldr.matches("0 STEP").count(), steps, "{ldr:.300}");
+    for query in ["format=csv&bricks_per_step=2", "bricks_per_step=0"] {
+        let (st, e) = get(
+            &s,
+            &format!("/api/v1/designs/{id}/plans/{pid}/export?{query}"),
+        );
+        assert_error(&e, st, 422);
+    }
     for (query, status) in [
         ("bricks_per_step=9", 422),
         ("page=a5", 422),

@@ -177,33 +177,75 @@ pub async fn list_design_plans(
     Ok(Json(s.db.plans(id)?))
 }
 
-/// `?format=` of an export (another parameter is an error: a misspelt
-/// `format` would otherwise export LDraw without a word).
+/// `?format=&bricks_per_step=` of an export (another parameter is an
+/// error: a misspelt `format` would otherwise export LDraw without a word).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ExportQuery {
     /// `ldraw`, `bricklink` or `csv`.
     pub format: Option<String>,
+    /// LDraw only: one `0 STEP` per instruction step of this many bricks
+    /// (`MIN..MAX` or `N`) instead of one per brick.
+    pub bricks_per_step: Option<String>,
 }
 
 /// A stored plan as LDraw build steps (`.ldr`), a BrickLink wanted list
 /// (XML) or a CSV bill of materials.
 #[utoipa::path(get, path = "/api/v1/designs/{id}/plans/{pid}/export",
     params(("id" = i64, Path, description = "Design id"), ("pid" = i64, Path, description = "Plan id"),
-           ("format" = Option<String>, Query, description = "ldraw (default), bricklink or csv")),
-    responses((status = 200, description = "The file"), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
+           ("format" = Option<String>, Query, description = "ldraw (default), bricklink or csv"),
+           ("bricks_per_step" = Option<String>, Query, description = "ldraw only: one 0 STEP per instruction step of MIN..MAX or N bricks, 1 to 7 (default: one per brick)")),
+    responses((status = 200, description = "The file"), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody),
+              (status = 503, description = "Solver queue full (Retry-After)", body = ErrorBody)))]
 pub async fn export_design_plan(
     State(s): State<Arc<AppState>>,
     Path((id, pid)): Path<(i64, i64)>,
     Query(q): Query<ExportQuery>,
 ) -> Result<Response, ApiError> {
+    use brickplan_shared::instructions::StepSize;
     let format = q.format.as_deref().unwrap_or(ops::EXPORT_FORMATS[0]);
+    let size = q
+        .bricks_per_step
+        .as_deref()
+        .map(StepSize::parse)
+        .transpose()
+        .map_err(|e| ApiError::invalid("bricks_per_step", format!("bricks_per_step: {e}")))?;
+    if size.is_some() && format != ops::EXPORT_FORMATS[0] {
+        return Err(ApiError::invalid(
+            "bricks_per_step",
+            format!(
+                "bricks_per_step: only with format={}",
+                ops::EXPORT_FORMATS[0]
+            ),
+        ));
+    }
     let doc =
         s.db.plan(id, pid)?
             .ok_or_else(|| ApiError::not_found("plan", pid))?;
-    let plan = plan_of(&doc, &s.library, "plan")?;
-    let text =
-        ops::export(&plan, &s.library, format).map_err(|e| ApiError::invalid("format", e))?;
+    let text = match size {
+        Some(size) => {
+            let design =
+                s.db.design(id)?
+                    .ok_or_else(|| ApiError::not_found("design", id))?;
+            let target = design
+                .shape
+                .map(|sh| sh.shape())
+                .transpose()
+                .map_err(|e| ApiError::internal(format!("stored design {id}: {e}")))?;
+            let library = s.library.clone();
+            let ticket = s.pool.admit()?;
+            s.pool
+                .run(ticket, move || {
+                    ops::ldraw_instruction_steps(&doc, &library, target, size)
+                })
+                .await?
+                .map_err(|e| ApiError::invalid("plan", format!("plan: {e}")))?
+        }
+        None => {
+            let plan = plan_of(&doc, &s.library, "plan")?;
+            ops::export(&plan, &s.library, format).map_err(|e| ApiError::invalid("format", e))?
+        }
+    };
     let (mime, ext) = match format {
         "ldraw" => ("text/plain; charset=utf-8", "ldr"),
         "bricklink" => ("application/xml", "xml"),

@@ -279,27 +279,26 @@ pub fn apply(doc: &mut Value, library: &Library) {
             { "$ref": "#/components/schemas/ErrorBody" },
         ] });
     }
-    // Query parameters: the export's format; the booklet's format, step
-    // size and paper.
+    // Query parameters: the export's format and step size; the booklet's
+    // format, step size and paper.
     let largest = brickplan_shared::instructions::StepSize::LARGEST;
+    let sizes = json!({ "pattern": format!("^[1-{largest}](\\.\\.=?[1-{largest}])?$") });
     let booklet = "/api/v1/designs/{id}/plans/{pid}/instructions";
+    let export = "/api/v1/designs/{id}/plans/{pid}/export";
     for (path, name, rule) in [
         (
-            "/api/v1/designs/{id}/plans/{pid}/export",
+            export,
             "format",
             json!({ "enum": crate::ops::EXPORT_FORMATS }),
         ),
+        (export, "bricks_per_step", sizes.clone()),
         (
             booklet,
             "format",
             json!({ "enum": crate::ops::INSTRUCTION_FORMATS }),
         ),
         (booklet, "page", json!({ "enum": ["a4", "letter"] })),
-        (
-            booklet,
-            "bricks_per_step",
-            json!({ "pattern": format!("^[1-{largest}](\\.\\.=?[1-{largest}])?$") }),
-        ),
+        (booklet, "bricks_per_step", sizes),
     ] {
         if let Some(params) = doc["paths"][path]["get"]["parameters"].as_array_mut() {
             for p in params.iter_mut().filter(|p| p["name"] == name) {
