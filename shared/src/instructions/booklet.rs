@@ -167,10 +167,12 @@ impl Booklet<'_> {
     }
 
     /// The build after step `n`, its new bricks highlighted.
+    /// (from the usual side unless its new bricks would hide there:
+    /// [`super::picture::draw_step`]).
     pub fn step_picture(&self, n: usize) -> super::picture::Picture {
         let range = self.steps[n].clone();
         let new: Vec<usize> = range.clone().collect();
-        draw(&self.plan[..range.end], &new, self.library)
+        super::picture::draw_step(&self.plan[..range.end], &new, self.library)
     }
 
     /// The finished model.
@@ -209,6 +211,7 @@ body {{ font-family: system-ui, sans-serif; color: #222; margin: 0 auto; max-wid
 .step {{ break-inside: avoid; border: 1px solid #ccc; border-radius: 3mm; padding: 3mm;
   display: flex; flex-direction: column; min-height: 0; }}
 .step h2 {{ font-size: 20pt; margin: 0; }}
+.step h2 .turn {{ font-size: 9pt; font-weight: normal; color: #1e5ac8; }}
 .callout {{ display: flex; flex-wrap: wrap; gap: 2mm; align-items: center; background: #f3f3f3;
   border-radius: 2mm; padding: 1.5mm; margin: 1mm 0 2mm; }}
 .part {{ display: flex; align-items: center; gap: 1mm; font-weight: 600; }}
@@ -248,9 +251,13 @@ td, th {{ padding: 1mm 3mm; border-bottom: 1px solid #ddd; text-align: left; }}
             Page::Steps(range) => {
                 out.push_str("<main class=\"page steps\">\n");
                 for n in range {
+                    let pic = b.step_picture(n);
+                    let note = super::picture::view_note(pic.turns)
+                        .map(|t| format!(r#" <small class="turn">↻ {t}</small>"#))
+                        .unwrap_or_default();
                     let _ = write!(
                         out,
-                        r#"<section class="step" data-step="{}"><h2>{}</h2><div class="callout">"#,
+                        r#"<section class="step" data-step="{}"><h2>{}{note}</h2><div class="callout">"#,
                         n + 1,
                         n + 1
                     );
@@ -261,11 +268,7 @@ td, th {{ padding: 1mm 3mm; border-bottom: 1px solid #ddd; text-align: left; }}
                     let _ = writeln!(
                         out,
                         "</div><div class=\"picture\">{}</div></section>",
-                        image(
-                            &b.step_picture(n),
-                            360,
-                            &format!("the build after step {}", n + 1)
-                        )
+                        image(&pic, 360, &format!("the build after step {}", n + 1))
                     );
                 }
                 out.push_str("</main>\n");

@@ -371,14 +371,15 @@ impl Writer {
         rounded(c, cx, bottom, cw, ch, 3.0 * PT);
         c.stroke();
         let number = (n + 1).to_string();
-        text(
-            c,
-            &number,
-            true,
-            20.0,
-            Align::Left(cx + pad),
-            top - pad - 18.0,
-        );
+        let baseline = top - pad - 18.0;
+        text(c, &number, true, 20.0, Align::Left(cx + pad), baseline);
+        let pic = b.step_picture(n);
+        if let Some(note) = super::picture::view_note(pic.turns) {
+            c.set_fill_rgb(0.12, 0.35, 0.78);
+            let at = cx + pad + 8.0 + text_width(number.as_bytes(), true, 20.0);
+            text(c, note, false, 9.0, Align::Left(at), baseline);
+            c.set_fill_gray(0.0);
+        }
         // Callout: a picture of each kind, then its count; wraps.
         let icon = 26.0;
         let items: Vec<(KindIx, Vec<u8>, f64)> = b
@@ -429,7 +430,6 @@ impl Writer {
             }
         }
         // The build after the step.
-        let pic = b.step_picture(n);
         let pic_top = call_top - call_h - pad;
         picture(
             c,

@@ -33,6 +33,8 @@ pub struct Face {
     pub fill: Rgb,
     /// Whether it belongs to a brick the step adds.
     pub new: bool,
+    /// The brick it belongs to (an index into the placements drawn).
+    pub brick: usize,
 }
 
 /// A line segment.
@@ -64,6 +66,9 @@ pub struct Picture {
     pub shapes: Vec<Shape>,
     /// `[min_x, min_y, max_x, max_y]`.
     pub bounds: [f64; 4],
+    /// Quarter turns the model is shown turned (0: the usual view, from
+    /// the +x, +y side).
+    pub turns: u8,
 }
 
 fn project(x: f64, y: f64, z: f64) -> [f64; 2] {
@@ -80,13 +85,33 @@ fn shade(c: Rgb, f: f64) -> Rgb {
 }
 
 /// The build of `placed` (in order) with `new` (indices into `placed`)
-/// highlighted.
+/// highlighted, from the usual side.
 pub fn draw(placed: &[Placement], new: &[usize], library: &Library) -> Picture {
-    // Cell → brick index.
+    draw_turned(placed, new, library, 0)
+}
+
+/// A point `(x, y)` of the plate after the model is turned `turns` quarter
+/// turns anticlockwise (seen from above) about the vertical: the camera
+/// moved round the model the other way.
+fn turn_point(turns: u8, x: f64, y: f64) -> (f64, f64) {
+    (0..turns % 4).fold((x, y), |(x, y), _| (-y, x))
+}
+
+/// The cell `(x, y)` (a unit square from its corner) after `turns` quarter
+/// turns: the square's new lower corner.
+fn turn_cell(turns: u8, x: i64, y: i64) -> (i64, i64) {
+    (0..turns % 4).fold((x, y), |(x, y), _| (-y - 1, x))
+}
+
+/// [`draw`] with the model turned `turns` quarter turns about the vertical
+/// (0 to 3; the three-quarter view then shows other sides).
+pub fn draw_turned(placed: &[Placement], new: &[usize], library: &Library, turns: u8) -> Picture {
+    // Cell (turned) → brick index.
     let mut owner: HashMap<(i64, i64, i64), usize> = HashMap::new();
     for (i, p) in placed.iter().enumerate() {
         for c in p.footprint(library).cells() {
-            owner.insert((c[0] as i64, c[1] as i64, c[2] as i64), i);
+            let (x, y) = turn_cell(turns, c[0] as i64, c[1] as i64);
+            owner.insert((x, y, c[2] as i64), i);
         }
     }
     let is_new = |i: usize| new.contains(&i);
@@ -116,6 +141,7 @@ pub fn draw(placed: &[Placement], new: &[usize], library: &Library) -> Picture {
                 points: pts.clone(),
                 fill,
                 new: is_new(b),
+                brick: b,
             }));
             for k in 0..4 {
                 if edges[k] {
@@ -180,23 +206,24 @@ pub fn draw(placed: &[Placement], new: &[usize], library: &Library) -> Picture {
         }
     }
     // Pressed on from below: nothing under it, a built brick over it.
+    let at = |c: [u32; 3], dz: i64| {
+        let (x, y) = turn_cell(turns, c[0] as i64, c[1] as i64);
+        owner.get(&(x, y, c[2] as i64 + dz)).copied()
+    };
     for &i in new {
         let p = &placed[i];
         let f = p.footprint(library);
         if f.z == 0 {
             continue;
         }
-        let under = f
-            .cells()
-            .any(|c| owner.contains_key(&(c[0] as i64, c[1] as i64, c[2] as i64 - 1)));
-        let over = f.cells().any(|c| {
-            owner
-                .get(&(c[0] as i64, c[1] as i64, c[2] as i64 + 1))
-                .is_some_and(|&o| o < i)
-        });
+        let under = f.cells().any(|c| at(c, -1).is_some());
+        let over = f.cells().any(|c| at(c, 1).is_some_and(|o| o < i));
         if !under && over {
-            let cx = (f.x0 + f.x1) as f64 / 2.0;
-            let cy = (f.y0 + f.y1) as f64 / 2.0;
+            let (cx, cy) = turn_point(
+                turns,
+                (f.x0 + f.x1) as f64 / 2.0,
+                (f.y0 + f.y1) as f64 / 2.0,
+            );
             let tip = project(cx, cy, f.z as f64);
             let tail = [tip[0], tip[1] + 2.2];
             let red = [200, 30, 30];
@@ -234,7 +261,158 @@ pub fn draw(placed: &[Placement], new: &[usize], library: &Library) -> Picture {
     if shapes.is_empty() {
         b = [0.0, 0.0, 1.0, 1.0];
     }
-    Picture { shapes, bounds: b }
+    Picture {
+        shapes,
+        bounds: b,
+        turns: turns % 4,
+    }
+}
+
+/// A new brick counts as seen when at least this share of the faces drawn
+/// for it shows in the picture (the rest hidden behind nearer bricks).
+pub const SEEN_SHARE: f64 = 0.2;
+
+/// Pixels per stud of the coverage test.
+const COVERAGE_SCALE: f64 = 6.0;
+
+/// For each of `new` (indices into the bricks drawn), the share of its
+/// drawn faces' area that shows in `pic` (0 when none of its faces is
+/// drawn at all: it is walled in), by drawing brick ids, nearer over
+/// farther, at a coarse scale.
+pub fn seen_shares(pic: &Picture, new: &[usize]) -> Vec<f64> {
+    const NONE: u32 = u32::MAX;
+    let [x0, y0, x1, y1] = pic.bounds;
+    let (w, h) = (
+        ((x1 - x0) * COVERAGE_SCALE).ceil() as usize + 1,
+        ((y1 - y0) * COVERAGE_SCALE).ceil() as usize + 1,
+    );
+    let mut canvas = Canvas {
+        w,
+        h,
+        px: vec![NONE; w * h],
+        origin: [x0, y0],
+        scale: COVERAGE_SCALE,
+    };
+    let mut alone = vec![0usize; new.len()];
+    let mut own = Canvas {
+        w,
+        h,
+        px: vec![false; w * h],
+        origin: [x0, y0],
+        scale: COVERAGE_SCALE,
+    };
+    for (k, &b) in new.iter().enumerate() {
+        own.px.fill(false);
+        for s in &pic.shapes {
+            if let Shape::Face(f) = s {
+                if f.brick == b {
+                    let pts: Vec<[f64; 2]> = f.points.iter().map(|p| own.at(*p)).collect();
+                    own.fill_convex(&pts, true);
+                }
+            }
+        }
+        alone[k] = own.px.iter().filter(|&&v| v).count();
+    }
+    for s in &pic.shapes {
+        if let Shape::Face(f) = s {
+            let pts: Vec<[f64; 2]> = f.points.iter().map(|p| canvas.at(*p)).collect();
+            canvas.fill_convex(&pts, f.brick as u32);
+        }
+    }
+    new.iter()
+        .zip(&alone)
+        .map(|(&b, &total)| {
+            if total == 0 {
+                return 0.0;
+            }
+            let seen = canvas.px.iter().filter(|&&v| v == b as u32).count();
+            seen as f64 / total as f64
+        })
+        .collect()
+}
+
+/// The build after a step, from the usual side unless a new brick would
+/// hide there (less than [`SEEN_SHARE`] of it showing): then turned the
+/// quarter turns that show the most new bricks (ties: the fewest turns,
+/// then the most shown in all), with a turn mark.
+pub fn draw_step(placed: &[Placement], new: &[usize], library: &Library) -> Picture {
+    let usual = draw(placed, new, library);
+    let score = |pic: &Picture| {
+        let shares = seen_shares(pic, new);
+        let seen = shares.iter().filter(|&&s| s >= SEEN_SHARE).count();
+        (seen, shares.iter().sum::<f64>())
+    };
+    let (seen, _) = score(&usual);
+    if seen == new.len() {
+        return usual;
+    }
+    let mut best = (usual, score_key(seen, 0.0));
+    for turns in [1, 3, 2] {
+        let pic = draw_turned(placed, new, library, turns);
+        let (seen, sum) = score(&pic);
+        let key = score_key(seen, sum);
+        if key > best.1 {
+            best = (pic, key);
+        }
+        if seen == new.len() {
+            break;
+        }
+    }
+    let mut pic = best.0;
+    if pic.turns != 0 {
+        pic.mark_turn();
+    }
+    pic
+}
+
+/// What a step's picture says of its view when it is turned: the sides of
+/// the model it shows (the usual view shows the +x and +y sides).
+pub fn view_note(turns: u8) -> Option<&'static str> {
+    match turns % 4 {
+        1 => Some("turned: seen from the +x, -y side"),
+        2 => Some("turned: seen from the -x, -y side"),
+        3 => Some("turned: seen from the -x, +y side"),
+        _ => None,
+    }
+}
+
+/// Orders views: more new bricks seen, then more seen in all (in
+/// thousandths, so that the usual view keeps a tie).
+fn score_key(seen: usize, sum: f64) -> (usize, u64) {
+    (seen, (sum * 1000.0).round() as u64)
+}
+
+impl Picture {
+    /// Adds the turn mark, a round arrow at the top right: the model is
+    /// shown turned (the booklet says by how much).
+    fn mark_turn(&mut self) {
+        let [_, y0, x1, _] = self.bounds;
+        let (cx, cy, r) = (x1 + 0.9, y0 + 0.9, 0.7);
+        let colour = [30, 90, 200];
+        let n = 10;
+        let pt = |k: usize| {
+            let t = std::f64::consts::PI * (0.2 + 1.4 * k as f64 / n as f64);
+            [cx + r * t.cos(), cy - r * t.sin()]
+        };
+        for k in 0..n {
+            self.shapes.push(Shape::Edge(Edge {
+                ends: [pt(k), pt(k + 1)],
+                colour,
+                width: 0.14,
+            }));
+        }
+        // The arrowhead at the arc's end.
+        let tip = pt(n);
+        for d in [[0.45, -0.1], [0.05, -0.45]] {
+            self.shapes.push(Shape::Edge(Edge {
+                ends: [tip, [tip[0] + d[0], tip[1] + d[1]]],
+                colour,
+                width: 0.14,
+            }));
+        }
+        self.bounds[2] = self.bounds[2].max(cx + r + 0.2);
+        self.bounds[1] = self.bounds[1].min(cy - r - 0.2);
+    }
 }
 
 /// The outline of a stud's top of fill `c`.
@@ -345,16 +523,16 @@ impl Raster {
 const SUPER: usize = 3;
 
 /// A white canvas drawn at `SUPER`× and averaged down.
-struct Canvas {
+struct Canvas<P = Rgb> {
     w: usize,
     h: usize,
-    px: Vec<Rgb>,
+    px: Vec<P>,
     /// Screen units → canvas pixels: `(p - origin) * scale`.
     origin: [f64; 2],
     scale: f64,
 }
 
-impl Canvas {
+impl<P: Copy> Canvas<P> {
     fn at(&self, p: [f64; 2]) -> [f64; 2] {
         [
             (p[0] - self.origin[0]) * self.scale,
@@ -363,7 +541,7 @@ impl Canvas {
     }
 
     /// Fills a convex polygon (canvas pixels), pixel centres inside.
-    fn fill_convex(&mut self, pts: &[[f64; 2]], c: Rgb) {
+    fn fill_convex(&mut self, pts: &[[f64; 2]], c: P) {
         if pts.len() < 3 {
             return;
         }
@@ -396,7 +574,7 @@ impl Canvas {
         }
     }
 
-    fn line(&mut self, a: [f64; 2], b: [f64; 2], width: f64, c: Rgb) {
+    fn line(&mut self, a: [f64; 2], b: [f64; 2], width: f64, c: P) {
         let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
         let len = (dx * dx + dy * dy).sqrt().max(1e-9);
         let (nx, ny) = (-dy / len * width / 2.0, dx / len * width / 2.0);
@@ -412,7 +590,7 @@ impl Canvas {
         );
     }
 
-    fn ellipse(&mut self, centre: [f64; 2], r: [f64; 2], c: Rgb) {
+    fn ellipse(&mut self, centre: [f64; 2], r: [f64; 2], c: P) {
         let n = 24;
         let pts: Vec<[f64; 2]> = (0..n)
             .map(|k| {
@@ -575,5 +753,62 @@ mod tests {
             Placement { z: 0, ..hanging[3] },
         ];
         assert_eq!(red(&draw(&on_plate, &[3], &lib)), 0);
+    }
+
+    #[test]
+    fn turning_four_times_is_no_turn() {
+        for (x, y) in [(0, 0), (3, -2), (-5, 7)] {
+            assert_eq!(turn_cell(4, x, y), (x, y));
+            assert_eq!(turn_cell(1, x, y), (-y - 1, x));
+            assert_eq!(turn_point(2, x as f64, y as f64), (-x as f64, -y as f64));
+        }
+    }
+
+    /// A 1x1 in the corner of the plate behind a tall block on its +x and
+    /// +y sides: hidden from the usual side.
+    fn corner_behind_block(lib: &Library) -> (Vec<Placement>, usize) {
+        let b11 = lib.index_of(10).unwrap();
+        let b22 = lib.index_of(12).unwrap();
+        // 2x2 columns five layers tall at (2, 0), (0, 2) and (2, 2).
+        let mut placed: Vec<Placement> = (0..5)
+            .flat_map(|z| {
+                [(2, 0), (0, 2), (2, 2)].map(|(x, y)| Placement::new(lib, b22, x, y, z, 0))
+            })
+            .collect();
+        placed.push(Placement::new(lib, b11, 0, 0, 0, 0));
+        let new = placed.len() - 1;
+        (placed, new)
+    }
+
+    #[test]
+    fn a_hidden_new_brick_turns_the_view_and_a_visible_one_does_not() {
+        let lib = Library::standard();
+        let (placed, new) = corner_behind_block(&lib);
+        let usual = draw(&placed, &[new], &lib);
+        let hidden = seen_shares(&usual, &[new])[0];
+        assert!(hidden < SEEN_SHARE, "{hidden}");
+        let step = draw_step(&placed, &[new], &lib);
+        assert_ne!(step.turns, 0);
+        assert!(view_note(step.turns).is_some());
+        let seen = seen_shares(&step, &[new])[0];
+        assert!(seen >= SEEN_SHARE, "{seen}");
+        // The turn mark: blue edges the usual picture lacks.
+        let blue = |p: &Picture| {
+            p.shapes
+                .iter()
+                .filter(|s| matches!(s, Shape::Edge(e) if e.colour == [30, 90, 200]))
+                .count()
+        };
+        assert!(blue(&step) > 0 && blue(&usual) == 0);
+        // A brick on top of the block shows from the usual side: no turn.
+        let b11 = lib.index_of(10).unwrap();
+        let mut on_top = placed.clone();
+        on_top.pop();
+        on_top.push(Placement::new(&lib, b11, 3, 3, 5, 0));
+        let top = on_top.len() - 1;
+        let pic = draw_step(&on_top, &[top], &lib);
+        assert_eq!(pic.turns, 0);
+        assert!(seen_shares(&pic, &[top])[0] >= SEEN_SHARE);
+        assert_eq!(view_note(0), None);
     }
 }
