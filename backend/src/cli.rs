@@ -156,6 +156,11 @@ struct InstructionsArgs {
     /// Paper size: `a4` or `letter`.
     #[arg(long, default_value = "a4", value_parser = brickplan_shared::instructions::booklet::Paper::parse)]
     page: brickplan_shared::instructions::booklet::Paper,
+    /// The colours bricks are drawn in: `kind` (each kind's display colour,
+    /// as the web app shows it) or `lego` (the catalogue colour the parts
+    /// list names).
+    #[arg(long, default_value = "kind", value_parser = brickplan_shared::instructions::picture::Palette::parse)]
+    colours: brickplan_shared::instructions::picture::Palette,
     /// Brick library (brickplan's or StableLego's form).
     #[arg(long, value_name = "LIB.json")]
     library: Option<PathBuf>,
@@ -791,9 +796,14 @@ fn export(a: ExportArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
 fn instructions(a: InstructionsArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let (library, _) = io::library(a.library.as_deref())?;
     let doc = io::read_json(&a.plan)?;
-    let (booklet, steps) =
-        ops::instructions(&doc, &library, None, a.bricks_per_step, a.page, &a.format)
-            .map_err(|e| InputError(format!("{}: {e}", a.plan.display())))?;
+    let options = ops::BookletOptions {
+        format: a.format.clone(),
+        size: a.bricks_per_step,
+        paper: a.page,
+        palette: a.colours,
+    };
+    let (booklet, steps) = ops::instructions(&doc, &library, None, &options)
+        .map_err(|e| InputError(format!("{}: {e}", a.plan.display())))?;
     io::write_bytes(&a.output, &booklet)?;
     writeln!(out, "{steps} steps written to {}", a.output.display())?;
     Ok(0)

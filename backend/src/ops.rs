@@ -356,31 +356,45 @@ pub struct InstructionSteps {
     pub title: String,
 }
 
-/// The instruction booklet of a plan document ([`instruction_steps`]) in
-/// `format` (one of [`INSTRUCTION_FORMATS`]) and its number of steps.
+/// How a booklet is made: its format (one of [`INSTRUCTION_FORMATS`]),
+/// step size, paper and colours.
+#[derive(Debug, Clone)]
+pub struct BookletOptions {
+    /// `html` or `pdf`.
+    pub format: String,
+    /// Bricks per step.
+    pub size: brickplan_shared::instructions::StepSize,
+    /// Paper size.
+    pub paper: brickplan_shared::instructions::booklet::Paper,
+    /// The colours the pictures draw bricks in.
+    pub palette: brickplan_shared::instructions::picture::Palette,
+}
+
+/// The instruction booklet of a plan document ([`instruction_steps`]) as
+/// `options` say, and its number of steps.
 pub fn instructions(
     doc: &serde_json::Value,
     library: &Library,
     target: Option<Shape>,
-    size: brickplan_shared::instructions::StepSize,
-    paper: brickplan_shared::instructions::booklet::Paper,
-    format: &str,
+    options: &BookletOptions,
 ) -> Result<(Vec<u8>, usize), String> {
     use brickplan_shared::instructions::{booklet, pdf};
+    let format = options.format.as_str();
     if !INSTRUCTION_FORMATS.contains(&format) {
         return Err(format!(
             "format: expected {}, got {format:?}",
             INSTRUCTION_FORMATS.join(", ")
         ));
     }
-    let s = instruction_steps(doc, library, target, size)?;
+    let s = instruction_steps(doc, library, target, options.size)?;
     let b = booklet::Booklet {
         title: &s.title,
         library,
         plan: &s.plan.steps,
         steps: &s.steps,
         mask: s.mask,
-        paper,
+        paper: options.paper,
+        palette: options.palette,
     };
     let bytes = match format {
         "pdf" => pdf::pdf(&b),

@@ -912,6 +912,8 @@ fn instructions_write_a_booklet_and_reject_bad_options() {
         "1..3",
         "--page",
         "letter",
+        "--colours",
+        "lego",
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let pdf = std::fs::read(&pdf_out).unwrap();

@@ -11,6 +11,7 @@ use brickplan_shared::brick::{Inventory, KindIx, Library};
 use brickplan_shared::env::BuildState;
 use brickplan_shared::grid::{Cell, Shape, VoxelSet};
 use brickplan_shared::instructions::booklet::{self, Booklet, Paper};
+use brickplan_shared::instructions::picture::Palette;
 use brickplan_shared::instructions::{group_steps, pdf, StepSize};
 use brickplan_shared::mask::{self, Mask, ScoreBoard};
 use brickplan_shared::placement::Placement;
@@ -162,6 +163,7 @@ impl Stepper {
             steps,
             mask: self.mask,
             paper,
+            palette: Palette::Kind,
         };
         let name = &self.shape.name;
         match format {

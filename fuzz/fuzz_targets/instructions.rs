@@ -1,13 +1,15 @@
 //! Instruction steps and the booklet on tiny shapes: the bytes pick a
 //! workspace of at most 4×4×3, its voxels and a step size; the planner's plan
 //! is grouped; the steps are the plan cut into runs of at most the step size,
-//! each passes the order check again, and the booklet has one step element
-//! per step.
+//! each passes the order check again, the booklet has one step element
+//! per step, and its PDF a page per booklet page.
 #![no_main]
 use brickplan_fuzz::{tiny_shape, Nodes};
 use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::BuildState;
 use brickplan_shared::instructions::booklet::{html, Booklet, Paper};
+use brickplan_shared::instructions::pdf::pdf;
+use brickplan_shared::instructions::picture::Palette;
 use brickplan_shared::instructions::{group_steps, order_safe, StepSize};
 use brickplan_shared::mask::Mask;
 use brickplan_shared::plan::search::SearchPlanner;
@@ -48,13 +50,24 @@ fuzz_target!(|data: &[u8]| {
             state.apply(*p);
         }
     }
-    let text = html(&Booklet {
+    let palette = if steps.len() % 2 == 0 {
+        Palette::Kind
+    } else {
+        Palette::Lego
+    };
+    let booklet = Booklet {
         title: "fuzz",
         library: &library,
         plan,
         steps: &steps,
         mask,
         paper: Paper::A4,
-    });
+        palette,
+    };
+    let text = html(&booklet);
     assert_eq!(text.matches("class=\"step\"").count(), steps.len());
+    let bytes = pdf(&booklet);
+    let pages = booklet.pages().len();
+    assert!(bytes.starts_with(b"%PDF-"));
+    assert!(String::from_utf8_lossy(&bytes).contains(&format!("/Count {pages}")));
 });

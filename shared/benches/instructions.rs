@@ -14,6 +14,7 @@ use brickplan_shared::env::BuildState;
 use brickplan_shared::format::{parse, plan::read_plan, shape::read_shape};
 use brickplan_shared::instructions::booklet::{html, Booklet, Paper};
 use brickplan_shared::instructions::pdf::pdf;
+use brickplan_shared::instructions::picture::Palette;
 use brickplan_shared::instructions::{group_steps, StepSize};
 use brickplan_shared::mask::Mask;
 use brickplan_shared::stability::Analyzer;
@@ -60,6 +61,7 @@ fn main() {
             steps: &steps,
             mask: Mask::Full,
             paper: Paper::A4,
+            palette: Palette::Kind,
         };
         let t = Instant::now();
         let text = html(&b);

@@ -172,6 +172,7 @@ fn read_pdf(bytes: &[u8]) -> (usize, Vec<Vec<u8>>) {
 fn the_pdf_booklet_has_the_html_pages_and_every_step_number() {
     use brickplan_shared::instructions::booklet::{html, Booklet, Page, Paper};
     use brickplan_shared::instructions::pdf::pdf;
+    use brickplan_shared::instructions::picture::Palette;
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/benchmarks/large/");
     let lib = Library::standard();
     let read = |f: &str| parse(&std::fs::read_to_string(format!("{root}{f}")).unwrap()).unwrap();
@@ -191,7 +192,8 @@ fn the_pdf_booklet_has_the_html_pages_and_every_step_number() {
         &Analyzer::new(),
     )
     .unwrap();
-    for paper in [Paper::A4, Paper::Letter] {
+    let mut sizes = Vec::new();
+    for (paper, palette) in [(Paper::A4, Palette::Kind), (Paper::Letter, Palette::Lego)] {
         let b = Booklet {
             title: "pyramid",
             library: &lib,
@@ -199,6 +201,7 @@ fn the_pdf_booklet_has_the_html_pages_and_every_step_number() {
             steps: &steps,
             mask: Mask::Full,
             paper,
+            palette,
         };
         let pages = b.pages();
         let bytes = pdf(&b);
@@ -219,5 +222,7 @@ fn the_pdf_booklet_has_the_html_pages_and_every_step_number() {
         let facts = format!("{} bricks in {} steps", plan.steps.len(), steps.len());
         assert!(shown.iter().any(|s| s == facts.as_bytes()), "{facts}");
         assert!(bytes.len() < 5_000_000, "{} bytes", bytes.len());
+        sizes.push(bytes);
     }
+    assert_ne!(sizes[0], sizes[1], "paper and colours change the file");
 }

@@ -647,7 +647,7 @@ fn designs_survive_kill_9_and_running_jobs_are_marked_interrupted() {
     // The same booklet as a PDF.
     let mut r = agent()
         .get(format!(
-            "{}/api/v1/designs/{id}/plans/{pid}/instructions?format=pdf&bricks_per_step=1..3",
+            "{}/api/v1/designs/{id}/plans/{pid}/instructions?format=pdf&bricks_per_step=1..3&colours=lego",
             s.url
         ))
         .call()
@@ -681,6 +681,7 @@ fn designs_survive_kill_9_and_running_jobs_are_marked_interrupted() {
         ("bricks_per_step=9", 422),
         ("page=a5", 422),
         ("format=docx", 422),
+        ("colours=rainbow", 422),
         ("pages=2", 400),
     ] {
         let (st, e) = get(

@@ -12,28 +12,47 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use crate::brick::{BrickKind, Library};
+use crate::brick::{BrickKind, Library, Rgb};
 use crate::error::{Error, Result};
 use crate::format::plan::Plan;
 use crate::placement::Placement;
 
-/// LDraw colour code, BrickLink colour id and colour name of a kind (the
-/// paper's figure colours, nearest catalogue colour; grey for other kinds).
-pub fn part_colour(kind: &BrickKind) -> (u32, u32, &'static str) {
+/// A LEGO catalogue colour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PartColour {
+    /// LDraw colour code.
+    pub ldraw: u32,
+    /// BrickLink colour id.
+    pub bricklink: u32,
+    /// The colour's name.
+    pub name: &'static str,
+    /// Its RGB (LDraw's value for the colour).
+    pub rgb: Rgb,
+}
+
+/// The catalogue colour a kind is bought in: the nearest catalogue colour
+/// of the paper's figure colour; grey for other kinds.
+pub fn part_colour(kind: &BrickKind) -> PartColour {
     let key = [
         kind.size[0].min(kind.size[1]),
         kind.size[0].max(kind.size[1]),
     ];
-    match key {
-        [1, 1] => (22, 24, "Purple"),
-        [1, 2] => (25, 4, "Orange"),
-        [1, 4] => (1, 7, "Blue"),
-        [1, 6] => (14, 3, "Yellow"),
-        [1, 8] => (4, 5, "Red"),
-        [2, 2] => (19, 2, "Tan"),
-        [2, 4] => (0, 11, "Black"),
-        [2, 6] => (320, 59, "Dark Red"),
-        _ => (71, 86, "Light Bluish Gray"),
+    let (ldraw, bricklink, name, rgb) = match key {
+        [1, 1] => (22, 24, "Purple", [0x81, 0x00, 0x7b]),
+        [1, 2] => (25, 4, "Orange", [0xfe, 0x8a, 0x18]),
+        [1, 4] => (1, 7, "Blue", [0x00, 0x55, 0xbf]),
+        [1, 6] => (14, 3, "Yellow", [0xf2, 0xcd, 0x37]),
+        [1, 8] => (4, 5, "Red", [0xc9, 0x1a, 0x09]),
+        [2, 2] => (19, 2, "Tan", [0xe4, 0xcd, 0x9e]),
+        [2, 4] => (0, 11, "Black", [0x1b, 0x2a, 0x34]),
+        [2, 6] => (320, 59, "Dark Red", [0x72, 0x0e, 0x0f]),
+        _ => (71, 86, "Light Bluish Gray", [0xa0, 0xa5, 0xa9]),
+    };
+    PartColour {
+        ldraw,
+        bricklink,
+        name,
+        rgb,
     }
 }
 
@@ -92,7 +111,7 @@ pub fn ldraw_steps(
         } else {
             "1 0 0 0 1 0 0 0 1"
         };
-        let (colour, _, _) = part_colour(kind);
+        let colour = part_colour(kind).ldraw;
         match &kind.ldraw {
             Some(part) => {
                 let _ = writeln!(out, "1 {colour} {x} {y} {z} {m} {part}.dat");
@@ -191,7 +210,7 @@ pub fn bricklink_xml(plan: &Plan, library: &Library) -> String {
     let mut out = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<INVENTORY>\n");
     for (k, n) in bill(plan) {
         let kind = library.kind(k);
-        let (_, colour, _) = part_colour(kind);
+        let colour = part_colour(kind).bricklink;
         let part = kind.ldraw.as_deref().unwrap_or(&kind.name);
         let _ = writeln!(
             out,
@@ -215,7 +234,7 @@ pub fn bom_csv(plan: &Plan, library: &Library) -> String {
     let mut out = String::from("part,name,brick_id,colour,count\n");
     for (k, n) in bill(plan) {
         let kind = library.kind(k);
-        let (_, _, colour) = part_colour(kind);
+        let colour = part_colour(kind).name;
         let _ = writeln!(
             out,
             "{},{},{},{colour},{n}",

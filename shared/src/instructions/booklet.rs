@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::ops::Range;
 
-use super::picture::draw;
+use super::picture::{draw_turned, Palette, Picture};
 use crate::brick::{KindIx, Library};
 use crate::format::export::part_colour;
 use crate::mask::Mask;
@@ -64,6 +64,8 @@ pub struct Booklet<'a> {
     pub mask: Mask,
     /// Paper size.
     pub paper: Paper,
+    /// The colours the pictures draw bricks in.
+    pub palette: Palette,
 }
 
 fn escape(s: &str) -> String {
@@ -82,10 +84,15 @@ fn parts(placements: &[Placement]) -> BTreeMap<KindIx, usize> {
     m
 }
 
-/// A picture of one brick of `kind` (the callouts and the bill of materials).
-fn brick_icon(library: &Library, kind: KindIx, width: f64) -> String {
+/// A picture of one brick of `kind` (the callouts and the bill of
+/// materials).
+pub fn brick_picture(library: &Library, kind: KindIx, palette: Palette) -> Picture {
     let p = Placement::new(library, kind, 0, 0, 0, 0);
-    draw(&[p], &[0], library).svg(width)
+    draw_turned(&[p], &[0], library, palette, 0)
+}
+
+fn brick_icon(library: &Library, kind: KindIx, palette: Palette, width: f64) -> String {
+    brick_picture(library, kind, palette).svg(width)
 }
 
 /// A picture as an inline PNG `<img>` (its size does not grow with the
@@ -172,13 +179,13 @@ impl Booklet<'_> {
     pub fn step_picture(&self, n: usize) -> super::picture::Picture {
         let range = self.steps[n].clone();
         let new: Vec<usize> = range.clone().collect();
-        super::picture::draw_step(&self.plan[..range.end], &new, self.library)
+        super::picture::draw_step(&self.plan[..range.end], &new, self.library, self.palette)
     }
 
     /// The finished model.
     pub fn cover_picture(&self) -> super::picture::Picture {
         let all: Vec<usize> = (0..self.plan.len()).collect();
-        draw(self.plan, &all, self.library)
+        draw_turned(self.plan, &all, self.library, self.palette, 0)
     }
 
     /// The cover's count line.
@@ -232,7 +239,7 @@ td, th {{ padding: 1mm 3mm; border-bottom: 1px solid #ddd; text-align: left; }}
     );
     let icons: BTreeMap<KindIx, String> = parts(b.plan)
         .into_keys()
-        .map(|k| (k, brick_icon(lib, k, 46.0)))
+        .map(|k| (k, brick_icon(lib, k, b.palette, 46.0)))
         .collect();
     let all_parts = b.parts();
     for page in b.pages() {
@@ -281,11 +288,11 @@ td, th {{ padding: 1mm 3mm; border-bottom: 1px solid #ddd; text-align: left; }}
                 );
                 for &(kind, count) in &all_parts[rows] {
                     let k = lib.kind(kind);
-                    let (_, _, colour) = part_colour(k);
+                    let colour = part_colour(k).name;
                     let _ = writeln!(
                         out,
                         "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{count}</td></tr>",
-                        brick_icon(lib, kind, 40.0),
+                        brick_icon(lib, kind, b.palette, 40.0),
                         escape(&k.name),
                         escape(k.ldraw.as_deref().unwrap_or("—")),
                         colour
@@ -328,6 +335,7 @@ mod tests {
             steps: &steps,
             mask: Mask::Full,
             paper: Paper::Letter,
+            palette: Palette::Kind,
         });
         assert_eq!(html.matches("class=\"step\"").count(), 2);
         assert!(html.contains("data-step=\"2\""));
@@ -364,6 +372,7 @@ mod tests {
             steps: &steps,
             mask: Mask::Full,
             paper: Paper::A4,
+            palette: Palette::Kind,
         };
         assert_eq!(
             b.pages(),

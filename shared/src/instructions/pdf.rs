@@ -10,11 +10,10 @@ use std::collections::BTreeMap;
 use pdf_writer::types::{LineCapStyle, LineJoinStyle};
 use pdf_writer::{Content, Filter, Finish, Name, Pdf, Rect, Ref, Str};
 
-use super::booklet::{checked_with, Booklet, Page, Paper, MARGIN_MM};
-use super::picture::{draw, Picture, Shape};
+use super::booklet::{brick_picture, checked_with, Booklet, Page, Paper, MARGIN_MM};
+use super::picture::{Picture, Shape};
 use crate::brick::{KindIx, Rgb};
 use crate::format::export::part_colour;
-use crate::placement::Placement;
 
 /// Points per mm.
 const PT: f64 = 72.0 / 25.4;
@@ -43,11 +42,7 @@ pub fn pdf(b: &Booklet<'_>) -> Vec<u8> {
     // Each kind's picture once.
     let mut icons: BTreeMap<KindIx, (Ref, [f64; 4])> = BTreeMap::new();
     for (kind, _) in b.parts() {
-        let pic = draw(
-            &[Placement::new(b.library, kind, 0, 0, 0, 0)],
-            &[0],
-            b.library,
-        );
+        let pic = brick_picture(b.library, kind, b.palette);
         let mut c = Content::new();
         shapes(&mut c, &pic);
         let id = w.alloc();
@@ -476,7 +471,7 @@ impl Writer {
             place(c, kind, icons[&kind].1, cols[0], ry - 8.0, 34.0, 30.0);
             used.push(kind);
             c.set_fill_gray(0.13);
-            let (_, _, colour) = part_colour(k);
+            let colour = part_colour(k).name;
             let part = k.ldraw.as_deref().unwrap_or("—");
             for (t, cx) in [k.name.as_str(), part, colour, &count.to_string()]
                 .iter()
@@ -581,6 +576,7 @@ mod tests {
     use super::*;
     use crate::brick::Library;
     use crate::mask::Mask;
+    use crate::placement::Placement;
 
     #[test]
     fn text_is_encoded_for_the_standard_fonts() {
@@ -620,6 +616,7 @@ mod tests {
             steps: &steps,
             mask: Mask::Full,
             paper: Paper::Letter,
+            palette: super::super::picture::Palette::Kind,
         };
         let bytes = pdf(&b);
         assert!(bytes.starts_with(b"%PDF-"));

@@ -15,7 +15,8 @@
 use std::collections::HashMap;
 use std::fmt::Write as _;
 
-use crate::brick::{Library, Rgb};
+use crate::brick::{BrickKind, Library, Rgb};
+use crate::format::export::part_colour;
 use crate::placement::Placement;
 
 /// A layer's height in studs (a brick is 9.6 mm tall, a stud pitch 8 mm).
@@ -84,10 +85,44 @@ fn shade(c: Rgb, f: f64) -> Rgb {
     c.map(|v| (v as f64 * f).round().clamp(0.0, 255.0) as u8)
 }
 
+/// The colours bricks are drawn in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Palette {
+    /// Each kind's own display colour (the paper's figure colours for the
+    /// standard kinds), as the web app shows them.
+    #[default]
+    Kind,
+    /// The LEGO catalogue colour each kind is bought in (the parts list's
+    /// and the BrickLink list's colour: [`part_colour`]).
+    Lego,
+}
+
+impl Palette {
+    /// The names, as `--colours` and `?colours=` take them.
+    pub const NAMES: [&'static str; 2] = ["kind", "lego"];
+
+    /// By name: `kind` or `lego`.
+    pub fn parse(s: &str) -> Result<Palette, String> {
+        match s {
+            "kind" => Ok(Palette::Kind),
+            "lego" => Ok(Palette::Lego),
+            _ => Err(format!("expected kind or lego, got {s:?}")),
+        }
+    }
+
+    /// The colour a brick of `kind` is drawn in.
+    pub fn colour(self, kind: &BrickKind) -> Rgb {
+        match self {
+            Palette::Kind => kind.colour,
+            Palette::Lego => part_colour(kind).rgb,
+        }
+    }
+}
+
 /// The build of `placed` (in order) with `new` (indices into `placed`)
-/// highlighted, from the usual side.
+/// highlighted, from the usual side, in the kinds' colours.
 pub fn draw(placed: &[Placement], new: &[usize], library: &Library) -> Picture {
-    draw_turned(placed, new, library, 0)
+    draw_turned(placed, new, library, Palette::Kind, 0)
 }
 
 /// A point `(x, y)` of the plate after the model is turned `turns` quarter
@@ -105,7 +140,13 @@ fn turn_cell(turns: u8, x: i64, y: i64) -> (i64, i64) {
 
 /// [`draw`] with the model turned `turns` quarter turns about the vertical
 /// (0 to 3; the three-quarter view then shows other sides).
-pub fn draw_turned(placed: &[Placement], new: &[usize], library: &Library, turns: u8) -> Picture {
+pub fn draw_turned(
+    placed: &[Placement],
+    new: &[usize],
+    library: &Library,
+    palette: Palette,
+    turns: u8,
+) -> Picture {
     // Cell (turned) → brick index.
     let mut owner: HashMap<(i64, i64, i64), usize> = HashMap::new();
     for (i, p) in placed.iter().enumerate() {
@@ -120,12 +161,8 @@ pub fn draw_turned(placed: &[Placement], new: &[usize], library: &Library, turns
     cells.sort_by_key(|((x, y, z), _)| (6 * (x + y) + 5 * z, *z, *x));
     let mut shapes = Vec::new();
     for ((x, y, z), b) in cells {
-        let kind = library.kind(placed[b].kind);
-        let base = if is_new(b) {
-            kind.colour
-        } else {
-            washed(kind.colour)
-        };
+        let colour = palette.colour(library.kind(placed[b].kind));
+        let base = if is_new(b) { colour } else { washed(colour) };
         let edge_colour = if is_new(b) {
             [20, 20, 20]
         } else {
@@ -335,8 +372,13 @@ pub fn seen_shares(pic: &Picture, new: &[usize]) -> Vec<f64> {
 /// hide there (less than [`SEEN_SHARE`] of it showing): then turned the
 /// quarter turns that show the most new bricks (ties: the fewest turns,
 /// then the most shown in all), with a turn mark.
-pub fn draw_step(placed: &[Placement], new: &[usize], library: &Library) -> Picture {
-    let usual = draw(placed, new, library);
+pub fn draw_step(
+    placed: &[Placement],
+    new: &[usize],
+    library: &Library,
+    palette: Palette,
+) -> Picture {
+    let usual = draw_turned(placed, new, library, palette, 0);
     let score = |pic: &Picture| {
         let shares = seen_shares(pic, new);
         let seen = shares.iter().filter(|&&s| s >= SEEN_SHARE).count();
@@ -348,7 +390,7 @@ pub fn draw_step(placed: &[Placement], new: &[usize], library: &Library) -> Pict
     }
     let mut best = (usual, score_key(seen, 0.0));
     for turns in [1, 3, 2] {
-        let pic = draw_turned(placed, new, library, turns);
+        let pic = draw_turned(placed, new, library, palette, turns);
         let (seen, sum) = score(&pic);
         let key = score_key(seen, sum);
         if key > best.1 {
@@ -756,6 +798,31 @@ mod tests {
     }
 
     #[test]
+    fn the_lego_palette_draws_the_catalogue_colours() {
+        let lib = Library::standard();
+        let b24 = lib.index_of(2).unwrap();
+        let p = [Placement::new(&lib, b24, 0, 0, 0, 0)];
+        let tops = |palette| -> Vec<Rgb> {
+            draw_turned(&p, &[0], &lib, palette, 0)
+                .shapes
+                .iter()
+                .filter_map(|s| match s {
+                    Shape::Face(f) => Some(f.fill),
+                    _ => None,
+                })
+                .collect()
+        };
+        let lego = part_colour(lib.kind(b24)).rgb;
+        assert!(tops(Palette::Lego).contains(&lego));
+        assert!(!tops(Palette::Kind).contains(&lego));
+        assert!(tops(Palette::Kind).contains(&lib.kind(b24).colour));
+        assert_eq!(Palette::parse("lego"), Ok(Palette::Lego));
+        assert!(Palette::parse("rainbow")
+            .unwrap_err()
+            .contains("kind or lego"));
+    }
+
+    #[test]
     fn turning_four_times_is_no_turn() {
         for (x, y) in [(0, 0), (3, -2), (-5, 7)] {
             assert_eq!(turn_cell(4, x, y), (x, y));
@@ -787,7 +854,7 @@ mod tests {
         let usual = draw(&placed, &[new], &lib);
         let hidden = seen_shares(&usual, &[new])[0];
         assert!(hidden < SEEN_SHARE, "{hidden}");
-        let step = draw_step(&placed, &[new], &lib);
+        let step = draw_step(&placed, &[new], &lib, Palette::Kind);
         assert_ne!(step.turns, 0);
         assert!(view_note(step.turns).is_some());
         let seen = seen_shares(&step, &[new])[0];
@@ -806,7 +873,7 @@ mod tests {
         on_top.pop();
         on_top.push(Placement::new(&lib, b11, 3, 3, 5, 0));
         let top = on_top.len() - 1;
-        let pic = draw_step(&on_top, &[top], &lib);
+        let pic = draw_step(&on_top, &[top], &lib, Palette::Kind);
         assert_eq!(pic.turns, 0);
         assert!(seen_shares(&pic, &[top])[0] >= SEEN_SHARE);
         assert_eq!(view_note(0), None);

@@ -262,8 +262,8 @@ pub async fn export_design_plan(
         .into_response())
 }
 
-/// `?format=&bricks_per_step=&page=` of a booklet (another parameter is an
-/// error).
+/// `?format=&bricks_per_step=&page=&colours=` of a booklet (another
+/// parameter is an error).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InstructionsQuery {
@@ -273,6 +273,8 @@ pub struct InstructionsQuery {
     pub bricks_per_step: Option<String>,
     /// `a4` (default) or `letter`.
     pub page: Option<String>,
+    /// `kind` (default) or `lego`.
+    pub colours: Option<String>,
 }
 
 /// A stored plan's building instructions: steps of a few bricks, each safe
@@ -282,7 +284,8 @@ pub struct InstructionsQuery {
     params(("id" = i64, Path, description = "Design id"), ("pid" = i64, Path, description = "Plan id"),
            ("format" = Option<String>, Query, description = "html (default) or pdf"),
            ("bricks_per_step" = Option<String>, Query, description = "MIN..MAX or N, 1 to 7 (default 1..7)"),
-           ("page" = Option<String>, Query, description = "a4 (default) or letter")),
+           ("page" = Option<String>, Query, description = "a4 (default) or letter"),
+           ("colours" = Option<String>, Query, description = "kind (default: each kind's display colour) or lego (the catalogue colours the parts list names)")),
     responses((status = 200, description = "The booklet: text/html, or application/pdf for format=pdf",
                content(("text/html"), ("application/pdf"))),
               (status = 404, body = ErrorBody), (status = 422, body = ErrorBody),
@@ -292,7 +295,7 @@ pub async fn design_plan_instructions(
     Path((id, pid)): Path<(i64, i64)>,
     Query(q): Query<InstructionsQuery>,
 ) -> Result<Response, ApiError> {
-    use brickplan_shared::instructions::{booklet::Paper, StepSize};
+    use brickplan_shared::instructions::{booklet::Paper, picture::Palette, StepSize};
     let format = q
         .format
         .clone()
@@ -316,6 +319,11 @@ pub async fn design_plan_instructions(
         .as_deref()
         .map_or(Ok(Paper::A4), Paper::parse)
         .map_err(|e| ApiError::invalid("page", format!("page: {e}")))?;
+    let palette = q
+        .colours
+        .as_deref()
+        .map_or(Ok(Palette::Kind), Palette::parse)
+        .map_err(|e| ApiError::invalid("colours", format!("colours: {e}")))?;
     let design =
         s.db.design(id)?
             .ok_or_else(|| ApiError::not_found("design", id))?;
@@ -333,7 +341,13 @@ pub async fn design_plan_instructions(
     let (booklet, _) = s
         .pool
         .run(ticket, move || {
-            ops::instructions(&doc, &library, target, size, paper, &format)
+            let options = ops::BookletOptions {
+                format,
+                size,
+                paper,
+                palette,
+            };
+            ops::instructions(&doc, &library, target, &options)
         })
         .await?
         .map_err(|e| ApiError::invalid("plan", format!("plan: {e}")))?;

@@ -298,6 +298,11 @@ pub fn apply(doc: &mut Value, library: &Library) {
             json!({ "enum": crate::ops::INSTRUCTION_FORMATS }),
         ),
         (booklet, "page", json!({ "enum": ["a4", "letter"] })),
+        (
+            booklet,
+            "colours",
+            json!({ "enum": brickplan_shared::instructions::picture::Palette::NAMES }),
+        ),
         (booklet, "bricks_per_step", sizes),
     ] {
         if let Some(params) = doc["paths"][path]["get"]["parameters"].as_array_mut() {
