@@ -86,7 +86,9 @@ pub enum GroupError {
 /// docs). Bricks of one layer and one region stay together: once a step has
 /// `size.min` bricks, it ends where the next brick changes layer, and once
 /// it has half of `size.max` too, where the next brick lies more than
-/// [`REGION_GAP`] studs from the step's bricks.
+/// [`REGION_GAP`] studs from the step's bricks and is not the mirror image
+/// of one of them (mirror halves: about the plan's middle across x or y,
+/// or both).
 pub fn group_steps(
     start: &BuildState,
     plan: &[Placement],
@@ -96,6 +98,7 @@ pub fn group_steps(
 ) -> Result<Vec<Range<usize>>, GroupError> {
     let mut state = start.clone();
     let mut memo = memo();
+    let mirror = Mirror::of(&state, plan);
     let mut steps = Vec::new();
     let mut i = 0;
     while i < plan.len() {
@@ -113,7 +116,10 @@ pub fn group_steps(
             if n >= size.min && plan[end].z != plan[end - 1].z {
                 break;
             }
-            if n >= size.min.max(size.max / 2) && !near(&state, &plan[i..end], &plan[end]) {
+            if n >= size.min.max(size.max / 2)
+                && !near(&state, &plan[i..end], &plan[end])
+                && !mirror.pairs(&state, &plan[i..end], &plan[end])
+            {
                 break;
             }
             // The orders without the new brick were checked already.
@@ -144,6 +150,45 @@ fn near(state: &BuildState, step: &[Placement], next: &Placement) -> bool {
         let gap_y = f.y0.saturating_sub(n.y1).max(n.y0.saturating_sub(f.y1));
         gap_x.max(gap_y) <= REGION_GAP
     })
+}
+
+/// The plan's middle planes: a footprint `[x0, x1)` mirrors to
+/// `[sx - x1, sx - x0)` across x (likewise y).
+struct Mirror {
+    sx: i64,
+    sy: i64,
+}
+
+impl Mirror {
+    fn of(state: &BuildState, plan: &[Placement]) -> Mirror {
+        let lib = &state.library;
+        let (mut x0, mut x1, mut y0, mut y1) = (i64::MAX, i64::MIN, i64::MAX, i64::MIN);
+        for p in plan {
+            let f = p.footprint(lib);
+            x0 = x0.min(f.x0 as i64);
+            x1 = x1.max(f.x1 as i64);
+            y0 = y0.min(f.y0 as i64);
+            y1 = y1.max(f.y1 as i64);
+        }
+        Mirror {
+            sx: x0 + x1,
+            sy: y0 + y1,
+        }
+    }
+
+    /// Whether `next` is the mirror image of a brick of `step`.
+    fn pairs(&self, state: &BuildState, step: &[Placement], next: &Placement) -> bool {
+        let lib = &state.library;
+        let n = next.footprint(lib);
+        let (nx, ny) = ((n.x0 as i64, n.x1 as i64), (n.y0 as i64, n.y1 as i64));
+        step.iter().any(|p| {
+            let f = p.footprint(lib);
+            let (fx, fy) = ((f.x0 as i64, f.x1 as i64), (f.y0 as i64, f.y1 as i64));
+            let mx = (self.sx - fx.1, self.sx - fx.0);
+            let my = (self.sy - fy.1, self.sy - fy.0);
+            f.z == n.z && (nx, ny) != (fx, fy) && [(mx, fy), (fx, my), (mx, my)].contains(&(nx, ny))
+        })
+    }
 }
 
 /// Whether `b` attaches to `a`: their footprints overlap in neighbouring
@@ -322,6 +367,33 @@ mod tests {
         let size = StepSize { min: 1, max: 2 };
         let steps = group_steps(&start, &plan, Mask::Full, size, &analyzer).unwrap();
         assert_eq!(steps, vec![0..2, 2..3, 3..4]);
+    }
+
+    #[test]
+    fn mirror_halves_stay_in_one_step_and_other_far_bricks_do_not() {
+        let lib = Library::standard();
+        let b24 = kind(&lib, 2);
+        let at = |x: u32| Placement::new(&lib, b24, x, 0, 0, 1);
+        // Three bricks on the left of a 24-stud row, then the mirror image
+        // of the first (20..24), then the gap filled towards the middle.
+        let plan = vec![at(0), at(4), at(8), at(20), at(16), at(12)];
+        let start = state_for(&plan, &lib, Dims::new(24, 2, 1).unwrap());
+        let analyzer = Analyzer::new();
+        let steps = group_steps(&start, &plan, Mask::Full, StepSize::DEFAULT, &analyzer).unwrap();
+        assert_eq!(steps, vec![0..6]);
+        // A far brick that mirrors none (a 1x2 at 18..20; 4..6 would be
+        // its image): a new step.
+        let b12 = kind(&lib, 9);
+        let plan = vec![
+            at(0),
+            at(4),
+            at(8),
+            Placement::new(&lib, b12, 18, 0, 0, 1),
+            at(20),
+        ];
+        let start = state_for(&plan, &lib, Dims::new(24, 2, 1).unwrap());
+        let steps = group_steps(&start, &plan, Mask::Full, StepSize::DEFAULT, &analyzer).unwrap();
+        assert_eq!(steps[0], 0..3, "{steps:?}");
     }
 
     #[test]
