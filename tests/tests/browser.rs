@@ -304,6 +304,23 @@ fn the_page_plans_an_example_and_draws_it() {
     assert!(colours > 8, "a blank canvas: {colours} colours");
     assert!(share > 0.1, "too little of the view shows bricks: {share}");
 
+    // Its instruction steps, grouped in the page: fewer steps than bricks,
+    // the last step's bricks all highlighted, and still drawn.
+    browser.open(&format!("{url}/?example=arch&plan=1&instructions=1"));
+    let status = browser.wait_status("the instruction steps", 90, |s| {
+        s.get("instruction_steps").is_some()
+    });
+    let grouped = status["instruction_steps"].as_u64().unwrap_or(0);
+    assert!(
+        (1..server_steps as u64).contains(&grouped),
+        "{grouped} instruction steps for {server_steps} bricks: {status}"
+    );
+    let highlighted = status["highlighted"].as_u64().unwrap_or(0);
+    assert!((1..=7).contains(&highlighted), "{status}");
+    let (colours, _) = picture_stats(&browser.screenshot());
+    assert!(colours > 8, "a blank canvas: {colours} colours");
+    eprintln!("arch in the page: {grouped} instruction steps for {server_steps} bricks");
+
     // The same example planned by the server's job API, followed by the page.
     browser.open(&format!("{url}/?example=arch&plan=server"));
     let title = browser.wait_title(&["planned", "no plan", "failed"], 90);

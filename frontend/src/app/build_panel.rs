@@ -6,12 +6,13 @@ use super::*;
 impl App {
     pub(super) fn build_panel(&mut self, ui: &mut egui::Ui) {
         let lib = self.session.library.clone();
-        let Some(st) = self.session.stepper.as_mut() else {
+        if self.session.stepper.is_none() {
             ui.weak("Plan the shape to step through its build.");
             return;
-        };
+        }
         ui.heading("Build");
         // Instruction steps: a few bricks each, safe in any order.
+        let mut regroup = false;
         ui.horizontal(|ui| {
             let was = self.view.instructions;
             ui.checkbox(&mut self.view.instructions, "instruction steps")
@@ -27,21 +28,14 @@ impl App {
                         ui.selectable_value(&mut self.view.step_size, size, size_label(size));
                     }
                 });
-            if self.view.instructions && (!was || before != self.view.step_size) {
-                let at = st.step;
-                match st.group(&lib, self.view.step_size, &self.analyzer) {
-                    // Show the instruction step the build is in.
-                    Ok(steps) => {
-                        let k = steps.iter().take_while(|r| r.end < at).count();
-                        st.go_instruction(k + 1);
-                    }
-                    Err(e) => {
-                        self.view.instructions = false;
-                        self.notice = Some(format!("cannot group the plan: {e}"));
-                    }
-                }
-            }
+            regroup = self.view.instructions && (!was || before != self.view.step_size);
         });
+        if regroup {
+            self.group_instructions();
+        }
+        let Some(st) = self.session.stepper.as_mut() else {
+            return;
+        };
         let grouped = st.instruction_steps().map(<[_]>::len);
         if let (true, Some(count)) = (self.view.instructions, grouped) {
             let mut k = st.instruction_step();
@@ -200,6 +194,31 @@ impl App {
                 }
             }
         });
+    }
+
+    /// Groups the plan into instruction steps of the chosen size and shows
+    /// the one the build is in; reports their number in `#status`.
+    pub(super) fn group_instructions(&mut self) {
+        let lib = self.session.library.clone();
+        let Some(st) = self.session.stepper.as_mut() else {
+            return;
+        };
+        let at = st.step;
+        match st.group(&lib, self.view.step_size, &self.analyzer) {
+            Ok(steps) => {
+                let (count, k) = (steps.len(), steps.iter().take_while(|r| r.end < at).count());
+                st.go_instruction(k + 1);
+                let highlighted = st.highlighted(true);
+                self.report(
+                    serde_json::json!({ "instruction_steps": count, "highlighted": highlighted }),
+                    None,
+                );
+            }
+            Err(e) => {
+                self.view.instructions = false;
+                self.notice = Some(format!("cannot group the plan: {e}"));
+            }
+        }
     }
 
     pub(super) fn legend(&self, ui: &mut egui::Ui) {

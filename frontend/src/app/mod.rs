@@ -2,7 +2,8 @@
 //! page or on the server, and step through the build brick by brick.
 //!
 //! Test hooks in the URL: `?example=NAME` opens an example, `?shape=JSON` a
-//! shape, `&plan=1` plans it at once in the page (`&plan=server` on the server), `?bench=N` measures the frame time of an
+//! shape, `&plan=1` plans it at once in the page (`&plan=server` on the server), `&instructions=1`
+//! then shows its instruction steps, `?bench=N` measures the frame time of an
 //! N-voxel scene; the page reports in its title and `#status` element.
 //!
 //! Input: mouse and touch on the 3D view (left drag orbits, right or middle
@@ -147,6 +148,8 @@ struct SceneCache {
 /// The URL's test hooks and what the page reports about itself (`#status`).
 struct TestHooks {
     auto_plan: Option<Planner>,
+    /// `&instructions=1`: once planned, show the instruction steps.
+    auto_instructions: bool,
     /// `?train=STEPS`: start a training job on the server.
     auto_train: Option<u64>,
     /// `?plan=policy` (with `train`): plan with the trained policy once stored.
@@ -289,6 +292,7 @@ impl App {
             },
             hooks: TestHooks {
                 auto_plan,
+                auto_instructions: web::query("instructions").is_some(),
                 auto_train,
                 auto_policy_plan,
                 bench,
@@ -375,6 +379,10 @@ impl App {
                         self.mode = Mode::Build;
                         let name = self.session.design.name.clone();
                         let plan_ms = web::now_ms() - self.hooks.plan_started_ms;
+                        if self.hooks.auto_instructions {
+                            self.view.instructions = true;
+                            self.group_instructions();
+                        }
                         self.report(
                             serde_json::json!({ "planned": true, "shape": name, "steps": steps, "plan_ms": plan_ms }),
                             Some(&format!("brickplan: planned {name}: {steps} steps")),
