@@ -310,6 +310,28 @@ impl Stepper {
     }
 }
 
+/// The probe's orientations of `kind` with how each lies: one for a square
+/// kind ("either way"), else "along x" and "along y" by the extent each
+/// orientation really has (a 1x2's orientation 0 lies along y).
+pub fn orientations(library: &Library, kind: KindIx) -> Vec<(u8, &'static str)> {
+    let k = library.kind(kind);
+    let (dx, dy) = k.extent(0);
+    if dx == dy {
+        return vec![(0, "either way")];
+    }
+    let along = |ori: u8| {
+        let (dx, dy) = k.extent(ori);
+        if dx > dy {
+            "along x"
+        } else {
+            "along y"
+        }
+    };
+    let mut v = vec![(0, along(0)), (1, along(1))];
+    v.sort_by_key(|o| o.1);
+    v
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -423,6 +445,31 @@ mod tests {
         assert!((worst - reported).abs() < 1e-6, "{worst} vs {reported}");
         s.go(0);
         assert!(s.stress(&lib, &an).is_empty());
+    }
+
+    #[test]
+    fn the_probe_names_orientations_by_how_the_brick_lies() {
+        let lib = Library::standard();
+        for k in 0..lib.len() {
+            let kind = lib.kind(k);
+            let os = orientations(&lib, k);
+            if kind.size[0] == kind.size[1] {
+                assert_eq!(os.len(), 1, "{}", kind.name);
+                continue;
+            }
+            assert_eq!(os.len(), 2);
+            for (ori, label) in os {
+                let f = Placement::new(&lib, k, 0, 0, 0, ori).footprint(&lib);
+                let along_x = f.x1 - f.x0 > f.y1 - f.y0;
+                assert_eq!(label == "along x", along_x, "{} ori {ori}", kind.name);
+            }
+        }
+        // The 1x2 of the report: orientation 0 lies along y.
+        let b12 = lib.index_of(9).unwrap();
+        assert_eq!(
+            orientations(&lib, b12),
+            vec![(1, "along x"), (0, "along y")]
+        );
     }
 
     #[test]

@@ -93,7 +93,7 @@ impl App {
             if ui.button("⏮").on_hover_text("Home").clicked() {
                 step = 0;
             }
-            if ui.button("◀").on_hover_text("←").clicked() {
+            if ui.button("◀").on_hover_text("Left arrow key").clicked() {
                 step = step.saturating_sub(1);
                 self.playing = false;
             }
@@ -104,7 +104,7 @@ impl App {
                 }
                 self.playing = !self.playing;
             }
-            if ui.button("▶|").on_hover_text("→").clicked() {
+            if ui.button("▶|").on_hover_text("Right arrow key").clicked() {
                 step = (step + 1).min(n);
                 self.playing = false;
             }
@@ -170,8 +170,13 @@ impl App {
                         ui.selectable_value(&mut self.probe.kind, k, lib.kind(k).name.clone());
                     }
                 });
-            ui.selectable_value(&mut self.probe.ori, 0, "along x");
-            ui.selectable_value(&mut self.probe.ori, 1, "along y");
+            let orientations = crate::stepper::orientations(&lib, self.probe.kind);
+            if !orientations.iter().any(|o| o.0 == self.probe.ori) {
+                self.probe.ori = orientations[0].0;
+            }
+            for (ori, label) in orientations {
+                ui.selectable_value(&mut self.probe.ori, ori, label);
+            }
         });
         if let Some(w) = &self.probe.why {
             ui.label(w);

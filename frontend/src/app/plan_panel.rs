@@ -102,7 +102,7 @@ impl App {
                 ui.label(format!("✔ planned: {steps} steps"));
             }
             Status::Failed(why) => {
-                ui.colored_label(egui::Color32::from_rgb(230, 90, 80), format!("✘ {why}"));
+                ui.colored_label(egui::Color32::from_rgb(230, 90, 80), format!("✖ {why}"));
             }
         }
     }

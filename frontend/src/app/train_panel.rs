@@ -124,7 +124,7 @@ impl App {
                     }
                 }
                 TrainStatus::Failed(why) => {
-                    ui.colored_label(egui::Color32::from_rgb(230, 90, 80), format!("✘ {why}"));
+                    ui.colored_label(egui::Color32::from_rgb(230, 90, 80), format!("✖ {why}"));
                 }
             }
             if !self.train.curve.points.is_empty() {
