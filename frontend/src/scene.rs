@@ -4,10 +4,63 @@
 //! highlighted, later ones ghosted, optionally coloured by stress, with studs.
 
 use brickplan_shared::brick::{Library, Rgb};
-use brickplan_shared::grid::{Dims, VoxelSet};
+use brickplan_shared::grid::{Cell, Dims, VoxelSet};
 use brickplan_shared::placement::Placement;
 
 use crate::camera::LAYER_HEIGHT;
+use crate::sculpt::Design;
+use crate::stepper::Stepper;
+
+/// What the drawn boxes depend on: the scene is built again when it
+/// changes (the plate's size included, so a new workspace redraws even when
+/// the voxels stay the same).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneKey {
+    /// Drawing the plan's bricks (else the design's voxels).
+    pub build: bool,
+    /// The workspace: the plate.
+    pub dims: Dims,
+    /// The design's voxels: how many, and a hash of them.
+    pub voxels: (usize, u64),
+    /// The plan shown: its steps, the step shown, the bricks highlighted.
+    pub plan: (usize, usize, usize),
+    /// Studs, ghosts, heat map.
+    pub options: [bool; 3],
+}
+
+impl SceneKey {
+    /// The key of what the view shows: the design, the plan (when `build`)
+    /// and the view options; `instructions` highlights a whole instruction
+    /// step.
+    pub fn new(
+        design: &Design,
+        stepper: Option<&Stepper>,
+        build: bool,
+        options: [bool; 3],
+        instructions: bool,
+    ) -> SceneKey {
+        SceneKey {
+            build,
+            dims: design.dims(),
+            voxels: (design.voxels().len(), hash_cells(design.voxels().iter())),
+            plan: stepper.map_or((0, 0, 0), |s| {
+                (s.len(), s.step, s.highlighted(instructions))
+            }),
+            options,
+        }
+    }
+}
+
+/// An FNV-1a hash of cells, in order.
+pub fn hash_cells(cells: impl Iterator<Item = Cell>) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for c in cells {
+        for v in c {
+            h = (h ^ u64::from(v)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    h
+}
 
 /// One box: its lower corner and size in world units and its colour
 /// (linear-ish RGBA, alpha < 1 is drawn as a ghost).
@@ -239,6 +292,23 @@ mod tests {
         bricks(&steps, &lib, BuildLook { current: 2, ..look }, &mut out);
         assert_eq!(out[0].colour, out[1].colour);
         assert_ne!(out[0].colour, base);
+    }
+
+    #[test]
+    fn the_scene_key_changes_with_the_workspace_the_voxels_and_the_step() {
+        let mut d = Design::empty("d", Dims::new(8, 2, 4).unwrap());
+        let opts = [true, true, false];
+        let key = |d: &Design| SceneKey::new(d, None, false, opts, false);
+        let k0 = key(&d);
+        assert_eq!(k0, key(&d));
+        // A new workspace with the same (no) voxels: the plate changes.
+        d.resize(Dims::new(6, 6, 4).unwrap());
+        assert!(d.voxels().is_empty());
+        assert_ne!(key(&d), k0);
+        let k1 = key(&d);
+        d.add([1, 1, 0]);
+        assert_ne!(key(&d), k1);
+        assert_ne!(SceneKey::new(&d, None, false, [false; 3], false), key(&d));
     }
 
     #[test]

@@ -28,7 +28,7 @@ use eframe::egui;
 
 use crate::camera::{pick, project, Camera, Hit, LAYER_HEIGHT};
 use crate::render::Frame;
-use crate::scene::{self, BoxInstance, BuildLook};
+use crate::scene::{self, BoxInstance, BuildLook, SceneKey};
 use crate::session::{Planner, Session, Status};
 use crate::training::{self, Curve, TrainStatus};
 use crate::web::{self, Event, Inbox, ServerJob, ServerPlan, WorkerPlan};
@@ -164,20 +164,6 @@ struct TestHooks {
     status: serde_json::Map<String, serde_json::Value>,
     /// Where the 3D view was drawn last (CSS pixels).
     view_rect: Option<egui::Rect>,
-}
-
-/// What the drawn boxes depend on (rebuilt when it changes).
-#[derive(Debug, Clone, PartialEq)]
-struct SceneKey {
-    mode: Mode,
-    voxels: usize,
-    design_hash: u64,
-    step: usize,
-    studs: bool,
-    ghosts: bool,
-    heat: bool,
-    steps: usize,
-    highlighted: usize,
 }
 
 impl App {

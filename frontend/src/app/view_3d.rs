@@ -5,18 +5,13 @@ use super::*;
 
 impl App {
     pub(super) fn scene_key(&self) -> SceneKey {
-        let st = self.session.stepper.as_ref();
-        SceneKey {
-            mode: self.mode,
-            voxels: self.session.design.voxels().len(),
-            design_hash: hash_cells(self.session.design.voxels().iter()),
-            step: st.map_or(0, |s| s.step),
-            highlighted: st.map_or(0, |s| s.highlighted(self.view.instructions)),
-            studs: self.view.studs,
-            ghosts: self.view.ghosts,
-            heat: self.view.heat,
-            steps: st.map_or(0, |s| s.len()),
-        }
+        SceneKey::new(
+            &self.session.design,
+            self.session.stepper.as_ref(),
+            self.mode == Mode::Build,
+            [self.view.studs, self.view.ghosts, self.view.heat],
+            self.view.instructions,
+        )
     }
 
     pub(super) fn rebuild_scene(&mut self) {
@@ -238,14 +233,4 @@ impl App {
             }
         }
     }
-}
-
-pub(super) fn hash_cells(cells: impl Iterator<Item = Cell>) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for c in cells {
-        for v in c {
-            h = (h ^ u64::from(v)).wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    h
 }
