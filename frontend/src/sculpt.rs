@@ -19,14 +19,21 @@ pub struct Mirror {
     pub y: bool,
 }
 
+/// A design as it was: its name and voxels (the workspace with them).
+#[derive(Debug, Clone, PartialEq)]
+struct Snapshot {
+    name: String,
+    voxels: VoxelSet,
+}
+
 /// The shape being sculpted, with its history.
 #[derive(Debug, Clone)]
 pub struct Design {
     /// The design's name (the shape's name when planned or saved).
     pub name: String,
     voxels: VoxelSet,
-    undo: Vec<VoxelSet>,
-    redo: Vec<VoxelSet>,
+    undo: Vec<Snapshot>,
+    redo: Vec<Snapshot>,
     /// Mirror planes applied to edits.
     pub mirror: Mirror,
 }
@@ -73,17 +80,35 @@ impl Design {
         Shape::new(self.name.clone(), self.dims(), &cells).map_err(|e| e.to_string())
     }
 
-    /// Replaces the design by `shape` (undoable).
+    /// Replaces the design by `shape`, name and all (undoable: undo brings
+    /// back the previous design with its own name).
     pub fn load(&mut self, shape: &Shape) {
-        self.commit(shape.voxels.clone());
-        self.name = shape.name.clone();
+        self.commit_as(shape.name.clone(), shape.voxels.clone());
     }
 
     fn commit(&mut self, next: VoxelSet) {
-        if next == self.voxels {
+        self.commit_as(self.name.clone(), next);
+    }
+
+    fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            name: self.name.clone(),
+            voxels: self.voxels.clone(),
+        }
+    }
+
+    fn restore(&mut self, s: Snapshot) -> Snapshot {
+        let cur = self.snapshot();
+        self.name = s.name;
+        self.voxels = s.voxels;
+        cur
+    }
+
+    fn commit_as(&mut self, name: String, next: VoxelSet) {
+        if next == self.voxels && name == self.name {
             return;
         }
-        let prev = std::mem::replace(&mut self.voxels, next);
+        let prev = self.restore(Snapshot { name, voxels: next });
         self.undo.push(prev);
         if self.undo.len() > HISTORY {
             self.undo.remove(0);
@@ -190,7 +215,7 @@ impl Design {
     pub fn undo(&mut self) -> bool {
         match self.undo.pop() {
             Some(prev) => {
-                let cur = std::mem::replace(&mut self.voxels, prev);
+                let cur = self.restore(prev);
                 self.redo.push(cur);
                 true
             }
@@ -202,7 +227,7 @@ impl Design {
     pub fn redo(&mut self) -> bool {
         match self.redo.pop() {
             Some(next) => {
-                let cur = std::mem::replace(&mut self.voxels, next);
+                let cur = self.restore(next);
                 self.undo.push(cur);
                 true
             }

@@ -94,7 +94,13 @@ pub struct Session {
     pub stepper: Option<Stepper>,
     /// What planning is doing.
     pub status: Status,
+    /// Plans of earlier designs, newest last: undo and redo bring a design
+    /// back with its plan.
+    shelf: Vec<Stepper>,
 }
+
+/// Plans the shelf keeps.
+const SHELF: usize = 4;
 
 impl Default for Session {
     fn default() -> Self {
@@ -123,6 +129,7 @@ impl Session {
             time_limit_s: 20.0,
             stepper: None,
             status: Status::Idle,
+            shelf: Vec::new(),
         }
     }
 
@@ -139,10 +146,49 @@ impl Session {
         self.forget_plan();
     }
 
-    /// Drops the plan (the design changed).
+    /// Drops the plan (the design changed); it stays on the shelf, so that
+    /// undo can bring it back with its design.
     pub fn forget_plan(&mut self) {
-        self.stepper = None;
+        if let Some(st) = self.stepper.take() {
+            self.shelf.retain(|s| s.shape != st.shape);
+            self.shelf.push(st);
+            if self.shelf.len() > SHELF {
+                self.shelf.remove(0);
+            }
+        }
         self.status = Status::Idle;
+    }
+
+    /// Undoes the last edit of the design (an opened example or import
+    /// included): the design as it was, name and workspace, with its plan
+    /// when it had one.
+    pub fn undo(&mut self) -> bool {
+        let done = self.design.undo();
+        if done {
+            self.design_restored();
+        }
+        done
+    }
+
+    /// Redoes the last undone edit, as [`Session::undo`].
+    pub fn redo(&mut self) -> bool {
+        let done = self.design.redo();
+        if done {
+            self.design_restored();
+        }
+        done
+    }
+
+    fn design_restored(&mut self) {
+        self.forget_plan();
+        let Ok(shape) = self.design.shape() else {
+            return;
+        };
+        if let Some(i) = self.shelf.iter().position(|s| s.shape == shape) {
+            let st = self.shelf.remove(i);
+            self.status = Status::Planned { steps: st.len() };
+            self.stepper = Some(st);
+        }
     }
 
     /// Imports a file by its name and bytes: a shape or a StableLego task
@@ -203,7 +249,8 @@ impl Session {
             &self.library,
             self.time_limit_s,
         );
-        self.stepper = None;
+        // The plan shown (of this design) stays until a better answer comes:
+        // a failed or cancelled attempt keeps it.
         self.status = Status::Planning {
             at,
             covered: 0,
@@ -255,10 +302,7 @@ impl Session {
                 ));
                 self.status = Status::Planned { steps: n };
             }
-            Err(e) => {
-                self.stepper = None;
-                self.status = Status::Failed(e);
-            }
+            Err(e) => self.status = Status::Failed(e),
         }
     }
 
@@ -342,6 +386,59 @@ mod tests {
         // Editing the design forgets nothing by itself; opening another does.
         s.open_example(0);
         assert!(s.stepper.is_none() && s.status == Status::Idle);
+    }
+
+    #[test]
+    fn undo_after_opening_an_example_brings_back_the_design_its_name_and_plan() {
+        let mut s = Session::new();
+        s.open_example(1);
+        let arch = s.design.shape().unwrap();
+        let req = s.start_planning(Planner::Page).unwrap();
+        s.finish_planning(&request::plan(&req, &clock(), &mut |_, _| {}));
+        let steps = s.stepper.as_ref().unwrap().len();
+        s.open_example(0);
+        assert!(s.stepper.is_none());
+        let stairs = s.design.shape().unwrap();
+        assert_ne!(stairs.name, arch.name);
+        assert!(s.undo());
+        assert_eq!(s.design.shape().unwrap(), arch, "name and voxels");
+        assert_eq!(s.design.name, arch.name);
+        assert_eq!(s.status, Status::Planned { steps });
+        assert_eq!(s.stepper.as_ref().unwrap().len(), steps);
+        // Redo: the other example again, which had no plan.
+        assert!(s.redo());
+        assert_eq!(s.design.shape().unwrap(), stairs);
+        assert!(s.stepper.is_none() && s.status == Status::Idle);
+        // An edit and its undo: the plan of the design before it is back.
+        assert!(s.undo());
+        let d = s.design.dims();
+        let free = (0..d.volume())
+            .map(|i| d.cell(i))
+            .find(|&c| !s.design.voxels().contains(c))
+            .unwrap();
+        assert!(s.design.add(free));
+        s.forget_plan();
+        assert!(s.undo());
+        assert_eq!(s.status, Status::Planned { steps });
+    }
+
+    #[test]
+    fn a_failed_or_cancelled_replan_keeps_the_plan_shown() {
+        let mut s = Session::new();
+        s.open_example(1);
+        let req = s.start_planning(Planner::Page).unwrap();
+        s.finish_planning(&request::plan(&req, &clock(), &mut |_, _| {}));
+        let steps = s.stepper.as_ref().unwrap().steps.clone();
+        s.start_planning(Planner::Server).unwrap();
+        assert!(s.stepper.is_some(), "shown while planning again");
+        let no_plan = r#"{"error": "no plan", "detail": {"kind": "time_limit", "reason": "time limit reached"}}"#;
+        s.finish_planning(no_plan);
+        assert!(matches!(&s.status, Status::Failed(why) if why.contains("time limit")));
+        assert_eq!(s.stepper.as_ref().unwrap().steps, steps);
+        s.start_planning(Planner::Page).unwrap();
+        s.cancel_planning();
+        assert_eq!(s.status, Status::Failed("cancelled".into()));
+        assert_eq!(s.stepper.as_ref().unwrap().steps, steps);
     }
 
     #[test]

@@ -413,6 +413,32 @@ impl App {
         self.view.layer = self.view.layer.min(d.z.saturating_sub(1));
     }
 
+    /// Undo (or redo) through the session: the design as it was, its name,
+    /// workspace fields and plan; a running plan of the other design stops.
+    fn undo_redo(&mut self, undo: bool) {
+        let before = self.session.design.shape().ok();
+        let done = if undo {
+            self.session.undo()
+        } else {
+            self.session.redo()
+        };
+        if !done {
+            return;
+        }
+        if self.running.is_some() && self.session.design.shape().ok() != before {
+            self.cancel_plan();
+        }
+        let d = self.session.design.dims();
+        self.sculpt.size = [d.x, d.y, d.z];
+        self.sculpt.box_corner = None;
+        self.view.layer = self.view.layer.min(d.z.saturating_sub(1));
+        self.mode = if self.session.stepper.is_some() {
+            Mode::Build
+        } else {
+            Mode::Sculpt
+        };
+    }
+
     fn edited(&mut self) {
         if self.session.stepper.is_some() || self.session.status != Status::Idle {
             self.cancel_plan();

@@ -24,11 +24,11 @@ impl App {
         if ctx.wants_keyboard_input() {
             return;
         }
-        if undo && self.session.design.undo() {
-            self.edited();
+        if undo {
+            self.undo_redo(true);
         }
-        if redo && self.session.design.redo() {
-            self.edited();
+        if redo {
+            self.undo_redo(false);
         }
         if let Some(st) = self.session.stepper.as_mut() {
             if left {
@@ -109,17 +109,15 @@ impl App {
                 .add_enabled(self.session.design.can_undo(), egui::Button::new("Undo"))
                 .on_hover_text("Undo (Ctrl+Z)")
                 .clicked()
-                && self.session.design.undo()
             {
-                self.edited();
+                self.undo_redo(true);
             }
             if ui
                 .add_enabled(self.session.design.can_redo(), egui::Button::new("Redo"))
                 .on_hover_text("Redo (Ctrl+Shift+Z, Ctrl+Y)")
                 .clicked()
-                && self.session.design.redo()
             {
-                self.edited();
+                self.undo_redo(false);
             }
             ui.separator();
             ui.label(format!(
