@@ -349,6 +349,18 @@ fn the_page_plans_an_example_and_draws_it() {
     let why = status["error"].as_str().unwrap_or_default();
     assert!(why.contains("[1, 0, 2]"), "names the voxel: {why}");
 
+    // A malformed `?shape=` is not planned in its place: the page says so.
+    browser.open(&format!(
+        "{url}/?shape={}&plan=1",
+        percent("{\"size\": [2]}")
+    ));
+    let title = browser.wait_title(&["planned", "no plan", "failed"], 60);
+    assert!(title.contains("no plan"), "{title}");
+    let status = browser.status();
+    assert_eq!(status["planned"], false, "{status}");
+    let why = status["error"].as_str().unwrap_or_default();
+    assert!(why.starts_with("?shape="), "{why}");
+
     // A real-size model: the 1,004-voxel figure of the large set plans in
     // the page's worker with the limits that suit its size (unlimited bricks,
     // enough steps). Its time is printed, not asserted (the benchmark figure

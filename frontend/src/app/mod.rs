@@ -148,6 +148,10 @@ struct SceneCache {
 /// The URL's test hooks and what the page reports about itself (`#status`).
 struct TestHooks {
     auto_plan: Option<Planner>,
+    /// Why `?shape=` could not be read (reported on the first frame).
+    shape_error: Option<String>,
+    /// Whether a report has set the title.
+    titled: bool,
     /// `&instructions=1`: once planned, show the instruction steps.
     auto_instructions: bool,
     /// `?train=STEPS`: start a training job on the server.
@@ -182,12 +186,15 @@ impl App {
             }
         }
         let mut notice = None;
+        let mut shape_error = None;
         if let Some(text) = web::query("shape") {
             if let Err(e) = session.import("shape.json", text.as_bytes()) {
-                notice = Some(e);
+                notice = Some(e.clone());
+                shape_error = Some(e);
             }
         }
-        let plan_query = web::query("plan");
+        // A malformed `?shape=` is not planned in place of the shape asked for.
+        let plan_query = web::query("plan").filter(|_| shape_error.is_none());
         let auto_policy_plan = plan_query.as_deref() == Some("policy");
         let auto_plan = plan_query
             .filter(|p| p != "policy")
@@ -278,6 +285,8 @@ impl App {
             },
             hooks: TestHooks {
                 auto_plan,
+                shape_error,
+                titled: false,
                 auto_instructions: web::query("instructions").is_some(),
                 auto_train,
                 auto_policy_plan,
@@ -295,6 +304,7 @@ impl App {
     /// Reports `fields` (with `initialised` and the first frame's time) to
     /// the page's `#status` element, and `title` as the document title.
     fn report(&mut self, fields: serde_json::Value, title: Option<&str>) {
+        self.hooks.titled |= title.is_some();
         if let serde_json::Value::Object(m) = fields {
             self.hooks.status.extend(m);
         }
@@ -335,6 +345,12 @@ impl App {
                     Ok(r) => {
                         self.running = Some(r);
                         self.hooks.plan_started_ms = web::now_ms();
+                        let name = self.session.design.name.clone();
+                        self.forget_status(&["planned", "steps", "error", "plan_ms"]);
+                        self.report(
+                            serde_json::json!({ "planning": true }),
+                            Some(&format!("brickplan: planning {name}")),
+                        );
                     }
                     Err(e) => self.session.finish_planning(&web::fail_body("no plan", e)),
                 }
@@ -369,14 +385,15 @@ impl App {
                             self.view.instructions = true;
                             self.group_instructions();
                         }
+                        self.forget_status(&["error"]);
                         self.report(
-                            serde_json::json!({ "planned": true, "shape": name, "steps": steps, "plan_ms": plan_ms }),
+                            serde_json::json!({ "planned": true, "planning": false, "shape": name, "steps": steps, "plan_ms": plan_ms }),
                             Some(&format!("brickplan: planned {name}: {steps} steps")),
                         );
                     } else if let Status::Failed(why) = &self.session.status {
                         let why = why.clone();
                         self.report(
-                            serde_json::json!({ "planned": false, "error": why }),
+                            serde_json::json!({ "planned": false, "planning": false, "error": why }),
                             Some("brickplan: no plan"),
                         );
                     }
@@ -443,6 +460,16 @@ impl App {
         if self.session.stepper.is_some() || self.session.status != Status::Idle {
             self.cancel_plan();
             self.session.forget_plan();
+            // The page no longer shows that plan (or its failure).
+            self.forget_status(&["planned", "steps", "error", "plan_ms", "planning"]);
+            self.report(serde_json::json!({}), Some("brickplan"));
+        }
+    }
+
+    /// Drops `keys` from `#status` (reported with the next report).
+    fn forget_status(&mut self, keys: &[&str]) {
+        for k in keys {
+            self.hooks.status.remove(*k);
         }
     }
 }
@@ -454,6 +481,12 @@ impl eframe::App for App {
         self.shortcuts(ctx);
         if let Some(at) = self.hooks.auto_plan.take() {
             self.start_plan(at);
+        }
+        if let Some(e) = self.hooks.shape_error.take() {
+            self.report(
+                serde_json::json!({ "planned": false, "error": format!("?shape=: {e}") }),
+                Some("brickplan: no plan (the shape could not be read)"),
+            );
         }
         if let Some(steps) = self.hooks.auto_train.take() {
             self.train.steps = steps.clamp(256, 2_000_000);
@@ -496,7 +529,10 @@ impl eframe::App for App {
         self.hooks.last_update_ms = end - began;
         if self.hooks.first_frame_ms == 0.0 {
             self.hooks.first_frame_ms = end;
-            self.report(serde_json::json!({}), Some("brickplan: ready"));
+            // "ready" unless the frame already said more (a plan started, a
+            // shape that could not be read).
+            let title = (!self.hooks.titled).then_some("brickplan: ready");
+            self.report(serde_json::json!({}), title);
         }
         self.report_changes();
     }
