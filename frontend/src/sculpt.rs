@@ -19,6 +19,42 @@ pub struct Mirror {
     pub y: bool,
 }
 
+/// A stroke of the layer view: the cells of layer `z` the pointer crossed
+/// while a button was held, all filled or all erased (as the stroke began),
+/// applied as one edit when the button is released.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stroke {
+    /// The layer.
+    pub z: u32,
+    /// Fill (else erase).
+    pub fill: bool,
+    /// The cells, in the order crossed, each once.
+    pub cells: Vec<(u32, u32)>,
+}
+
+impl Stroke {
+    /// A stroke on layer `z` that fills (or erases) what it crosses.
+    pub fn begin(z: u32, fill: bool) -> Stroke {
+        Stroke {
+            z,
+            fill,
+            cells: Vec::new(),
+        }
+    }
+
+    /// The pointer crossed `(x, y)`.
+    pub fn cross(&mut self, x: u32, y: u32) {
+        if !self.cells.contains(&(x, y)) {
+            self.cells.push((x, y));
+        }
+    }
+
+    /// Whether the stroke has crossed `(x, y)` (the view shows it as done).
+    pub fn crossed(&self, x: u32, y: u32) -> bool {
+        self.cells.contains(&(x, y))
+    }
+}
+
 /// A design as it was: its name and voxels (the workspace with them).
 #[derive(Debug, Clone, PartialEq)]
 struct Snapshot {
@@ -186,6 +222,12 @@ impl Design {
         self.edit(cells.iter().map(|&(x, y)| [x, y, z]), fill)
     }
 
+    /// Applies a finished stroke as one edit (one undo step); whether
+    /// anything changed.
+    pub fn apply_stroke(&mut self, stroke: &Stroke) -> bool {
+        self.paint_layer(stroke.z, &stroke.cells, stroke.fill)
+    }
+
     /// Erases everything (undoable).
     pub fn clear(&mut self) {
         self.commit(VoxelSet::new(self.dims()));
@@ -239,6 +281,35 @@ impl Design {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_stroke_is_one_edit_with_one_action_and_a_click_paints_a_cell() {
+        let mut d = Design::empty("d", Dims::new(4, 4, 2).unwrap());
+        // A slow drag over three cells, crossing the first again at the end
+        // (as the pointer rests on release): all three filled, one undo.
+        let mut s = Stroke::begin(0, true);
+        for (x, y) in [(0, 0), (1, 0), (2, 0), (2, 0), (0, 0)] {
+            s.cross(x, y);
+        }
+        assert_eq!(s.cells, vec![(0, 0), (1, 0), (2, 0)]);
+        assert!(d.apply_stroke(&s));
+        assert_eq!(d.voxels().len(), 3);
+        assert!(d.undo());
+        assert!(d.voxels().is_empty(), "one stroke, one undo");
+        assert!(d.redo());
+        // A quick click: a stroke of one cell.
+        let mut click = Stroke::begin(1, true);
+        click.cross(3, 3);
+        assert!(d.apply_stroke(&click));
+        assert!(d.voxels().contains([3, 3, 1]));
+        // An erasing stroke erases only.
+        let mut e = Stroke::begin(0, false);
+        e.cross(1, 0);
+        e.cross(3, 0);
+        assert!(d.apply_stroke(&e));
+        assert!(!d.voxels().contains([1, 0, 0]) && !d.voxels().contains([3, 0, 0]));
+        assert!(d.voxels().contains([0, 0, 0]));
+    }
 
     fn design() -> Design {
         Design::empty("t", Dims::new(6, 4, 3).unwrap())

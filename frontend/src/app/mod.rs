@@ -99,6 +99,8 @@ struct SculptTools {
     box_corner: Option<Cell>,
     /// The design's size as the form edits it.
     size: [u32; 3],
+    /// The layer view's stroke while a button is held.
+    stroke: Option<crate::sculpt::Stroke>,
 }
 
 /// How the view draws the design and the build.
@@ -248,6 +250,7 @@ impl App {
                 tool: Tool::Add,
                 box_corner: None,
                 size: [d.x, d.y, d.z],
+                stroke: None,
             },
             view: ViewOptions {
                 studs: true,

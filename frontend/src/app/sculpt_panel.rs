@@ -83,10 +83,16 @@ impl App {
                 egui::vec2(cell, cell),
             )
         };
+        let stroke = self.sculpt.stroke.as_ref().filter(|s| s.z == z);
         for y in 0..d.y {
             for x in 0..d.x {
                 let r = at(x, y).shrink(1.0);
-                if self.session.design.voxels().contains([x, y, z]) {
+                // A cell the stroke has crossed shows as it will be.
+                let filled = match stroke {
+                    Some(s) if s.crossed(x, y) => s.fill,
+                    _ => self.session.design.voxels().contains([x, y, z]),
+                };
+                if filled {
                     painter.rect_filled(r, 2.0, egui::Color32::from_rgb(158, 173, 199));
                 } else if z > 0 && self.session.design.voxels().contains([x, y, z - 1]) {
                     painter.rect_filled(r, 2.0, egui::Color32::from_gray(60));
@@ -100,24 +106,40 @@ impl App {
                 }
             }
         }
-        // Paint with the primary button, erase with the secondary.
+        // A stroke: paint with the primary button, erase with the secondary
+        // (the other way round with an erasing tool), decided when the
+        // button goes down; one edit when it comes up.
         let erase = self.sculpt.tool == Tool::Erase || self.sculpt.tool == Tool::BoxErase;
-        let pointer = response.interact_pointer_pos();
-        if let Some(p) = pointer {
-            let down_primary = ui.input(|i| i.pointer.primary_down());
-            let fill = down_primary != erase;
+        let cell_at = |p: egui::Pos2| {
             let x = ((p.x - rect.left()) / cell).floor();
             let y = d.y as f32 - 1.0 - ((p.y - rect.top()) / cell).floor();
-            if x >= 0.0
-                && y >= 0.0
-                && (x as u32) < d.x
-                && (y as u32) < d.y
-                && self
-                    .session
-                    .design
-                    .paint_layer(z, &[(x as u32, y as u32)], fill)
-            {
-                self.edited();
+            (x >= 0.0 && y >= 0.0 && (x as u32) < d.x && (y as u32) < d.y)
+                .then_some((x as u32, y as u32))
+        };
+        if self.sculpt.stroke.is_none() && response.is_pointer_button_down_on() {
+            let secondary = ui.input(|i| i.pointer.secondary_down());
+            self.sculpt.stroke = Some(crate::sculpt::Stroke::begin(z, secondary == erase));
+        } else if self.sculpt.stroke.is_none()
+            && (response.clicked() || response.secondary_clicked())
+        {
+            // Pressed and released within one frame: a click is a stroke too.
+            let secondary = response.secondary_clicked();
+            self.sculpt.stroke = Some(crate::sculpt::Stroke::begin(z, secondary == erase));
+        }
+        let released = response.clicked()
+            || response.secondary_clicked()
+            || response.drag_stopped()
+            || (self.sculpt.stroke.is_some() && !ui.input(|i| i.pointer.any_down()));
+        if let Some(s) = self.sculpt.stroke.as_mut() {
+            if let Some((x, y)) = response.interact_pointer_pos().and_then(cell_at) {
+                s.cross(x, y);
+            }
+        }
+        if released {
+            if let Some(s) = self.sculpt.stroke.take() {
+                if self.session.design.apply_stroke(&s) {
+                    self.edited();
+                }
             }
         }
         ui.weak(format!(
