@@ -235,6 +235,13 @@ impl Stepper {
         self.step.checked_sub(1).map(|i| (i, self.steps[i]))
     }
 
+    /// Whether the brick of step `i` (0-based) is pressed on from below: it
+    /// hangs under a brick already built (`instructions::pressed_from_below`).
+    pub fn from_below(&self, library: &Library, i: usize) -> bool {
+        i < self.steps.len()
+            && brickplan_shared::instructions::pressed_from_below(&self.steps, i, library)
+    }
+
     /// Every built brick's stress score after the shown steps (0 = no load,
     /// 1 = at the knob capacity), computed once per step.
     pub fn stress(&mut self, library: &Library, analyzer: &Analyzer) -> &[f64] {
@@ -445,6 +452,40 @@ mod tests {
         assert!((worst - reported).abs() < 1e-6, "{worst} vs {reported}");
         s.go(0);
         assert!(s.stress(&lib, &an).is_empty());
+    }
+
+    #[test]
+    fn a_brick_hung_under_a_built_one_is_pressed_from_below() {
+        let lib = Library::standard();
+        let b11 = lib.index_of(10).unwrap();
+        let b24 = lib.index_of(2).unwrap();
+        // A column, a 2x4 across it, a 1x1 hung under the 2x4's far end.
+        let steps = vec![
+            Placement::new(&lib, b11, 0, 0, 0, 0),
+            Placement::new(&lib, b11, 0, 0, 1, 0),
+            Placement::new(&lib, b24, 0, 0, 2, 1),
+            Placement::new(&lib, b11, 3, 0, 1, 0),
+        ];
+        let cells: Vec<_> = steps
+            .iter()
+            .flat_map(|p| p.footprint(&lib).cells().collect::<Vec<_>>())
+            .collect();
+        let shape = Shape::new(
+            "hang",
+            brickplan_shared::grid::Dims::new(4, 2, 3).unwrap(),
+            &cells,
+        )
+        .unwrap();
+        let s = Stepper::new(
+            shape,
+            Inventory::unlimited(&lib),
+            Mask::Full,
+            steps,
+            vec![None; 4],
+        );
+        let below: Vec<bool> = (0..4).map(|i| s.from_below(&lib, i)).collect();
+        assert_eq!(below, vec![false, false, false, true]);
+        assert!(!s.from_below(&lib, 9));
     }
 
     #[test]

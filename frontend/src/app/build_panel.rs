@@ -130,8 +130,18 @@ impl App {
                 p.z,
                 if p.ori == 1 { ", turned" } else { "" }
             ));
+            if st.from_below(&lib, i) {
+                ui.label("⬆ pressed on from below: it hangs under a brick already built");
+            }
             if let Some(s) = score {
-                ui.label(format!("weakest brick after it scores {s:.3}"));
+                ui.label(format!(
+                    "stability after it: the most loaded brick carries {:.0} % of its \
+                     knobs' capacity (100 % would break)",
+                    s * 100.0
+                ))
+                .on_hover_text(
+                    "StableLego's score of the weakest brick: 0 is no load, 1 the limit",
+                );
             }
         } else {
             ui.label("nothing built yet");

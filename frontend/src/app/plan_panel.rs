@@ -6,13 +6,17 @@ use super::*;
 impl App {
     pub(super) fn plan_panel(&mut self, ui: &mut egui::Ui) {
         ui.heading("Plan");
+        let shown = self.session.mask.describe();
         egui::ComboBox::from_label("mask")
             .selected_text(self.session.mask.name())
             .show_ui(ui, |ui| {
                 for m in Mask::PRESETS {
-                    ui.selectable_value(&mut self.session.mask, m, m.name());
+                    ui.selectable_value(&mut self.session.mask, m, m.name())
+                        .on_hover_text(m.describe());
                 }
-            });
+            })
+            .response
+            .on_hover_text(shown);
         ui.add(
             egui::Slider::new(&mut self.session.time_limit_s, 1.0..=600.0)
                 .logarithmic(true)

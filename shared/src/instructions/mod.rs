@@ -23,6 +23,7 @@ pub mod picture;
 
 use std::ops::Range;
 
+use crate::brick::Library;
 use crate::env::BuildState;
 use crate::mask::stability::StabilityCache;
 use crate::mask::{self, Mask};
@@ -135,6 +136,27 @@ pub fn group_steps(
         i = end;
     }
     Ok(steps)
+}
+
+/// Whether brick `i` of `placed` is pressed on from below when it is
+/// placed: it is above the plate, no earlier brick lies under it, and an
+/// earlier one lies over it (it hangs under a brick already built).
+pub fn pressed_from_below(placed: &[Placement], i: usize, library: &Library) -> bool {
+    let f = placed[i].footprint(library);
+    if f.z == 0 {
+        return false;
+    }
+    let overlaps =
+        |g: &crate::placement::Footprint| f.x0 < g.x1 && g.x0 < f.x1 && f.y0 < g.y1 && g.y0 < f.y1;
+    let (mut under, mut over) = (false, false);
+    for p in &placed[..i] {
+        let g = p.footprint(library);
+        if overlaps(&g) {
+            under |= g.z + 1 == f.z;
+            over |= g.z == f.z + 1;
+        }
+    }
+    !under && over
 }
 
 /// Studs between a brick and the rest of its step beyond which it starts a
@@ -324,7 +346,7 @@ impl Dfs<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::brick::{Inventory, Library};
+    use crate::brick::Inventory;
     use crate::grid::{Dims, Shape};
 
     fn state_for(plan: &[Placement], lib: &Library, dims: Dims) -> BuildState {

@@ -243,19 +243,9 @@ pub fn draw_turned(
         }
     }
     // Pressed on from below: nothing under it, a built brick over it.
-    let at = |c: [u32; 3], dz: i64| {
-        let (x, y) = turn_cell(turns, c[0] as i64, c[1] as i64);
-        owner.get(&(x, y, c[2] as i64 + dz)).copied()
-    };
     for &i in new {
-        let p = &placed[i];
-        let f = p.footprint(library);
-        if f.z == 0 {
-            continue;
-        }
-        let under = f.cells().any(|c| at(c, -1).is_some());
-        let over = f.cells().any(|c| at(c, 1).is_some_and(|o| o < i));
-        if !under && over {
+        let f = placed[i].footprint(library);
+        if super::pressed_from_below(placed, i, library) {
             let (cx, cy) = turn_point(
                 turns,
                 (f.x0 + f.x1) as f64 / 2.0,

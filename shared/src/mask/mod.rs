@@ -119,6 +119,43 @@ impl Mask {
     fn operable(self) -> bool {
         self != Mask::Intuitive
     }
+
+    /// The constraints the preset checks, in the paper's order (from the
+    /// same rules the checks follow: [`check_cheap`], [`check_costly`]).
+    pub fn constraints(self) -> Vec<Constraint> {
+        let mut c = vec![
+            Constraint::Task,
+            Constraint::Collision,
+            Constraint::Inventory,
+        ];
+        if self.operable() {
+            c.push(Constraint::Operability);
+        }
+        if self == Mask::Heuristic {
+            c.push(Constraint::Connectivity);
+        }
+        if self.runs_stability() {
+            c.push(Constraint::Stability);
+        }
+        if self.runs_robot() {
+            c.push(Constraint::Robot);
+        }
+        c
+    }
+
+    /// What the preset checks, in a line: its letters and what they mean
+    /// (tooltips, help).
+    pub fn describe(self) -> String {
+        let parts: Vec<String> = self
+            .constraints()
+            .iter()
+            .map(|c| match c {
+                Constraint::Connectivity => "a path to the plate".to_string(),
+                c => format!("{} ({})", c.letter(), c.meaning()),
+            })
+            .collect();
+        format!("{}: {}", self.name(), parts.join(", "))
+    }
 }
 
 /// One constraint of the mask.
@@ -152,6 +189,19 @@ impl Constraint {
             Constraint::Operability => 'O',
             Constraint::Connectivity | Constraint::Stability => 'S',
             Constraint::Robot => 'U',
+        }
+    }
+
+    /// What the constraint asks of a step, in a few words.
+    pub fn meaning(self) -> &'static str {
+        match self {
+            Constraint::Task => "inside the target",
+            Constraint::Collision => "collision-free",
+            Constraint::Inventory => "in stock",
+            Constraint::Operability => "pressable from above or below",
+            Constraint::Connectivity => "linked to the plate",
+            Constraint::Stability => "stable under StableLego's force model",
+            Constraint::Robot => "the robot's gripper fits and the structure survives the press",
         }
     }
 
@@ -609,5 +659,37 @@ impl ScoreBoard {
     /// The largest score of the structure.
     pub fn max(&self) -> f64 {
         self.scores.iter().copied().fold(0.0, f64::max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_preset_says_which_constraints_it_checks() {
+        let letters = |m: Mask| -> String {
+            m.constraints()
+                .iter()
+                .filter(|c| **c != Constraint::Connectivity)
+                .map(|c| c.letter())
+                .collect()
+        };
+        assert_eq!(letters(Mask::Intuitive), "TCI");
+        assert_eq!(letters(Mask::Operable), "TCIO");
+        assert_eq!(letters(Mask::Heuristic), "TCIO");
+        assert_eq!(letters(Mask::Full), "TCIOS");
+        assert_eq!(letters(Mask::Robot), "TCIOSU");
+        for m in Mask::PRESETS {
+            let c = m.constraints();
+            assert_eq!(c.contains(&Constraint::Stability), m.runs_stability());
+            assert_eq!(c.contains(&Constraint::Robot), m.runs_robot());
+            assert_eq!(
+                c.contains(&Constraint::Connectivity) || m.runs_stability(),
+                m.needs_path_to_plate()
+            );
+        }
+        assert!(Mask::Full.describe().contains("S (stable under StableLego"));
+        assert!(Mask::Heuristic.describe().contains("a path to the plate"));
     }
 }
