@@ -231,6 +231,44 @@ pub fn bricks(
     }
 }
 
+/// The twelve edges of each brick's box (world space), for an outline the
+/// view draws over everything: the current brick(s), the most loaded one.
+pub fn outline_edges(bricks: &[Placement], library: &Library) -> Vec<([f32; 3], [f32; 3])> {
+    let mut out = Vec::with_capacity(12 * bricks.len());
+    for p in bricks {
+        let f = p.footprint(library);
+        let (x0, x1) = (f.x0 as f32, f.x1 as f32);
+        let (y0, y1) = (f.y0 as f32, f.y1 as f32);
+        let (z0, z1) = (f.z as f32 * LAYER_HEIGHT, (f.z + 1) as f32 * LAYER_HEIGHT);
+        let c = |i: usize| {
+            [
+                if i & 1 == 0 { x0 } else { x1 },
+                if i & 2 == 0 { y0 } else { y1 },
+                if i & 4 == 0 { z0 } else { z1 },
+            ]
+        };
+        // Corners differing in one coordinate bit.
+        for a in 0..8 {
+            for bit in [1, 2, 4] {
+                if a & bit == 0 {
+                    out.push((c(a), c(a | bit)));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The centre of a brick's box (world space), for keeping it in view.
+pub fn centre(p: &Placement, library: &Library) -> [f32; 3] {
+    let f = p.footprint(library);
+    [
+        (f.x0 + f.x1) as f32 / 2.0,
+        (f.y0 + f.y1) as f32 / 2.0,
+        (f.z as f32 + 0.5) * LAYER_HEIGHT,
+    ]
+}
+
 /// Opaque boxes first, then ghosts (drawn without writing depth).
 pub fn order(instances: &mut [BoxInstance]) -> usize {
     instances.sort_by_key(|b| b.is_ghost());
@@ -309,6 +347,27 @@ mod tests {
         d.add([1, 1, 0]);
         assert_ne!(key(&d), k1);
         assert_ne!(SceneKey::new(&d, None, false, [false; 3], false), key(&d));
+    }
+
+    #[test]
+    fn an_outline_has_twelve_edges_per_brick_along_its_box() {
+        let lib = Library::standard();
+        let two_by_four = lib.bricks.iter().position(|b| b.size == [2, 4]).unwrap();
+        let p = Placement::new(&lib, two_by_four, 1, 2, 3, 1);
+        let edges = outline_edges(&[p, p], &lib);
+        assert_eq!(edges.len(), 24);
+        let len = |(a, b): &([f32; 3], [f32; 3])| {
+            ((0..3).map(|k| (b[k] - a[k]).powi(2)).sum::<f32>()).sqrt()
+        };
+        let mut lengths: Vec<f32> = edges[..12].iter().map(len).collect();
+        lengths.sort_by(f32::total_cmp);
+        let f = p.footprint(&lib);
+        let (dx, dy) = ((f.x1 - f.x0) as f32, (f.y1 - f.y0) as f32);
+        let mut want = [[LAYER_HEIGHT; 4], [dx.min(dy); 4], [dx.max(dy); 4]].concat();
+        want.sort_by(f32::total_cmp);
+        assert_eq!(lengths, want);
+        let c = centre(&p, &lib);
+        assert_eq!(c, [1.0 + dx / 2.0, 2.0 + dy / 2.0, 3.5 * LAYER_HEIGHT]);
     }
 
     #[test]

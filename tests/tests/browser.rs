@@ -295,7 +295,10 @@ fn the_page_plans_an_example_and_draws_it() {
     // The build is drawn: many colours and the bricks' saturated kind colours
     // fill a good part of the 3D view.
     let shot = browser.screenshot();
-    std::fs::write(tmp.join("arch.png"), &shot).unwrap();
+    // Kept for people to look at: target/browser-shots/.
+    let shots = root().join("target/browser-shots");
+    std::fs::create_dir_all(&shots).unwrap();
+    std::fs::write(shots.join("arch.png"), &shot).unwrap();
     let (colours, share) = picture_stats(&shot);
     eprintln!(
         "screenshot: {colours} colours, {:.0} % brick-coloured",
@@ -317,7 +320,9 @@ fn the_page_plans_an_example_and_draws_it() {
     );
     let highlighted = status["highlighted"].as_u64().unwrap_or(0);
     assert!((1..=7).contains(&highlighted), "{status}");
-    let (colours, _) = picture_stats(&browser.screenshot());
+    let shot = browser.screenshot();
+    std::fs::write(shots.join("arch-instructions.png"), &shot).unwrap();
+    let (colours, _) = picture_stats(&shot);
     assert!(colours > 8, "a blank canvas: {colours} colours");
     eprintln!("arch in the page: {grouped} instruction steps for {server_steps} bricks");
 
@@ -348,6 +353,7 @@ fn the_page_plans_an_example_and_draws_it() {
     assert_eq!(status["planned"], false, "{status}");
     let why = status["error"].as_str().unwrap_or_default();
     assert!(why.contains("[1, 0, 2]"), "names the voxel: {why}");
+    std::fs::write(shots.join("floating.png"), browser.screenshot()).unwrap();
 
     // A malformed `?shape=` is not planned in its place: the page says so.
     browser.open(&format!(

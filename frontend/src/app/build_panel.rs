@@ -114,7 +114,21 @@ impl App {
         });
         st.go(step);
         ui.horizontal(|ui| {
-            ui.checkbox(&mut self.view.heat, "stress heat map");
+            ui.checkbox(
+                &mut self.view.keep_in_view,
+                "keep the current brick in view",
+            );
+            ui.add(
+                egui::Slider::new(&mut self.view.play_speed, 0.5..=20.0)
+                    .logarithmic(true)
+                    .text("bricks/s"),
+            );
+        });
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut self.view.heat, "stress heat map")
+                .on_hover_text(
+                    "Bricks coloured by their load; the most loaded one outlined in red",
+                );
             ui.checkbox(&mut self.view.ghosts, "ghost later bricks");
             ui.checkbox(&mut self.view.studs, "studs");
         });

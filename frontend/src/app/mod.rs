@@ -111,6 +111,12 @@ struct ViewOptions {
     heat: bool,
     /// Step through instruction steps (a few bricks each) instead of bricks.
     instructions: bool,
+    /// Move the camera to the current brick when the step changes.
+    keep_in_view: bool,
+    /// The step the camera last moved to.
+    followed: Option<usize>,
+    /// Playback speed, bricks per second.
+    play_speed: f32,
     /// Their size.
     step_size: StepSize,
     /// Sculpt one layer at a time in a 2D view.
@@ -257,6 +263,9 @@ impl App {
                 ghosts: true,
                 heat: false,
                 instructions: false,
+                keep_in_view: false,
+                followed: None,
+                play_speed: 2.5,
                 step_size: StepSize::DEFAULT,
                 layer_mode: false,
                 layer: 0,
@@ -520,7 +529,7 @@ impl eframe::App for App {
                 });
             });
         egui::CentralPanel::default()
-            .frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(32, 34, 40)))
+            .frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(196, 202, 210)))
             .show(ctx, |ui| {
                 if self.view.layer_mode && self.mode == Mode::Sculpt {
                     self.layer_view(ui);

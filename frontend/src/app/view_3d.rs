@@ -129,7 +129,47 @@ impl App {
                     frame.clone(),
                 ));
         }
+        self.outline(ui, rect, aspect);
         self.gizmo(ui, rect, aspect);
+    }
+
+    /// Outlines the current brick(s) (white) and, with the heat map, the
+    /// most loaded brick (red), over everything; keeps the current brick in
+    /// view when asked.
+    fn outline(&mut self, ui: &egui::Ui, rect: egui::Rect, aspect: f32) {
+        let lib = self.session.library.clone();
+        let (Mode::Build, Some(st)) = (self.mode, self.session.stepper.as_mut()) else {
+            return;
+        };
+        let n = st.highlighted(self.view.instructions);
+        let current = st.steps[st.step - n..st.step].to_vec();
+        if self.view.keep_in_view && self.view.followed != Some(st.step) {
+            self.view.followed = Some(st.step);
+            if let Some(p) = current.last() {
+                self.camera.target = scene::centre(p, &lib);
+            }
+        }
+        let mut outlined = vec![(current, egui::Color32::WHITE)];
+        if self.view.heat {
+            let stress = st.stress(&lib, &self.analyzer);
+            if let Some((b, _)) = stress.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) {
+                outlined.push((vec![st.steps[b]], egui::Color32::from_rgb(220, 30, 30)));
+            }
+        }
+        let vp = self.camera.view_proj(aspect);
+        let to_screen = |p: [f32; 3]| {
+            let q = project(&vp, p);
+            egui::pos2(
+                rect.left() + (q[0] + 1.0) / 2.0 * rect.width(),
+                rect.top() + (1.0 - q[1]) / 2.0 * rect.height(),
+            )
+        };
+        let painter = ui.painter_at(rect);
+        for (bricks, colour) in outlined {
+            for (a, b) in scene::outline_edges(&bricks, &lib) {
+                painter.line_segment([to_screen(a), to_screen(b)], egui::Stroke::new(2.0, colour));
+            }
+        }
     }
 
     /// "Why not here?" for the hovered cell; recomputed only when the cell,
@@ -199,7 +239,7 @@ impl App {
     pub(super) fn tick(&mut self, ctx: &egui::Context) {
         let now = web::now_ms();
         if self.playing {
-            if now - self.last_tick > 400.0 {
+            if now - self.last_tick > 1000.0 / f64::from(self.view.play_speed.max(0.1)) {
                 self.last_tick = now;
                 if let Some(st) = self.session.stepper.as_mut() {
                     if !st.forward() {
