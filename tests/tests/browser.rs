@@ -132,6 +132,15 @@ impl Browser {
         serde_json::from_str(v.as_str().unwrap_or("{}")).unwrap_or(Value::Null)
     }
 
+    /// Sets the window's outer size, CSS pixels.
+    fn resize(&self, width: u32, height: u32) {
+        self.call(
+            "POST",
+            &self.at("window/rect"),
+            Some(json!({ "width": width, "height": height })),
+        );
+    }
+
     /// Waits until the title contains one of `any`.
     fn wait_title(&self, any: &[&str], secs: u64) -> String {
         let deadline = Instant::now() + Duration::from_secs(secs);
@@ -440,6 +449,30 @@ fn the_page_plans_an_example_and_draws_it() {
     browser.wait_status("undo", 20, |s| s["voxels"] == 1);
     browser.ctrl("y");
     browser.wait_status("redo", 20, |s| s["voxels"] == 2);
+
+    // A small window (1024 x 600): the 3D view keeps its place and size
+    // when a plan appears (the side panels do not widen) and keeps at least
+    // 40 % of the width.
+    browser.resize(1024, 600);
+    browser.open(&format!("{url}/?example=arch"));
+    let before = browser.wait_status("the view", 60, |s| s["view"].is_array())["view"].clone();
+    browser.open(&format!("{url}/?example=arch&plan=1&instructions=1"));
+    browser.wait_status("the instruction steps", 90, |s| {
+        s.get("instruction_steps").is_some()
+    });
+    // The view's rect is reported as it changes; give it a frame or two.
+    std::thread::sleep(Duration::from_millis(500));
+    let after = browser.status()["view"].clone();
+    assert_eq!(before, after, "the view moved when the plan appeared");
+    let v: Vec<f64> = after
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(v[2] - v[0] >= 0.4 * 1000.0, "the view is too narrow: {v:?}");
+    std::fs::write(shots.join("small-window.png"), browser.screenshot()).unwrap();
+    browser.resize(1280, 800);
 
     // The 10,000-voxel scene: the page measures its own frame time.
     browser.open(&format!("{url}/?bench=10000"));

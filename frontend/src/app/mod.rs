@@ -486,6 +486,16 @@ impl App {
     }
 }
 
+/// The side panels' widths for a window `width` points wide: about a fifth
+/// and a third, within what their controls need and leaving the view at
+/// least 40 % of a 1024-wide window.
+fn panel_widths(width: f32) -> (f32, f32) {
+    (
+        (width * 0.18).clamp(190.0, 240.0),
+        (width * 0.3).clamp(300.0, 400.0),
+    )
+}
+
 impl eframe::App for App {
     fn update(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {
         let began = web::now_ms();
@@ -512,21 +522,31 @@ impl eframe::App for App {
                 ui.label(n);
             }
         });
+        // Side panels of fixed widths for the window (content never widens
+        // them, so the view does not move when a plan appears), scrolling
+        // with a visible bar where their content is longer.
+        let (left_w, right_w) = panel_widths(ctx.content_rect().width());
+        let bar = egui::scroll_area::ScrollBarVisibility::AlwaysVisible;
         egui::SidePanel::left("sculpt")
-            .resizable(true)
+            .resizable(false)
+            .exact_width(left_w)
             .show(ctx, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| self.sculpt_panel(ui));
+                egui::ScrollArea::vertical()
+                    .scroll_bar_visibility(bar)
+                    .show(ui, |ui| self.sculpt_panel(ui));
             });
         egui::SidePanel::right("plan")
-            .resizable(true)
-            .min_width(260.0)
+            .resizable(false)
+            .exact_width(right_w)
             .show(ctx, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    self.plan_panel(ui);
-                    self.train_section(ui);
-                    ui.separator();
-                    self.build_panel(ui);
-                });
+                egui::ScrollArea::vertical()
+                    .scroll_bar_visibility(bar)
+                    .show(ui, |ui| {
+                        self.plan_panel(ui);
+                        self.train_section(ui);
+                        ui.separator();
+                        self.build_panel(ui);
+                    });
             });
         egui::CentralPanel::default()
             .frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(196, 202, 210)))
