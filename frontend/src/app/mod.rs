@@ -84,6 +84,8 @@ pub struct App {
     probe: Probe,
     playing: bool,
     last_tick: f64,
+    /// The keyboard and mouse help is shown.
+    help: bool,
     running: Option<Running>,
     train: Training,
     notice: Option<String>,
@@ -279,6 +281,7 @@ impl App {
             },
             playing: false,
             last_tick: 0.0,
+            help: false,
             running: None,
             train: Training {
                 job: None,
@@ -516,6 +519,7 @@ impl eframe::App for App {
         }
         self.tick(ctx);
         egui::TopBottomPanel::top("top").show(ctx, |ui| self.top_bar(ui));
+        self.help_window(ctx);
         egui::TopBottomPanel::bottom("legend").show(ctx, |ui| {
             self.legend(ui);
             if let Some(n) = &self.notice {

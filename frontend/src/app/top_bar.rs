@@ -24,6 +24,9 @@ impl App {
         if ctx.wants_keyboard_input() {
             return;
         }
+        if ctx.input(|i| i.key_pressed(egui::Key::Questionmark)) {
+            self.help = !self.help;
+        }
         if undo {
             self.undo_redo(true);
         }
@@ -103,7 +106,14 @@ impl App {
                     Err(e) => self.notice = Some(e),
                 }
             }
-            ui.menu_button("Save / open", |ui| self.storage_menu(ui));
+            // Clicks inside (the name field) keep the menu open; its
+            // buttons close it.
+            egui::containers::menu::MenuButton::new("Save / open")
+                .config(
+                    egui::containers::menu::MenuConfig::new()
+                        .close_behavior(egui::PopupCloseBehavior::CloseOnClickOutside),
+                )
+                .ui(ui, |ui| self.storage_menu(ui));
             ui.separator();
             if ui
                 .add_enabled(self.session.design.can_undo(), egui::Button::new("Undo"))
@@ -119,6 +129,9 @@ impl App {
             {
                 self.undo_redo(false);
             }
+            if ui.button("?").on_hover_text("Keyboard and mouse (?)").clicked() {
+                self.help = !self.help;
+            }
             ui.separator();
             ui.label(format!(
                 "{}: {} voxels",
@@ -131,12 +144,44 @@ impl App {
         });
     }
 
+    /// The keyboard and mouse help (`?`).
+    pub(super) fn help_window(&mut self, ctx: &egui::Context) {
+        let mut open = self.help;
+        egui::Window::new("Keyboard and mouse")
+            .open(&mut open)
+            .collapsible(false)
+            .resizable(false)
+            .show(ctx, |ui| {
+                egui::Grid::new("keys").num_columns(2).show(ui, |ui| {
+                    for (key, what) in HELP {
+                        ui.strong(*key);
+                        ui.label(*what);
+                        ui.end_row();
+                    }
+                });
+            });
+        self.help = open;
+    }
+
     pub(super) fn storage_menu(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             ui.label("name");
             ui.text_edit_singleline(&mut self.session.design.name);
         });
-        if ui.button("Save in this browser").clicked() {
+        let local = web::local_designs();
+        let taken = local.contains_key(&self.session.design.name);
+        if taken {
+            ui.colored_label(
+                egui::Color32::from_rgb(200, 120, 40),
+                "a design of this name is kept in this browser: saving replaces it",
+            );
+        }
+        let save = if taken {
+            "Replace it in this browser"
+        } else {
+            "Save in this browser"
+        };
+        if ui.button(save).clicked() {
             let r = self
                 .session
                 .shape_json()
@@ -156,7 +201,6 @@ impl App {
         }
         ui.separator();
         ui.label("In this browser:");
-        let local = web::local_designs();
         let mut open = None;
         for (name, v) in &local {
             if ui.button(name).clicked() {
@@ -185,3 +229,27 @@ impl App {
         }
     }
 }
+
+/// What the help window lists: the shortcuts `shortcuts` handles and what
+/// the mouse does in the views.
+const HELP: &[(&str, &str)] = &[
+    ("?", "show or hide this help"),
+    ("Ctrl+Z", "undo (the design, its name and its plan)"),
+    ("Ctrl+Shift+Z, Ctrl+Y", "redo"),
+    ("Left / Right arrow", "one brick back / forward"),
+    ("Space", "play or pause the build"),
+    ("Home / End", "nothing built / the whole build"),
+    ("left drag", "turn the view"),
+    ("right or middle drag", "pan"),
+    ("wheel, pinch", "zoom"),
+    (
+        "click (Sculpt)",
+        "add or erase a voxel with the chosen tool",
+    ),
+    (
+        "drag (layer slice)",
+        "paint the cells crossed; the right button erases",
+    ),
+    ("hover (Build)", "why a brick cannot go there"),
+    ("drop a file", "open a shape, task graph or .vox"),
+];
