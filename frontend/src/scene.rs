@@ -237,22 +237,38 @@ pub fn outline_edges(bricks: &[Placement], library: &Library) -> Vec<([f32; 3], 
     let mut out = Vec::with_capacity(12 * bricks.len());
     for p in bricks {
         let f = p.footprint(library);
-        let (x0, x1) = (f.x0 as f32, f.x1 as f32);
-        let (y0, y1) = (f.y0 as f32, f.y1 as f32);
-        let (z0, z1) = (f.z as f32 * LAYER_HEIGHT, (f.z + 1) as f32 * LAYER_HEIGHT);
-        let c = |i: usize| {
-            [
-                if i & 1 == 0 { x0 } else { x1 },
-                if i & 2 == 0 { y0 } else { y1 },
-                if i & 4 == 0 { z0 } else { z1 },
-            ]
-        };
-        // Corners differing in one coordinate bit.
-        for a in 0..8 {
-            for bit in [1, 2, 4] {
-                if a & bit == 0 {
-                    out.push((c(a), c(a | bit)));
-                }
+        out.extend(box_edges(
+            [f.x0 as f32, f.y0 as f32, f.z as f32 * LAYER_HEIGHT],
+            [f.x1 as f32, f.y1 as f32, (f.z + 1) as f32 * LAYER_HEIGHT],
+        ));
+    }
+    out
+}
+
+/// The twelve edges of the workspace (what a design may fill), for the
+/// sculpt view.
+pub fn workspace_edges(dims: Dims) -> Vec<([f32; 3], [f32; 3])> {
+    box_edges(
+        [0.0; 3],
+        [dims.x as f32, dims.y as f32, dims.z as f32 * LAYER_HEIGHT],
+    )
+}
+
+/// The twelve edges of the box from `lo` to `hi`.
+fn box_edges(lo: [f32; 3], hi: [f32; 3]) -> Vec<([f32; 3], [f32; 3])> {
+    let c = |i: usize| {
+        [
+            if i & 1 == 0 { lo[0] } else { hi[0] },
+            if i & 2 == 0 { lo[1] } else { hi[1] },
+            if i & 4 == 0 { lo[2] } else { hi[2] },
+        ]
+    };
+    // Corners differing in one coordinate bit.
+    let mut out = Vec::with_capacity(12);
+    for a in 0..8 {
+        for bit in [1, 2, 4] {
+            if a & bit == 0 {
+                out.push((c(a), c(a | bit)));
             }
         }
     }
@@ -366,6 +382,10 @@ mod tests {
         let mut want = [[LAYER_HEIGHT; 4], [dx.min(dy); 4], [dx.max(dy); 4]].concat();
         want.sort_by(f32::total_cmp);
         assert_eq!(lengths, want);
+        let w = workspace_edges(Dims::new(8, 2, 5).unwrap());
+        assert_eq!(w.len(), 12);
+        let top = 5.0 * LAYER_HEIGHT;
+        assert!(w.iter().any(|e| e.0[2] == top && e.1[2] == top));
         let c = centre(&p, &lib);
         assert_eq!(c, [1.0 + dx / 2.0, 2.0 + dy / 2.0, 3.5 * LAYER_HEIGHT]);
     }

@@ -138,7 +138,22 @@ impl App {
     /// view when asked.
     fn outline(&mut self, ui: &egui::Ui, rect: egui::Rect, aspect: f32) {
         let lib = self.session.library.clone();
+        let vp = self.camera.view_proj(aspect);
+        let to_screen = move |p: [f32; 3]| {
+            let q = project(&vp, p);
+            egui::pos2(
+                rect.left() + (q[0] + 1.0) / 2.0 * rect.width(),
+                rect.top() + (1.0 - q[1]) / 2.0 * rect.height(),
+            )
+        };
+        let painter = ui.painter_at(rect);
         let (Mode::Build, Some(st)) = (self.mode, self.session.stepper.as_mut()) else {
+            // Sculpting: the workspace's bounds.
+            let faint =
+                egui::Stroke::new(1.0, egui::Color32::from_rgba_unmultiplied(60, 70, 90, 120));
+            for (a, b) in scene::workspace_edges(self.session.design.dims()) {
+                painter.line_segment([to_screen(a), to_screen(b)], faint);
+            }
             return;
         };
         let n = st.highlighted(self.view.instructions);
@@ -156,15 +171,6 @@ impl App {
                 outlined.push((vec![st.steps[b]], egui::Color32::from_rgb(220, 30, 30)));
             }
         }
-        let vp = self.camera.view_proj(aspect);
-        let to_screen = |p: [f32; 3]| {
-            let q = project(&vp, p);
-            egui::pos2(
-                rect.left() + (q[0] + 1.0) / 2.0 * rect.width(),
-                rect.top() + (1.0 - q[1]) / 2.0 * rect.height(),
-            )
-        };
-        let painter = ui.painter_at(rect);
         for (bricks, colour) in outlined {
             for (a, b) in scene::outline_edges(&bricks, &lib) {
                 painter.line_segment([to_screen(a), to_screen(b)], egui::Stroke::new(2.0, colour));
