@@ -135,6 +135,9 @@ impl App {
                 s.cross(x, y);
             }
         }
+        if let Some((x, y)) = response.hover_pos().and_then(cell_at) {
+            ui.label(format!("x {x}  y {y}  z {z}"));
+        }
         if released {
             if let Some(s) = self.sculpt.stroke.take() {
                 if self.session.design.apply_stroke(&s) {

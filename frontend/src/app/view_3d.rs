@@ -131,6 +131,16 @@ impl App {
         }
         self.outline(ui, rect, aspect);
         self.gizmo(ui, rect, aspect);
+        // The cell under the pointer.
+        if let Some(c) = self.hover_target() {
+            ui.painter_at(rect).text(
+                rect.right_bottom() + egui::vec2(-10.0, -10.0),
+                egui::Align2::RIGHT_BOTTOM,
+                format!("x {}  y {}  z {}", c[0], c[1], c[2]),
+                egui::FontId::monospace(13.0),
+                egui::Color32::from_gray(30),
+            );
+        }
     }
 
     /// Outlines the current brick(s) (white) and, with the heat map, the
