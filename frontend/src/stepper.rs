@@ -235,6 +235,15 @@ impl Stepper {
         self.step.checked_sub(1).map(|i| (i, self.steps[i]))
     }
 
+    /// The built brick that fills `cell` after the shown steps: its step
+    /// (0-based).
+    pub fn brick_at(&self, library: &Library, cell: Cell) -> Option<usize> {
+        self.steps[..self.step].iter().position(|p| {
+            let f = p.footprint(library);
+            (f.x0..f.x1).contains(&cell[0]) && (f.y0..f.y1).contains(&cell[1]) && f.z == cell[2]
+        })
+    }
+
     /// Whether the brick of step `i` (0-based) is pressed on from below: it
     /// hangs under a brick already built (`instructions::pressed_from_below`).
     pub fn from_below(&self, library: &Library, i: usize) -> bool {
@@ -452,6 +461,18 @@ mod tests {
         assert!((worst - reported).abs() < 1e-6, "{worst} vs {reported}");
         s.go(0);
         assert!(s.stress(&lib, &an).is_empty());
+    }
+
+    #[test]
+    fn a_built_cell_names_its_brick() {
+        let (lib, mut s) = planned("arch");
+        let p = s.steps[3];
+        let f = p.footprint(&lib);
+        let cell = [f.x1 - 1, f.y1 - 1, f.z];
+        assert_eq!(s.brick_at(&lib, cell), Some(3));
+        s.go(3);
+        assert_eq!(s.brick_at(&lib, cell), None, "not built yet");
+        assert_eq!(s.brick_at(&lib, [127, 127, 127]), None);
     }
 
     #[test]

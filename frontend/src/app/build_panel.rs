@@ -185,7 +185,7 @@ impl App {
             }
         });
         ui.separator();
-        ui.label("Why not here? (hover the view)");
+        ui.label("Why not here? (hover the view; a click on a built brick goes to its step)");
         ui.horizontal(|ui| {
             egui::ComboBox::from_id_salt("probe")
                 .selected_text(lib.kind(self.probe.kind).name.clone())

@@ -251,5 +251,6 @@ const HELP: &[(&str, &str)] = &[
         "paint the cells crossed; the right button erases",
     ),
     ("hover (Build)", "why a brick cannot go there"),
+    ("click (Build)", "go to the step of the brick clicked"),
     ("drop a file", "open a shape, task graph or .vox"),
 ];

@@ -103,6 +103,18 @@ impl App {
         if response.clicked() && self.mode == Mode::Sculpt {
             self.sculpt_click();
         }
+        // Build: a click on a built brick shows the build up to its step.
+        if response.clicked() && self.mode == Mode::Build {
+            let lib = self.session.library.clone();
+            if let (Some(Hit::Voxel { cell, .. }), Some(st)) =
+                (self.probe.hover, self.session.stepper.as_mut())
+            {
+                if let Some(i) = st.brick_at(&lib, cell) {
+                    st.go(i + 1);
+                    self.playing = false;
+                }
+            }
+        }
         self.update_why();
         self.rebuild_scene();
         let mut overlay: Vec<BoxInstance> = Vec::new();
