@@ -306,6 +306,34 @@ impl Session {
         }
     }
 
+    /// The voxel a failed plan names (the one no brick could hold), inside
+    /// the workspace: the view highlights it.
+    pub fn blocked_cell(&self) -> Option<brickplan_shared::grid::Cell> {
+        let Status::Failed(why) = &self.status else {
+            return None;
+        };
+        // The first `[x, y, z]` of the reason.
+        let mut rest = why.as_str();
+        while let Some(open) = rest.find('[') {
+            let after = &rest[open + 1..];
+            let Some(close) = after.find(']') else {
+                break;
+            };
+            let nums: Vec<u32> = after[..close]
+                .split(',')
+                .filter_map(|t| t.trim().parse().ok())
+                .collect();
+            if let [x, y, z] = nums[..] {
+                let c = [x, y, z];
+                if self.design.dims().contains(c) {
+                    return Some(c);
+                }
+            }
+            rest = &after[close..];
+        }
+        None
+    }
+
     /// Planning stopped by the user.
     pub fn cancel_planning(&mut self) {
         if matches!(self.status, Status::Planning { .. }) {
@@ -471,6 +499,15 @@ mod tests {
             panic!("{:?}", s.status)
         };
         assert!(why.contains("[0, 0, 3]"), "{why}");
+        assert_eq!(s.blocked_cell(), Some([0, 0, 3]));
+        s.status = Status::Failed("step 2 of [1, 2]: [999, 0, 0] then [1, 1, 1]".into());
+        assert_eq!(
+            s.blocked_cell(),
+            Some([1, 1, 1]),
+            "the first inside the workspace"
+        );
+        s.status = Status::Idle;
+        assert_eq!(s.blocked_cell(), None);
         assert!(s.export("ldraw").is_err());
     }
 }

@@ -124,7 +124,7 @@ impl App {
                     .text("bricks/s"),
             );
         });
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             ui.checkbox(&mut self.view.heat, "stress heat map")
                 .on_hover_text(
                     "Bricks coloured by their load; the most loaded one outlined in red",

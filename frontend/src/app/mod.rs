@@ -527,15 +527,15 @@ impl eframe::App for App {
             }
         });
         // Side panels of fixed widths for the window (content never widens
-        // them, so the view does not move when a plan appears), scrolling
-        // with a visible bar where their content is longer.
+        // them, so the view does not move when a plan appears: what does
+        // not fit scrolls, with visible bars, inside the panel).
         let (left_w, right_w) = panel_widths(ctx.content_rect().width());
         let bar = egui::scroll_area::ScrollBarVisibility::AlwaysVisible;
         egui::SidePanel::left("sculpt")
             .resizable(false)
             .exact_width(left_w)
             .show(ctx, |ui| {
-                egui::ScrollArea::vertical()
+                egui::ScrollArea::both()
                     .scroll_bar_visibility(bar)
                     .show(ui, |ui| self.sculpt_panel(ui));
             });
@@ -543,6 +543,7 @@ impl eframe::App for App {
             .resizable(false)
             .exact_width(right_w)
             .show(ctx, |ui| {
+                // Vertical only: its text wraps to the panel's width.
                 egui::ScrollArea::vertical()
                     .scroll_bar_visibility(bar)
                     .show(ui, |ui| {

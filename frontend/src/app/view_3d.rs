@@ -125,6 +125,14 @@ impl App {
                 colour: [1.0, 1.0, 0.3, 0.45],
             });
         }
+        if let Some(c) = self.session.blocked_cell() {
+            // The voxel a failed plan names.
+            overlay.push(BoxInstance {
+                min: [c[0] as f32, c[1] as f32, c[2] as f32 * LAYER_HEIGHT],
+                size: [1.0, 1.0, LAYER_HEIGHT],
+                colour: [1.0, 0.15, 0.1, 0.6],
+            });
+        }
         if let Some(a) = self.sculpt.box_corner {
             overlay.push(BoxInstance {
                 min: [a[0] as f32, a[1] as f32, a[2] as f32 * LAYER_HEIGHT],
