@@ -24,7 +24,7 @@ pub struct SceneKey {
     pub voxels: (usize, u64),
     /// The plan shown: its steps, the step shown, the bricks highlighted.
     pub plan: (usize, usize, usize),
-    /// Studs, ghosts, heat map.
+    /// Studs, ghosts, heat map (the plate's colour with it).
     pub options: [bool; 3],
 }
 
@@ -109,8 +109,14 @@ pub fn heat(score: f64) -> [f32; 4] {
 
 /// The base plate under `dims` (a thin slab below z = 0), with its studs
 /// when `studs` is set.
-pub fn plate(dims: Dims, studs: bool, out: &mut Vec<BoxInstance>) {
-    let colour = [0.16, 0.42, 0.2, 1.0];
+/// The base plate of `dims`, with studs when asked; grey under the heat
+/// map (`neutral`), whose green would blend into a green plate.
+pub fn plate(dims: Dims, studs: bool, neutral: bool, out: &mut Vec<BoxInstance>) {
+    let (colour, stud_colour) = if neutral {
+        ([0.45, 0.46, 0.48, 1.0], [0.5, 0.51, 0.53, 1.0])
+    } else {
+        ([0.16, 0.42, 0.2, 1.0], [0.2, 0.5, 0.24, 1.0])
+    };
     out.push(BoxInstance {
         min: [-0.5, -0.5, -0.3],
         size: [dims.x as f32 + 1.0, dims.y as f32 + 1.0, 0.3],
@@ -119,7 +125,7 @@ pub fn plate(dims: Dims, studs: bool, out: &mut Vec<BoxInstance>) {
     if studs {
         for x in 0..dims.x {
             for y in 0..dims.y {
-                out.push(stud(x as f32, y as f32, 0.0, [0.2, 0.5, 0.24, 1.0]));
+                out.push(stud(x as f32, y as f32, 0.0, stud_colour));
             }
         }
     }
@@ -418,8 +424,20 @@ mod tests {
     fn plate_and_voxels() {
         let d = Dims::new(3, 2, 2).unwrap();
         let mut out = Vec::new();
-        plate(d, true, &mut out);
+        plate(d, true, false, &mut out);
         assert_eq!(out.len(), 1 + 6);
+        // Under the heat map the plate is grey, not the heat scale's green.
+        let mut grey = Vec::new();
+        plate(d, false, true, &mut grey);
+        let c = grey[0].colour;
+        assert!(
+            (c[0] - c[1]).abs() < 0.05 && (c[1] - c[2]).abs() < 0.05,
+            "{c:?}"
+        );
+        assert!(
+            heat(0.0)[1] - heat(0.0)[0] > 0.2,
+            "the heat scale starts green"
+        );
         let mut v = VoxelSet::new(d);
         v.insert([1, 1, 1]);
         out.clear();

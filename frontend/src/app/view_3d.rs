@@ -24,6 +24,7 @@ impl App {
         scene::plate(
             dims,
             self.view.studs && dims.x * dims.y <= 64 * 64,
+            self.view.heat && self.mode == Mode::Build,
             &mut boxes,
         );
         let lib = self.session.library.clone();
