@@ -362,6 +362,29 @@ impl Session {
     }
 }
 
+/// Designs kept by name (the browser's store: name → shape JSON).
+pub type Kept = serde_json::Map<String, serde_json::Value>;
+
+/// Renames the kept design `old` to `new` (its shape's name too); an error
+/// when `old` is not kept, `new` is blank, or `new` is taken.
+pub fn rename_kept(kept: &mut Kept, old: &str, new: &str) -> Result<(), String> {
+    let new = new.trim();
+    if new.is_empty() {
+        return Err("a design needs a name".into());
+    }
+    if new != old && kept.contains_key(new) {
+        return Err(format!("a design named {new} is kept already"));
+    }
+    let mut v = kept
+        .remove(old)
+        .ok_or_else(|| format!("no design named {old} is kept"))?;
+    if let Some(o) = v.as_object_mut() {
+        o.insert("name".into(), new.into());
+    }
+    kept.insert(new.to_string(), v);
+    Ok(())
+}
+
 /// The workspace of a new empty design.
 pub fn default_dims() -> Dims {
     Dims::new(16, 16, 12).expect("a valid default size")
@@ -377,6 +400,28 @@ mod tests {
             t.set(t.get() + 1e-4);
             t.get()
         }
+    }
+
+    #[test]
+    fn kept_designs_rename_with_their_shape_and_refuse_clashes() {
+        let mut kept = Kept::new();
+        kept.insert(
+            "a".into(),
+            serde_json::json!({ "name": "a", "size": [1, 1, 1] }),
+        );
+        kept.insert(
+            "b".into(),
+            serde_json::json!({ "name": "b", "size": [1, 1, 1] }),
+        );
+        assert!(rename_kept(&mut kept, "a", "b")
+            .unwrap_err()
+            .contains("kept already"));
+        assert!(rename_kept(&mut kept, "a", "  ").is_err());
+        assert!(rename_kept(&mut kept, "zz", "c").is_err());
+        rename_kept(&mut kept, "a", " tower ").unwrap();
+        assert!(!kept.contains_key("a"));
+        assert_eq!(kept["tower"]["name"], "tower");
+        assert_eq!(kept.len(), 2);
     }
 
     #[test]

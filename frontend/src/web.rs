@@ -189,6 +189,24 @@ pub fn save_local(name: &str, shape_json: &str) -> Result<(), String> {
     let mut all = local_designs();
     let v: serde_json::Value = serde_json::from_str(shape_json).map_err(|e| e.to_string())?;
     all.insert(name.to_string(), v);
+    keep_local(all)
+}
+
+/// Renames a design kept in the browser.
+pub fn rename_local(old: &str, new: &str) -> Result<(), String> {
+    let mut all = local_designs();
+    crate::session::rename_kept(&mut all, old, new)?;
+    keep_local(all)
+}
+
+/// Forgets a design kept in the browser.
+pub fn delete_local(name: &str) -> Result<(), String> {
+    let mut all = local_designs();
+    all.remove(name);
+    keep_local(all)
+}
+
+fn keep_local(all: serde_json::Map<String, serde_json::Value>) -> Result<(), String> {
     let s = storage().ok_or("this browser keeps no local storage")?;
     s.set_item(STORE_KEY, &serde_json::Value::Object(all).to_string())
         .map_err(|_| "local storage is full or disabled".to_string())
@@ -523,6 +541,36 @@ pub fn save_on_server(name: String, shape_json: String, inbox: &Inbox) {
             Err(e) => format!("not saved ({e}); keep it in the browser instead"),
         };
         inbox.push(Event::Notice(msg));
+    });
+}
+
+/// Renames design `id` on the server (`PUT /api/v1/designs/{id}`), then
+/// lists the designs again.
+pub fn rename_server_design(id: i64, name: String, inbox: &Inbox) {
+    let inbox = inbox.clone();
+    wasm_bindgen_futures::spawn_local(async move {
+        let body = serde_json::json!({ "name": name }).to_string();
+        let msg = match fetch("PUT", &format!("/api/v1/designs/{id}"), Some(&body)).await {
+            Ok((200, _)) => format!("design #{id} is now {name}"),
+            Ok((s, b)) => format!("not renamed: {}", error_text(s, &b)),
+            Err(e) => format!("not renamed: {e}"),
+        };
+        inbox.push(Event::Notice(msg));
+        list_server_designs(&inbox);
+    });
+}
+
+/// Deletes design `id` on the server, then lists the designs again.
+pub fn delete_server_design(id: i64, inbox: &Inbox) {
+    let inbox = inbox.clone();
+    wasm_bindgen_futures::spawn_local(async move {
+        let msg = match fetch("DELETE", &format!("/api/v1/designs/{id}"), None).await {
+            Ok((200, _)) | Ok((204, _)) => format!("design #{id} deleted"),
+            Ok((s, b)) => format!("not deleted: {}", error_text(s, &b)),
+            Err(e) => format!("not deleted: {e}"),
+        };
+        inbox.push(Event::Notice(msg));
+        list_server_designs(&inbox);
     });
 }
 

@@ -316,6 +316,16 @@ fn the_page_plans_an_example_and_draws_it() {
     assert!(colours > 8, "a blank canvas: {colours} colours");
     assert!(share > 0.1, "too little of the view shows bricks: {share}");
 
+    // Mid-way through the build: the current brick outlined (kept as a
+    // screenshot for people to look at), the view drawn.
+    browser.open(&format!("{url}/?example=arch&plan=1&step=5"));
+    let status = browser.wait_status("the build at step 5", 90, |s| s.get("step").is_some());
+    assert_eq!(status["step"], 5, "{status}");
+    let shot = browser.screenshot();
+    std::fs::write(shots.join("arch-midway.png"), &shot).unwrap();
+    let (colours, _) = picture_stats(&shot);
+    assert!(colours > 8, "a blank canvas: {colours} colours");
+
     // Its instruction steps, grouped in the page: fewer steps than bricks,
     // the last step's bricks all highlighted, and still drawn.
     browser.open(&format!("{url}/?example=arch&plan=1&instructions=1"));

@@ -3,7 +3,7 @@
 //!
 //! Test hooks in the URL: `?example=NAME` opens an example, `?shape=JSON` a
 //! shape, `&plan=1` plans it at once in the page (`&plan=server` on the server), `&instructions=1`
-//! then shows its instruction steps, `?bench=N` measures the frame time of an
+//! then shows its instruction steps, `&step=N` the build after N bricks, `?bench=N` measures the frame time of an
 //! N-voxel scene; the page reports in its title and `#status` element.
 //!
 //! Input: mouse and touch on the 3D view (left drag orbits, right or middle
@@ -164,6 +164,8 @@ struct TestHooks {
     titled: bool,
     /// `&instructions=1`: once planned, show the instruction steps.
     auto_instructions: bool,
+    /// `&step=N`: once planned, show the build after N bricks.
+    auto_step: Option<usize>,
     /// `?train=STEPS`: start a training job on the server.
     auto_train: Option<u64>,
     /// `?plan=policy` (with `train`): plan with the trained policy once stored.
@@ -303,6 +305,7 @@ impl App {
                 shape_error,
                 titled: false,
                 auto_instructions: web::query("instructions").is_some(),
+                auto_step: web::query("step").and_then(|v| v.parse().ok()),
                 auto_train,
                 auto_policy_plan,
                 bench,
@@ -399,6 +402,13 @@ impl App {
                         if self.hooks.auto_instructions {
                             self.view.instructions = true;
                             self.group_instructions();
+                        }
+                        if let (Some(n), Some(st)) =
+                            (self.hooks.auto_step.take(), self.session.stepper.as_mut())
+                        {
+                            st.go(n);
+                            let shown = st.step;
+                            self.report(serde_json::json!({ "step": shown }), None);
                         }
                         self.forget_status(&["error"]);
                         self.report(

@@ -200,12 +200,32 @@ impl App {
             ui.close();
         }
         ui.separator();
-        ui.label("In this browser:");
+        ui.label("In this browser (open, rename to the name above, delete):");
         let mut open = None;
+        let field = self.session.design.name.trim().to_string();
         for (name, v) in &local {
-            if ui.button(name).clicked() {
-                open = Some(v.to_string());
-            }
+            ui.horizontal(|ui| {
+                if ui.button(name).clicked() {
+                    open = Some(v.to_string());
+                }
+                let can_rename = !field.is_empty() && field != *name;
+                if ui
+                    .add_enabled(can_rename, egui::Button::new("rename"))
+                    .on_hover_text(format!("rename {name} to {field}"))
+                    .clicked()
+                {
+                    self.notice = Some(match web::rename_local(name, &field) {
+                        Ok(()) => format!("{name} is now {field} in this browser"),
+                        Err(e) => e,
+                    });
+                }
+                if ui.button("delete").clicked() {
+                    self.notice = Some(match web::delete_local(name) {
+                        Ok(()) => format!("{name} deleted from this browser"),
+                        Err(e) => e,
+                    });
+                }
+            });
         }
         if local.is_empty() {
             ui.weak("(none yet)");
@@ -215,10 +235,23 @@ impl App {
             web::list_server_designs(&self.inbox);
         }
         for (id, name) in self.server_designs.clone() {
-            if ui.button(format!("#{id} {name}")).clicked() {
-                web::open_server_design(id, &self.inbox);
-                ui.close();
-            }
+            ui.horizontal(|ui| {
+                if ui.button(format!("#{id} {name}")).clicked() {
+                    web::open_server_design(id, &self.inbox);
+                    ui.close();
+                }
+                let can_rename = !field.is_empty() && field != name;
+                if ui
+                    .add_enabled(can_rename, egui::Button::new("rename"))
+                    .on_hover_text(format!("rename #{id} to {field}"))
+                    .clicked()
+                {
+                    web::rename_server_design(id, field.clone(), &self.inbox);
+                }
+                if ui.button("delete").clicked() {
+                    web::delete_server_design(id, &self.inbox);
+                }
+            });
         }
         if let Some(text) = open {
             match self.session.import("design.json", text.as_bytes()) {
