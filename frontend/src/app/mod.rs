@@ -447,10 +447,16 @@ impl App {
     }
 
     fn after_open(&mut self) {
+        self.follow_design();
+        self.camera.fit(self.session.design.dims());
+        self.mode = Mode::Sculpt;
+    }
+
+    /// The sculpt tools and the layer follow the design's workspace (after
+    /// it was opened, or came back by undo or redo).
+    fn follow_design(&mut self) {
         let d = self.session.design.dims();
         self.sculpt.size = [d.x, d.y, d.z];
-        self.camera.fit(d);
-        self.mode = Mode::Sculpt;
         self.sculpt.box_corner = None;
         self.view.layer = self.view.layer.min(d.z.saturating_sub(1));
     }
@@ -470,10 +476,7 @@ impl App {
         if self.running.is_some() && self.session.design.shape().ok() != before {
             self.cancel_plan();
         }
-        let d = self.session.design.dims();
-        self.sculpt.size = [d.x, d.y, d.z];
-        self.sculpt.box_corner = None;
-        self.view.layer = self.view.layer.min(d.z.saturating_sub(1));
+        self.follow_design();
         self.mode = if self.session.stepper.is_some() {
             Mode::Build
         } else {

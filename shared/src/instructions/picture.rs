@@ -313,21 +313,9 @@ pub fn seen_shares(pic: &Picture, new: &[usize]) -> Vec<f64> {
         ((x1 - x0) * COVERAGE_SCALE).ceil() as usize + 1,
         ((y1 - y0) * COVERAGE_SCALE).ceil() as usize + 1,
     );
-    let mut canvas = Canvas {
-        w,
-        h,
-        px: vec![NONE; w * h],
-        origin: [x0, y0],
-        scale: COVERAGE_SCALE,
-    };
+    let mut canvas = Canvas::blank(w, h, NONE, [x0, y0], COVERAGE_SCALE);
     let mut alone = vec![0usize; new.len()];
-    let mut own = Canvas {
-        w,
-        h,
-        px: vec![false; w * h],
-        origin: [x0, y0],
-        scale: COVERAGE_SCALE,
-    };
+    let mut own = Canvas::blank(w, h, false, [x0, y0], COVERAGE_SCALE);
     for (k, &b) in new.iter().enumerate() {
         own.px.fill(false);
         for s in &pic.shapes {
@@ -565,6 +553,17 @@ struct Canvas<P = Rgb> {
 }
 
 impl<P: Copy> Canvas<P> {
+    /// A `w × h` canvas of `fill`; screen units map to it by `origin`, `scale`.
+    fn blank(w: usize, h: usize, fill: P, origin: [f64; 2], scale: f64) -> Self {
+        Canvas {
+            w,
+            h,
+            px: vec![fill; w * h],
+            origin,
+            scale,
+        }
+    }
+
     fn at(&self, p: [f64; 2]) -> [f64; 2] {
         [
             (p[0] - self.origin[0]) * self.scale,
@@ -646,13 +645,13 @@ impl Picture {
         let out_w = ((w * scale).ceil() as u32).max(1);
         let out_h = ((h * scale).ceil() as u32).max(1);
         let (cw, ch) = (out_w as usize * SUPER, out_h as usize * SUPER);
-        let mut canvas = Canvas {
-            w: cw,
-            h: ch,
-            px: vec![[255, 255, 255]; cw * ch],
-            origin: [x0 - m, y0 - m],
-            scale: scale * SUPER as f64,
-        };
+        let mut canvas = Canvas::blank(
+            cw,
+            ch,
+            [255, 255, 255],
+            [x0 - m, y0 - m],
+            scale * SUPER as f64,
+        );
         for s in &self.shapes {
             match s {
                 Shape::Face(f) => {

@@ -177,6 +177,28 @@ pub async fn list_design_plans(
     Ok(Json(s.db.plans(id)?))
 }
 
+/// `?bricks_per_step=` (export and booklet): `MIN..MAX` or `N`, or none.
+fn step_size(
+    q: Option<&str>,
+) -> Result<Option<brickplan_shared::instructions::StepSize>, ApiError> {
+    q.map(brickplan_shared::instructions::StepSize::parse)
+        .transpose()
+        .map_err(|e| ApiError::invalid("bricks_per_step", format!("bricks_per_step: {e}")))
+}
+
+/// The shape design `id` was stored with (the target its plans build),
+/// 404 when there is no such design.
+fn design_target(s: &AppState, id: i64) -> Result<Option<Shape>, ApiError> {
+    let design =
+        s.db.design(id)?
+            .ok_or_else(|| ApiError::not_found("design", id))?;
+    design
+        .shape
+        .map(|sh| sh.shape())
+        .transpose()
+        .map_err(|e| ApiError::internal(format!("stored design {id}: {e}")))
+}
+
 /// `?format=&bricks_per_step=` of an export (another parameter is an
 /// error: a misspelt `format` would otherwise export LDraw without a word).
 #[derive(Debug, Deserialize)]
@@ -202,14 +224,8 @@ pub async fn export_design_plan(
     Path((id, pid)): Path<(i64, i64)>,
     Query(q): Query<ExportQuery>,
 ) -> Result<Response, ApiError> {
-    use brickplan_shared::instructions::StepSize;
     let format = q.format.as_deref().unwrap_or(ops::EXPORT_FORMATS[0]);
-    let size = q
-        .bricks_per_step
-        .as_deref()
-        .map(StepSize::parse)
-        .transpose()
-        .map_err(|e| ApiError::invalid("bricks_per_step", format!("bricks_per_step: {e}")))?;
+    let size = step_size(q.bricks_per_step.as_deref())?;
     if size.is_some() && format != ops::EXPORT_FORMATS[0] {
         return Err(ApiError::invalid(
             "bricks_per_step",
@@ -224,14 +240,7 @@ pub async fn export_design_plan(
             .ok_or_else(|| ApiError::not_found("plan", pid))?;
     let text = match size {
         Some(size) => {
-            let design =
-                s.db.design(id)?
-                    .ok_or_else(|| ApiError::not_found("design", id))?;
-            let target = design
-                .shape
-                .map(|sh| sh.shape())
-                .transpose()
-                .map_err(|e| ApiError::internal(format!("stored design {id}: {e}")))?;
+            let target = design_target(&s, id)?;
             let library = s.library.clone();
             let ticket = s.pool.admit()?;
             s.pool
@@ -309,11 +318,7 @@ pub async fn design_plan_instructions(
             ),
         ));
     }
-    let size = q
-        .bricks_per_step
-        .as_deref()
-        .map_or(Ok(StepSize::DEFAULT), StepSize::parse)
-        .map_err(|e| ApiError::invalid("bricks_per_step", format!("bricks_per_step: {e}")))?;
+    let size = step_size(q.bricks_per_step.as_deref())?.unwrap_or(StepSize::DEFAULT);
     let paper = q
         .page
         .as_deref()
@@ -324,17 +329,10 @@ pub async fn design_plan_instructions(
         .as_deref()
         .map_or(Ok(Palette::Kind), Palette::parse)
         .map_err(|e| ApiError::invalid("colours", format!("colours: {e}")))?;
-    let design =
-        s.db.design(id)?
-            .ok_or_else(|| ApiError::not_found("design", id))?;
+    let target = design_target(&s, id)?;
     let doc =
         s.db.plan(id, pid)?
             .ok_or_else(|| ApiError::not_found("plan", pid))?;
-    let target = design
-        .shape
-        .map(|sh| sh.shape())
-        .transpose()
-        .map_err(|e| ApiError::internal(format!("stored design {id}: {e}")))?;
     let library = s.library.clone();
     let ticket = s.pool.admit()?;
     let (media, ext) = ops::instruction_media(&format);
