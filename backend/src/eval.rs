@@ -574,10 +574,7 @@ pub fn write_outputs(
                 r.mask
             )
         };
-        let plan = Plan {
-            shape: r.shape.clone(),
-            steps: r.steps.clone(),
-        };
+        let plan = Plan::new(r.shape.clone(), r.steps.clone());
         let doc = write_plan(
             &PlanReport {
                 plan: &plan,

@@ -238,10 +238,7 @@ pub fn generate_one(
         name, library, inventory, dims, max_steps, &mut rng, analyzer,
     )?;
     let shape = brickplan_shared::format::shape::write_shape(&g.shape);
-    let plan = Plan {
-        shape: name.to_string(),
-        steps: g.steps,
-    };
+    let plan = Plan::new(name, g.steps);
     let doc = write_plan(
         &PlanReport {
             plan: &plan,
@@ -294,7 +291,7 @@ pub fn instruction_steps(
     target: Option<Shape>,
     size: brickplan_shared::instructions::StepSize,
 ) -> Result<InstructionSteps, String> {
-    let plan =
+    let mut plan =
         brickplan_shared::format::plan::read_plan(doc, library).map_err(|e| e.to_string())?;
     if plan.steps.is_empty() {
         return Err("steps: the plan has no steps".into());
@@ -322,6 +319,7 @@ pub fn instruction_steps(
             Shape::new(plan.shape.clone(), dims, &cells).map_err(|e| format!("steps: {e}"))?
         }
     };
+    plan.repaint(&target.paint, library);
     let title = if plan.shape.is_empty() {
         target.name.clone()
     } else {
@@ -391,6 +389,7 @@ pub fn instructions(
         title: &s.title,
         library,
         plan: &s.plan.steps,
+        colours: &s.plan.colours,
         steps: &s.steps,
         mask: s.mask,
         paper: options.paper,

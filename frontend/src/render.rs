@@ -14,41 +14,8 @@ use crate::scene::BoxInstance;
 /// The depth format the app asks eframe for (`WebOptions::depth_buffer = 24`).
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24Plus;
 
-const SHADER: &str = r#"
-struct Uniforms { view_proj: mat4x4<f32>, light: vec4<f32> };
-@group(0) @binding(0) var<uniform> u: Uniforms;
-
-struct VIn {
-    @location(0) pos: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) imin: vec3<f32>,
-    @location(3) isize: vec3<f32>,
-    @location(4) colour: vec4<f32>,
-};
-struct VOut {
-    @builtin(position) clip: vec4<f32>,
-    @location(0) colour: vec4<f32>,
-    @location(1) normal: vec3<f32>,
-};
-
-@vertex
-fn vs(v: VIn) -> VOut {
-    var o: VOut;
-    o.clip = u.view_proj * vec4<f32>(v.imin + v.pos * v.isize, 1.0);
-    o.colour = v.colour;
-    o.normal = v.normal;
-    return o;
-}
-
-@fragment
-fn fs(i: VOut) -> @location(0) vec4<f32> {
-    let l = normalize(u.light.xyz);
-    let d = max(dot(normalize(i.normal), l), 0.0);
-    let up = max(i.normal.z, 0.0) * 0.1;
-    let shade = 0.5 + 0.45 * d + up;
-    return vec4<f32>(i.colour.rgb * shade, i.colour.a);
-}
-"#;
+/// The box shader (WGSL; `tests/shader.rs` validates it natively).
+const SHADER: &str = include_str!("shader.wgsl");
 
 /// A unit cube: 36 vertices of (position, normal).
 fn cube() -> Vec<[f32; 6]> {

@@ -1,10 +1,12 @@
 //! What the 3D view draws, as a list of shaded boxes (independent of the GPU):
-//! the base plate, the design's voxels while sculpting, or the bricks of a
-//! plan up to the shown step in their kinds' colours, the current one
-//! highlighted, later ones ghosted, optionally coloured by stress, with studs.
+//! the base plate, the design's voxels while sculpting (painted ones in
+//! their LEGO colour), or the bricks of a plan up to the shown step in their
+//! kinds' colours or their LEGO colours, the current one highlighted, later
+//! ones ghosted, optionally coloured by stress, with studs.
 
 use brickplan_shared::brick::{Library, Rgb};
-use brickplan_shared::grid::{Cell, Dims, VoxelSet};
+use brickplan_shared::colour::{brick_colour, by_ldraw, Paint};
+use brickplan_shared::grid::{Dims, VoxelSet};
 use brickplan_shared::placement::Placement;
 
 use crate::camera::LAYER_HEIGHT;
@@ -20,12 +22,13 @@ pub struct SceneKey {
     pub build: bool,
     /// The workspace: the plate.
     pub dims: Dims,
-    /// The design's voxels: how many, and a hash of them.
-    pub voxels: (usize, u64),
+    /// The design's voxels: how many, and a hash of them; a hash of their
+    /// paint.
+    pub voxels: (usize, u64, u64),
     /// The plan shown: its steps, the step shown, the bricks highlighted.
     pub plan: (usize, usize, usize),
-    /// Studs, ghosts, heat map (the plate's colour with it).
-    pub options: [bool; 3],
+    /// Studs, ghosts, heat map (the plate's colour with it), LEGO colours.
+    pub options: [bool; 4],
 }
 
 impl SceneKey {
@@ -36,13 +39,21 @@ impl SceneKey {
         design: &Design,
         stepper: Option<&Stepper>,
         build: bool,
-        options: [bool; 3],
+        options: [bool; 4],
         instructions: bool,
     ) -> SceneKey {
+        let paint = design
+            .paint()
+            .iter()
+            .map(|(c, code)| [c[0], c[1], c[2], code]);
         SceneKey {
             build,
             dims: design.dims(),
-            voxels: (design.voxels().len(), hash_cells(design.voxels().iter())),
+            voxels: (
+                design.voxels().len(),
+                hash_cells(design.voxels().iter()),
+                hash_cells(paint),
+            ),
             plan: stepper.map_or((0, 0, 0), |s| {
                 (s.len(), s.step, s.highlighted(instructions))
             }),
@@ -51,8 +62,8 @@ impl SceneKey {
     }
 }
 
-/// An FNV-1a hash of cells, in order.
-pub fn hash_cells(cells: impl Iterator<Item = Cell>) -> u64 {
+/// An FNV-1a hash of cells (or any rows of numbers), in order.
+pub fn hash_cells<const N: usize>(cells: impl Iterator<Item = [u32; N]>) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for c in cells {
         for v in c {
@@ -156,11 +167,17 @@ fn hidden(v: &VoxelSet, c: [u32; 3]) -> bool {
         && (z == 0 || v.contains([x, y, z - 1]))
 }
 
-/// The design's voxels while sculpting (one box each; voxels hidden on all
-/// sides are left out).
-pub fn voxels(v: &VoxelSet, out: &mut Vec<BoxInstance>) {
-    let colour = [0.62, 0.68, 0.78, 1.0];
+/// The colour of an unpainted voxel.
+const VOXEL: [f32; 4] = [0.62, 0.68, 0.78, 1.0];
+
+/// The design's voxels while sculpting (one box each, painted ones in their
+/// LEGO colour; voxels hidden on all sides are left out).
+pub fn voxels(v: &VoxelSet, paint: &Paint, out: &mut Vec<BoxInstance>) {
     for c in v.iter().filter(|&c| !hidden(v, c)) {
+        let colour = paint
+            .get(c)
+            .and_then(by_ldraw)
+            .map_or(VOXEL, |l| rgba(l.rgb, 1.0));
         let shade = if c[2] % 2 == 0 { 1.0 } else { 0.9 };
         out.push(BoxInstance {
             min: [
@@ -188,6 +205,10 @@ pub struct BuildLook<'a> {
     pub ghosts: bool,
     /// Draw studs on top of the bricks.
     pub studs: bool,
+    /// Draw each brick in its LEGO colour: these painted colours (an LDraw
+    /// code per step; empty: none painted), else its kind's catalogue
+    /// colour. `None`: the kinds' own colours.
+    pub lego: Option<&'a [Option<u32>]>,
 }
 
 /// The bricks of `steps` as `look` says: built ones solid (the current one
@@ -204,9 +225,11 @@ pub fn bricks(
             continue;
         }
         let f = p.footprint(library);
-        let mut colour = match look.stress {
-            Some(s) if built => heat(s.get(i).copied().unwrap_or(0.0)),
-            _ => rgba(library.kind(p.kind).colour, 1.0),
+        let kind = library.kind(p.kind);
+        let mut colour = match (look.stress, look.lego) {
+            (Some(s), _) if built => heat(s.get(i).copied().unwrap_or(0.0)),
+            (_, Some(paint)) => rgba(brick_colour(kind, paint.get(i).copied().flatten()).rgb, 1.0),
+            _ => rgba(kind.colour, 1.0),
         };
         if !built {
             colour[3] = 0.18;
@@ -318,6 +341,7 @@ mod tests {
             stress: None,
             ghosts: true,
             studs: false,
+            lego: None,
         };
         bricks(&steps, &lib, look, &mut out);
         assert_eq!(out.len(), 3);
@@ -355,9 +379,49 @@ mod tests {
     }
 
     #[test]
+    fn lego_colours_draw_painted_bricks_in_their_paint_and_the_rest_as_bought() {
+        let lib = Library::standard();
+        let two_by_four = lib.bricks.iter().position(|b| b.size == [2, 4]).unwrap();
+        let steps = vec![
+            Placement::new(&lib, two_by_four, 0, 0, 0, 0),
+            Placement::new(&lib, two_by_four, 2, 0, 0, 0),
+        ];
+        let paint = [Some(15), None];
+        let mut out = Vec::new();
+        let look = BuildLook {
+            step: 2,
+            current: 0,
+            stress: None,
+            ghosts: false,
+            studs: false,
+            lego: Some(&paint),
+        };
+        bricks(&steps, &lib, look, &mut out);
+        assert_eq!(out[0].colour, [1.0, 1.0, 1.0, 1.0], "white");
+        let bought = brickplan_shared::colour::part_colour(lib.kind(two_by_four)).rgb;
+        assert_eq!(out[1].colour, rgba(bought, 1.0), "black, as bought");
+        // The kinds' colours ignore the paint.
+        out.clear();
+        bricks(&steps, &lib, BuildLook { lego: None, ..look }, &mut out);
+        assert_eq!(out[0].colour, rgba(lib.kind(two_by_four).colour, 1.0));
+        // Painted voxels show their colour while sculpting.
+        let d = Dims::new(2, 1, 1).unwrap();
+        let mut v = VoxelSet::new(d);
+        v.insert([0, 0, 0]);
+        v.insert([1, 0, 0]);
+        let mut p = Paint::new();
+        p.set([1, 0, 0], Some(4));
+        out.clear();
+        voxels(&v, &p, &mut out);
+        assert_eq!(out[0].colour, VOXEL);
+        let red = by_ldraw(4).unwrap().rgb;
+        assert_eq!(out[1].colour, rgba(red, 1.0));
+    }
+
+    #[test]
     fn the_scene_key_changes_with_the_workspace_the_voxels_and_the_step() {
         let mut d = Design::empty("d", Dims::new(8, 2, 4).unwrap());
-        let opts = [true, true, false];
+        let opts = [true, true, false, false];
         let key = |d: &Design| SceneKey::new(d, None, false, opts, false);
         let k0 = key(&d);
         assert_eq!(k0, key(&d));
@@ -368,7 +432,11 @@ mod tests {
         let k1 = key(&d);
         d.add([1, 1, 0]);
         assert_ne!(key(&d), k1);
-        assert_ne!(SceneKey::new(&d, None, false, [false; 3], false), key(&d));
+        assert_ne!(SceneKey::new(&d, None, false, [false; 4], false), key(&d));
+        // Paint changes the key too.
+        let k2 = key(&d);
+        assert!(d.colour([[1, 1, 0]], Some(4)));
+        assert_ne!(key(&d), k2);
     }
 
     #[test]
@@ -413,6 +481,7 @@ mod tests {
                 stress: Some(&scores),
                 ghosts: false,
                 studs: false,
+                lego: None,
             },
             &mut out,
         );
@@ -441,7 +510,7 @@ mod tests {
         let mut v = VoxelSet::new(d);
         v.insert([1, 1, 1]);
         out.clear();
-        voxels(&v, &mut out);
+        voxels(&v, &Paint::new(), &mut out);
         assert_eq!(out.len(), 1);
         assert!((out[0].min[2] - LAYER_HEIGHT).abs() < 1e-6);
         // A solid 5×5×5 block shows only its shell.
@@ -451,7 +520,7 @@ mod tests {
             solid.insert(b.cell(i));
         }
         out.clear();
-        voxels(&solid, &mut out);
+        voxels(&solid, &Paint::new(), &mut out);
         // Hidden: x, y in 1..4, z in 0..4 (the plate covers z = 0 from below).
         assert_eq!(out.len(), 125 - 3 * 3 * 4);
     }

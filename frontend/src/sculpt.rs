@@ -1,7 +1,8 @@
 //! Sculpting the target shape: voxels added and erased one at a time, by box
-//! or by painting one layer, mirrored in x and y when asked, with undo and
-//! redo. Independent of the GUI (tested natively).
+//! or by painting one layer, coloured with LEGO colours, mirrored in x and y
+//! when asked, with undo and redo. Independent of the GUI (tested natively).
 
+use brickplan_shared::colour::Paint;
 use brickplan_shared::grid::{Cell, Dims, Shape, VoxelSet};
 
 /// Largest workspace side the editor offers (the server plans up to 64).
@@ -55,11 +56,13 @@ impl Stroke {
     }
 }
 
-/// A design as it was: its name and voxels (the workspace with them).
+/// A design as it was: its name, voxels (the workspace with them) and
+/// their colours.
 #[derive(Debug, Clone, PartialEq)]
 struct Snapshot {
     name: String,
     voxels: VoxelSet,
+    paint: Paint,
 }
 
 /// The shape being sculpted, with its history.
@@ -68,6 +71,7 @@ pub struct Design {
     /// The design's name (the shape's name when planned or saved).
     pub name: String,
     voxels: VoxelSet,
+    paint: Paint,
     undo: Vec<Snapshot>,
     redo: Vec<Snapshot>,
     /// Mirror planes applied to edits.
@@ -80,6 +84,7 @@ impl Design {
         Design {
             name: name.into(),
             voxels: VoxelSet::new(dims),
+            paint: Paint::new(),
             undo: Vec::new(),
             redo: Vec::new(),
             mirror: Mirror::default(),
@@ -91,6 +96,7 @@ impl Design {
         Design {
             name: shape.name.clone(),
             voxels: shape.voxels.clone(),
+            paint: shape.paint.clone(),
             undo: Vec::new(),
             redo: Vec::new(),
             mirror: Mirror::default(),
@@ -102,24 +108,36 @@ impl Design {
         &self.voxels
     }
 
+    /// The colours painted on the voxels.
+    pub fn paint(&self) -> &Paint {
+        &self.paint
+    }
+
     /// The workspace.
     pub fn dims(&self) -> Dims {
         self.voxels.dims()
     }
 
-    /// The design as a shape (an error if it is empty).
+    /// The design as a shape, painted (an error if it is empty).
     pub fn shape(&self) -> Result<Shape, String> {
         if self.voxels.is_empty() {
             return Err("the shape is empty: add voxels first".into());
         }
         let cells: Vec<Cell> = self.voxels.iter().collect();
-        Shape::new(self.name.clone(), self.dims(), &cells).map_err(|e| e.to_string())
+        let mut shape =
+            Shape::new(self.name.clone(), self.dims(), &cells).map_err(|e| e.to_string())?;
+        shape.paint = self.paint.clone();
+        Ok(shape)
     }
 
-    /// Replaces the design by `shape`, name and all (undoable: undo brings
-    /// back the previous design with its own name).
+    /// Replaces the design by `shape`, name, paint and all (undoable: undo
+    /// brings back the previous design with its own name).
     pub fn load(&mut self, shape: &Shape) {
-        self.commit_as(shape.name.clone(), shape.voxels.clone());
+        self.commit_snapshot(Snapshot {
+            name: shape.name.clone(),
+            voxels: shape.voxels.clone(),
+            paint: shape.paint.clone(),
+        });
     }
 
     fn commit(&mut self, next: VoxelSet) {
@@ -130,6 +148,7 @@ impl Design {
         Snapshot {
             name: self.name.clone(),
             voxels: self.voxels.clone(),
+            paint: self.paint.clone(),
         }
     }
 
@@ -137,14 +156,26 @@ impl Design {
         let cur = self.snapshot();
         self.name = s.name;
         self.voxels = s.voxels;
+        self.paint = s.paint;
         cur
     }
 
+    /// `next` voxels under `name`; an erased voxel loses its colour.
     fn commit_as(&mut self, name: String, next: VoxelSet) {
-        if next == self.voxels && name == self.name {
+        let mut paint = self.paint.clone();
+        paint.keep_on(&next);
+        self.commit_snapshot(Snapshot {
+            name,
+            voxels: next,
+            paint,
+        });
+    }
+
+    fn commit_snapshot(&mut self, next: Snapshot) {
+        if next == self.snapshot() {
             return;
         }
-        let prev = self.restore(Snapshot { name, voxels: next });
+        let prev = self.restore(next);
         self.undo.push(prev);
         if self.undo.len() > HISTORY {
             self.undo.remove(0);
@@ -226,6 +257,28 @@ impl Design {
     /// anything changed.
     pub fn apply_stroke(&mut self, stroke: &Stroke) -> bool {
         self.paint_layer(stroke.z, &stroke.cells, stroke.fill)
+    }
+
+    /// Paints the voxels among `cells` (and their mirror images) with LEGO
+    /// colour `code` (an LDraw code; `None` wipes the colour off) as one
+    /// edit; cells that are not voxels are left alone. Whether anything
+    /// changed.
+    pub fn colour(&mut self, cells: impl IntoIterator<Item = Cell>, code: Option<u32>) -> bool {
+        let mut paint = self.paint.clone();
+        for c in cells {
+            for m in self.mirrored(c) {
+                if self.voxels.contains(m) {
+                    paint.set(m, code);
+                }
+            }
+        }
+        let changed = paint != self.paint;
+        self.commit_snapshot(Snapshot {
+            name: self.name.clone(),
+            voxels: self.voxels.clone(),
+            paint,
+        });
+        changed
     }
 
     /// Erases everything (undoable).
@@ -373,6 +426,50 @@ mod tests {
         assert_eq!(d.voxels().len(), 14);
         let s = d.shape().unwrap();
         assert_eq!(s.voxels.len(), 14);
+    }
+
+    #[test]
+    fn colours_are_painted_on_voxels_undone_and_erased_with_them() {
+        let mut d = design();
+        d.fill_box([0, 0, 0], [3, 0, 0], true);
+        assert!(
+            !d.colour([[5, 3, 2]], Some(4)),
+            "not a voxel: nothing to paint"
+        );
+        assert!(d.colour([[0, 0, 0], [1, 0, 0]], Some(4)));
+        assert!(!d.colour([[0, 0, 0]], Some(4)), "already that colour");
+        assert_eq!(d.paint().get([1, 0, 0]), Some(4));
+        // The design's shape carries the paint into plans and files.
+        assert_eq!(d.shape().unwrap().paint.len(), 2);
+        // One stroke of paint, one undo; redo brings it back.
+        assert!(d.undo());
+        assert!(d.paint().is_empty());
+        assert!(d.redo());
+        // Mirrored like every edit.
+        d.mirror.x = true;
+        assert!(d.colour([[0, 0, 0]], Some(15)));
+        assert_eq!(d.paint().get([5, 0, 0]), None, "no voxel there");
+        d.add([5, 0, 0]);
+        assert!(d.colour([[0, 0, 0]], Some(15)));
+        assert_eq!(d.paint().get([5, 0, 0]), Some(15));
+        d.mirror.x = false;
+        // Wiping and erasing take the colour off.
+        assert!(d.colour([[1, 0, 0]], None));
+        assert_eq!(d.paint().get([1, 0, 0]), None);
+        d.erase([0, 0, 0]);
+        assert_eq!(d.paint().get([0, 0, 0]), None);
+        d.add([0, 0, 0]);
+        assert_eq!(d.paint().get([0, 0, 0]), None, "a new voxel is unpainted");
+        // Loading a painted shape brings its paint; undo takes it away.
+        let mut other = design();
+        other.add([2, 2, 0]);
+        other.colour([[2, 2, 0]], Some(1));
+        let shape = other.shape().unwrap();
+        let before = d.paint().clone();
+        d.load(&shape);
+        assert_eq!(d.paint().get([2, 2, 0]), Some(1));
+        d.undo();
+        assert_eq!(d.paint(), &before);
     }
 
     #[test]

@@ -6,7 +6,6 @@
 use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::format::export::{bom_csv, bricklink_xml, ldraw};
 use brickplan_shared::format::parse;
-use brickplan_shared::format::plan::Plan;
 use brickplan_shared::format::shape::{read_shape, write_shape};
 use brickplan_shared::format::vox::read_vox;
 use brickplan_shared::grid::{Dims, Shape};
@@ -150,7 +149,7 @@ impl Session {
     /// undo can bring it back with its design.
     pub fn forget_plan(&mut self) {
         if let Some(st) = self.stepper.take() {
-            self.shelf.retain(|s| s.shape != st.shape);
+            self.shelf.retain(|s| s.shape.voxels != st.shape.voxels);
             self.shelf.push(st);
             if self.shelf.len() > SHELF {
                 self.shelf.remove(0);
@@ -184,8 +183,15 @@ impl Session {
         let Ok(shape) = self.design.shape() else {
             return;
         };
-        if let Some(i) = self.shelf.iter().position(|s| s.shape == shape) {
-            let st = self.shelf.remove(i);
+        // A plan builds the voxels; the design's name and paint are now
+        // the restored design's.
+        if let Some(i) = self
+            .shelf
+            .iter()
+            .position(|s| s.shape.voxels == shape.voxels)
+        {
+            let mut st = self.shelf.remove(i);
+            st.shape = shape;
             self.status = Status::Planned { steps: st.len() };
             self.stepper = Some(st);
         }
@@ -341,14 +347,36 @@ impl Session {
         }
     }
 
+    /// Paints the voxels among `cells` (a brush's, or a built brick's) with
+    /// LEGO colour `code` (`None` wipes it) as one undoable edit. Colour
+    /// changes no step: the plan shown stays and takes the new colours.
+    pub fn colour(&mut self, cells: Vec<brickplan_shared::grid::Cell>, code: Option<u32>) -> bool {
+        let changed = self.design.colour(cells, code);
+        if changed {
+            if let Some(st) = self.stepper.as_mut() {
+                if st.shape.voxels == *self.design.voxels() {
+                    st.shape.paint = self.design.paint().clone();
+                }
+            }
+        }
+        changed
+    }
+
+    /// Paints the brick of step `i` (0-based) of the plan shown.
+    pub fn colour_brick(&mut self, i: usize, code: Option<u32>) -> bool {
+        let cells = match self.stepper.as_ref() {
+            Some(st) => st.brick_cells(&self.library, i),
+            None => return false,
+        };
+        self.colour(cells, code)
+    }
+
     /// The shown plan exported: `ldraw` (with a step per brick), `csv` (bill
-    /// of materials) or `bricklink` (wanted-list XML); the file name and text.
+    /// of materials) or `bricklink` (wanted-list XML), each brick in its
+    /// painted colour; the file name and text.
     pub fn export(&self, format: &str) -> Result<(String, String), String> {
         let st = self.stepper.as_ref().ok_or("plan the shape first")?;
-        let plan = Plan {
-            shape: st.shape.name.clone(),
-            steps: st.steps.clone(),
-        };
+        let plan = st.plan(&self.library);
         let name = &st.shape.name;
         match format {
             "ldraw" => Ok((format!("{name}.ldr"), ldraw(&plan, &self.library))),
@@ -459,6 +487,41 @@ mod tests {
         // Editing the design forgets nothing by itself; opening another does.
         s.open_example(0);
         assert!(s.stepper.is_none() && s.status == Status::Idle);
+    }
+
+    #[test]
+    fn painting_a_planned_brick_keeps_the_plan_and_colours_every_export() {
+        let mut s = Session::new();
+        s.open_example(1);
+        let req = s.start_planning(Planner::Page).unwrap();
+        s.finish_planning(&request::plan(&req, &clock(), &mut |_, _| {}));
+        let steps = s.stepper.as_ref().unwrap().len();
+        let (_, plain) = s.export("ldraw").unwrap();
+        assert!(!plain.contains("\n1 15 "), "nothing is white yet");
+        // The first brick painted white (LDraw 15, BrickLink 1).
+        assert!(s.colour_brick(0, Some(15)));
+        assert!(!s.colour_brick(0, Some(15)), "already white");
+        assert_eq!(s.status, Status::Planned { steps }, "the plan stays");
+        let st = s.stepper.as_ref().unwrap();
+        assert_eq!(st.colours(&s.library)[0], Some(15));
+        assert!(st.colours(&s.library)[1..].iter().all(Option::is_none));
+        let (_, ldr) = s.export("ldraw").unwrap();
+        assert_eq!(ldr.matches("\n1 15 ").count(), 1, "{ldr}");
+        let (_, xml) = s.export("bricklink").unwrap();
+        assert!(xml.contains("<COLOR>1</COLOR>"), "{xml}");
+        let (_, csv) = s.export("csv").unwrap();
+        assert!(csv.contains(",White,1\n"), "{csv}");
+        // The design's file keeps the paint.
+        let json = s.shape_json().unwrap();
+        let back = read_shape(&parse(&json).unwrap(), &s.library).unwrap();
+        assert_eq!(&back.paint, s.design.paint());
+        // Undo takes the paint off and keeps the plan.
+        assert!(s.undo());
+        assert!(s.design.paint().is_empty());
+        assert_eq!(s.status, Status::Planned { steps });
+        assert!(s.stepper.as_ref().unwrap().colours(&s.library).is_empty());
+        assert!(s.redo());
+        assert_eq!(s.stepper.as_ref().unwrap().colours(&s.library)[0], Some(15));
     }
 
     #[test]

@@ -9,6 +9,7 @@ use std::ops::Range;
 
 use brickplan_shared::brick::{Inventory, KindIx, Library};
 use brickplan_shared::env::BuildState;
+use brickplan_shared::format::plan::{paint_steps, Plan};
 use brickplan_shared::grid::{Cell, Shape, VoxelSet};
 use brickplan_shared::instructions::booklet::{self, Booklet, Paper};
 use brickplan_shared::instructions::picture::Palette;
@@ -145,25 +146,48 @@ impl Stepper {
         m.into_iter().collect()
     }
 
-    /// The booklet of the grouped steps as `format` (`html` or `pdf`): its
-    /// file name and bytes.
+    /// The plan as a document's plan: its steps in the colours painted on
+    /// the shape ([`Plan::painted`]).
+    pub fn plan(&self, library: &Library) -> Plan {
+        Plan::painted(&self.shape, self.steps.clone(), library)
+    }
+
+    /// Each step's LEGO colour, from the paint on its voxels (empty: none
+    /// painted).
+    pub fn colours(&self, library: &Library) -> Vec<Option<u32>> {
+        paint_steps(&self.shape.paint, &self.steps, library)
+    }
+
+    /// The cells of step `i`'s brick (0-based).
+    pub fn brick_cells(&self, library: &Library, i: usize) -> Vec<Cell> {
+        self.steps
+            .get(i)
+            .map(|p| p.footprint(library).cells().collect())
+            .unwrap_or_default()
+    }
+
+    /// The booklet of the grouped steps as `format` (`html` or `pdf`), its
+    /// pictures in `palette`: its file name and bytes.
     pub fn booklet(
         &self,
         library: &Library,
         format: &str,
         paper: Paper,
+        palette: Palette,
     ) -> Result<(String, Vec<u8>), String> {
         let steps = self
             .instruction_steps()
             .ok_or("group the plan into instruction steps first")?;
+        let colours = self.colours(library);
         let b = Booklet {
             title: &self.shape.name,
             library,
             plan: &self.steps,
+            colours: &colours,
             steps,
             mask: self.mask,
             paper,
-            palette: Palette::Kind,
+            palette,
         };
         let name = &self.shape.name;
         match format {
@@ -378,7 +402,7 @@ mod tests {
         let (lib, mut s) = planned("arch");
         let an = Analyzer::new();
         assert!(
-            s.booklet(&lib, "pdf", Paper::A4).is_err(),
+            s.booklet(&lib, "pdf", Paper::A4, Palette::Kind).is_err(),
             "not grouped yet"
         );
         let size = StepSize { min: 1, max: 3 };
@@ -404,13 +428,15 @@ mod tests {
         }
         s.go_instruction(0);
         assert_eq!((s.step, s.highlighted(true)), (0, 0));
-        let (name, html) = s.booklet(&lib, "html", Paper::A4).unwrap();
+        let (name, html) = s.booklet(&lib, "html", Paper::A4, Palette::Kind).unwrap();
         assert!(name.ends_with(".instructions.html"));
         let html = String::from_utf8(html).unwrap();
         assert_eq!(html.matches("class=\"step\"").count(), steps.len());
-        let (_, pdf) = s.booklet(&lib, "pdf", Paper::Letter).unwrap();
+        let (_, pdf) = s
+            .booklet(&lib, "pdf", Paper::Letter, Palette::Lego)
+            .unwrap();
         assert!(pdf.starts_with(b"%PDF-"));
-        assert!(s.booklet(&lib, "docx", Paper::A4).is_err());
+        assert!(s.booklet(&lib, "docx", Paper::A4, Palette::Kind).is_err());
     }
 
     #[test]

@@ -1,8 +1,9 @@
 //! Instruction steps and the booklet on tiny shapes: the bytes pick a
 //! workspace of at most 4×4×3, its voxels and a step size; the planner's plan
 //! is grouped; the steps are the plan cut into runs of at most the step size,
-//! each passes the order check again, the booklet has one step element
-//! per step, and its PDF a page per booklet page.
+//! each passes the order check again, the booklet (some bricks painted) has
+//! one step element per step and counts every brick once in its parts, and
+//! its PDF a page per booklet page.
 #![no_main]
 use brickplan_fuzz::{tiny_shape, Nodes};
 use brickplan_shared::brick::{Inventory, Library};
@@ -55,15 +56,27 @@ fuzz_target!(|data: &[u8]| {
     } else {
         Palette::Lego
     };
+    // Some bricks painted, from the bytes: each part of the parts list is a
+    // kind in a colour.
+    let catalogue = &brickplan_shared::colour::CATALOGUE;
+    let colours: Vec<Option<u32>> = (0..plan.len())
+        .map(|i| {
+            let v = usize::from(bits.get(i).copied().unwrap_or(0));
+            (v % 3 == 0).then(|| catalogue[v % catalogue.len()].ldraw)
+        })
+        .collect();
     let booklet = Booklet {
         title: "fuzz",
         library: &library,
         plan,
+        colours: &colours,
         steps: &steps,
         mask,
         paper: Paper::A4,
         palette,
     };
+    let counted: usize = booklet.parts().iter().map(|p| p.1).sum();
+    assert_eq!(counted, plan.len());
     let text = html(&booklet);
     assert_eq!(text.matches("class=\"step\"").count(), steps.len());
     let bytes = pdf(&booklet);

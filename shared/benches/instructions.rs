@@ -58,6 +58,7 @@ fn main() {
             title: name,
             library: &lib,
             plan: &plan.steps,
+            colours: &plan.colours,
             steps: &steps,
             mask: Mask::Full,
             paper: Paper::A4,

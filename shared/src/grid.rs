@@ -1,5 +1,6 @@
 //! The workspace grid: dimensions, cells, voxel sets and the target shape.
 
+use crate::colour::Paint;
 use crate::error::{Error, Result};
 
 /// The largest workspace side the model accepts, on every axis.
@@ -164,6 +165,9 @@ pub struct Shape {
     pub name: String,
     /// The cells to fill.
     pub voxels: VoxelSet,
+    /// Colours painted on its voxels (none by default): they colour the
+    /// plan's bricks and its exports, never what can be built.
+    pub paint: Paint,
 }
 
 impl Shape {
@@ -194,12 +198,41 @@ impl Shape {
         Ok(Shape {
             name: name.into(),
             voxels,
+            paint: Paint::new(),
         })
     }
 
     /// The workspace.
     pub fn dims(&self) -> Dims {
         self.voxels.dims()
+    }
+
+    /// Paints the voxel `cell` with LDraw colour `code` (of
+    /// [`crate::colour::CATALOGUE`]); errors name an unknown code at
+    /// `code_path`, a cell that is not a voxel or one painted twice at
+    /// `cell_path`.
+    pub fn paint_cell(
+        &mut self,
+        cell: Cell,
+        code: u32,
+        code_path: &str,
+        cell_path: &str,
+    ) -> Result<()> {
+        crate::colour::require(code, code_path)?;
+        if !self.voxels.contains(cell) {
+            return Err(Error::format(
+                cell_path,
+                format!("cell {cell:?} is not a voxel of the shape"),
+            ));
+        }
+        if self.paint.get(cell).is_some() {
+            return Err(Error::format(
+                cell_path,
+                format!("cell {cell:?} is painted twice"),
+            ));
+        }
+        self.paint.set(cell, Some(code));
+        Ok(())
     }
 }
 

@@ -20,6 +20,7 @@
 
 pub mod assembly;
 pub mod brick;
+pub mod colour;
 pub mod env;
 pub mod error;
 pub mod format;

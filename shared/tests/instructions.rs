@@ -198,6 +198,7 @@ fn the_pdf_booklet_has_the_html_pages_and_every_step_number() {
             title: "pyramid",
             library: &lib,
             plan: &plan.steps,
+            colours: &plan.colours,
             steps: &steps,
             mask: Mask::Full,
             paper,

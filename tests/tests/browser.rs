@@ -359,6 +359,68 @@ fn the_page_plans_an_example_and_draws_it() {
     let jobs: Value = serde_json::from_str(&r.body_mut().read_to_string().unwrap()).unwrap();
     assert_eq!(jobs[0]["status"], "done", "the page's job: {jobs}");
 
+    // The arch with its top two layers painted lime: the page's plan takes
+    // the colour (as the server's does), and the view shows it.
+    let lime_pixels = |png: &[u8]| {
+        let decoder = png::Decoder::new(std::io::Cursor::new(png));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        let n = info.color_type.samples();
+        buf.chunks(n)
+            .filter(|p| {
+                let (r, g, b) = (i32::from(p[0]), i32::from(p[1]), i32::from(p[2]));
+                g > 100 && r > 60 && b < 60 && g > r && 3 * g > 4 * b + 200
+            })
+            .count()
+    };
+    let top: Vec<Value> = arch["voxels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|v| v[2].as_u64() >= Some(3))
+        .cloned()
+        .collect();
+    let mut painted = arch.clone();
+    painted["paint"] = json!([{ "colour": 27, "voxels": top }]);
+    let mut r = agent()
+        .post(format!("{url}/api/v1/plan"))
+        .header("content-type", "application/json")
+        .send(json!({ "shape": painted }).to_string())
+        .unwrap();
+    let server_painted: Value =
+        serde_json::from_str(&r.body_mut().read_to_string().unwrap()).unwrap();
+    let server_lime = server_painted["plan"]["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["colour"] == 27)
+        .count();
+    assert!(server_lime > 0, "{server_painted}");
+    let plain_lime = lime_pixels(&browser.screenshot());
+    browser.open(&format!(
+        "{url}/?shape={}&plan=1",
+        percent(&painted.to_string())
+    ));
+    let title = browser.wait_title(&["planned", "no plan", "failed"], 60);
+    let status = browser.status();
+    assert_eq!(status["planned"], true, "{title}: {status}");
+    assert_eq!(
+        status["painted"].as_u64(),
+        Some(server_lime as u64),
+        "{status}"
+    );
+    let shot = browser.screenshot();
+    std::fs::write(shots.join("arch-painted.png"), &shot).unwrap();
+    let lime = lime_pixels(&shot);
+    eprintln!(
+        "painted arch: {server_lime} lime bricks, {lime} lime pixels (unpainted: {plain_lime})"
+    );
+    assert!(
+        lime > 500 && lime > 10 * plain_lime.max(1),
+        "{lime} vs {plain_lime}"
+    );
+
     // A shape with a voxel that nothing can hold: the page says which.
     let floating =
         json!({ "name": "floating", "size": [2, 1, 3], "voxels": [[0, 0, 0], [1, 0, 2]] });

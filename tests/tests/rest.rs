@@ -753,6 +753,117 @@ fn designs_survive_kill_9_and_running_jobs_are_marked_interrupted() {
     let _ = std::fs::remove_dir_all(&data);
 }
 
+/// LEGO colours painted on a design: the plan's steps carry them, its
+/// exports name them (LDraw codes, BrickLink ids, names), and repainting
+/// the design keeps the stored plan and recolours its exports.
+#[test]
+fn painted_designs_colour_their_plans_and_every_export() {
+    let data = temp_dir("paint");
+    let s = Server::start(&data);
+    let mut arch = shape("arch");
+    let voxels = arch["voxels"].clone();
+    let first: Vec<Value> = voxels.as_array().unwrap()[..4].to_vec();
+    arch["paint"] = json!([{ "colour": 4, "voxels": first }]);
+    let (st, out) = post(&s, "/api/v1/plan", &json!({ "shape": arch }));
+    assert_eq!(st, 200, "{out}");
+    let steps = out["plan"]["steps"].as_array().unwrap();
+    let red = steps.iter().filter(|p| p["colour"] == 4).count();
+    assert!(red >= 1, "a brick over the red voxels is red: {steps:?}");
+    assert!(steps
+        .iter()
+        .all(|p| p["colour"] == 4 || p.get("colour").is_none()));
+    let (st, d) = post(
+        &s,
+        "/api/v1/designs",
+        &json!({ "name": "red arch", "shape": arch }),
+    );
+    assert_eq!(st, 201, "{d}");
+    assert_eq!(d["shape"]["paint"][0]["colour"], 4, "{d}");
+    let id = d["id"].as_i64().unwrap();
+    let (st, p) = post(
+        &s,
+        &format!("/api/v1/designs/{id}/plans"),
+        &json!({ "plan": out["plan"] }),
+    );
+    assert_eq!(st, 201, "{p}");
+    let pid = p["id"].as_i64().unwrap();
+    let export = |f: &str| {
+        let (st, text) = get(
+            &s,
+            &format!("/api/v1/designs/{id}/plans/{pid}/export?format={f}"),
+        );
+        assert_eq!(st, 200, "{f}: {text}");
+        text.as_str().unwrap().to_string()
+    };
+    let lib = brickplan_shared::brick::Library::standard();
+    let (_, colours, _) =
+        brickplan_shared::format::export::read_ldraw_coloured(&export("ldraw"), &lib).unwrap();
+    assert_eq!(colours.iter().filter(|c| **c == Some(4)).count(), red);
+    assert!(export("bricklink").contains("<COLOR>5</COLOR>"));
+    assert!(export("csv").contains(",Red,"));
+    // Repainted all white: the plan stays, every export is white.
+    let white = json!({
+        "name": "white arch", "size": arch["size"], "voxels": voxels,
+        "paint": [{ "colour": 15, "voxels": voxels }],
+    });
+    let (st, d2) = answer(
+        agent()
+            .put(format!("{}/api/v1/designs/{id}", s.url))
+            .header("content-type", "application/json")
+            .send(json!({ "shape": white }).to_string()),
+    );
+    assert_eq!(st, 200, "{d2}");
+    let (_, plans) = get(&s, &format!("/api/v1/designs/{id}/plans"));
+    assert_eq!(
+        plans.as_array().unwrap().len(),
+        1,
+        "repainting keeps the plan"
+    );
+    let ldr = export("ldraw");
+    let bricks = ldr.lines().filter(|l| l.starts_with("1 ")).count();
+    assert_eq!(bricks, steps.len());
+    assert_eq!(
+        ldr.lines().filter(|l| l.starts_with("1 15 ")).count(),
+        bricks
+    );
+    let csv = export("csv");
+    assert!(csv.contains(",White,") && !csv.contains(",Red,"), "{csv}");
+    let mut r = agent()
+        .get(format!(
+            "{}/api/v1/designs/{id}/plans/{pid}/instructions?colours=lego",
+            s.url
+        ))
+        .call()
+        .unwrap();
+    let html = r.body_mut().read_to_string().unwrap();
+    assert!(html.contains("<td>White</td>"), "{html:.300}");
+    // Paint in a colour brickplan does not know, or off the shape: 422
+    // naming the field.
+    let mut bad = shape("arch");
+    bad["paint"] = json!([{ "colour": 9999, "voxels": [voxels[0]] }]);
+    let (st, e) = post(&s, "/api/v1/plan", &json!({ "shape": bad }));
+    assert_error(&e, st, 422);
+    assert!(
+        e["detail"]
+            .as_str()
+            .unwrap()
+            .contains("shape.paint[0].colour"),
+        "{e}"
+    );
+    bad["paint"] = json!([{ "colour": 4, "voxels": [[63, 63, 63]] }]);
+    let (st, e) = post(&s, "/api/v1/plan", &json!({ "shape": bad }));
+    assert_error(&e, st, 422);
+    assert!(
+        e["detail"]
+            .as_str()
+            .unwrap()
+            .contains("shape.paint[0].voxels[0]"),
+        "{e}"
+    );
+    drop(s);
+    let _ = std::fs::remove_dir_all(&data);
+}
+
 /// A training job: PPO on a small shape; its events carry the reward curve
 /// point of each update, the result names the stored policy, and that policy
 /// file reads back and plans the shape.

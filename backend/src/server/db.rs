@@ -302,8 +302,18 @@ impl Db {
                  notes = COALESCE(?4, notes), updated = ?5 WHERE id = ?1",
                 params![id, name, shape, notes, now()],
             )?;
-            // The plans stored with the old shape do not build a new one.
-            if shape.is_some() && shape != old {
+            // The plans stored with the old shape do not build a new one
+            // (a new name or paint leaves what they build as it was).
+            let built = |text: &str| {
+                serde_json::from_str::<ShapeDoc>(text)
+                    .ok()
+                    .map(|d| (d.size, d.voxels))
+            };
+            let same = match (&shape, &old) {
+                (Some(new), Some(old)) => built(new).is_some() && built(new) == built(old),
+                _ => true,
+            };
+            if !same {
                 tx.execute("DELETE FROM plans WHERE design_id = ?1", [id])?;
             }
             tx.commit()?;
@@ -523,6 +533,7 @@ mod tests {
             name: "wall".into(),
             size: [2, 1, 1],
             voxels: vec![[0, 0, 0], [1, 0, 0]],
+            paint: Vec::new(),
         };
         let d = db.create_design("wall", &shape, "").unwrap().unwrap();
         assert_eq!(d.shape.as_ref(), Some(&shape));
@@ -534,6 +545,18 @@ mod tests {
         // The same shape again keeps the plan; another shape drops it.
         assert!(db.update_design(id, None, Some(&shape), None).unwrap());
         assert_eq!(db.plans(id).unwrap().len(), 1);
+        // Painted, or renamed inside: the plans still build it.
+        let painted = ShapeDoc {
+            name: "painted wall".into(),
+            paint: vec![brickplan_shared::format::doc::PaintDoc {
+                colour: 4,
+                voxels: vec![[1, 0, 0]],
+            }],
+            ..shape.clone()
+        };
+        assert!(db.update_design(id, None, Some(&painted), None).unwrap());
+        assert_eq!(db.plans(id).unwrap().len(), 1);
+        assert_eq!(db.design(id).unwrap().unwrap().shape, Some(painted));
         let taller = ShapeDoc {
             size: [2, 1, 2],
             ..shape.clone()
@@ -578,6 +601,7 @@ mod tests {
             name: "one".into(),
             size: [1, 1, 1],
             voxels: vec![[0, 0, 0]],
+            paint: Vec::new(),
         }
     }
 

@@ -75,8 +75,13 @@ impl App {
                     ("pdf", "PDF", "application/pdf"),
                 ] {
                     if ui.button(label).clicked() {
+                        let palette = if self.view.lego {
+                            Palette::Lego
+                        } else {
+                            Palette::Kind
+                        };
                         let r = st
-                            .booklet(&lib, fmt, Paper::A4)
+                            .booklet(&lib, fmt, Paper::A4, palette)
                             .and_then(|(name, bytes)| web::download_bytes(&name, &bytes, mime));
                         if let Err(e) = r {
                             self.notice = Some(e);
@@ -113,7 +118,7 @@ impl App {
             }
         });
         st.go(step);
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             ui.checkbox(
                 &mut self.view.keep_in_view,
                 "keep the current brick in view",
@@ -131,13 +136,28 @@ impl App {
                 );
             ui.checkbox(&mut self.view.ghosts, "ghost later bricks");
             ui.checkbox(&mut self.view.studs, "studs");
+            ui.checkbox(&mut self.view.lego, "LEGO colours").on_hover_text(
+                "Each brick in its LEGO colour: as painted, else the colour its kind is bought                  in (the exports' colours); off: the kinds' colours",
+            );
         });
+        ui.horizontal_wrapped(|ui| {
+            ui.checkbox(&mut self.sculpt.paint_bricks, "a click paints the brick")
+                .on_hover_text("with the brush below; the plan stays, its exports take the colour");
+        });
+        if self.sculpt.paint_bricks {
+            self.palette(ui);
+        }
+        let Some(st) = self.session.stepper.as_mut() else {
+            return;
+        };
         if let Some((i, p)) = st.current() {
             let kind = lib.kind(p.kind);
             let score = st.step_scores.get(i).copied().flatten();
+            let painted = st.colours(&lib).get(i).copied().flatten();
             ui.label(format!(
-                "step {}: {} at ({}, {}, {}){}",
+                "step {}: {} {} at ({}, {}, {}){}",
                 i + 1,
+                brickplan_shared::colour::brick_colour(kind, painted).name,
                 kind.name,
                 p.x,
                 p.y,

@@ -21,6 +21,7 @@ use std::sync::Arc;
 use brickplan_shared::brick::{Inventory, KindIx};
 use brickplan_shared::grid::{Cell, Dims};
 use brickplan_shared::instructions::booklet::Paper;
+use brickplan_shared::instructions::picture::Palette;
 use brickplan_shared::instructions::StepSize;
 use brickplan_shared::mask::Mask;
 use brickplan_shared::stability::Analyzer;
@@ -47,6 +48,8 @@ enum Tool {
     Erase,
     BoxFill,
     BoxErase,
+    /// Paints voxels with the brush's LEGO colour.
+    Paint,
 }
 
 /// Which half of the app is in front.
@@ -103,6 +106,12 @@ struct SculptTools {
     size: [u32; 3],
     /// The layer view's stroke while a button is held.
     stroke: Option<crate::sculpt::Stroke>,
+    /// The LEGO colour the paint tool (and a click on a built brick, with
+    /// `paint_bricks`) applies: an LDraw code, `None` wipes paint off.
+    brush: Option<u32>,
+    /// In the build view, a click paints the brick instead of going to its
+    /// step.
+    paint_bricks: bool,
 }
 
 /// How the view draws the design and the build.
@@ -111,6 +120,9 @@ struct ViewOptions {
     ghosts: bool,
     /// Colour the built bricks by their stability score.
     heat: bool,
+    /// Draw the bricks in their LEGO colours (painted, else as bought)
+    /// instead of the kinds' colours.
+    lego: bool,
     /// Step through instruction steps (a few bricks each) instead of bricks.
     instructions: bool,
     /// Move the camera to the current brick when the step changes.
@@ -242,6 +254,7 @@ impl App {
             });
         }
         let d = session.design.dims();
+        let painted = !session.design.paint().is_empty();
         let mut camera = Camera::default();
         camera.fit(d);
         let one_by_two = session
@@ -261,11 +274,14 @@ impl App {
                 box_corner: None,
                 size: [d.x, d.y, d.z],
                 stroke: None,
+                brush: Some(4),
+                paint_bricks: false,
             },
             view: ViewOptions {
                 studs: true,
                 ghosts: true,
                 heat: false,
+                lego: painted,
                 instructions: false,
                 keep_in_view: false,
                 followed: None,
@@ -411,8 +427,15 @@ impl App {
                             self.report(serde_json::json!({ "step": shown }), None);
                         }
                         self.forget_status(&["error"]);
+                        // Bricks that take a painted LEGO colour.
+                        let painted = self.session.stepper.as_ref().map_or(0, |st| {
+                            st.colours(&self.session.library)
+                                .iter()
+                                .filter(|c| c.is_some())
+                                .count()
+                        });
                         self.report(
-                            serde_json::json!({ "planned": true, "planning": false, "shape": name, "steps": steps, "plan_ms": plan_ms }),
+                            serde_json::json!({ "planned": true, "planning": false, "shape": name, "steps": steps, "plan_ms": plan_ms, "painted": painted }),
                             Some(&format!("brickplan: planned {name}: {steps} steps")),
                         );
                     } else if let Status::Failed(why) = &self.session.status {
@@ -459,6 +482,8 @@ impl App {
         self.sculpt.size = [d.x, d.y, d.z];
         self.sculpt.box_corner = None;
         self.view.layer = self.view.layer.min(d.z.saturating_sub(1));
+        // A painted design shows its colours.
+        self.view.lego |= !self.session.design.paint().is_empty();
     }
 
     /// Undo (or redo) through the session: the design as it was, its name,
@@ -473,7 +498,9 @@ impl App {
         if !done {
             return;
         }
-        if self.running.is_some() && self.session.design.shape().ok() != before {
+        let voxels =
+            |s: &Option<brickplan_shared::grid::Shape>| s.as_ref().map(|s| s.voxels.clone());
+        if self.running.is_some() && voxels(&self.session.design.shape().ok()) != voxels(&before) {
             self.cancel_plan();
         }
         self.follow_design();
@@ -482,6 +509,12 @@ impl App {
         } else {
             Mode::Sculpt
         };
+    }
+
+    /// The design's paint changed: the plan stays; the view shows the LEGO
+    /// colours, which is where paint shows.
+    fn painted(&mut self) {
+        self.view.lego = true;
     }
 
     fn edited(&mut self) {

@@ -12,6 +12,11 @@ impl App {
                 (Tool::Erase, "Erase", "click a voxel to erase it"),
                 (Tool::BoxFill, "Box fill", "click two corners"),
                 (Tool::BoxErase, "Box erase", "click two corners"),
+                (
+                    Tool::Paint,
+                    "Paint",
+                    "click a voxel to paint it the chosen LEGO colour (kept in the design, the plan and every export)",
+                ),
             ] {
                 if ui
                     .selectable_label(self.sculpt.tool == t, label)
@@ -25,6 +30,9 @@ impl App {
         });
         if let Some(c) = self.sculpt.box_corner {
             ui.label(format!("first corner {c:?}: click the second"));
+        }
+        if self.sculpt.tool == Tool::Paint {
+            self.palette(ui);
         }
         ui.horizontal(|ui| {
             ui.checkbox(&mut self.session.design.mirror.x, "mirror X");
@@ -65,6 +73,49 @@ impl App {
         });
     }
 
+    /// The LEGO colours to paint with: a swatch per catalogue colour and
+    /// one that wipes paint off.
+    pub(super) fn palette(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            ui.spacing_mut().item_spacing = egui::vec2(2.0, 2.0);
+            let none = ui
+                .selectable_label(self.sculpt.brush.is_none(), "none")
+                .on_hover_text("wipe paint off: the brick takes its kind's colour");
+            if none.clicked() {
+                self.sculpt.brush = None;
+            }
+            for c in &brickplan_shared::colour::CATALOGUE {
+                let chosen = self.sculpt.brush == Some(c.ldraw);
+                let (rect, r) =
+                    ui.allocate_exact_size(egui::vec2(16.0, 16.0), egui::Sense::click());
+                let [red, g, b] = c.rgb;
+                ui.painter()
+                    .rect_filled(rect, 2.0, egui::Color32::from_rgb(red, g, b));
+                let edge = if chosen {
+                    egui::Stroke::new(2.5, egui::Color32::from_rgb(30, 90, 200))
+                } else {
+                    egui::Stroke::new(1.0, egui::Color32::from_gray(90))
+                };
+                ui.painter()
+                    .rect_stroke(rect, 2.0, edge, egui::StrokeKind::Outside);
+                if r.on_hover_text(format!(
+                    "{} (LDraw {}, BrickLink {})",
+                    c.name, c.ldraw, c.bricklink
+                ))
+                .clicked()
+                {
+                    self.sculpt.brush = Some(c.ldraw);
+                }
+            }
+        });
+        let name = self
+            .sculpt
+            .brush
+            .and_then(brickplan_shared::colour::by_ldraw)
+            .map_or("none (kind colours)", |c| c.name);
+        ui.label(format!("brush: {name}"));
+    }
+
     pub(super) fn layer_view(&mut self, ui: &mut egui::Ui) {
         let d = self.session.design.dims();
         let z = self.view.layer.min(d.z.saturating_sub(1));
@@ -88,12 +139,30 @@ impl App {
             for x in 0..d.x {
                 let r = at(x, y).shrink(1.0);
                 // A cell the stroke has crossed shows as it will be.
+                let painting = self.sculpt.tool == Tool::Paint;
+                let voxel = self.session.design.voxels().contains([x, y, z]);
                 let filled = match stroke {
-                    Some(s) if s.crossed(x, y) => s.fill,
-                    _ => self.session.design.voxels().contains([x, y, z]),
+                    Some(s) if s.crossed(x, y) && !painting => s.fill,
+                    _ => voxel,
+                };
+                // Its colour: as the stroke will paint it, or as painted.
+                let code = match stroke {
+                    Some(s) if s.crossed(x, y) && painting => {
+                        if s.fill {
+                            self.sculpt.brush
+                        } else {
+                            None
+                        }
+                    }
+                    _ => self.session.design.paint().get([x, y, z]),
                 };
                 if filled {
-                    painter.rect_filled(r, 2.0, egui::Color32::from_rgb(158, 173, 199));
+                    let fill = code
+                        .and_then(brickplan_shared::colour::by_ldraw)
+                        .map_or(egui::Color32::from_rgb(158, 173, 199), |c| {
+                            egui::Color32::from_rgb(c.rgb[0], c.rgb[1], c.rgb[2])
+                        });
+                    painter.rect_filled(r, 2.0, fill);
                 } else if z > 0 && self.session.design.voxels().contains([x, y, z - 1]) {
                     painter.rect_filled(r, 2.0, egui::Color32::from_gray(60));
                 } else {
@@ -140,14 +209,24 @@ impl App {
         }
         if released {
             if let Some(s) = self.sculpt.stroke.take() {
-                if self.session.design.apply_stroke(&s) {
+                if self.sculpt.tool == Tool::Paint {
+                    let cells = s.cells.iter().map(|&(x, y)| [x, y, s.z]).collect();
+                    let code = if s.fill { self.sculpt.brush } else { None };
+                    if self.session.colour(cells, code) {
+                        self.painted();
+                    }
+                } else if self.session.design.apply_stroke(&s) {
                     self.edited();
                 }
             }
         }
+        let what = match (self.sculpt.tool, erase) {
+            (Tool::Paint, _) => "paint the brush's colour; the right button wipes it",
+            (_, true) => "erase; the right button fills",
+            _ => "fill; the right button erases",
+        };
         ui.weak(format!(
-            "layer {z}: drag to paint ({}), the right button does the opposite; the layer below is shaded",
-            if erase { "erase" } else { "fill" }
+            "layer {z}: drag to {what}; the layer below is shaded"
         ));
     }
 
@@ -158,6 +237,12 @@ impl App {
         let changed = match self.sculpt.tool {
             Tool::Add => self.session.design.add(c),
             Tool::Erase => self.session.design.erase(c),
+            Tool::Paint => {
+                if self.session.colour(vec![c], self.sculpt.brush) {
+                    self.painted();
+                }
+                false
+            }
             Tool::BoxFill | Tool::BoxErase => match self.sculpt.box_corner.take() {
                 None => {
                     self.sculpt.box_corner = Some(c);

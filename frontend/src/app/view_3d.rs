@@ -9,7 +9,12 @@ impl App {
             &self.session.design,
             self.session.stepper.as_ref(),
             self.mode == Mode::Build,
-            [self.view.studs, self.view.ghosts, self.view.heat],
+            [
+                self.view.studs,
+                self.view.ghosts,
+                self.view.heat,
+                self.view.lego,
+            ],
             self.view.instructions,
         )
     }
@@ -35,16 +40,22 @@ impl App {
                 } else {
                     None
                 };
+                let colours = st.colours(&lib);
                 let look = BuildLook {
                     step: st.step,
                     current: st.highlighted(self.view.instructions),
                     stress: stress.as_deref(),
                     ghosts: self.view.ghosts,
                     studs: self.view.studs,
+                    lego: self.view.lego.then_some(colours.as_slice()),
                 };
                 scene::bricks(&st.steps, &lib, look, &mut boxes);
             }
-            _ => scene::voxels(self.session.design.voxels(), &mut boxes),
+            _ => scene::voxels(
+                self.session.design.voxels(),
+                self.session.design.paint(),
+                &mut boxes,
+            ),
         }
         let solid = scene::order(&mut boxes);
         self.scene.generation += 1;
@@ -104,13 +115,20 @@ impl App {
         if response.clicked() && self.mode == Mode::Sculpt {
             self.sculpt_click();
         }
-        // Build: a click on a built brick shows the build up to its step.
+        // Build: a click on a built brick shows the build up to its step,
+        // or paints it.
         if response.clicked() && self.mode == Mode::Build {
             let lib = self.session.library.clone();
-            if let (Some(Hit::Voxel { cell, .. }), Some(st)) =
-                (self.probe.hover, self.session.stepper.as_mut())
-            {
-                if let Some(i) = st.brick_at(&lib, cell) {
+            let hit = match (self.probe.hover, self.session.stepper.as_ref()) {
+                (Some(Hit::Voxel { cell, .. }), Some(st)) => st.brick_at(&lib, cell),
+                _ => None,
+            };
+            if let Some(i) = hit {
+                if self.sculpt.paint_bricks {
+                    if self.session.colour_brick(i, self.sculpt.brush) {
+                        self.painted();
+                    }
+                } else if let Some(st) = self.session.stepper.as_mut() {
                     st.go(i + 1);
                     self.playing = false;
                 }

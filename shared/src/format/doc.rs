@@ -75,15 +75,61 @@ pub struct ShapeDoc {
     /// The target voxels `[x, y, z]`, sorted.
     #[cfg_attr(feature = "openapi", schema(value_type = Vec<Vec<u32>>))]
     pub voxels: Vec<Cell>,
+    /// LEGO colours painted on voxels, one entry per colour (absent: none
+    /// painted; a voxel left out is unpainted).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub paint: Vec<PaintDoc>,
+}
+
+/// Voxels painted one LEGO colour.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+pub struct PaintDoc {
+    /// The LDraw colour code (one of the catalogue's, `docs/formats.md`).
+    pub colour: u32,
+    /// The voxels `[x, y, z]` of this colour, sorted; each a voxel of the
+    /// shape, each painted once.
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Vec<u32>>))]
+    pub voxels: Vec<Cell>,
+}
+
+impl PaintDoc {
+    /// `paint` as documents: one per colour, by code.
+    pub fn of(paint: &crate::colour::Paint) -> Vec<PaintDoc> {
+        paint
+            .groups()
+            .into_iter()
+            .map(|(colour, voxels)| PaintDoc { colour, voxels })
+            .collect()
+    }
+
+    /// Paints `shape` with `docs`; errors name `paint[i].colour` or
+    /// `paint[i].voxels[j]`.
+    pub fn apply(docs: &[PaintDoc], shape: &mut crate::grid::Shape) -> Result<()> {
+        for (i, d) in docs.iter().enumerate() {
+            for (j, &cell) in d.voxels.iter().enumerate() {
+                shape.paint_cell(
+                    cell,
+                    d.colour,
+                    &format!("paint[{i}].colour"),
+                    &format!("paint[{i}].voxels[{j}]"),
+                )?;
+            }
+        }
+        Ok(())
+    }
 }
 
 impl ShapeDoc {
     /// The shape this document describes (as `read_shape` checks it: each
-    /// side in range, every voxel inside, none twice).
+    /// side in range, every voxel inside, none twice, paint on voxels in
+    /// catalogue colours).
     pub fn shape(&self) -> Result<crate::grid::Shape> {
         let [x, y, z] = self.size;
         let dims = crate::grid::Dims::new(x, y, z).map_err(|e| e.at("size"))?;
-        crate::grid::Shape::new(self.name.clone(), dims, &self.voxels)
+        let mut shape = crate::grid::Shape::new(self.name.clone(), dims, &self.voxels)?;
+        PaintDoc::apply(&self.paint, &mut shape)?;
+        Ok(shape)
     }
 }
 
@@ -181,6 +227,10 @@ pub struct StepDoc {
     /// absent where the mask runs no S).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_score: Option<f64>,
+    /// The brick's LEGO colour, an LDraw colour code (absent: unpainted,
+    /// bought in its kind's colour).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub colour: Option<u32>,
     /// Mask `robot`: the grasp.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grasp: Option<Grasp>,
@@ -204,6 +254,7 @@ impl StepDoc {
             z: p.z,
             ori: p.ori,
             max_score,
+            colour: None,
             grasp: robot.map(|m| m.grasp),
             support: robot.map(|m| m.support),
         }
@@ -849,6 +900,7 @@ mod tests {
             name: "o".into(),
             size: [1, 1, 1],
             voxels: vec![[0, 0, 3]],
+            paint: Vec::new(),
         };
         assert!(outside.shape().unwrap_err().to_string().contains("outside"));
         let too_big = ShapeDoc {
@@ -936,6 +988,7 @@ mod tests {
             name: "s".into(),
             size: [2, 4, 1],
             voxels: vec![[0, 0, 0]],
+            paint: Vec::new(),
         };
         let plan = PlanDoc {
             shape: "s".into(),

@@ -1,7 +1,9 @@
 //! Exports of a plan for people and shops: LDraw build instructions (`.ldr`,
 //! one `0 STEP` per placement), a BrickLink wanted list (XML) and a bill of
-//! materials (CSV); and the LDraw reader that takes such a file back to
-//! placements. Strings in, strings out: the browser runs this too.
+//! materials (CSV), each brick in its painted LEGO colour or else its kind's
+//! ([`crate::colour`]); and the LDraw reader that takes such a file back to
+//! placements and colours. Strings in, strings out: the browser runs this
+//! too.
 //!
 //! LDraw units: 20 LDU per stud horizontally, 24 LDU per brick layer, −Y up.
 //! A brick part's origin is the centre of its top face, its long side along
@@ -12,49 +14,11 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use crate::brick::{BrickKind, Library, Rgb};
+use crate::brick::Library;
+use crate::colour::{brick_colour, LegoColour};
 use crate::error::{Error, Result};
 use crate::format::plan::Plan;
 use crate::placement::Placement;
-
-/// A LEGO catalogue colour.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct PartColour {
-    /// LDraw colour code.
-    pub ldraw: u32,
-    /// BrickLink colour id.
-    pub bricklink: u32,
-    /// The colour's name.
-    pub name: &'static str,
-    /// Its RGB (LDraw's value for the colour).
-    pub rgb: Rgb,
-}
-
-/// The catalogue colour a kind is bought in: the nearest catalogue colour
-/// of the paper's figure colour; grey for other kinds.
-pub fn part_colour(kind: &BrickKind) -> PartColour {
-    let key = [
-        kind.size[0].min(kind.size[1]),
-        kind.size[0].max(kind.size[1]),
-    ];
-    let (ldraw, bricklink, name, rgb) = match key {
-        [1, 1] => (22, 24, "Purple", [0x81, 0x00, 0x7b]),
-        [1, 2] => (25, 4, "Orange", [0xfe, 0x8a, 0x18]),
-        [1, 4] => (1, 7, "Blue", [0x00, 0x55, 0xbf]),
-        [1, 6] => (14, 3, "Yellow", [0xf2, 0xcd, 0x37]),
-        [1, 8] => (4, 5, "Red", [0xc9, 0x1a, 0x09]),
-        [2, 2] => (19, 2, "Tan", [0xe4, 0xcd, 0x9e]),
-        [2, 4] => (0, 11, "Black", [0x1b, 0x2a, 0x34]),
-        [2, 6] => (320, 59, "Dark Red", [0x72, 0x0e, 0x0f]),
-        _ => (71, 86, "Light Bluish Gray", [0xa0, 0xa5, 0xa9]),
-    };
-    PartColour {
-        ldraw,
-        bricklink,
-        name,
-        rgb,
-    }
-}
 
 /// LDU per stud and per layer.
 const STUD: i64 = 20;
@@ -111,7 +75,7 @@ pub fn ldraw_steps(
         } else {
             "1 0 0 0 1 0 0 0 1"
         };
-        let colour = part_colour(kind).ldraw;
+        let colour = brick_colour(kind, plan.colour(i)).ldraw;
         match &kind.ldraw {
             Some(part) => {
                 let _ = writeln!(out, "1 {colour} {x} {y} {z} {m} {part}.dat");
@@ -136,7 +100,17 @@ pub fn ldraw_steps(
 /// parts on the grid): the placements of its type-1 lines in order, and the
 /// number of `0 STEP` lines.
 pub fn read_ldraw(text: &str, library: &Library) -> Result<(Vec<Placement>, usize)> {
+    read_ldraw_coloured(text, library).map(|(steps, _, marks)| (steps, marks))
+}
+
+/// [`read_ldraw`] with each brick's LDraw colour code (`None` where the
+/// code is not a catalogue colour, such as 16, "the parent's colour").
+pub fn read_ldraw_coloured(
+    text: &str,
+    library: &Library,
+) -> Result<(Vec<Placement>, Vec<Option<u32>>, usize)> {
     let mut steps = Vec::new();
+    let mut colours = Vec::new();
     let mut step_marks = 0;
     for (n, line) in text.lines().enumerate() {
         let at = |what: &str| Error::format(format!("line {}", n + 1), what);
@@ -189,28 +163,41 @@ pub fn read_ldraw(text: &str, library: &Library) -> Result<(Vec<Placement>, usiz
                     ));
                 };
                 steps.push(Placement::new(library, kind, gx, gy, gz, ori));
+                colours.push(
+                    t[1].parse::<u32>()
+                        .ok()
+                        .filter(|&c| crate::colour::by_ldraw(c).is_some()),
+                );
             }
             _ => {}
         }
     }
-    Ok((steps, step_marks))
+    Ok((steps, colours, step_marks))
 }
 
-/// Parts needed: (kind index, count), by kind order.
-fn bill(plan: &Plan) -> BTreeMap<usize, usize> {
-    let mut counts = BTreeMap::new();
-    for p in &plan.steps {
-        *counts.entry(p.kind).or_insert(0) += 1;
+/// Parts needed: (kind index, its LEGO colour) → count, by kind and then
+/// colour code.
+pub fn bill(plan: &Plan, library: &Library) -> Vec<(usize, LegoColour, usize)> {
+    let mut counts: BTreeMap<(usize, u32), usize> = BTreeMap::new();
+    for (i, p) in plan.steps.iter().enumerate() {
+        let c = brick_colour(library.kind(p.kind), plan.colour(i));
+        *counts.entry((p.kind, c.ldraw)).or_insert(0) += 1;
     }
     counts
+        .into_iter()
+        .map(|((k, code), n)| {
+            let c = brick_colour(library.kind(k), Some(code));
+            (k, c, n)
+        })
+        .collect()
 }
 
 /// A BrickLink wanted list (XML upload format) of the plan's bricks.
 pub fn bricklink_xml(plan: &Plan, library: &Library) -> String {
     let mut out = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<INVENTORY>\n");
-    for (k, n) in bill(plan) {
+    for (k, colour, n) in bill(plan, library) {
         let kind = library.kind(k);
-        let colour = part_colour(kind).bricklink;
+        let colour = colour.bricklink;
         let part = kind.ldraw.as_deref().unwrap_or(&kind.name);
         let _ = writeln!(
             out,
@@ -232,9 +219,9 @@ fn xml_escape(s: &str) -> String {
 /// A bill of materials: one CSV row per kind.
 pub fn bom_csv(plan: &Plan, library: &Library) -> String {
     let mut out = String::from("part,name,brick_id,colour,count\n");
-    for (k, n) in bill(plan) {
+    for (k, colour, n) in bill(plan, library) {
         let kind = library.kind(k);
-        let colour = part_colour(kind).name;
+        let colour = colour.name;
         let _ = writeln!(
             out,
             "{},{},{},{colour},{n}",
@@ -259,13 +246,7 @@ mod tests {
             Placement::new(&lib, k(10), 5, 3, 1, 0),
             Placement::new(&lib, k(9), 1, 0, 1, 1),
         ];
-        (
-            Plan {
-                shape: "t".into(),
-                steps,
-            },
-            lib,
-        )
+        (Plan::new("t", steps), lib)
     }
 
     #[test]
@@ -286,6 +267,36 @@ mod tests {
         let grouped = ldraw_steps(&plan, &lib, Some(&[0..3, 3..4]));
         let (back, marks) = read_ldraw(&grouped, &lib).unwrap();
         assert_eq!((back, marks), (plan.steps.clone(), 2));
+    }
+
+    #[test]
+    fn painted_bricks_keep_their_colour_in_every_export() {
+        let (mut plan, lib) = plan();
+        // The second 2x4 painted white, the 1x1 red; the rest unpainted.
+        plan.colours = vec![None, Some(15), Some(4), None];
+        let text = ldraw(&plan, &lib);
+        let (back, colours, _) = read_ldraw_coloured(&text, &lib).unwrap();
+        assert_eq!(back, plan.steps);
+        // Unpainted bricks are written in their kind's colour.
+        assert_eq!(colours, vec![Some(0), Some(15), Some(4), Some(25)]);
+        let csv = bom_csv(&plan, &lib);
+        assert!(csv.contains("3001,2x4,2,Black,1\n"), "{csv}");
+        assert!(csv.contains("3001,2x4,2,White,1\n"), "{csv}");
+        assert!(csv.contains("3005,1x1,10,Red,1\n"), "{csv}");
+        let xml = bricklink_xml(&plan, &lib);
+        assert_eq!(xml.matches("<ITEM>").count(), 4, "{xml}");
+        assert!(
+            xml.contains("<ITEMID>3001</ITEMID>\n    <COLOR>1</COLOR>\n    <MINQTY>1</MINQTY>"),
+            "{xml}"
+        );
+        assert!(
+            xml.contains("<ITEMID>3005</ITEMID>\n    <COLOR>5</COLOR>"),
+            "{xml}"
+        );
+        // A code outside the catalogue (16: the parent's colour) reads as
+        // unpainted.
+        let line = "1 16 20 -24 40 0 0 1 0 1 0 -1 0 0 3001.dat";
+        assert_eq!(read_ldraw_coloured(line, &lib).unwrap().1, vec![None]);
     }
 
     #[test]

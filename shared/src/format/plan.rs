@@ -21,6 +21,61 @@ pub struct Plan {
     pub shape: String,
     /// Steps in build order.
     pub steps: Vec<Placement>,
+    /// Each step's LEGO colour (an LDraw code of the catalogue; `None`:
+    /// unpainted): empty, or one per step.
+    pub colours: Vec<Option<u32>>,
+}
+
+impl Plan {
+    /// An unpainted plan.
+    pub fn new(shape: impl Into<String>, steps: Vec<Placement>) -> Plan {
+        Plan {
+            shape: shape.into(),
+            steps,
+            colours: Vec::new(),
+        }
+    }
+
+    /// A plan of `target` whose bricks take the colours painted on their
+    /// voxels ([`crate::colour::Paint::brick`]).
+    pub fn painted(target: &crate::grid::Shape, steps: Vec<Placement>, library: &Library) -> Plan {
+        let colours = paint_steps(&target.paint, &steps, library);
+        Plan {
+            shape: target.name.clone(),
+            steps,
+            colours,
+        }
+    }
+
+    /// The steps take the colours of `paint` (a design's, painted after the
+    /// plan was made) where anything is painted; an unpainted `paint`
+    /// leaves the plan's own colours.
+    pub fn repaint(&mut self, paint: &crate::colour::Paint, library: &Library) {
+        if !paint.is_empty() {
+            self.colours = paint_steps(paint, &self.steps, library);
+        }
+    }
+
+    /// Step `i`'s colour, where painted.
+    pub fn colour(&self, i: usize) -> Option<u32> {
+        self.colours.get(i).copied().flatten()
+    }
+}
+
+/// Each step's colour from the paint on its voxels (empty when nothing is
+/// painted).
+pub fn paint_steps(
+    paint: &crate::colour::Paint,
+    steps: &[Placement],
+    library: &Library,
+) -> Vec<Option<u32>> {
+    if paint.is_empty() {
+        return Vec::new();
+    }
+    steps
+        .iter()
+        .map(|p| paint.brick(p.footprint(library).cells()))
+        .collect()
 }
 
 /// What brickplan writes beside a plan so that it can be checked and explained.
@@ -54,30 +109,40 @@ pub fn read_plan(v: &Value, library: &Library) -> Result<Plan> {
             crate::mask::Mask::parse_or_vanilla(opt_str(obj, "mask", "")?)
                 .map_err(|e| Error::format("mask", e))?;
         }
-        let steps = list
+        let read = list
             .iter()
             .enumerate()
             .map(|(i, s)| read_step(s, &format!("steps[{i}]"), library))
             .collect::<Result<Vec<_>>>()?;
-        return Ok(Plan { shape, steps });
+        let mut colours: Vec<Option<u32>> = read.iter().map(|r| r.1).collect();
+        if colours.iter().all(Option::is_none) {
+            colours.clear();
+        }
+        let steps = read.into_iter().map(|r| r.0).collect();
+        return Ok(Plan {
+            shape,
+            steps,
+            colours,
+        });
     }
     // StableLego's task graph: numeric keys.
     let mut keyed = Vec::with_capacity(obj.len());
     for (key, s) in obj {
         let n = key_id(key, key)?;
-        keyed.push((n, read_step(s, key, library)?));
+        keyed.push((n, read_step(s, key, library)?.0));
     }
     if keyed.is_empty() {
         return Err(Error::format("steps", "missing field"));
     }
     keyed.sort_by_key(|e| e.0);
-    Ok(Plan {
-        shape: String::new(),
-        steps: keyed.into_iter().map(|e| e.1).collect(),
-    })
+    Ok(Plan::new(
+        String::new(),
+        keyed.into_iter().map(|e| e.1).collect(),
+    ))
 }
 
-fn read_step(v: &Value, path: &str, library: &Library) -> Result<Placement> {
+/// A step's placement and its colour (`colour`, an LDraw code, where given).
+fn read_step(v: &Value, path: &str, library: &Library) -> Result<(Placement, Option<u32>)> {
     let o = object(v, path)?;
     let id = uint_field(o, "brick_id", path)?;
     let kind = library.require(id, &join(path, "brick_id"))?;
@@ -100,7 +165,16 @@ fn read_step(v: &Value, path: &str, library: &Library) -> Result<Placement> {
             ));
         }
     }
-    Ok(Placement::new(library, kind, x, y, z, ori))
+    let colour = match o.get("colour") {
+        None | Some(Value::Null) => None,
+        Some(val) => {
+            let at = join(path, "colour");
+            let code = super::json::uint(val, &at)?;
+            crate::colour::require(code, &at)?;
+            Some(code)
+        }
+    };
+    Ok((Placement::new(library, kind, x, y, z, ori), colour))
 }
 
 /// Builds the assembly of a structure (all its steps), in the smallest
@@ -146,14 +220,16 @@ pub fn write_plan(r: &PlanReport<'_>, library: &Library) -> PlanDoc {
         .iter()
         .enumerate()
         .map(|(i, p)| {
-            StepDoc::new(
+            let mut step = StepDoc::new(
                 PlacementDoc::of(p, library),
                 r.step_scores.get(i).copied().flatten().map(round6),
                 r.manipulations
                     .get(i)
                     .and_then(Option::as_ref)
                     .map(|m| ManipulationDoc::of(m, library)),
-            )
+            );
+            step.colour = r.plan.colour(i);
+            step
         })
         .collect();
     PlanDoc {
@@ -177,10 +253,7 @@ pub fn write_outcome(
     seed: u64,
     plan_ms: f64,
 ) -> PlanDoc {
-    let plan = Plan {
-        shape: start.target.name.clone(),
-        steps: outcome.steps.clone(),
-    };
+    let plan = Plan::painted(&start.target, outcome.steps.clone(), &start.library);
     let mut doc = write_plan(
         &PlanReport {
             plan: &plan,
@@ -232,6 +305,52 @@ mod tests {
         .unwrap();
         assert_eq!(a.steps[0], b.steps[0]);
         assert_eq!(b.steps.len(), 2);
+        assert!(a.colours.is_empty() && b.colours.is_empty());
+    }
+
+    #[test]
+    fn step_colours_come_from_the_paint_and_round_trip() {
+        let lib = Library::standard();
+        let k = |id| lib.index_of(id).unwrap();
+        let mut shape = crate::grid::Shape::new(
+            "p",
+            Dims::new(4, 1, 2).unwrap(),
+            &[[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0], [0, 0, 1]],
+        )
+        .unwrap();
+        shape.paint_cell([1, 0, 0], 15, "c", "v").unwrap();
+        shape.paint_cell([2, 0, 0], 15, "c", "v").unwrap();
+        shape.paint_cell([0, 0, 1], 4, "c", "v").unwrap();
+        // A 1x4 along x (ori 1: its 4 along x), then a 1x1 on top.
+        let steps = vec![
+            Placement::new(&lib, k(5), 0, 0, 0, 1),
+            Placement::new(&lib, k(10), 0, 0, 1, 0),
+        ];
+        let plan = Plan::painted(&shape, steps.clone(), &lib);
+        assert_eq!(plan.colours, vec![Some(15), Some(4)]);
+        let inv = Inventory::unlimited(&lib);
+        let doc = write_plan(
+            &PlanReport {
+                plan: &plan,
+                mask: "full",
+                planner: "search",
+                seed: 0,
+                inventory: &inv,
+                step_scores: &[],
+                manipulations: &[],
+            },
+            &lib,
+        );
+        assert_eq!(doc.steps[1].colour, Some(4));
+        let back = read_plan(&serde_json::to_value(&doc).unwrap(), &lib).unwrap();
+        assert_eq!(back, plan);
+        // Unpainted: no colours at all.
+        let bare = Plan::painted(
+            &crate::grid::Shape::new("p", shape.dims(), &[[0, 0, 0]]).unwrap(),
+            steps,
+            &lib,
+        );
+        assert!(bare.colours.is_empty() && bare.colour(0).is_none());
     }
 
     #[test]
@@ -273,6 +392,14 @@ mod tests {
             ),
             (r#"{"mask": {}, "steps": []}"#, "mask: expected a string, got an object"),
             (r#"{"shape": 7, "steps": []}"#, "shape: expected a string, got a number"),
+            (
+                r#"{"steps": [{"brick_id": 2, "x": 0, "y": 0, "z": 0, "colour": 9999}]}"#,
+                "steps[0].colour: 9999 is not an LDraw colour code brickplan knows (the 39 solid colours of docs/formats.md, e.g. 0 Black, 4 Red, 15 White)",
+            ),
+            (
+                r#"{"steps": [{"brick_id": 2, "x": 0, "y": 0, "z": 0, "colour": "red"}]}"#,
+                "steps[0].colour: expected an integer, got a string",
+            ),
         ];
         for (text, msg) in cases {
             let e = read_plan(&parse(text).unwrap(), &lib).unwrap_err();

@@ -39,7 +39,11 @@ pub fn read_shape(v: &Value, library: &Library) -> Result<Shape> {
             }
             cells.push(cell);
         }
-        return Shape::new(name, dims, &cells);
+        let mut shape = Shape::new(name, dims, &cells)?;
+        if let Some(paint) = obj.get("paint") {
+            read_paint(paint, &mut shape)?;
+        }
+        return Ok(shape);
     }
     // A StableLego task graph: numbered bricks. Anything else says what a
     // shape is rather than what a plan lacks.
@@ -71,6 +75,29 @@ pub fn read_shape(v: &Value, library: &Library) -> Result<Shape> {
     Shape::new("task_graph", dims, &cells)
 }
 
+/// Reads `paint`: `[{"colour": LDraw code, "voxels": [[x, y, z], …]}, …]`.
+fn read_paint(v: &Value, shape: &mut Shape) -> Result<()> {
+    for (i, entry) in array(v, "paint")?.iter().enumerate() {
+        let path = format!("paint[{i}]");
+        let o = object(entry, &path)?;
+        let code = uint(field(o, "colour", &path)?, &format!("{path}.colour"))?;
+        let list = array(field(o, "voxels", &path)?, &format!("{path}.voxels"))?;
+        for (j, c) in list.iter().enumerate() {
+            let at = format!("{path}.voxels[{j}]");
+            let a = array(c, &at)?;
+            if a.len() != 3 {
+                return Err(Error::format(at, "expected [x, y, z]"));
+            }
+            let mut cell: Cell = [0; 3];
+            for k in 0..3 {
+                cell[k] = uint(&a[k], &format!("{at}[{k}]"))?;
+            }
+            shape.paint_cell(cell, code, &format!("{path}.colour"), &at)?;
+        }
+    }
+    Ok(())
+}
+
 /// Writes brickplan's shape form.
 pub fn write_shape(shape: &Shape) -> ShapeDoc {
     let d = shape.dims();
@@ -78,6 +105,7 @@ pub fn write_shape(shape: &Shape) -> ShapeDoc {
         name: shape.name.clone(),
         size: [d.x, d.y, d.z],
         voxels: shape.voxels.iter().collect(),
+        paint: super::doc::PaintDoc::of(&shape.paint),
     }
 }
 
@@ -106,6 +134,56 @@ mod tests {
         .unwrap();
         assert_eq!(tg.voxels.len(), 2);
         assert!(tg.voxels.contains([1, 0, 0]));
+    }
+
+    #[test]
+    fn paint_round_trips_and_bad_paint_names_the_field() {
+        let lib = Library::standard();
+        let text = r#"{"name": "p", "size": [2, 1, 1], "voxels": [[0,0,0],[1,0,0]],
+            "paint": [{"colour": 4, "voxels": [[1,0,0]]}]}"#;
+        let s = read_shape(&parse(text).unwrap(), &lib).unwrap();
+        assert_eq!(s.paint.get([1, 0, 0]), Some(4));
+        assert_eq!(s.paint.get([0, 0, 0]), None);
+        let doc = write_shape(&s);
+        assert_eq!(doc.paint.len(), 1);
+        let back = read_shape(&serde_json::to_value(&doc).unwrap(), &lib).unwrap();
+        assert_eq!(back, s);
+        // The typed reader agrees.
+        assert_eq!(doc.shape().unwrap(), s);
+        // Unpainted shapes write no `paint`.
+        let plain = r#"{"size": [1, 1, 1], "voxels": [[0,0,0]]}"#;
+        let v = serde_json::to_value(write_shape(
+            &read_shape(&parse(plain).unwrap(), &lib).unwrap(),
+        ));
+        assert!(v.unwrap().get("paint").is_none());
+        for (paint, msg) in [
+            (
+                r#"[{"colour": 9999, "voxels": [[0,0,0]]}]"#,
+                "paint[0].colour: 9999 is not an LDraw colour code",
+            ),
+            (
+                r#"[{"colour": 4, "voxels": [[0,0,0]]}, {"colour": 1, "voxels": [[1,0,0], [3,0,0]]}]"#,
+                "paint[1].voxels[1]: cell [3, 0, 0] is not a voxel of the shape",
+            ),
+            (
+                r#"[{"colour": 4, "voxels": [[0,0,0]]}, {"colour": 1, "voxels": [[0,0,0]]}]"#,
+                "paint[1].voxels[0]: cell [0, 0, 0] is painted twice",
+            ),
+            (r#"[{"voxels": []}]"#, "paint[0].colour: missing field"),
+            (r#"{"colour": 4}"#, "paint: expected an array"),
+        ] {
+            let text =
+                format!(r#"{{"size": [2, 1, 1], "voxels": [[0,0,0],[1,0,0]], "paint": {paint}}}"#);
+            let e = read_shape(&parse(&text).unwrap(), &lib)
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with(msg), "{e} vs {msg}");
+            // The typed document names the same field where it gets that far.
+            if let Ok(doc) = super::super::doc::decode::<ShapeDoc>(parse(&text).unwrap()) {
+                let e2 = doc.shape().unwrap_err().to_string();
+                assert!(e2.starts_with(msg), "{e2} vs {msg}");
+            }
+        }
     }
 
     #[test]

@@ -1,6 +1,8 @@
 //! MagicaVoxel `.vox` import (through `dot_vox`): the first model's voxels
 //! become the target shape. MagicaVoxel's z is up, as brickplan's layers;
-//! colours are ignored for planning. Bytes in, a [`Shape`] out.
+//! each voxel is painted the LEGO colour nearest its palette colour
+//! ([`crate::colour::nearest`]; the planner never reads colours). Bytes in,
+//! a [`Shape`] out.
 
 use crate::error::{Error, Result};
 use crate::grid::{Dims, Shape};
@@ -51,20 +53,28 @@ pub fn read_vox(bytes: &[u8], name: &str) -> Result<Shape> {
         u32::from(hi(|v| v.z) - z0) + 1,
     )
     .map_err(|e| e.at("models[0].size"))?;
-    let mut cells: Vec<[u32; 3]> = model
-        .voxels
-        .iter()
-        .map(|v| {
-            [
-                u32::from(v.x - x0),
-                u32::from(v.y - y0),
-                u32::from(v.z - z0),
-            ]
-        })
-        .collect();
+    let at = |v: &dot_vox::Voxel| {
+        [
+            u32::from(v.x - x0),
+            u32::from(v.y - y0),
+            u32::from(v.z - z0),
+        ]
+    };
+    let mut cells: Vec<[u32; 3]> = model.voxels.iter().map(at).collect();
     cells.sort_unstable();
     cells.dedup();
-    Shape::new(name, dims, &cells)
+    let mut shape = Shape::new(name, dims, &cells)?;
+    // A voxel listed twice keeps its first colour.
+    for v in &model.voxels {
+        let cell = at(v);
+        if shape.paint.get(cell).is_none() {
+            if let Some(c) = data.palette.get(usize::from(v.i)) {
+                let code = crate::colour::nearest([c.r, c.g, c.b]).ldraw;
+                shape.paint.set(cell, Some(code));
+            }
+        }
+    }
+    Ok(shape)
 }
 
 #[cfg(test)]
@@ -76,6 +86,12 @@ mod tests {
     }
 
     fn vox_models(models: &[&[(u8, u8, u8)]], side: u32) -> Vec<u8> {
+        vox_painted(models, side, &[])
+    }
+
+    /// Models whose voxels all take palette entry 1, `palette` the file's
+    /// (empty: MagicaVoxel's default).
+    fn vox_painted(models: &[&[(u8, u8, u8)]], side: u32, palette: &[[u8; 3]]) -> Vec<u8> {
         let data = dot_vox::DotVoxData {
             version: 150,
             index_map: Vec::new(),
@@ -93,7 +109,14 @@ mod tests {
                         .collect(),
                 })
                 .collect(),
-            palette: Vec::new(),
+            palette: if palette.is_empty() {
+                dot_vox::DEFAULT_PALETTE.to_vec()
+            } else {
+                palette
+                    .iter()
+                    .map(|&[r, g, b]| dot_vox::Color { r, g, b, a: 255 })
+                    .collect()
+            },
             materials: Vec::new(),
             scenes: Vec::new(),
             layers: Vec::new(),
@@ -111,6 +134,19 @@ mod tests {
         assert_eq!((d.x, d.y, d.z), (2, 1, 2));
         let cells: Vec<_> = s.voxels.iter().collect();
         assert_eq!(cells, vec![[0, 0, 0], [1, 0, 0], [1, 0, 1]]);
+    }
+
+    #[test]
+    fn a_vox_models_colours_become_the_nearest_lego_colours() {
+        let mut palette = vec![[0, 0, 0]; 256];
+        palette[1] = [200, 20, 15];
+        let bytes = vox_painted(&[&[(0, 0, 0), (1, 0, 0)]], 4, &palette);
+        let s = read_vox(&bytes, "m").unwrap();
+        assert_eq!(s.paint.len(), 2);
+        assert_eq!(s.paint.get([1, 0, 0]), Some(4), "red");
+        palette[1] = [250, 250, 248];
+        let s = read_vox(&vox_painted(&[&[(0, 0, 0)]], 4, &palette), "m").unwrap();
+        assert_eq!(s.paint.get([0, 0, 0]), Some(15), "white");
     }
 
     #[test]

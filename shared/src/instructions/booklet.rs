@@ -9,9 +9,9 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::ops::Range;
 
-use super::picture::{draw_turned, Palette, Picture};
+use super::picture::{draw_turned, Colouring, Palette, Picture};
 use crate::brick::{KindIx, Library};
-use crate::format::export::part_colour;
+use crate::colour::{brick_colour, part_colour};
 use crate::mask::Mask;
 use crate::placement::Placement;
 
@@ -58,6 +58,9 @@ pub struct Booklet<'a> {
     pub library: &'a Library,
     /// The plan, one brick per placement, in order.
     pub plan: &'a [Placement],
+    /// Each placement's painted LEGO colour (an LDraw code; empty: none
+    /// painted), as the plan's `colours`.
+    pub colours: &'a [Option<u32>],
     /// Its instruction steps (runs of the plan, [`super::group_steps`]).
     pub steps: &'a [Range<usize>],
     /// The mask every step was checked with.
@@ -75,24 +78,29 @@ fn escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// Kind → count of `placements`, by kind index.
-fn parts(placements: &[Placement]) -> BTreeMap<KindIx, usize> {
-    let mut m = BTreeMap::new();
-    for p in placements {
-        *m.entry(p.kind).or_insert(0) += 1;
-    }
-    m
+/// A part: a kind in a LEGO colour (an LDraw code).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Part {
+    /// The kind.
+    pub kind: KindIx,
+    /// Its LEGO colour's LDraw code.
+    pub colour: u32,
 }
 
-/// A picture of one brick of `kind` (the callouts and the bill of
-/// materials).
-pub fn brick_picture(library: &Library, kind: KindIx, palette: Palette) -> Picture {
-    let p = Placement::new(library, kind, 0, 0, 0, 0);
-    draw_turned(&[p], &[0], library, palette, 0)
+/// A picture of one brick of `part` (the callouts and the bill of
+/// materials), in `palette`.
+pub fn brick_picture(library: &Library, part: Part, palette: Palette) -> Picture {
+    let p = Placement::new(library, part.kind, 0, 0, 0, 0);
+    let paint = [Some(part.colour)];
+    let colouring = Colouring {
+        palette,
+        paint: &paint,
+    };
+    draw_turned(&[p], &[0], library, colouring, 0)
 }
 
-fn brick_icon(library: &Library, kind: KindIx, palette: Palette, width: f64) -> String {
-    brick_picture(library, kind, palette).svg(width)
+fn brick_icon(library: &Library, part: Part, palette: Palette, width: f64) -> String {
+    brick_picture(library, part, palette).svg(width)
 }
 
 /// A picture as an inline PNG `<img>` (its size does not grow with the
@@ -141,7 +149,7 @@ pub enum Page {
     Parts(Range<usize>),
 }
 
-impl Booklet<'_> {
+impl<'a> Booklet<'a> {
     /// The pages, in order: the cover, the steps [`STEPS_PER_PAGE`] to a
     /// page, the parts list [`PARTS_PER_PAGE`] rows to a page.
     pub fn pages(&self) -> Vec<Page> {
@@ -161,16 +169,44 @@ impl Booklet<'_> {
         pages
     }
 
-    /// The parts list: each kind of the plan with its count, by kind index.
-    pub fn parts(&self) -> Vec<(KindIx, usize)> {
-        parts(self.plan).into_iter().collect()
+    /// How the pictures colour the plan's bricks.
+    pub fn colouring(&self) -> Colouring<'a> {
+        Colouring {
+            palette: self.palette,
+            paint: self.colours,
+        }
     }
 
-    /// The parts of step `n`.
-    pub fn step_parts(&self, n: usize) -> Vec<(KindIx, usize)> {
-        parts(&self.plan[self.steps[n].clone()])
-            .into_iter()
-            .collect()
+    /// The part placement `i` is bought as: its kind in its LEGO colour.
+    pub fn part(&self, i: usize) -> Part {
+        let kind = self.plan[i].kind;
+        let painted = self.colours.get(i).copied().flatten();
+        Part {
+            kind,
+            colour: brick_colour(self.library.kind(kind), painted).ldraw,
+        }
+    }
+
+    /// The parts list: each part of the plan (a kind in a LEGO colour) with
+    /// its count, by kind and then colour code.
+    pub fn parts(&self) -> Vec<(Part, usize)> {
+        count((0..self.plan.len()).map(|i| self.part(i)))
+    }
+
+    /// The parts of step `n` as its callout shows them: by kind and, in the
+    /// LEGO palette, by colour (the kinds' palette draws every colour of a
+    /// kind alike, so it counts them together).
+    pub fn step_parts(&self, n: usize) -> Vec<(Part, usize)> {
+        count(self.steps[n].clone().map(|i| match self.palette {
+            Palette::Lego => self.part(i),
+            Palette::Kind => {
+                let kind = self.plan[i].kind;
+                Part {
+                    kind,
+                    colour: part_colour(self.library.kind(kind)).ldraw,
+                }
+            }
+        }))
     }
 
     /// The build after step `n`, its new bricks highlighted.
@@ -179,19 +215,33 @@ impl Booklet<'_> {
     pub fn step_picture(&self, n: usize) -> super::picture::Picture {
         let range = self.steps[n].clone();
         let new: Vec<usize> = range.clone().collect();
-        super::picture::draw_step(&self.plan[..range.end], &new, self.library, self.palette)
+        super::picture::draw_step(
+            &self.plan[..range.end],
+            &new,
+            self.library,
+            self.colouring(),
+        )
     }
 
     /// The finished model.
     pub fn cover_picture(&self) -> super::picture::Picture {
         let all: Vec<usize> = (0..self.plan.len()).collect();
-        draw_turned(self.plan, &all, self.library, self.palette, 0)
+        draw_turned(self.plan, &all, self.library, self.colouring(), 0)
     }
 
     /// The cover's count line.
     pub fn facts(&self) -> String {
         format!("{} bricks in {} steps", self.plan.len(), self.steps.len())
     }
+}
+
+/// Each part of `parts` with its count, in part order.
+fn count(parts: impl Iterator<Item = Part>) -> Vec<(Part, usize)> {
+    let mut m: BTreeMap<Part, usize> = BTreeMap::new();
+    for p in parts {
+        *m.entry(p).or_insert(0) += 1;
+    }
+    m.into_iter().collect()
 }
 
 /// The booklet as HTML: one `<section class="page">` per [`Page`].
@@ -237,10 +287,7 @@ td, th {{ padding: 1mm 3mm; border-bottom: 1px solid #ddd; text-align: left; }}
         paper = b.paper.css(),
         cover_h = page_h - 60.0,
     );
-    let icons: BTreeMap<KindIx, String> = parts(b.plan)
-        .into_keys()
-        .map(|k| (k, brick_icon(lib, k, b.palette, 46.0)))
-        .collect();
+    let mut icons: BTreeMap<Part, String> = BTreeMap::new();
     let all_parts = b.parts();
     for page in b.pages() {
         match page {
@@ -268,9 +315,11 @@ td, th {{ padding: 1mm 3mm; border-bottom: 1px solid #ddd; text-align: left; }}
                         n + 1,
                         n + 1
                     );
-                    for (kind, count) in b.step_parts(n) {
-                        let _ =
-                            write!(out, r#"<span class="part">{}{count}×</span>"#, icons[&kind]);
+                    for (part, count) in b.step_parts(n) {
+                        let icon = icons
+                            .entry(part)
+                            .or_insert_with(|| brick_icon(lib, part, b.palette, 46.0));
+                        let _ = write!(out, r#"<span class="part">{icon}{count}×</span>"#);
                     }
                     let _ = writeln!(
                         out,
@@ -286,13 +335,13 @@ td, th {{ padding: 1mm 3mm; border-bottom: 1px solid #ddd; text-align: left; }}
                     "<section class=\"page bom\"><h2>Parts</h2><table>\
                      <tr><th></th><th>Brick</th><th>LDraw part</th><th>Colour</th><th>Count</th></tr>\n",
                 );
-                for &(kind, count) in &all_parts[rows] {
-                    let k = lib.kind(kind);
-                    let colour = part_colour(k).name;
+                for &(part, count) in &all_parts[rows] {
+                    let k = lib.kind(part.kind);
+                    let colour = brick_colour(k, Some(part.colour)).name;
                     let _ = writeln!(
                         out,
                         "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{count}</td></tr>",
-                        brick_icon(lib, kind, b.palette, 40.0),
+                        brick_icon(lib, part, b.palette, 40.0),
                         escape(&k.name),
                         escape(k.ldraw.as_deref().unwrap_or("—")),
                         colour
@@ -332,6 +381,7 @@ mod tests {
             title: "Wall <1>",
             library: &lib,
             plan: &plan,
+            colours: &[],
             steps: &steps,
             mask: Mask::Full,
             paper: Paper::Letter,
@@ -358,6 +408,47 @@ mod tests {
     }
 
     #[test]
+    fn painted_bricks_are_their_own_parts() {
+        let lib = Library::standard();
+        let b24 = lib.index_of(2).unwrap();
+        let plan = [
+            Placement::new(&lib, b24, 0, 0, 0, 1),
+            Placement::new(&lib, b24, 4, 0, 0, 1),
+        ];
+        let steps: Vec<Range<usize>> = std::iter::once(0..2).collect();
+        let colours = [Some(15), None];
+        let mut b = Booklet {
+            title: "two",
+            library: &lib,
+            plan: &plan,
+            colours: &colours,
+            steps: &steps,
+            mask: Mask::Full,
+            paper: Paper::A4,
+            palette: Palette::Kind,
+        };
+        let white = Part {
+            kind: b24,
+            colour: 15,
+        };
+        let black = Part {
+            kind: b24,
+            colour: 0,
+        };
+        // The parts list names both colours, whatever the palette.
+        assert_eq!(b.parts(), vec![(black, 1), (white, 1)]);
+        // The kinds' palette draws both alike: one callout entry.
+        assert_eq!(b.step_parts(0), vec![(black, 2)]);
+        let kinds = html(&b);
+        assert!(kinds.contains("<td>2x4</td><td>3001</td><td>White</td><td>1</td>"));
+        assert!(kinds.contains("<td>2x4</td><td>3001</td><td>Black</td><td>1</td>"));
+        b.palette = Palette::Lego;
+        assert_eq!(b.step_parts(0), vec![(black, 1), (white, 1)]);
+        assert!(html(&b).contains("fill=\"#ffffff\""));
+        assert!(!kinds.contains("fill=\"#ffffff\""));
+    }
+
+    #[test]
     fn pages_hold_six_steps_and_the_parts_list_follows() {
         let lib = Library::standard();
         let b11 = lib.index_of(10).unwrap();
@@ -369,6 +460,7 @@ mod tests {
             title: "row",
             library: &lib,
             plan: &plan,
+            colours: &[],
             steps: &steps,
             mask: Mask::Full,
             paper: Paper::A4,

@@ -1,6 +1,6 @@
 //! The instruction booklet as a PDF, written here: the same pages as the
-//! HTML ([`Booklet::pages`]), the pictures as vector paths (each brick
-//! kind's callout picture once, as a form XObject every callout draws), the
+//! HTML ([`Booklet::pages`]), the pictures as vector paths (each
+//! part's callout picture once, as a form XObject every callout draws), the
 //! text in the standard Helvetica faces (no font embedded; text outside
 //! Windows-1252 prints as `?`), every content stream compressed. Bytes out:
 //! the browser can build it too.
@@ -10,10 +10,10 @@ use std::collections::BTreeMap;
 use pdf_writer::types::{LineCapStyle, LineJoinStyle};
 use pdf_writer::{Content, Filter, Finish, Name, Pdf, Rect, Ref, Str};
 
-use super::booklet::{brick_picture, checked_with, Booklet, Page, Paper, MARGIN_MM};
+use super::booklet::{brick_picture, checked_with, Booklet, Page, Paper, Part, MARGIN_MM};
 use super::picture::{Picture, Shape};
-use crate::brick::{KindIx, Rgb};
-use crate::format::export::part_colour;
+use crate::brick::Rgb;
+use crate::colour::brick_colour;
 
 /// Points per mm.
 const PT: f64 = 72.0 / 25.4;
@@ -39,9 +39,15 @@ pub fn pdf(b: &Booklet<'_>) -> Vec<u8> {
             .base_font(Name(face.as_bytes()))
             .encoding_predefined(Name(b"WinAnsiEncoding"));
     }
-    // Each kind's picture once.
-    let mut icons: BTreeMap<KindIx, (Ref, [f64; 4])> = BTreeMap::new();
-    for (kind, _) in b.parts() {
+    // Each part's picture once (the callouts' parts and the parts list's).
+    let mut icons: BTreeMap<Part, (Ref, [f64; 4])> = BTreeMap::new();
+    let mut wanted: Vec<Part> = b.parts().into_iter().map(|p| p.0).collect();
+    for n in 0..b.steps.len() {
+        wanted.extend(b.step_parts(n).into_iter().map(|p| p.0));
+    }
+    wanted.sort_unstable();
+    wanted.dedup();
+    for kind in wanted {
         let pic = brick_picture(b.library, kind, b.palette);
         let mut c = Content::new();
         shapes(&mut c, &pic);
@@ -114,8 +120,8 @@ impl IconName {
     }
 }
 
-fn icon_name(kind: KindIx) -> IconName {
-    IconName(format!("K{kind}"))
+fn icon_name(part: Part) -> IconName {
+    IconName(format!("K{}C{}", part.kind, part.colour))
 }
 
 /// A picture's bounds with its margin, picture units.
@@ -350,8 +356,8 @@ impl Writer {
         b: &Booklet<'_>,
         n: usize,
         slot: usize,
-        icons: &BTreeMap<KindIx, (Ref, [f64; 4])>,
-        used: &mut Vec<KindIx>,
+        icons: &BTreeMap<Part, (Ref, [f64; 4])>,
+        used: &mut Vec<Part>,
     ) {
         let [x, y, w, h] = self.content();
         let gap = 6.0 * PT;
@@ -377,7 +383,7 @@ impl Writer {
         }
         // Callout: a picture of each kind, then its count; wraps.
         let icon = 26.0;
-        let items: Vec<(KindIx, Vec<u8>, f64)> = b
+        let items: Vec<(Part, Vec<u8>, f64)> = b
             .step_parts(n)
             .into_iter()
             .map(|(k, count)| {
@@ -441,8 +447,8 @@ impl Writer {
         c: &mut Content,
         b: &Booklet<'_>,
         rows: std::ops::Range<usize>,
-        icons: &BTreeMap<KindIx, (Ref, [f64; 4])>,
-        used: &mut Vec<KindIx>,
+        icons: &BTreeMap<Part, (Ref, [f64; 4])>,
+        used: &mut Vec<Part>,
     ) {
         let [x, y, w, h] = self.content();
         let all = b.parts();
@@ -467,11 +473,11 @@ impl Writer {
         line(c, ry - 6.0);
         for &(kind, count) in &all[rows.clone()] {
             ry -= row_h;
-            let k = b.library.kind(kind);
+            let k = b.library.kind(kind.kind);
             place(c, kind, icons[&kind].1, cols[0], ry - 8.0, 34.0, 30.0);
             used.push(kind);
             c.set_fill_gray(0.13);
-            let colour = part_colour(k).name;
+            let colour = brick_colour(k, Some(kind.colour)).name;
             let part = k.ldraw.as_deref().unwrap_or("—");
             for (t, cx) in [k.name.as_str(), part, colour, &count.to_string()]
                 .iter()
@@ -562,9 +568,9 @@ fn picture(c: &mut Content, pic: &Picture, x: f64, y: f64, w: f64, h: f64) {
     c.restore_state();
 }
 
-/// Draws kind `kind`'s callout picture (its form XObject, of bounds
+/// Draws part `kind`'s callout picture (its form XObject, of bounds
 /// `frame`) fitted into the box.
-fn place(c: &mut Content, kind: KindIx, frame: [f64; 4], x: f64, y: f64, w: f64, h: f64) {
+fn place(c: &mut Content, kind: Part, frame: [f64; 4], x: f64, y: f64, w: f64, h: f64) {
     c.save_state();
     c.transform(fit(frame, x, y, w, h));
     c.x_object(icon_name(kind).as_name());
@@ -613,6 +619,7 @@ mod tests {
             title: "Plate",
             library: &lib,
             plan: &plan,
+            colours: &[],
             steps: &steps,
             mask: Mask::Full,
             paper: Paper::Letter,

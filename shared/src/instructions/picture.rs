@@ -16,7 +16,7 @@ use std::collections::HashMap;
 use std::fmt::Write as _;
 
 use crate::brick::{BrickKind, Library, Rgb};
-use crate::format::export::part_colour;
+use crate::colour::brick_colour;
 use crate::placement::Placement;
 
 /// A layer's height in studs (a brick is 9.6 mm tall, a stud pitch 8 mm).
@@ -92,8 +92,9 @@ pub enum Palette {
     /// standard kinds), as the web app shows them.
     #[default]
     Kind,
-    /// The LEGO catalogue colour each kind is bought in (the parts list's
-    /// and the BrickLink list's colour: [`part_colour`]).
+    /// Each brick's LEGO colour: the colour painted on it, else the
+    /// catalogue colour its kind is bought in (the parts list's and the
+    /// BrickLink list's colour: [`crate::colour::brick_colour`]).
     Lego,
 }
 
@@ -110,11 +111,40 @@ impl Palette {
         }
     }
 
-    /// The colour a brick of `kind` is drawn in.
-    pub fn colour(self, kind: &BrickKind) -> Rgb {
+    /// The colour a brick of `kind` painted `painted` (an LDraw code) is
+    /// drawn in.
+    pub fn colour(self, kind: &BrickKind, painted: Option<u32>) -> Rgb {
         match self {
             Palette::Kind => kind.colour,
-            Palette::Lego => part_colour(kind).rgb,
+            Palette::Lego => brick_colour(kind, painted).rgb,
+        }
+    }
+}
+
+/// How the bricks of a picture are coloured: the palette, and the plan's
+/// paint (an LDraw code per placement, as [`crate::format::plan::Plan`]'s
+/// `colours`; empty: none painted).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Colouring<'a> {
+    /// The palette.
+    pub palette: Palette,
+    /// Per placement, its painted colour.
+    pub paint: &'a [Option<u32>],
+}
+
+impl Colouring<'_> {
+    /// The colour placement `i`, of `kind`, is drawn in.
+    pub fn colour(&self, i: usize, kind: &BrickKind) -> Rgb {
+        self.palette
+            .colour(kind, self.paint.get(i).copied().flatten())
+    }
+}
+
+impl From<Palette> for Colouring<'static> {
+    fn from(palette: Palette) -> Self {
+        Colouring {
+            palette,
+            paint: &[],
         }
     }
 }
@@ -122,7 +152,7 @@ impl Palette {
 /// The build of `placed` (in order) with `new` (indices into `placed`)
 /// highlighted, from the usual side, in the kinds' colours.
 pub fn draw(placed: &[Placement], new: &[usize], library: &Library) -> Picture {
-    draw_turned(placed, new, library, Palette::Kind, 0)
+    draw_turned(placed, new, library, Palette::Kind.into(), 0)
 }
 
 /// A point `(x, y)` of the plate after the model is turned `turns` quarter
@@ -144,7 +174,7 @@ pub fn draw_turned(
     placed: &[Placement],
     new: &[usize],
     library: &Library,
-    palette: Palette,
+    colouring: Colouring<'_>,
     turns: u8,
 ) -> Picture {
     // Cell (turned) → brick index.
@@ -161,7 +191,7 @@ pub fn draw_turned(
     cells.sort_by_key(|((x, y, z), _)| (6 * (x + y) + 5 * z, *z, *x));
     let mut shapes = Vec::new();
     for ((x, y, z), b) in cells {
-        let colour = palette.colour(library.kind(placed[b].kind));
+        let colour = colouring.colour(b, library.kind(placed[b].kind));
         let base = if is_new(b) { colour } else { washed(colour) };
         let edge_colour = if is_new(b) {
             [20, 20, 20]
@@ -354,9 +384,9 @@ pub fn draw_step(
     placed: &[Placement],
     new: &[usize],
     library: &Library,
-    palette: Palette,
+    colouring: Colouring<'_>,
 ) -> Picture {
-    let usual = draw_turned(placed, new, library, palette, 0);
+    let usual = draw_turned(placed, new, library, colouring, 0);
     let score = |pic: &Picture| {
         let shares = seen_shares(pic, new);
         let seen = shares.iter().filter(|&&s| s >= SEEN_SHARE).count();
@@ -368,7 +398,7 @@ pub fn draw_step(
     }
     let mut best = (usual, score_key(seen, 0.0));
     for turns in [1, 3, 2] {
-        let pic = draw_turned(placed, new, library, palette, turns);
+        let pic = draw_turned(placed, new, library, colouring, turns);
         let (seen, sum) = score(&pic);
         let key = score_key(seen, sum);
         if key > best.1 {
@@ -791,8 +821,8 @@ mod tests {
         let lib = Library::standard();
         let b24 = lib.index_of(2).unwrap();
         let p = [Placement::new(&lib, b24, 0, 0, 0, 0)];
-        let tops = |palette| -> Vec<Rgb> {
-            draw_turned(&p, &[0], &lib, palette, 0)
+        let tops = |colouring| -> Vec<Rgb> {
+            draw_turned(&p, &[0], &lib, colouring, 0)
                 .shapes
                 .iter()
                 .filter_map(|s| match s {
@@ -801,10 +831,19 @@ mod tests {
                 })
                 .collect()
         };
-        let lego = part_colour(lib.kind(b24)).rgb;
-        assert!(tops(Palette::Lego).contains(&lego));
-        assert!(!tops(Palette::Kind).contains(&lego));
-        assert!(tops(Palette::Kind).contains(&lib.kind(b24).colour));
+        let lego = crate::colour::part_colour(lib.kind(b24)).rgb;
+        assert!(tops(Palette::Lego.into()).contains(&lego));
+        assert!(!tops(Palette::Kind.into()).contains(&lego));
+        assert!(tops(Palette::Kind.into()).contains(&lib.kind(b24).colour));
+        // A painted brick is drawn in its paint in the LEGO palette only.
+        let white = [Some(15)];
+        let painted = |palette| Colouring {
+            palette,
+            paint: &white,
+        };
+        assert!(tops(painted(Palette::Lego)).contains(&[255, 255, 255]));
+        assert!(!tops(painted(Palette::Lego)).contains(&lego));
+        assert!(tops(painted(Palette::Kind)).contains(&lib.kind(b24).colour));
         assert_eq!(Palette::parse("lego"), Ok(Palette::Lego));
         assert!(Palette::parse("rainbow")
             .unwrap_err()
@@ -843,7 +882,7 @@ mod tests {
         let usual = draw(&placed, &[new], &lib);
         let hidden = seen_shares(&usual, &[new])[0];
         assert!(hidden < SEEN_SHARE, "{hidden}");
-        let step = draw_step(&placed, &[new], &lib, Palette::Kind);
+        let step = draw_step(&placed, &[new], &lib, Palette::Kind.into());
         assert_ne!(step.turns, 0);
         assert!(view_note(step.turns).is_some());
         let seen = seen_shares(&step, &[new])[0];
@@ -862,7 +901,7 @@ mod tests {
         on_top.pop();
         on_top.push(Placement::new(&lib, b11, 3, 3, 5, 0));
         let top = on_top.len() - 1;
-        let pic = draw_step(&on_top, &[top], &lib, Palette::Kind);
+        let pic = draw_step(&on_top, &[top], &lib, Palette::Kind.into());
         assert_eq!(pic.turns, 0);
         assert!(seen_shares(&pic, &[top])[0] >= SEEN_SHARE);
         assert_eq!(view_note(0), None);

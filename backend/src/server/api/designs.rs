@@ -251,7 +251,11 @@ pub async fn export_design_plan(
                 .map_err(|e| ApiError::invalid("plan", format!("plan: {e}")))?
         }
         None => {
-            let plan = plan_of(&doc, &s.library, "plan")?;
+            let mut plan = plan_of(&doc, &s.library, "plan")?;
+            // The design's paint, as it is now, colours its plans.
+            if let Some(target) = design_target(&s, id)? {
+                plan.repaint(&target.paint, &s.library);
+            }
             ops::export(&plan, &s.library, format).map_err(|e| ApiError::invalid("format", e))?
         }
     };

@@ -378,6 +378,7 @@ mod tests {
         ("BrickKind", "## Brick library"),
         ("LibraryAnswer", "## Brick library"),
         ("ShapeDoc", "## Shape"),
+        ("PaintDoc", "## Shape"),
         ("PlanDoc", "## Plan (an"),
         ("StepDoc", "## Plan (an"),
         ("PlanInput", "## Plan (an"),

@@ -38,6 +38,14 @@ fn brick_ids(library: &Library) -> Vec<u32> {
     (0..library.len()).map(|k| library.kind(k).id).collect()
 }
 
+/// The LDraw codes of the LEGO colours shapes and plans may name.
+fn colour_codes() -> Vec<u32> {
+    brickplan_shared::colour::CATALOGUE
+        .iter()
+        .map(|c| c.ldraw)
+        .collect()
+}
+
 fn masks() -> Vec<Value> {
     Mask::PRESETS.iter().map(|m| json!(m.name())).collect()
 }
@@ -108,6 +116,9 @@ fn rules(library: &Library) -> Vec<(&'static str, &'static str, Value)> {
         ),
         ("StepDoc", "brick_id", json!({ "enum": ids })),
         ("PlacementDoc", "brick_id", json!({ "enum": ids })),
+        ("PaintDoc", "colour", json!({ "enum": colour_codes() })),
+        ("PaintDoc", "voxels", json!({ "items": coordinate })),
+        ("StepDoc", "colour", json!({ "enum": colour_codes() })),
         ("PlanDoc", "seed", seed.clone()),
         ("PlanRequest", "seed", seed.clone()),
         ("TrainRequest", "seed", seed.clone()),
@@ -251,6 +262,7 @@ fn components(library: &Library) -> Vec<(&'static str, Value)> {
                     "brick_id": { "type": "integer", "enum": ids, "description": "The brick kind's id in the library." },
                     "x": coordinate, "y": coordinate, "z": coordinate,
                     "ori": { "type": "integer", "enum": [0, 1], "description": "Orientation: 0 along x, 1 along y (0 for square kinds)." },
+                    "colour": { "type": "integer", "enum": colour_codes(), "description": "The brick's LEGO colour, an LDraw colour code (absent: unpainted)." },
                 },
             }),
         ),
