@@ -184,6 +184,59 @@ impl Browser {
         self.call("POST", &self.at("actions"), Some(actions));
     }
 
+    /// Types `text` into the focused element, key by key.
+    fn type_keys(&self, keys: &[&str]) {
+        let mut actions = Vec::new();
+        for k in keys {
+            actions.push(json!({ "type": "keyDown", "value": k }));
+            actions.push(json!({ "type": "keyUp", "value": k }));
+        }
+        let actions =
+            json!({ "actions": [{ "type": "key", "id": "keyboard", "actions": actions }] });
+        self.call("POST", &self.at("actions"), Some(actions));
+    }
+
+    /// Replaces the text of the focused one-line field (End, then
+    /// Backspace over `old_len` characters) with `text`.
+    fn retype(&self, old_len: usize, text: &str) {
+        const END: &str = "\u{E010}";
+        const BACKSPACE: &str = "\u{E003}";
+        let chars: Vec<String> = text.chars().map(String::from).collect();
+        let mut keys = vec![END];
+        keys.extend(std::iter::repeat_n(BACKSPACE, old_len));
+        keys.extend(chars.iter().map(String::as_str));
+        self.type_keys(&keys);
+    }
+
+    /// The designs kept in the page's local storage, by name.
+    fn kept(&self) -> Value {
+        let v = self.call(
+            "POST",
+            &self.at("execute/sync"),
+            Some(
+                json!({ "script": "return localStorage.getItem('brickplan.designs')", "args": [] }),
+            ),
+        );
+        v.as_str()
+            .and_then(|t| serde_json::from_str(t).ok())
+            .unwrap_or(json!({}))
+    }
+
+    /// Clicks the middle of the widget the page reports as `name` (its
+    /// `#status` `widgets`), waiting for it to be drawn.
+    fn click_widget(&self, name: &str) {
+        let s = self.wait_status(&format!("the widget {name}"), 20, |s| {
+            s["widgets"][name].is_array()
+        });
+        let r: Vec<f64> = s["widgets"][name]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        self.click((r[0] + r[2]) / 2.0, (r[1] + r[3]) / 2.0);
+    }
+
     /// Waits until `#status` satisfies `ok`.
     fn wait_status(&self, what: &str, secs: u64, ok: impl Fn(&Value) -> bool) -> Value {
         let deadline = Instant::now() + Duration::from_secs(secs);
@@ -521,6 +574,97 @@ fn the_page_plans_an_example_and_draws_it() {
     browser.wait_status("undo", 20, |s| s["voxels"] == 1);
     browser.ctrl("y");
     browser.wait_status("redo", 20, |s| s["voxels"] == 2);
+    // The paint tool: white chosen, a click paints the voxel under the
+    // pointer; undo takes the paint off.
+    browser.click_widget("tool:Paint");
+    browser.click_widget("swatch:15");
+    browser.click((v[0] + v[2]) / 2.0, (v[1] + v[3]) / 2.0);
+    browser.wait_status("a voxel painted by a click", 20, |s| {
+        s["painted_voxels"] == 1 && s["voxels"] == 2
+    });
+    browser.ctrl("z");
+    browser.wait_status("undo the paint", 20, |s| s["painted_voxels"] == 0);
+
+    // Save / open: the name field in the open menu takes a click and text
+    // (the menu stays open), saving under a kept name says it replaces it,
+    // and kept designs are renamed and deleted from the menu, in the
+    // browser and on the server.
+    browser.open(&format!("{url}/?example=arch"));
+    browser.wait_status("the page", 60, |s| s["design"] == "arch");
+    browser.click_widget("save_open");
+    browser.click_widget("name_field");
+    browser.retype("arch".len(), "my arch");
+    let s = browser.wait_status("the new name", 20, |s| s["design"] == "my arch");
+    assert!(
+        s["widgets"]["save_local"].is_array(),
+        "the menu stays open: {s}"
+    );
+    browser.click_widget("save_local");
+    browser.wait_status("kept", 20, |s| {
+        s["notice"] == "kept my arch in this browser"
+    });
+    assert_eq!(browser.kept()["my arch"]["name"], "my arch");
+    browser.click_widget("save_open");
+    // The name is taken now: the button says it replaces the kept design.
+    let s = browser.wait_status("the replace warning", 20, |s| {
+        s["widgets"]["replace_local"].is_array()
+    });
+    assert!(s["widgets"]["save_local"].is_null(), "{s}");
+    browser.click_widget("name_field");
+    browser.retype("my arch".len(), "arch two");
+    browser.wait_status("another name", 20, |s| {
+        s["design"] == "arch two" && s["widgets"]["save_local"].is_array()
+    });
+    browser.click_widget("rename:my arch");
+    browser.wait_status("renamed", 20, |s| {
+        s["notice"] == "my arch is now arch two in this browser"
+    });
+    let kept = browser.kept();
+    assert!(kept.get("my arch").is_none(), "{kept}");
+    assert_eq!(kept["arch two"]["name"], "arch two", "{kept}");
+    browser.click_widget("delete:arch two");
+    browser.wait_status("deleted", 20, |s| {
+        s["notice"] == "arch two deleted from this browser"
+    });
+    assert_eq!(browser.kept(), json!({}));
+    // On the server.
+    browser.click_widget("save_server");
+    browser.wait_status("saved on the server", 20, |s| {
+        s["notice"] == "saved arch two on the server"
+    });
+    let designs = |path: &str| -> (u16, Value) {
+        match agent().get(format!("{url}/api/v1/designs{path}")).call() {
+            Ok(mut r) => (
+                r.status().as_u16(),
+                serde_json::from_str(&r.body_mut().read_to_string().unwrap()).unwrap(),
+            ),
+            Err(ureq::Error::StatusCode(code)) => (code, Value::Null),
+            Err(e) => panic!("{e}"),
+        }
+    };
+    let (_, list) = designs("");
+    let id = list
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["name"] == "arch two")
+        .unwrap_or_else(|| panic!("{list}"))["id"]
+        .as_i64()
+        .unwrap();
+    browser.click_widget("save_open");
+    browser.click_widget("list_server");
+    browser.click_widget("name_field");
+    browser.retype("arch two".len(), "arch three");
+    browser.click_widget(&format!("server_rename:{id}"));
+    browser.wait_status("renamed on the server", 20, |s| {
+        s["notice"] == format!("design #{id} is now arch three").as_str()
+    });
+    assert_eq!(designs(&format!("/{id}")).1["name"], "arch three");
+    browser.click_widget(&format!("server_delete:{id}"));
+    browser.wait_status("deleted on the server", 20, |s| {
+        s["notice"] == format!("design #{id} deleted").as_str()
+    });
+    assert_eq!(designs(&format!("/{id}")).0, 404);
 
     // A small window (1024 x 600): the 3D view keeps its place and size
     // when a plan appears (the side panels do not widen) and keeps at least

@@ -192,6 +192,9 @@ struct TestHooks {
     status: serde_json::Map<String, serde_json::Value>,
     /// Where the 3D view was drawn last (CSS pixels).
     view_rect: Option<egui::Rect>,
+    /// Where the widgets a test clicks were drawn this frame (CSS pixels),
+    /// by name (`save_open`, `name_field`, `rename:NAME`, …).
+    widgets: serde_json::Map<String, serde_json::Value>,
 }
 
 impl App {
@@ -331,6 +334,7 @@ impl App {
                 plan_started_ms: 0.0,
                 status: serde_json::Map::new(),
                 view_rect: None,
+                widgets: serde_json::Map::new(),
             },
         }
     }
@@ -352,18 +356,36 @@ impl App {
         );
     }
 
-    /// Reports the design's size and the 3D view's place when they change.
+    /// Records where widget `name` was drawn (a test hook: `#status`'s
+    /// `widgets`).
+    fn mark(&mut self, name: impl Into<String>, r: &egui::Response) {
+        let rect = r.rect;
+        self.hooks.widgets.insert(
+            name.into(),
+            serde_json::json!([rect.left(), rect.top(), rect.right(), rect.bottom()]),
+        );
+    }
+
+    /// Reports the design (its name, size and painted voxels), the 3D
+    /// view's place, the marked widgets and the notice when they change.
     fn report_changes(&mut self) {
-        let voxels = self.session.design.voxels().len();
         let view = self
             .hooks
             .view_rect
             .map(|r| [r.left(), r.top(), r.right(), r.bottom()]);
-        let changed = self.hooks.status.get("voxels").and_then(|v| v.as_u64())
-            != Some(voxels as u64)
-            || self.hooks.status.get("view") != Some(&serde_json::json!(view));
+        let now = serde_json::json!({
+            "voxels": self.session.design.voxels().len(),
+            "design": self.session.design.name,
+            "painted_voxels": self.session.design.paint().len(),
+            "view": view,
+            "widgets": std::mem::take(&mut self.hooks.widgets),
+            "notice": self.notice,
+        });
+        let changed = now
+            .as_object()
+            .is_some_and(|m| m.iter().any(|(k, v)| self.hooks.status.get(k) != Some(v)));
         if changed {
-            self.report(serde_json::json!({ "voxels": voxels, "view": view }), None);
+            self.report(now, None);
         }
     }
 

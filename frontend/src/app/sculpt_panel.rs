@@ -18,11 +18,11 @@ impl App {
                     "click a voxel to paint it the chosen LEGO colour (kept in the design, the plan and every export)",
                 ),
             ] {
-                if ui
+                let button = ui
                     .selectable_label(self.sculpt.tool == t, label)
-                    .on_hover_text(tip)
-                    .clicked()
-                {
+                    .on_hover_text(tip);
+                self.mark(format!("tool:{label}"), &button);
+                if button.clicked() {
                     self.sculpt.tool = t;
                     self.sculpt.box_corner = None;
                 }
@@ -98,6 +98,7 @@ impl App {
                 };
                 ui.painter()
                     .rect_stroke(rect, 2.0, edge, egui::StrokeKind::Outside);
+                self.mark(format!("swatch:{}", c.ldraw), &r);
                 if r.on_hover_text(format!(
                     "{} (LDraw {}, BrickLink {})",
                     c.name, c.ldraw, c.bricklink

@@ -108,12 +108,13 @@ impl App {
             }
             // Clicks inside (the name field) keep the menu open; its
             // buttons close it.
-            egui::containers::menu::MenuButton::new("Save / open")
+            let (menu, _) = egui::containers::menu::MenuButton::new("Save / open")
                 .config(
                     egui::containers::menu::MenuConfig::new()
                         .close_behavior(egui::PopupCloseBehavior::CloseOnClickOutside),
                 )
                 .ui(ui, |ui| self.storage_menu(ui));
+            self.mark("save_open", &menu);
             ui.separator();
             if ui
                 .add_enabled(self.session.design.can_undo(), egui::Button::new("Undo"))
@@ -166,7 +167,8 @@ impl App {
     pub(super) fn storage_menu(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             ui.label("name");
-            ui.text_edit_singleline(&mut self.session.design.name);
+            let field = ui.text_edit_singleline(&mut self.session.design.name);
+            self.mark("name_field", &field);
         });
         let local = web::local_designs();
         let taken = local.contains_key(&self.session.design.name);
@@ -181,7 +183,12 @@ impl App {
         } else {
             "Save in this browser"
         };
-        if ui.button(save).clicked() {
+        let save_button = ui.button(save);
+        self.mark(
+            if taken { "replace_local" } else { "save_local" },
+            &save_button,
+        );
+        if save_button.clicked() {
             let r = self
                 .session
                 .shape_json()
@@ -192,7 +199,9 @@ impl App {
             });
             ui.close();
         }
-        if ui.button("Save on the server").clicked() {
+        let save_server = ui.button("Save on the server");
+        self.mark("save_server", &save_server);
+        if save_server.clicked() {
             match self.session.shape_json() {
                 Ok(t) => web::save_on_server(self.session.design.name.clone(), t, &self.inbox),
                 Err(e) => self.notice = Some(e),
@@ -209,17 +218,19 @@ impl App {
                     open = Some(v.to_string());
                 }
                 let can_rename = !field.is_empty() && field != *name;
-                if ui
+                let rename = ui
                     .add_enabled(can_rename, egui::Button::new("rename"))
-                    .on_hover_text(format!("rename {name} to {field}"))
-                    .clicked()
-                {
+                    .on_hover_text(format!("rename {name} to {field}"));
+                self.mark(format!("rename:{name}"), &rename);
+                if rename.clicked() {
                     self.notice = Some(match web::rename_local(name, &field) {
                         Ok(()) => format!("{name} is now {field} in this browser"),
                         Err(e) => e,
                     });
                 }
-                if ui.button("delete").clicked() {
+                let delete = ui.button("delete");
+                self.mark(format!("delete:{name}"), &delete);
+                if delete.clicked() {
                     self.notice = Some(match web::delete_local(name) {
                         Ok(()) => format!("{name} deleted from this browser"),
                         Err(e) => e,
@@ -231,7 +242,9 @@ impl App {
             ui.weak("(none yet)");
         }
         ui.separator();
-        if ui.button("List the server's designs").clicked() {
+        let list = ui.button("List the server's designs");
+        self.mark("list_server", &list);
+        if list.clicked() {
             web::list_server_designs(&self.inbox);
         }
         for (id, name) in self.server_designs.clone() {
@@ -241,14 +254,16 @@ impl App {
                     ui.close();
                 }
                 let can_rename = !field.is_empty() && field != name;
-                if ui
+                let rename = ui
                     .add_enabled(can_rename, egui::Button::new("rename"))
-                    .on_hover_text(format!("rename #{id} to {field}"))
-                    .clicked()
-                {
+                    .on_hover_text(format!("rename #{id} to {field}"));
+                self.mark(format!("server_rename:{id}"), &rename);
+                if rename.clicked() {
                     web::rename_server_design(id, field.clone(), &self.inbox);
                 }
-                if ui.button("delete").clicked() {
+                let delete = ui.button("delete");
+                self.mark(format!("server_delete:{id}"), &delete);
+                if delete.clicked() {
                     web::delete_server_design(id, &self.inbox);
                 }
             });
@@ -284,6 +299,13 @@ const HELP: &[(&str, &str)] = &[
         "paint the cells crossed; the right button erases",
     ),
     ("hover (Build)", "why a brick cannot go there"),
-    ("click (Build)", "go to the step of the brick clicked"),
+    (
+        "click (Build)",
+        "go to the step of the brick clicked (or paint it)",
+    ),
+    (
+        "click (Paint)",
+        "paint the voxel with the brush's LEGO colour",
+    ),
     ("drop a file", "open a shape, task graph or .vox"),
 ];
