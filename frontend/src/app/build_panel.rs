@@ -118,17 +118,17 @@ impl App {
             }
         });
         st.go(step);
-        ui.horizontal_wrapped(|ui| {
-            ui.checkbox(
-                &mut self.view.keep_in_view,
-                "keep the current brick in view",
-            );
-            ui.add(
-                egui::Slider::new(&mut self.view.play_speed, 0.5..=20.0)
-                    .logarithmic(true)
-                    .text("bricks/s"),
-            );
-        });
+        // A slider is one composite widget a wrapping row cannot break, so
+        // it has its own line (too wide a row widens every row after it).
+        ui.add(
+            egui::Slider::new(&mut self.view.play_speed, 0.5..=20.0)
+                .logarithmic(true)
+                .text("bricks/s"),
+        );
+        ui.checkbox(
+            &mut self.view.keep_in_view,
+            "keep the current brick in view",
+        );
         ui.horizontal_wrapped(|ui| {
             ui.checkbox(&mut self.view.heat, "stress heat map")
                 .on_hover_text(
@@ -136,9 +136,13 @@ impl App {
                 );
             ui.checkbox(&mut self.view.ghosts, "ghost later bricks");
             ui.checkbox(&mut self.view.studs, "studs");
-            ui.checkbox(&mut self.view.lego, "LEGO colours").on_hover_text(
-                "Each brick in its LEGO colour: as painted, else the colour its kind is bought                  in (the exports' colours); off: the kinds' colours",
+            let lego = ui
+                .checkbox(&mut self.view.lego, "LEGO colours")
+                .on_hover_text(
+                "Each brick in its LEGO colour: as painted, else the colour its kind is bought \
+                 in (the exports' colours); off: the kinds' colours",
             );
+            self.mark("lego_colours", &lego);
         });
         ui.horizontal_wrapped(|ui| {
             ui.checkbox(&mut self.sculpt.paint_bricks, "a click paints the brick")

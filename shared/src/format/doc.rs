@@ -107,6 +107,9 @@ impl PaintDoc {
     /// `paint[i].voxels[j]`.
     pub fn apply(docs: &[PaintDoc], shape: &mut crate::grid::Shape) -> Result<()> {
         for (i, d) in docs.iter().enumerate() {
+            // Checked even with no voxels: a document names only colours
+            // brickplan knows.
+            crate::colour::require(d.colour, &format!("paint[{i}].colour"))?;
             for (j, &cell) in d.voxels.iter().enumerate() {
                 shape.paint_cell(
                     cell,

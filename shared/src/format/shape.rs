@@ -81,6 +81,7 @@ fn read_paint(v: &Value, shape: &mut Shape) -> Result<()> {
         let path = format!("paint[{i}]");
         let o = object(entry, &path)?;
         let code = uint(field(o, "colour", &path)?, &format!("{path}.colour"))?;
+        crate::colour::require(code, &format!("{path}.colour"))?;
         let list = array(field(o, "voxels", &path)?, &format!("{path}.voxels"))?;
         for (j, c) in list.iter().enumerate() {
             let at = format!("{path}.voxels[{j}]");
@@ -170,6 +171,10 @@ mod tests {
                 "paint[1].voxels[0]: cell [0, 0, 0] is painted twice",
             ),
             (r#"[{"voxels": []}]"#, "paint[0].colour: missing field"),
+            (
+                r#"[{"colour": 2147483648, "voxels": []}]"#,
+                "paint[0].colour: 2147483648 is not an LDraw colour code",
+            ),
             (r#"{"colour": 4}"#, "paint: expected an array"),
         ] {
             let text =

@@ -262,7 +262,11 @@ fn components(library: &Library) -> Vec<(&'static str, Value)> {
                     "brick_id": { "type": "integer", "enum": ids, "description": "The brick kind's id in the library." },
                     "x": coordinate, "y": coordinate, "z": coordinate,
                     "ori": { "type": "integer", "enum": [0, 1], "description": "Orientation: 0 along x, 1 along y (0 for square kinds)." },
-                    "colour": { "type": "integer", "enum": colour_codes(), "description": "The brick's LEGO colour, an LDraw colour code (absent: unpainted)." },
+                    "colour": {
+                        "type": ["integer", "null"],
+                        "enum": colour_codes().into_iter().map(Value::from).chain([Value::Null]).collect::<Vec<_>>(),
+                        "description": "The brick's LEGO colour, an LDraw colour code (absent or null: unpainted).",
+                    },
                 },
             }),
         ),
