@@ -284,17 +284,26 @@ struct EvalArgs {
     /// Set folders (each a folder of shape files).
     #[arg(required = true, value_name = "SET_DIR")]
     sets: Vec<PathBuf>,
-    /// Planners, comma-separated: search, mcts (default search, or none when
-    /// `--policy` is given).
-    #[arg(long, value_delimiter = ',', value_parser = parse_planner)]
-    planner: Vec<PlannerKind>,
+    /// Planners, comma-separated: search, mcts, or rl (the paper's method:
+    /// the paper network trained on each shape under each mask, then
+    /// deployed) (default search, or none when `--policy` is given).
+    #[arg(long, value_delimiter = ',', value_parser = parse_eval_planner)]
+    planner: Vec<EvalPlanner>,
+    /// `rl`: environment steps of training per shape at most (training also
+    /// stops once the policy builds the shape).
+    #[arg(long, default_value_t = 200_000)]
+    train_steps: u64,
+    /// `rl`: seconds of training per shape at most.
+    #[arg(long, default_value_t = 120.0)]
+    train_seconds: f64,
     /// A trained generalist policy (from `brickplan train --network
     /// generalist`) as a row, deployed under the mask it was trained with;
     /// repeat for several.
     #[arg(long, value_name = "POLICY.json")]
     policy: Vec<PathBuf>,
     /// Masks, comma-separated (intuitive, operable, heuristic, full, robot), or
-    /// `all` (the paper's four).
+    /// `all` (the paper's four); with `--planner rl`, `none` too (vanilla RL,
+    /// an rl row only).
     #[arg(long, default_value = "full")]
     mask: String,
     /// Seconds per shape and row. Default, per shape: 10 at the paper's scale
@@ -360,6 +369,22 @@ fn parse_mask(s: &str) -> Result<Mask, String> {
 
 fn parse_planner(s: &str) -> Result<PlannerKind, String> {
     s.parse()
+}
+
+/// A planner of `eval`: a planner of the shared crate, or per-shape RL.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum EvalPlanner {
+    Plan(PlannerKind),
+    Rl,
+}
+
+fn parse_eval_planner(s: &str) -> Result<EvalPlanner, String> {
+    if s == evaluation::RL {
+        return Ok(EvalPlanner::Rl);
+    }
+    s.parse()
+        .map(EvalPlanner::Plan)
+        .map_err(|e: String| format!("{e}, or rl"))
 }
 
 fn parse_size(s: &str) -> Result<[u32; 3], String> {
@@ -882,7 +907,9 @@ fn eval_policy(path: &Path) -> Result<evaluation::EvalPolicy, InputError> {
     let (policy, meta) = io::policy_file(path)?;
     if !matches!(policy, Policy::Generalist(_)) {
         return Err(at(
-            "a paper-network policy serves the one workspace it was trained on; eval takes              generalist policies (brickplan train --network generalist), or plan the shape with              plan --planner policy"
+            "a paper-network policy serves the one workspace it was trained on; eval takes \
+             generalist policies (brickplan train --network generalist), or plan the shape with \
+             plan --planner policy"
                 .into(),
         ));
     }
@@ -911,7 +938,26 @@ fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         Some(n) => io::at_least_one(n, "--jobs")?,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
-    let masks = parse_masks(&a.mask)?;
+    // `none` (vanilla RL) is a mask of the rl rows only.
+    let vanilla = a.mask.split(',').any(|m| m.trim() == "none");
+    let named: Vec<&str> = a.mask.split(',').filter(|m| m.trim() != "none").collect();
+    let masks = if named.is_empty() {
+        Vec::new()
+    } else {
+        parse_masks(&named.join(","))?
+    };
+    let rl_wanted = a.planner.contains(&EvalPlanner::Rl);
+    if vanilla && !rl_wanted {
+        return Err(InputError("--mask none (vanilla RL) needs --planner rl".into()).into());
+    }
+    if !(a.train_seconds > 0.0 && a.train_seconds.is_finite()) {
+        return Err(InputError(format!(
+            "--train-seconds: expected a positive number, got {}",
+            a.train_seconds
+        ))
+        .into());
+    }
+    let train_steps = io::at_least_one(a.train_steps as usize, "--train-steps")? as u64;
     let (library, lib_inv) = io::library(a.library.as_deref())?;
     let inventory = io::inventory(a.inventory.as_deref(), &library, lib_inv)?;
     let mut sets = Vec::new();
@@ -930,11 +976,32 @@ fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         }
         sets.push(set);
     }
-    let mut planners = a.planner.clone();
+    let mut planners: Vec<PlannerKind> = a
+        .planner
+        .iter()
+        .filter_map(|p| match p {
+            EvalPlanner::Plan(k) => Some(*k),
+            EvalPlanner::Rl => None,
+        })
+        .collect();
     planners.dedup();
-    if planners.is_empty() && a.policy.is_empty() {
+    if planners.is_empty() && a.policy.is_empty() && !rl_wanted {
         planners.push(PlannerKind::Search);
     }
+    if !planners.is_empty() && masks.is_empty() {
+        return Err(
+            InputError("--mask: search and mcts need a mask other than none".into()).into(),
+        );
+    }
+    let rl: Vec<Option<Mask>> = if rl_wanted {
+        masks
+            .iter()
+            .map(|&m| Some(m))
+            .chain(vanilla.then_some(None))
+            .collect()
+    } else {
+        Vec::new()
+    };
     let mut policies = Vec::new();
     for path in &a.policy {
         let mut p = eval_policy(path)?;
@@ -959,6 +1026,11 @@ fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         planners,
         masks,
         policies,
+        rl,
+        rl_budget: evaluation::RlBudget {
+            steps: train_steps,
+            seconds: a.train_seconds,
+        },
         time_limit,
         jobs,
         seed: a.seed,

@@ -101,13 +101,20 @@ enum Row<'a> {
     Plan(PlannerKind, Mask),
     /// A trained policy.
     Policy(&'a EvalPolicy),
+    /// The paper's method: the paper network trained on each shape under
+    /// the mask (`None`: vanilla RL), then deployed.
+    Rl(Option<Mask>),
 }
+
+/// The row name of per-shape RL.
+pub const RL: &str = "rl";
 
 impl Row<'_> {
     fn planner(&self) -> String {
         match self {
             Row::Plan(p, _) => p.name().to_string(),
             Row::Policy(p) => p.name.clone(),
+            Row::Rl(_) => RL.to_string(),
         }
     }
 
@@ -115,8 +122,18 @@ impl Row<'_> {
         match self {
             Row::Plan(_, m) => m.name(),
             Row::Policy(p) => Mask::name_or_vanilla(p.mask),
+            Row::Rl(m) => Mask::name_or_vanilla(*m),
         }
     }
+}
+
+/// Per-shape RL's training budget (`eval --planner rl`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RlBudget {
+    /// Environment steps per shape at most.
+    pub steps: u64,
+    /// Wall-clock seconds of training per shape at most.
+    pub seconds: f64,
 }
 
 /// What to evaluate.
@@ -128,6 +145,11 @@ pub struct EvalConfig {
     pub masks: Vec<Mask>,
     /// Trained policies (rows after the planners').
     pub policies: Vec<EvalPolicy>,
+    /// Per-shape RL rows: a mask each (`None`: vanilla RL), after the
+    /// policies.
+    pub rl: Vec<Option<Mask>>,
+    /// Per-shape RL's training budget.
+    pub rl_budget: RlBudget,
     /// Wall-clock limit per shape and row; `None`: per shape, as
     /// `limits::default_eval_seconds` says.
     pub time_limit: Option<Duration>,
@@ -162,12 +184,13 @@ impl EvalConfig {
             }
         }
         rows.extend(self.policies.iter().map(Row::Policy));
+        rows.extend(self.rl.iter().map(|&m| Row::Rl(m)));
         rows
     }
 
     /// Number of rows.
     pub fn row_count(&self) -> usize {
-        self.planners.len() * self.masks.len() + self.policies.len()
+        self.planners.len() * self.masks.len() + self.policies.len() + self.rl.len()
     }
 }
 
@@ -209,6 +232,8 @@ pub struct ShapeResult {
     pub manipulations: Vec<Option<Manipulation>>,
     /// The inventory the shape started from.
     pub inventory: Inventory,
+    /// Per-shape RL: milliseconds of training (included in `ms`).
+    pub trained_ms: Option<f64>,
 }
 
 /// Plans and checks every (row, shape) pair on `cfg.jobs` threads; calls
@@ -271,6 +296,8 @@ fn run_one(
     );
     let mut state = state;
     state.robot = cfg.robot.clone();
+    let started = Instant::now();
+    let mut trained_ms = None;
     let (mut p, mask): (Box<dyn Planner>, Mask) = match r {
         Row::Plan(planner, mask) => (planner.build(mask, cfg.seed, cfg.iterations), mask),
         Row::Policy(p) => (
@@ -280,8 +307,15 @@ fn run_one(
             }),
             p.mask.unwrap_or(Mask::Full),
         ),
+        Row::Rl(mask) => {
+            let (net, ms) = train_on(cfg, &state, mask);
+            trained_ms = Some(ms);
+            (
+                Box::new(PolicyPlanner { net, mask }),
+                mask.unwrap_or(Mask::Full),
+            )
+        }
     };
-    let started = Instant::now();
     let limit = cfg.time_limit.unwrap_or_else(|| {
         Duration::from_secs_f64(limits::default_eval_seconds(&state.target, &state.library))
     });
@@ -316,6 +350,39 @@ fn run_one(
         step_scores,
         manipulations,
         inventory,
+        trained_ms,
+    }
+}
+
+/// The paper network trained on `state`'s shape under `mask` (`None`:
+/// vanilla RL) within `cfg.rl_budget`, on one thread (the evaluation runs a
+/// shape per core); the policy and the training's milliseconds.
+fn train_on(cfg: &EvalConfig, state: &BuildState, mask: Option<Mask>) -> (Policy, f64) {
+    use crate::train::{train, NetworkKind, TrainSettings};
+    let settings = TrainSettings {
+        threads: 1,
+        ..TrainSettings::new(NetworkKind::Paper, mask, cfg.rl_budget.steps, cfg.seed)
+    };
+    let began = Instant::now();
+    let limit = cfg.rl_budget.seconds;
+    let trained = train(std::slice::from_ref(state), &settings, &mut |_| {
+        began.elapsed().as_secs_f64() < limit
+    });
+    let ms = began.elapsed().as_secs_f64() * 1e3;
+    match trained {
+        Ok(t) => (t.net, ms),
+        // One shape always trains; an untrained network of its box stands in
+        // (and fails like one) should that ever change.
+        Err(_) => {
+            let crop = brickplan_shared::learn::crop::Crop::around(&state.target);
+            let actions = Placement::action_count(&state.library, crop.dims);
+            (
+                Policy::Paper(brickplan_shared::learn::paper_net::PaperNet::new(
+                    crop.dims, actions, cfg.seed,
+                )),
+                ms,
+            )
+        }
     }
 }
 
@@ -429,12 +496,14 @@ pub fn report_json(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult])
             };
             json!({ "set": r.set, "shape": r.shape, "planner": r.planner, "mask": r.mask,
                     "c_v": r.complexity.voxels, "c_s": r.complexity.unsupported_share,
-                    "status": status, "detail": detail, "steps": r.steps.len(), "ms": r.ms })
+                    "status": status, "detail": detail, "steps": r.steps.len(), "ms": r.ms,
+                    "trained_ms": r.trained_ms })
         })
         .collect();
     json!({
         "config": { "time_limit_s": cfg.time_limit.map_or(json!("per shape"), |t| json!(t.as_secs_f64())), "jobs": cfg.jobs, "seed": cfg.seed,
                     "mcts_iterations": cfg.iterations,
+                    "rl_train_steps": cfg.rl_budget.steps, "rl_train_seconds": cfg.rl_budget.seconds,
                     "max_steps": cfg.max_steps.map_or(json!("per shape"), |n| json!(n)),
                     "success": "the plan passes the full mask (T, C, I, O, S) at every step and completes the target" },
         "sets": set_docs,
@@ -464,6 +533,24 @@ pub fn report_md(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult]) -
         cfg.jobs,
         cfg.seed
     );
+    if cfg.planners.contains(&PlannerKind::Mcts) {
+        let _ = writeln!(
+            md,
+            "MCTS: {} random rollouts per decision (at most 100 steps each), within the time \
+             limit.\n",
+            cfg.iterations
+        );
+    }
+    if !cfg.rl.is_empty() {
+        let _ = writeln!(
+            md,
+            "rl: the paper network trained on each shape under the row's mask (PPO with the \
+             paper's hyper-parameters, over the shape's bounding box, one thread per shape) for at \
+             most {} environment steps or {:.0} s, stopping once greedy deployment builds the \
+             shape; then deployed by maximum likelihood. Its times include the training.\n",
+            cfg.rl_budget.steps, cfg.rl_budget.seconds
+        );
+    }
     let header = |md: &mut String, first: &str| {
         let _ = write!(md, "| {first} |");
         for s in sets {

@@ -37,8 +37,8 @@ pub struct PlanSettings {
 }
 
 /// A trained policy as the planner of `target`: a paper-network policy must
-/// have been trained on the shape's workspace and `library` (a generalist
-/// serves any shape); it deploys under `mask`, or unmasked when it learnt
+/// have been trained with `library` on the shape's workspace or on a box the
+/// shape's bounding box fits in (a generalist serves any shape); it deploys under `mask`, or unmasked when it learnt
 /// without one (vanilla RL). The error says what does not fit.
 pub fn policy_planner(
     net: Policy,
@@ -49,15 +49,22 @@ pub fn policy_planner(
 ) -> Result<PolicyPlanner, String> {
     if let Policy::Paper(n) = &net {
         let d = target.dims();
-        if n.dims != d {
+        // Its workspace, or (trained on a target's box) a box the shape's
+        // bounding box fits in.
+        let fits = n.dims == d
+            || (brickplan_shared::learn::crop::croppable(meta.mask)
+                && brickplan_shared::learn::crop::Crop::fitting(target, n.dims).is_some());
+        if !fits {
+            let b = brickplan_shared::learn::crop::Crop::around(target).dims;
             return Err(format!(
-                "trained on a {}×{}×{} workspace ({}), the shape's is {}×{}×{} (the paper network \
-                 serves one workspace; train the generalist for any shape)",
-                n.dims.x, n.dims.y, n.dims.z, meta.shape, d.x, d.y, d.z
+                "trained on a {}×{}×{} workspace ({}), the shape's bounding box is {}×{}×{} in a \
+                 {}×{}×{} workspace (the paper network serves the shapes that fit its workspace; \
+                 train the generalist for any shape)",
+                n.dims.x, n.dims.y, n.dims.z, meta.shape, b.x, b.y, b.z, d.x, d.y, d.z
             ));
         }
         let ids: Vec<u32> = library.bricks.iter().map(|b| b.id).collect();
-        if meta.library != ids || n.actions != Placement::action_count(library, d) {
+        if meta.library != ids || n.actions != Placement::action_count(library, n.dims) {
             return Err(format!(
                 "trained for the brick ids {:?}, the library has {ids:?}",
                 meta.library

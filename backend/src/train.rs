@@ -1,6 +1,6 @@
 //! `brickplan train`: PPO with the action mask on one shape (the paper
-//! network) or a set of shapes (the generalist, each episode on a shape
-//! drawn at random), environments stepped in lockstep batches on threads
+//! network, over the target's bounding box: `learn::crop`) or a set of
+//! shapes (the generalist, each episode on a shape drawn at random), environments stepped in lockstep batches on threads
 //! (sharing the network read-only), the update on the calling thread. After
 //! each update the policy is deployed by maximum likelihood on the probe
 //! shapes (the first few of the set); training stops early once that builds
@@ -11,6 +11,7 @@ use std::time::Instant;
 use brickplan_shared::brick::Library;
 use brickplan_shared::env::BuildState;
 use brickplan_shared::format::policy::PolicyMeta;
+use brickplan_shared::learn::crop::{croppable, Crop};
 use brickplan_shared::learn::imitate::{demonstrations, imitate_epoch, imitation_loss};
 use brickplan_shared::learn::network::{GeneralistNet, Policy};
 use brickplan_shared::learn::nn::Adam;
@@ -262,6 +263,28 @@ pub fn train(
     on_point: &mut dyn FnMut(&CurvePoint) -> bool,
 ) -> Result<Trained, TrainError> {
     let first = starts.first().ok_or(TrainError::NoShapes)?;
+    // The paper network learns on the targets' boxes (every mask but the
+    // robot's): its size follows the targets, not the workspace.
+    let cropped: Vec<BuildState>;
+    let starts = match s.network {
+        NetworkKind::Paper if croppable(s.mask) => {
+            let dims =
+                Crop::union_dims(starts.iter().map(|o| &o.target)).ok_or(TrainError::NoShapes)?;
+            cropped = starts
+                .iter()
+                .map(|o| {
+                    let c = Crop {
+                        offset: Crop::around(&o.target).offset,
+                        dims,
+                    };
+                    c.state(o).expect("a target's own box holds it")
+                })
+                .collect();
+            &cropped[..]
+        }
+        _ => starts,
+    };
+    let first = starts.first().unwrap_or(first);
     let dims = first.target.dims();
     let mut net = match s.network {
         NetworkKind::Paper => {
@@ -485,11 +508,75 @@ mod tests {
         )
         .unwrap();
         assert_eq!(t.curve.len(), 1);
-        // The paper network is built for one workspace.
-        let mut wide = start.clone();
-        let d3 = Dims::new(3, 2, 2).unwrap();
-        wide.target = Shape::new("wide", d3, &[[0, 0, 0]]).unwrap();
-        let e = train(&[start, wide], &s, &mut |_| true).unwrap_err();
+        // Uncropped (the robot mask), the paper network is built for one
+        // workspace.
+        let wide = BuildState::new(
+            lib.clone(),
+            Shape::new("wide", Dims::new(3, 2, 2).unwrap(), &[[0, 0, 0]]).unwrap(),
+            Inventory::paper(&lib),
+            8,
+        );
+        let robot = TrainSettings {
+            mask: Some(Mask::Robot),
+            ..s.clone()
+        };
+        let e = train(&[start, wide], &robot, &mut |_| true).unwrap_err();
         assert!(matches!(e, TrainError::MixedSizes(..)), "{e}");
+    }
+
+    /// The cube of the test above in a corner of a 20×20×20 workspace: the
+    /// paper network learns on its 2×2×2 box (the same size of network and
+    /// the same training as the cube's own workspace), and its policy plans
+    /// the cube where it stands in the big workspace.
+    #[test]
+    fn per_shape_training_crops_a_big_workspace_to_the_target() {
+        use brickplan_shared::plan::deploy::PolicyPlanner;
+        use brickplan_shared::plan::{NodeBudget, Planner};
+        let lib = Library::standard();
+        let big = Dims::new(20, 20, 20).unwrap();
+        let cells: Vec<[u32; 3]> = (0..8)
+            .map(|i| [11 + i % 2, 5 + (i / 2) % 2, i / 4])
+            .collect();
+        let start = BuildState::new(
+            lib.clone(),
+            Shape::new("cube", big, &cells).unwrap(),
+            Inventory::paper(&lib),
+            8,
+        );
+        let s = TrainSettings {
+            network: NetworkKind::Paper,
+            mask: Some(Mask::Full),
+            max_steps: 256 * 40,
+            seed: 1,
+            ppo: PpoConfig::default(),
+            stop_when_built: true,
+            mode: MaskMode::Lazy,
+            threads: 2,
+            completion_bonus: 0.0,
+            warm_start_epochs: 0,
+        };
+        let t = train(std::slice::from_ref(&start), &s, &mut |_| true).unwrap();
+        let Policy::Paper(net) = &t.net else {
+            panic!("a paper network")
+        };
+        assert_eq!((net.dims.x, net.dims.y, net.dims.z), (2, 2, 2));
+        assert_eq!(net.actions, Placement::action_count(&lib, net.dims));
+        assert!(t.builds, "{:?}", t.curve.last());
+        let mut planner = PolicyPlanner {
+            net: t.net,
+            mask: Some(Mask::Full),
+        };
+        let out = planner.plan(start.clone(), &mut NodeBudget(1)).unwrap();
+        // Moved back: the bricks stand on the cube's own studs.
+        for p in &out.steps {
+            assert!((11..13).contains(&p.x) && (5..7).contains(&p.y), "{p:?}");
+        }
+        let report = brickplan_shared::mask::check_plan(
+            start,
+            &out.steps,
+            Mask::Full,
+            &brickplan_shared::stability::Analyzer::new(),
+        );
+        assert!(report.fault.is_none(), "{:?}", report.fault);
     }
 }

@@ -439,6 +439,81 @@ fn eval_writes_the_table_and_weak_masks_fail_the_full_check() {
     assert_eq!(o.status.code(), Some(0));
 }
 
+/// Per-shape RL as rows of the table: the paper network trained on each
+/// shape (over its bounding box, so a cube in a corner of a 20×20×20
+/// workspace trains like a 2×2×2 one), under the full mask and as vanilla
+/// RL, then deployed and re-checked with the full mask.
+#[test]
+fn eval_trains_the_paper_network_per_shape() {
+    let set = out_dir("eval-rl-set").join("cubes");
+    std::fs::create_dir_all(&set).unwrap();
+    let cells: Vec<[u32; 3]> = (0..8)
+        .map(|i| [13 + i % 2, 4 + (i / 2) % 2, i / 4])
+        .collect();
+    let cube = serde_json::json!({ "name": "cube", "size": [20, 20, 20], "voxels": cells });
+    std::fs::write(set.join("cube.json"), cube.to_string()).unwrap();
+    let out = out_dir("eval-rl-out");
+    let o = run(&[
+        "eval",
+        set.to_str().unwrap(),
+        "--planner",
+        "rl",
+        "--mask",
+        "full,none",
+        "--train-steps",
+        "20480",
+        "--train-seconds",
+        "100",
+        "--jobs",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let md = String::from_utf8_lossy(&o.stdout);
+    assert!(md.contains("| rl + full | 100.0 (100.0) |"), "{md}");
+    assert!(md.contains("| rl + none |"), "{md}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["config"]["rl_train_steps"], 20480);
+    let shapes = report["shapes"].as_array().unwrap();
+    assert_eq!(shapes.len(), 2);
+    for s in shapes {
+        let trained = s["trained_ms"].as_f64().unwrap();
+        assert!(trained > 0.0 && trained <= s["ms"].as_f64().unwrap(), "{s}");
+    }
+    let md_file = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        md_file.contains("rl: the paper network trained on each shape"),
+        "{md_file}"
+    );
+    // Vanilla RL is a mask of the rl rows only.
+    assert_bad_input(
+        &run(&[
+            "eval",
+            set.to_str().unwrap(),
+            "--mask",
+            "none",
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        "--mask none (vanilla RL) needs --planner rl",
+    );
+    assert_bad_input(
+        &run(&[
+            "eval",
+            set.to_str().unwrap(),
+            "--planner",
+            "rl",
+            "--train-seconds",
+            "0",
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        "--train-seconds",
+    );
+}
+
 #[test]
 fn eval_and_plan_reject_bad_arguments() {
     let out = out_dir("eval-bad");
@@ -772,9 +847,14 @@ fn train_a_generalist_on_a_set_evaluate_it_and_plan_any_shape() {
         policy.to_str().unwrap(),
     ]);
     assert_bad_input(&o, "--warm-start");
+    // The paper network learns on the targets' boxes, so a set of mixed
+    // workspaces trains one network; under the robot mask it learns on the
+    // whole workspace, which must then be one.
     let o = run(&[
         "train",
         set.to_str().unwrap(),
+        "--mask",
+        "robot",
         "-o",
         work.join("p.json").to_str().unwrap(),
     ]);

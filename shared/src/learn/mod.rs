@@ -3,6 +3,8 @@
 //! - [`nn`] — dense and convolution layers, tanh, Adam (sgemm through
 //!   `matrixmultiply`; runs on wasm32 too, so a trained policy deploys in the
 //!   page).
+//! - [`crop`] — the paper network's workspace cropped to the target's box
+//!   (per-shape training that scales with the target), and back.
 //! - [`features`] — workspace-independent features of a candidate action.
 //! - [`imitate`] — warm start by imitating the search planner's plans
 //!   (cross-entropy over the mask's candidates) before PPO.
@@ -23,6 +25,7 @@
 //! The network sits behind plain forward/backward calls, so another backend
 //! (a GPU one) can stand in for [`nn`] without touching [`ppo`].
 
+pub mod crop;
 pub mod features;
 pub mod imitate;
 pub mod network;
