@@ -1,6 +1,8 @@
 //! `brickplan eval`: the paper's success table.
 //!
-//! Every shape of every set is planned by every chosen planner × mask, and
+//! Every shape of every set is planned by every chosen planner × mask (per-
+//! shape RL trains the paper network on the shape first, then deploys it),
+//! and
 //! every plan is replayed under the **full** mask (the paper's "executes in
 //! real"): a plan counts as a success only if every step passes T∧C∧I∧O∧S and
 //! the target is complete. Shapes run in parallel on worker threads, each with

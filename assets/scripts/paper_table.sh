@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# The paper's success table, every row, on the four evaluation sets:
+#   search + full (ours, training-free),
+#   MCTS + each of the paper's four masks, at a stated budget,
+#   RL per shape: the paper network trained on each shape under each mask,
+#   and vanilla RL (no mask),
+# each plan re-checked with the full mask. Writes OUT/report.md (the rows
+# beside the paper's reported figures) and each run's report under OUT/.
+#
+#   assets/scripts/paper_table.sh OUT [SAMPLE]
+#
+# SAMPLE (default 30): shapes taken from each of the large sets (selfsup,
+# hard; the first SAMPLE by name); handmade and stablelego are used whole.
+# Budgets, from the environment:
+#   MCTS_ITERATIONS (default 200) rollouts per decision, MCTS_SECONDS (default
+#   60) per shape; the paper's regime is about 15 s per step (MCTS_SECONDS of
+#   15 × the shape's steps, hours per set on 2 cores);
+#   RL_STEPS (default 200000) environment steps and RL_SECONDS (default 120)
+#   of training per shape, stopping once the policy builds the shape.
+# Needs the release binary (cargo build --release -p brickplan-backend).
+# Worst case on 2 cores with the defaults: about (shapes × (4 × 60 + 5 × 120)
+# / 2) seconds; the training of most shapes stops early.
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+bin="${BRICKPLAN:-$here/../../target/release/brickplan}"
+out="${1:?usage: paper_table.sh OUT [SAMPLE]}"
+sample="${2:-30}"
+mcts_iterations="${MCTS_ITERATIONS:-200}"
+mcts_seconds="${MCTS_SECONDS:-60}"
+rl_steps="${RL_STEPS:-200000}"
+rl_seconds="${RL_SECONDS:-120}"
+b="$here/../benchmarks"
+mkdir -p "$out/sets"
+sets=()
+for s in handmade stablelego selfsup hard; do
+    dir="$out/sets/$s"
+    rm -rf "$dir"
+    mkdir -p "$dir"
+    case "$s" in
+        selfsup | hard) n="$sample" ;;
+        *) n=100000 ;;
+    esac
+    find "$b/$s" -maxdepth 1 -name '*.json' ! -name '*.plan.json' | sort | head -n "$n" |
+        while read -r f; do cp "$f" "$dir/"; done
+    sets+=("$dir")
+done
+started=$(date +%s)
+echo "== search + full"
+"$bin" eval "${sets[@]}" --planner search --mask full --out "$out/search" >/dev/null
+echo "== MCTS + each mask: $mcts_iterations rollouts per decision, $mcts_seconds s per shape"
+"$bin" eval "${sets[@]}" --planner mcts --mask all --iterations "$mcts_iterations" \
+    --time-limit "$mcts_seconds" --out "$out/mcts" >/dev/null
+echo "== RL per shape + each mask, and vanilla RL: $rl_steps steps or $rl_seconds s of training per shape"
+"$bin" eval "${sets[@]}" --planner rl --mask all,none --train-steps "$rl_steps" \
+    --train-seconds "$rl_seconds" --out "$out/rl" >/dev/null
+took=$(( $(date +%s) - started ))
+{
+    echo "# The paper's table, re-run"
+    echo
+    echo "Machine: $(nproc) cores, $(uname -m); took ${took} s. Sets: handmade and stablelego"
+    echo "whole, the first $sample shapes of selfsup and hard. MCTS: $mcts_iterations rollouts per"
+    echo "decision, $mcts_seconds s per shape. RL: the paper network trained on each shape (over its"
+    echo "bounding box) for at most $rl_steps steps or $rl_seconds s, stopping once it builds the shape."
+    echo
+    echo "The seed paper reports RL + full mask (trained per shape) at 100 % on every set, and MCTS"
+    echo "with its masks at 40 / 91.3 / 79 / 60 % with about 15 s per step."
+    for run in search mcts rl; do
+        echo
+        echo "## $run"
+        echo
+        sed -n '/^## Success/,/^## Time per shape/p' "$out/$run/report.md" | sed '1d;$d'
+    done
+} >"$out/report.md"
+cat "$out/report.md"
