@@ -460,6 +460,23 @@ mod tests {
     use brickplan_shared::brick::{Inventory, Library};
     use brickplan_shared::grid::{Dims, Shape};
 
+    /// The paper network under the full mask with the paper's PPO, for a
+    /// 2×2×2 cube: 40 updates at most, stopping once it builds.
+    fn cube_settings() -> TrainSettings {
+        TrainSettings {
+            network: NetworkKind::Paper,
+            mask: Some(Mask::Full),
+            max_steps: 256 * 40,
+            seed: 1,
+            ppo: PpoConfig::default(),
+            stop_when_built: true,
+            mode: MaskMode::Lazy,
+            threads: 2,
+            completion_bonus: 0.0,
+            warm_start_epochs: 0,
+        }
+    }
+
     #[test]
     fn training_stops_once_deployment_builds_and_the_curve_counts_steps() {
         let lib = Library::standard();
@@ -471,18 +488,7 @@ mod tests {
             Inventory::paper(&lib),
             8,
         );
-        let s = TrainSettings {
-            network: NetworkKind::Paper,
-            mask: Some(Mask::Full),
-            max_steps: 256 * 40,
-            seed: 1,
-            ppo: PpoConfig::default(),
-            stop_when_built: true,
-            mode: MaskMode::Lazy,
-            threads: 2,
-            completion_bonus: 0.0,
-            warm_start_epochs: 0,
-        };
+        let s = cube_settings();
         let mut heard = 0;
         let t = train(std::slice::from_ref(&start), &s, &mut |_| {
             heard += 1;
@@ -543,18 +549,7 @@ mod tests {
             Inventory::paper(&lib),
             8,
         );
-        let s = TrainSettings {
-            network: NetworkKind::Paper,
-            mask: Some(Mask::Full),
-            max_steps: 256 * 40,
-            seed: 1,
-            ppo: PpoConfig::default(),
-            stop_when_built: true,
-            mode: MaskMode::Lazy,
-            threads: 2,
-            completion_bonus: 0.0,
-            warm_start_epochs: 0,
-        };
+        let s = cube_settings();
         let t = train(std::slice::from_ref(&start), &s, &mut |_| true).unwrap();
         let Policy::Paper(net) = &t.net else {
             panic!("a paper network")

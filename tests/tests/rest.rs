@@ -959,7 +959,9 @@ fn a_training_job_streams_its_curve_and_stores_the_policy() {
     );
     assert_error(&e, st, 422);
     assert!(e["detail"].to_string().contains("policy_id"), "{e}");
-    let wide = json!({ "name": "wide", "size": [3, 2, 2], "voxels": [[0, 0, 0]] });
+    // The policy learnt on the cube's 2×2×2 box: a shape whose box is wider
+    // does not fit it; one whose box fits plans, wherever it stands.
+    let wide = json!({ "name": "wide", "size": [3, 2, 2], "voxels": [[0, 0, 0], [2, 0, 0]] });
     let (st, e) = post(
         &s,
         "/api/v1/plan",
@@ -967,6 +969,19 @@ fn a_training_job_streams_its_curve_and_stores_the_policy() {
     );
     assert_error(&e, st, 422);
     assert!(e["detail"].to_string().contains("workspace"), "{e}");
+    let corner = json!({ "name": "corner", "size": [3, 2, 2], "voxels": [[2, 1, 0]] });
+    let (st, out) = post(
+        &s,
+        "/api/v1/plan",
+        &json!({ "shape": corner, "planner": "policy", "policy_id": pid }),
+    );
+    assert_eq!(st, 200, "{out}");
+    let step = &out["plan"]["steps"][0];
+    assert_eq!(
+        (step["x"].as_u64(), step["y"].as_u64()),
+        (Some(2), Some(1)),
+        "{out}"
+    );
     // Bad requests.
     for (body, field) in [
         (json!({ "kind": "dance", "shape": cube }), "kind"),

@@ -28,16 +28,7 @@ pub fn read_shape(v: &Value, library: &Library) -> Result<Shape> {
         let list = array(field(obj, "voxels", "$")?, "voxels")?;
         let mut cells = Vec::with_capacity(list.len());
         for (i, c) in list.iter().enumerate() {
-            let path = format!("voxels[{i}]");
-            let a = array(c, &path)?;
-            if a.len() != 3 {
-                return Err(Error::format(path, "expected [x, y, z]"));
-            }
-            let mut cell: Cell = [0; 3];
-            for k in 0..3 {
-                cell[k] = uint(&a[k], &format!("{path}[{k}]"))?;
-            }
-            cells.push(cell);
+            cells.push(read_cell(c, &format!("voxels[{i}]"))?);
         }
         let mut shape = Shape::new(name, dims, &cells)?;
         if let Some(paint) = obj.get("paint") {
@@ -75,6 +66,19 @@ pub fn read_shape(v: &Value, library: &Library) -> Result<Shape> {
     Shape::new("task_graph", dims, &cells)
 }
 
+/// Reads a cell `[x, y, z]` at `path`.
+fn read_cell(c: &Value, path: &str) -> Result<Cell> {
+    let a = array(c, path)?;
+    if a.len() != 3 {
+        return Err(Error::format(path, "expected [x, y, z]"));
+    }
+    let mut cell: Cell = [0; 3];
+    for k in 0..3 {
+        cell[k] = uint(&a[k], &format!("{path}[{k}]"))?;
+    }
+    Ok(cell)
+}
+
 /// Reads `paint`: `[{"colour": LDraw code, "voxels": [[x, y, z], …]}, …]`.
 fn read_paint(v: &Value, shape: &mut Shape) -> Result<()> {
     for (i, entry) in array(v, "paint")?.iter().enumerate() {
@@ -85,14 +89,7 @@ fn read_paint(v: &Value, shape: &mut Shape) -> Result<()> {
         let list = array(field(o, "voxels", &path)?, &format!("{path}.voxels"))?;
         for (j, c) in list.iter().enumerate() {
             let at = format!("{path}.voxels[{j}]");
-            let a = array(c, &at)?;
-            if a.len() != 3 {
-                return Err(Error::format(at, "expected [x, y, z]"));
-            }
-            let mut cell: Cell = [0; 3];
-            for k in 0..3 {
-                cell[k] = uint(&a[k], &format!("{at}[{k}]"))?;
-            }
+            let cell = read_cell(c, &at)?;
             shape.paint_cell(cell, code, &format!("{path}.colour"), &at)?;
         }
     }
