@@ -371,21 +371,9 @@ fn train_on(cfg: &EvalConfig, state: &BuildState, mask: Option<Mask>) -> (Policy
         began.elapsed().as_secs_f64() < limit
     });
     let ms = began.elapsed().as_secs_f64() * 1e3;
-    match trained {
-        Ok(t) => (t.net, ms),
-        // One shape always trains; an untrained network of its box stands in
-        // (and fails like one) should that ever change.
-        Err(_) => {
-            let crop = brickplan_shared::learn::crop::Crop::around(&state.target);
-            let actions = Placement::action_count(&state.library, crop.dims);
-            (
-                Policy::Paper(brickplan_shared::learn::paper_net::PaperNet::new(
-                    crop.dims, actions, cfg.seed,
-                )),
-                ms,
-            )
-        }
-    }
+    // Training fails only without shapes or on shapes of mixed workspaces.
+    let trained = trained.expect("one shape always trains");
+    (trained.net, ms)
 }
 
 /// One cell of the table: a row on a set.

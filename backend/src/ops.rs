@@ -38,8 +38,8 @@ pub struct PlanSettings {
 
 /// A trained policy as the planner of `target`: a paper-network policy must
 /// have been trained with `library` on the shape's workspace or on a box the
-/// shape's bounding box fits in (a generalist serves any shape); it deploys under `mask`, or unmasked when it learnt
-/// without one (vanilla RL). The error says what does not fit.
+/// shape's bounding box fits in (a generalist serves any shape); it deploys
+/// under `mask`, or unmasked when it learnt without one (vanilla RL). The error says what does not fit.
 pub fn policy_planner(
     net: Policy,
     meta: &PolicyMeta,

@@ -1,7 +1,8 @@
 //! `brickplan train`: PPO with the action mask on one shape (the paper
 //! network, over the target's bounding box: `learn::crop`) or a set of
-//! shapes (the generalist, each episode on a shape drawn at random), environments stepped in lockstep batches on threads
-//! (sharing the network read-only), the update on the calling thread. After
+//! shapes (the generalist, each episode on a shape drawn at random),
+//! environments stepped in lockstep batches on threads (sharing the network
+//! read-only), the update on the calling thread. After
 //! each update the policy is deployed by maximum likelihood on the probe
 //! shapes (the first few of the set); training stops early once that builds
 //! them all. The reward curve is one row per update.
@@ -262,7 +263,6 @@ pub fn train(
     s: &TrainSettings,
     on_point: &mut dyn FnMut(&CurvePoint) -> bool,
 ) -> Result<Trained, TrainError> {
-    let first = starts.first().ok_or(TrainError::NoShapes)?;
     // The paper network learns on the targets' boxes (every mask but the
     // robot's): its size follows the targets, not the workspace.
     let cropped: Vec<BuildState>;
@@ -273,18 +273,16 @@ pub fn train(
             cropped = starts
                 .iter()
                 .map(|o| {
-                    let c = Crop {
-                        offset: Crop::around(&o.target).offset,
-                        dims,
-                    };
-                    c.state(o).expect("a target's own box holds it")
+                    Crop::fitting(&o.target, dims)
+                        .and_then(|c| c.state(o).ok())
+                        .expect("the union of the boxes holds each target")
                 })
                 .collect();
             &cropped[..]
         }
         _ => starts,
     };
-    let first = starts.first().unwrap_or(first);
+    let first = starts.first().ok_or(TrainError::NoShapes)?;
     let dims = first.target.dims();
     let mut net = match s.network {
         NetworkKind::Paper => {

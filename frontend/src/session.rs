@@ -504,6 +504,8 @@ mod tests {
         assert_eq!(s.status, Status::Planned { steps }, "the plan stays");
         let st = s.stepper.as_ref().unwrap();
         assert_eq!(st.colours(&s.library)[0], Some(15));
+        assert_eq!(st.colour(&s.library, 0), Some(15));
+        assert_eq!(st.colour(&s.library, 1), None);
         assert!(st.colours(&s.library)[1..].iter().all(Option::is_none));
         let (_, ldr) = s.export("ldraw").unwrap();
         assert_eq!(ldr.matches("\n1 15 ").count(), 1, "{ldr}");

@@ -158,6 +158,12 @@ impl Stepper {
         paint_steps(&self.shape.paint, &self.steps, library)
     }
 
+    /// Step `i`'s LEGO colour (0-based), from the paint on its voxels.
+    pub fn colour(&self, library: &Library, i: usize) -> Option<u32> {
+        let p = self.steps.get(i)?;
+        self.shape.paint.brick(p.footprint(library).cells())
+    }
+
     /// The cells of step `i`'s brick (0-based).
     pub fn brick_cells(&self, library: &Library, i: usize) -> Vec<Cell> {
         self.steps

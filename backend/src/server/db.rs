@@ -310,7 +310,10 @@ impl Db {
                     .map(|d| (d.size, d.voxels))
             };
             let same = match (&shape, &old) {
-                (Some(new), Some(old)) => built(new).is_some() && built(new) == built(old),
+                (Some(new), Some(old)) => {
+                    let new = built(new);
+                    new.is_some() && new == built(old)
+                }
                 _ => true,
             };
             if !same {

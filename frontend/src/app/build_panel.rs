@@ -157,7 +157,7 @@ impl App {
         if let Some((i, p)) = st.current() {
             let kind = lib.kind(p.kind);
             let score = st.step_scores.get(i).copied().flatten();
-            let painted = st.colours(&lib).get(i).copied().flatten();
+            let painted = st.colour(&lib, i);
             ui.label(format!(
                 "step {}: {} {} at ({}, {}, {}){}",
                 i + 1,
