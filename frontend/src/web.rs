@@ -35,8 +35,15 @@ pub enum Event {
         /// Its content.
         bytes: Vec<u8>,
     },
-    /// The server's designs: `(id, name)`.
-    Designs(Vec<(i64, String)>),
+    /// The server's designs.
+    Designs {
+        /// `(id, name)` of each.
+        list: Vec<(i64, String)>,
+        /// Whether the count becomes the notice: a list the user asked for
+        /// says how many there are; the refresh after a rename or delete
+        /// leaves that outcome's notice in place.
+        announce: bool,
+    },
     /// A design's shape from the server (JSON text).
     Design(String),
     /// A message for the user.
@@ -556,7 +563,7 @@ pub fn rename_server_design(id: i64, name: String, inbox: &Inbox) {
             Err(e) => format!("not renamed: {e}"),
         };
         inbox.push(Event::Notice(msg));
-        list_server_designs(&inbox);
+        list_designs(&inbox, false);
     });
 }
 
@@ -570,20 +577,26 @@ pub fn delete_server_design(id: i64, inbox: &Inbox) {
             Err(e) => format!("not deleted: {e}"),
         };
         inbox.push(Event::Notice(msg));
-        list_server_designs(&inbox);
+        list_designs(&inbox, false);
     });
 }
 
-/// Lists the server's designs.
+/// Lists the server's designs (the user asked: the count is the notice).
 pub fn list_server_designs(inbox: &Inbox) {
+    list_designs(inbox, true);
+}
+
+/// Fetches the list of designs; `announce` as in [`Event::Designs`].
+fn list_designs(inbox: &Inbox, announce: bool) {
     let inbox = inbox.clone();
     wasm_bindgen_futures::spawn_local(async move {
         match fetch("GET", "/api/v1/designs", None).await {
             Ok((200, body)) => match serde_json::from_str::<Vec<Design>>(&body) {
                 Ok(list) => {
-                    inbox.push(Event::Designs(
-                        list.into_iter().map(|d| (d.id, d.name)).collect(),
-                    ));
+                    inbox.push(Event::Designs {
+                        list: list.into_iter().map(|d| (d.id, d.name)).collect(),
+                        announce,
+                    });
                 }
                 Err(e) => inbox.push(Event::Notice(format!("unreadable list of designs: {e}"))),
             },

@@ -664,6 +664,12 @@ fn the_page_plans_an_example_and_draws_it() {
     browser.wait_status("deleted on the server", 20, |s| {
         s["notice"] == format!("design #{id} deleted").as_str()
     });
+    // The list refreshes by itself (and leaves the outcome's notice).
+    let row = format!("server_delete:{id}");
+    let s = browser.wait_status("the refreshed list", 20, |s| {
+        s["widgets"].get(&row).is_none()
+    });
+    assert_eq!(s["notice"], format!("design #{id} deleted"), "{s}");
     assert_eq!(designs(&format!("/{id}")).0, 404);
 
     // A small window (1024 x 600): the 3D view keeps its place and size

@@ -472,8 +472,10 @@ impl App {
                     Ok(()) => self.after_open(),
                     Err(e) => self.notice = Some(e),
                 },
-                Event::Designs(list) => {
-                    self.notice = Some(format!("{} designs on the server", list.len()));
+                Event::Designs { list, announce } => {
+                    if announce {
+                        self.notice = Some(format!("{} designs on the server", list.len()));
+                    }
                     self.server_designs = list;
                 }
                 Event::Design(text) => match self.session.import("design.json", text.as_bytes()) {
