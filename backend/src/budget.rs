@@ -14,6 +14,9 @@ pub struct Clock {
     nodes: u64,
     /// Best partial build: (covered, target, steps).
     best: Option<(usize, usize, usize)>,
+    /// Time per decision of a planner that commits to one action at a time
+    /// (MCTS), and when the current decision's time ends.
+    step: Option<(Duration, Instant)>,
 }
 
 impl Clock {
@@ -26,7 +29,16 @@ impl Clock {
             bar,
             nodes: 0,
             best: None,
+            step: None,
         }
+    }
+
+    /// The budget with `per_step` for each decision of a planner that
+    /// commits to one action at a time (the paper's MCTS regime: about 15 s
+    /// a step); the whole search still ends at the deadline.
+    pub fn with_step_limit(mut self, per_step: Duration) -> Self {
+        self.step = Some((per_step, Instant::now() + per_step));
+        self
     }
 
     /// The spinner, if any (to clear it when the search ends).
@@ -66,5 +78,15 @@ impl Budget for Clock {
         if let Some(bar) = &self.bar {
             bar.set_message(self.message());
         }
+    }
+
+    fn decision(&mut self) {
+        if let Some((per_step, end)) = &mut self.step {
+            *end = Instant::now() + *per_step;
+        }
+    }
+
+    fn decision_spent(&mut self) -> bool {
+        self.step.is_some_and(|(_, end)| Instant::now() >= end)
     }
 }

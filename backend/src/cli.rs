@@ -296,6 +296,14 @@ struct EvalArgs {
     /// `rl`: seconds of training per shape at most.
     #[arg(long, default_value_t = 120.0)]
     train_seconds: f64,
+    /// `rl` and `--policy` rows: rollouts sampled from the policy when its
+    /// most likely one fails (0: maximum likelihood only)
+    #[arg(long, default_value_t = brickplan_shared::learn::rollout::DEPLOY_TRIES)]
+    deploy_tries: u32,
+    /// `rl`: extra reward for the step that completes the shape (default 0,
+    /// the paper's reward).
+    #[arg(long, value_name = "REWARD")]
+    completion_bonus: Option<f32>,
     /// A trained generalist policy (from `brickplan train --network
     /// generalist`) as a row, deployed under the mask it was trained with;
     /// repeat for several.
@@ -319,6 +327,12 @@ struct EvalArgs {
     /// MCTS rollouts per decision.
     #[arg(long, default_value_t = DEFAULT_ITERATIONS)]
     iterations: u32,
+    /// MCTS: seconds per decision at most (the paper's regime is about 15;
+    /// a decision ends at its `--iterations` or its seconds, whichever
+    /// comes first). Without `--time-limit`, a shape's limit grows to this
+    /// times its step limit.
+    #[arg(long, value_name = "SECONDS")]
+    step_seconds: Option<f64>,
     /// Step limit. Default, per shape: the paper's 60 at the paper's scale
     /// (every shape of the paper's sets), else one step per voxel.
     #[arg(long)]
@@ -542,6 +556,20 @@ fn raise_hint(hit: &LimitHit) -> String {
     }
 }
 
+/// `--completion-bonus`, checked (0..=100), or the network's default.
+fn completion_bonus(
+    given: Option<f32>,
+    network: crate::train::NetworkKind,
+) -> Result<f32, InputError> {
+    match given {
+        Some(b) if !b.is_finite() || !(0.0..=100.0).contains(&b) => {
+            Err(InputError("--completion-bonus: expected 0..=100".into()))
+        }
+        Some(b) => Ok(b),
+        None => Ok(network.default_completion_bonus()),
+    }
+}
+
 fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, VerbError> {
     let mask = Mask::parse_or_vanilla(&a.mask).map_err(|e| InputError(format!("--mask: {e}")))?;
     let common = Common {
@@ -576,13 +604,7 @@ fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, 
     let steps = io::at_least_one(a.steps as usize, "--steps")? as u64;
     let envs = io::at_least_one(a.envs, "--envs")?;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let completion_bonus = match a.completion_bonus {
-        Some(b) if !b.is_finite() || !(0.0..=100.0).contains(&b) => {
-            return Err(InputError("--completion-bonus: expected 0..=100".into()).into())
-        }
-        Some(b) => b,
-        None => network.default_completion_bonus(),
-    };
+    let completion_bonus = completion_bonus(a.completion_bonus, network)?;
     if a.warm_start > 0 && mask.is_none() {
         return Err(InputError(
             "--warm-start imitates a planner under a mask; vanilla RL (--mask none) has none"
@@ -930,6 +952,10 @@ fn eval_policy(path: &Path) -> Result<evaluation::EvalPolicy, InputError> {
 
 fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let time_limit = a.time_limit.map(io::time_limit).transpose()?;
+    let step_seconds = a
+        .step_seconds
+        .map(|s| io::duration(s, "--step-seconds"))
+        .transpose()?;
     let max_steps = a
         .max_steps
         .map(|n| io::at_least_one(n, "--max-steps"))
@@ -1027,14 +1053,20 @@ fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         masks,
         policies,
         rl,
-        rl_budget: evaluation::RlBudget {
+        rl_settings: evaluation::RlSettings {
             steps: train_steps,
             seconds: a.train_seconds,
+            deploy_tries: a.deploy_tries,
+            completion_bonus: completion_bonus(
+                a.completion_bonus,
+                crate::train::NetworkKind::Paper,
+            )?,
         },
         time_limit,
         jobs,
         seed: a.seed,
         iterations: io::at_least_one(a.iterations as usize, "--iterations")? as u32,
+        step_seconds,
         max_steps,
         library,
         inventory,

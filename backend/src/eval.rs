@@ -129,13 +129,18 @@ impl Row<'_> {
     }
 }
 
-/// Per-shape RL's training budget (`eval --planner rl`).
+/// Per-shape RL's training budget and settings (`eval --planner rl`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RlBudget {
+pub struct RlSettings {
     /// Environment steps per shape at most.
     pub steps: u64,
     /// Wall-clock seconds of training per shape at most.
     pub seconds: f64,
+    /// Sampled rollouts deployment tries after the most likely one fails
+    /// (policy rows too; 0: maximum likelihood only).
+    pub deploy_tries: u32,
+    /// Extra reward for completing the shape (0: the paper's reward).
+    pub completion_bonus: f32,
 }
 
 /// What to evaluate.
@@ -151,7 +156,7 @@ pub struct EvalConfig {
     /// policies.
     pub rl: Vec<Option<Mask>>,
     /// Per-shape RL's training budget.
-    pub rl_budget: RlBudget,
+    pub rl_settings: RlSettings,
     /// Wall-clock limit per shape and row; `None`: per shape, as
     /// `limits::default_eval_seconds` says.
     pub time_limit: Option<Duration>,
@@ -161,6 +166,9 @@ pub struct EvalConfig {
     pub seed: u64,
     /// MCTS rollouts per decision.
     pub iterations: u32,
+    /// MCTS: time per decision at most (`None`: `iterations` alone). Without
+    /// `time_limit`, a shape's limit grows to this times its step limit.
+    pub step_seconds: Option<Duration>,
     /// Step limit; `None`: per shape, as `limits::default_max_steps` says.
     pub max_steps: Option<usize>,
     /// Brick library.
@@ -304,8 +312,8 @@ fn run_one(
         Row::Plan(planner, mask) => (planner.build(mask, cfg.seed, cfg.iterations), mask),
         Row::Policy(p) => (
             Box::new(PolicyPlanner {
-                net: p.policy.clone(),
-                mask: p.mask,
+                tries: cfg.rl_settings.deploy_tries,
+                ..PolicyPlanner::new(p.policy.clone(), p.mask)
             }),
             p.mask.unwrap_or(Mask::Full),
         ),
@@ -313,15 +321,26 @@ fn run_one(
             let (net, ms) = train_on(cfg, &state, mask);
             trained_ms = Some(ms);
             (
-                Box::new(PolicyPlanner { net, mask }),
+                Box::new(PolicyPlanner {
+                    tries: cfg.rl_settings.deploy_tries,
+                    ..PolicyPlanner::new(net, mask)
+                }),
                 mask.unwrap_or(Mask::Full),
             )
         }
     };
     let limit = cfg.time_limit.unwrap_or_else(|| {
-        Duration::from_secs_f64(limits::default_eval_seconds(&state.target, &state.library))
+        let default =
+            Duration::from_secs_f64(limits::default_eval_seconds(&state.target, &state.library));
+        let steps = u32::try_from(state.max_steps).unwrap_or(u32::MAX);
+        cfg.step_seconds
+            .map_or(default, |s| default.max(s.saturating_mul(steps)))
     });
-    let outcome = p.plan(state.clone(), &mut Clock::new(limit, None));
+    let mut clock = Clock::new(limit, None);
+    if let Some(s) = cfg.step_seconds {
+        clock = clock.with_step_limit(s);
+    }
+    let outcome = p.plan(state.clone(), &mut clock);
     let ms = started.elapsed().as_secs_f64() * 1e3;
     let (status, steps, step_scores, manipulations) = match outcome {
         Err(e) => (
@@ -357,16 +376,18 @@ fn run_one(
 }
 
 /// The paper network trained on `state`'s shape under `mask` (`None`:
-/// vanilla RL) within `cfg.rl_budget`, on one thread (the evaluation runs a
+/// vanilla RL) within `cfg.rl_settings`, on one thread (the evaluation runs a
 /// shape per core); the policy and the training's milliseconds.
 fn train_on(cfg: &EvalConfig, state: &BuildState, mask: Option<Mask>) -> (Policy, f64) {
     use crate::train::{train, NetworkKind, TrainSettings};
     let settings = TrainSettings {
         threads: 1,
-        ..TrainSettings::new(NetworkKind::Paper, mask, cfg.rl_budget.steps, cfg.seed)
+        deploy_tries: cfg.rl_settings.deploy_tries,
+        completion_bonus: cfg.rl_settings.completion_bonus,
+        ..TrainSettings::new(NetworkKind::Paper, mask, cfg.rl_settings.steps, cfg.seed)
     };
     let began = Instant::now();
-    let limit = cfg.rl_budget.seconds;
+    let limit = cfg.rl_settings.seconds;
     let trained = train(std::slice::from_ref(state), &settings, &mut |_| {
         began.elapsed().as_secs_f64() < limit
     });
@@ -493,7 +514,8 @@ pub fn report_json(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult])
     json!({
         "config": { "time_limit_s": cfg.time_limit.map_or(json!("per shape"), |t| json!(t.as_secs_f64())), "jobs": cfg.jobs, "seed": cfg.seed,
                     "mcts_iterations": cfg.iterations,
-                    "rl_train_steps": cfg.rl_budget.steps, "rl_train_seconds": cfg.rl_budget.seconds,
+                    "mcts_step_seconds": cfg.step_seconds.map(|s| s.as_secs_f64()),
+                    "rl_train_steps": cfg.rl_settings.steps, "rl_train_seconds": cfg.rl_settings.seconds, "deploy_tries": cfg.rl_settings.deploy_tries, "rl_completion_bonus": cfg.rl_settings.completion_bonus,
                     "max_steps": cfg.max_steps.map_or(json!("per shape"), |n| json!(n)),
                     "success": "the plan passes the full mask (T, C, I, O, S) at every step and completes the target" },
         "sets": set_docs,
@@ -526,9 +548,14 @@ pub fn report_md(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult]) -
     if cfg.planners.contains(&PlannerKind::Mcts) {
         let _ = writeln!(
             md,
-            "MCTS: {} random rollouts per decision (at most 100 steps each), within the time \
+            "MCTS: {} random rollouts per decision (at most 100 steps each){}, within the time \
              limit.\n",
-            cfg.iterations
+            cfg.iterations,
+            cfg.step_seconds.map_or(String::new(), |s| format!(
+                " or {} s per decision, whichever ends first (a shape's limit without \
+                 `--time-limit`: at least that times its step limit)",
+                s.as_secs_f64()
+            ))
         );
     }
     if !cfg.rl.is_empty() {
@@ -536,9 +563,10 @@ pub fn report_md(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult]) -
             md,
             "rl: the paper network trained on each shape under the row's mask (PPO with the \
              paper's hyper-parameters, over the shape's bounding box, one thread per shape) for at \
-             most {} environment steps or {:.0} s, stopping once greedy deployment builds the \
-             shape; then deployed by maximum likelihood. Its times include the training.\n",
-            cfg.rl_budget.steps, cfg.rl_budget.seconds
+             most {} environment steps or {:.0} s, stopping once deployment builds the shape; \
+             deployed by maximum likelihood, then (while that fails) by up to {} rollouts \
+             sampled from the policy. Its times include the training.\n",
+            cfg.rl_settings.steps, cfg.rl_settings.seconds, cfg.rl_settings.deploy_tries
         );
     }
     let header = |md: &mut String, first: &str| {

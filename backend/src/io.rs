@@ -169,12 +169,17 @@ pub fn json_text<T: serde::Serialize + ?Sized>(doc: &T, pretty: bool) -> String 
 
 /// `--time-limit`: a positive, finite number of seconds (capped at 10⁶ s).
 pub fn time_limit(seconds: f64) -> Result<std::time::Duration, InputError> {
+    duration(seconds, "--time-limit")
+}
+
+/// A flag of positive seconds (at most 10⁶).
+pub fn duration(seconds: f64, flag: &str) -> Result<std::time::Duration, InputError> {
     if seconds.is_finite() && seconds > 0.0 {
         Ok(std::time::Duration::from_secs_f64(seconds.min(1e6)))
     } else {
-        Err(InputError(
-            "--time-limit: expected a positive number of seconds".into(),
-        ))
+        Err(InputError(format!(
+            "{flag}: expected a positive number of seconds"
+        )))
     }
 }
 

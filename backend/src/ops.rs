@@ -71,10 +71,7 @@ pub fn policy_planner(
             ));
         }
     }
-    Ok(PolicyPlanner {
-        net,
-        mask: meta.mask.is_some().then_some(mask),
-    })
+    Ok(PolicyPlanner::new(net, meta.mask.is_some().then_some(mask)))
 }
 
 /// A planner's failure with the state it started from (to explain it).

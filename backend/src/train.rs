@@ -3,9 +3,9 @@
 //! shapes (the generalist, each episode on a shape drawn at random),
 //! environments stepped in lockstep batches on threads (sharing the network
 //! read-only), the update on the calling thread. After
-//! each update the policy is deployed by maximum likelihood on the probe
-//! shapes (the first few of the set); training stops early once that builds
-//! them all. The reward curve is one row per update.
+//! each update the policy is deployed as the policy planner deploys it (by
+//! maximum likelihood, then sampled rollouts) on the probe shapes (the first
+//! few of the set); training stops early once that builds them all. The reward curve is one row per update.
 
 use std::time::Instant;
 
@@ -18,7 +18,7 @@ use brickplan_shared::learn::network::{GeneralistNet, Policy};
 use brickplan_shared::learn::nn::Adam;
 use brickplan_shared::learn::paper_net::PaperNet;
 use brickplan_shared::learn::ppo::{update, PpoConfig, Trajectory, UpdateStats};
-use brickplan_shared::learn::rollout::{collect_batch, deploy, Env, MaskMode};
+use brickplan_shared::learn::rollout::{collect_batch, deploy_tries, Env, MaskMode, DEPLOY_TRIES};
 use brickplan_shared::mask::Mask;
 use brickplan_shared::placement::Placement;
 use brickplan_shared::plan::search::SearchPlanner;
@@ -101,6 +101,9 @@ pub struct TrainSettings {
     /// Epochs of imitating the search planner's plans before PPO (0: none;
     /// needs a mask, the teacher's).
     pub warm_start_epochs: usize,
+    /// Sampled rollouts of the deployment that decides the early stop (as
+    /// the policy planner that will deploy it has: `PolicyPlanner::tries`).
+    pub deploy_tries: u32,
 }
 
 impl TrainSettings {
@@ -124,6 +127,7 @@ impl TrainSettings {
             threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
             completion_bonus: network.default_completion_bonus(),
             warm_start_epochs: 0,
+            deploy_tries: DEPLOY_TRIES,
         }
     }
 
@@ -172,7 +176,7 @@ pub struct CurvePoint {
     pub completed: u32,
     /// The update's losses and entropy.
     pub stats: UpdateStats,
-    /// Whether deployment (greedy) builds every probe shape after this update.
+    /// Whether deployment builds every probe shape after this update.
     pub deploys: bool,
     /// Probe shapes deployment builds, and probe shapes.
     pub deployed: [u32; 2],
@@ -376,9 +380,17 @@ pub fn train(
         }
         let last = env_steps >= s.max_steps;
         if u % probe_every == 0 || last {
+            // Deployment as the policy planner runs it; its sampled tries
+            // only once the rollout's own samples built a shape (before,
+            // they would fail the same way, at the price of an update).
+            let tries = if completed > 0 || last {
+                s.deploy_tries
+            } else {
+                0
+            };
             built = probes
                 .iter()
-                .filter(|p| deploy(&net, p, s.mask).is_ok())
+                .filter(|p| deploy_tries(&net, p, s.mask, tries).is_ok())
                 .count() as u32;
             builds = built as usize == probes.len();
         }
@@ -472,6 +484,7 @@ mod tests {
             threads: 2,
             completion_bonus: 0.0,
             warm_start_epochs: 0,
+            deploy_tries: DEPLOY_TRIES,
         }
     }
 
@@ -555,10 +568,7 @@ mod tests {
         assert_eq!((net.dims.x, net.dims.y, net.dims.z), (2, 2, 2));
         assert_eq!(net.actions, Placement::action_count(&lib, net.dims));
         assert!(t.builds, "{:?}", t.curve.last());
-        let mut planner = PolicyPlanner {
-            net: t.net,
-            mask: Some(Mask::Full),
-        };
+        let mut planner = PolicyPlanner::new(t.net, Some(Mask::Full));
         let out = planner.plan(start.clone(), &mut NodeBudget(1)).unwrap();
         // Moved back: the bricks stand on the cube's own studs.
         for p in &out.steps {

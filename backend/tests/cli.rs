@@ -476,6 +476,13 @@ fn eval_trains_the_paper_network_per_shape() {
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["config"]["rl_train_steps"], 20480);
+    // Deployment's sampled tries, stated in both reports.
+    let tries = brickplan_shared::learn::rollout::DEPLOY_TRIES;
+    assert_eq!(report["config"]["deploy_tries"], tries);
+    assert_eq!(
+        report["config"]["rl_completion_bonus"], 0.0,
+        "the paper's reward"
+    );
     let shapes = report["shapes"].as_array().unwrap();
     assert_eq!(shapes.len(), 2);
     for s in shapes {
@@ -485,6 +492,12 @@ fn eval_trains_the_paper_network_per_shape() {
     let md_file = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
         md_file.contains("rl: the paper network trained on each shape"),
+        "{md_file}"
+    );
+    assert!(
+        md_file.contains(&format!(
+            "by up to {tries} rollouts sampled from the policy"
+        )),
         "{md_file}"
     );
     // Vanilla RL is a mask of the rl rows only.
@@ -511,6 +524,65 @@ fn eval_trains_the_paper_network_per_shape() {
             out.to_str().unwrap(),
         ]),
         "--train-seconds",
+    );
+    assert_bad_input(
+        &run(&[
+            "eval",
+            set.to_str().unwrap(),
+            "--planner",
+            "rl",
+            "--completion-bonus",
+            "1000",
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        "--completion-bonus: expected 0..=100",
+    );
+}
+
+/// MCTS at a time per decision (the paper's regime, scaled down): the
+/// decisions end by the clock long before a million rollouts, the plans
+/// pass the full check, and both reports state the budget.
+#[test]
+fn eval_runs_mcts_at_a_time_per_step() {
+    let set = out_dir("eval-mcts-step-set").join("walls");
+    std::fs::create_dir_all(&set).unwrap();
+    let cells: Vec<[u32; 3]> = (0..12).map(|i| [i % 6, 0, i / 6]).collect();
+    let wall = serde_json::json!({ "name": "wall", "size": [6, 1, 2], "voxels": cells });
+    std::fs::write(set.join("wall.json"), wall.to_string()).unwrap();
+    let out = out_dir("eval-mcts-step-out");
+    let o = run(&[
+        "eval",
+        set.to_str().unwrap(),
+        "--planner",
+        "mcts",
+        "--iterations",
+        "1000000",
+        "--step-seconds",
+        "0.05",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let md = String::from_utf8_lossy(&o.stdout);
+    assert!(md.contains("| mcts + full | 100.0 (100.0) |"), "{md}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["config"]["mcts_step_seconds"], 0.05);
+    let md_file = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md_file.contains("or 0.05 s per decision"), "{md_file}");
+    assert_bad_input(
+        &run(&[
+            "eval",
+            set.to_str().unwrap(),
+            "--planner",
+            "mcts",
+            "--step-seconds",
+            "0",
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        "--step-seconds: expected a positive number of seconds",
     );
 }
 

@@ -922,8 +922,15 @@ fn a_training_job_streams_its_curve_and_stores_the_policy() {
         60,
     );
     let full = brickplan_shared::mask::Mask::Full;
-    let plan = brickplan_shared::learn::rollout::deploy(&net, &start, Some(full))
-        .expect("the stored policy builds the cube");
+    // Deployed as the server's policy planner deploys it (most likely
+    // rollout, then sampled ones).
+    let plan = brickplan_shared::learn::rollout::deploy_tries(
+        &net,
+        &start,
+        Some(full),
+        brickplan_shared::learn::rollout::DEPLOY_TRIES,
+    )
+    .expect("the stored policy builds the cube");
     let report = brickplan_shared::mask::check_plan(
         start,
         &plan,

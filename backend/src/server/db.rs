@@ -127,7 +127,7 @@ pub struct PolicySummary {
     pub mask: String,
     /// Environment steps it was trained for.
     pub trained_steps: i64,
-    /// Whether greedy deployment built the shape.
+    /// Whether deployment built the shape.
     pub builds: bool,
     /// RFC 3339.
     pub created: String,

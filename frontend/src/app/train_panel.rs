@@ -117,7 +117,7 @@ impl App {
                     let id = *policy_id;
                     if ui
                         .button(format!("▶ Plan with policy #{id}"))
-                        .on_hover_text("the server follows the policy's most likely valid action")
+                        .on_hover_text("the server follows the policy's most likely valid action, then samples it")
                         .clicked()
                     {
                         plan_policy = Some(id);

@@ -747,7 +747,8 @@ pub struct JobEvent {
 pub struct TrainResult {
     /// The stored policy (`GET /policies/{id}`).
     pub policy_id: i64,
-    /// Whether greedy deployment builds the shape.
+    /// Whether deployment (the most likely rollout, then sampled ones)
+    /// builds the shape.
     pub builds: bool,
     /// Environment steps trained.
     pub env_steps: u64,
@@ -825,9 +826,10 @@ pub struct CurvePointDoc {
     pub value_loss: f32,
     /// The policy's entropy.
     pub entropy: f32,
-    /// Whether greedy deployment builds every probe shape after the update.
+    /// Whether deployment (the most likely rollout, then sampled ones)
+    /// builds every probe shape after the update.
     pub deploys: bool,
-    /// Probe shapes greedy deployment builds.
+    /// Probe shapes deployment builds.
     pub deployed: u32,
     /// Probe shapes.
     pub probes: u32,

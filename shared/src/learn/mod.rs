@@ -18,7 +18,7 @@
 //!   hyper-parameters.
 //! - [`rollout`] — an environment the policy steps (masked, or vanilla RL
 //!   with its terminal penalty), S memoised across episodes, and deployment
-//!   by maximum likelihood.
+//!   (by maximum likelihood, then sampled rollouts).
 //!
 //! Data enters as observations and valid-action lists that the caller builds
 //! from a [`crate::env::BuildState`] and a mask; it leaves as updated weights.

@@ -1,6 +1,7 @@
 //! The paper's MDP for learning: one environment that a policy steps, the
 //! valid-action lists the mask gives, vanilla RL's terminal penalty, and
-//! deployment by maximum likelihood over the masked distribution.
+//! deployment: by maximum likelihood over the masked distribution, then by
+//! sampling it.
 //!
 //! S (and U) are expensive: an LP per candidate. With [`MaskMode::Lazy`] the
 //! cheap constraints (T, C, I, O and the path to the plate) mask the logits,
@@ -395,6 +396,10 @@ impl std::fmt::Display for Stuck {
     }
 }
 
+/// Sampled rollouts deployment tries after the most likely one fails
+/// ([`deploy_tries`]; the policy planner's default).
+pub const DEPLOY_TRIES: u32 = 16;
+
 /// Deployment by maximum likelihood: from `start`, the most likely action the
 /// mask allows, until the target is built. The placements, or why not.
 ///
@@ -405,8 +410,53 @@ pub fn deploy<N: Network>(
     start: &BuildState,
     mask: Option<Mask>,
 ) -> Result<Vec<Placement>, Stuck> {
+    deploy_tries(net, start, mask, 0)
+}
+
+/// Deployment of the stochastic policy PPO trained: the most likely rollout
+/// first ([`deploy`]); while it fails, up to `tries` rollouts that draw each
+/// action from the masked distribution (try `t` draws from a generator
+/// seeded by `t` alone, so training's check that deployment builds the
+/// shape and every later deployment of the policy agree). The first rollout
+/// that builds the target, or the most likely one's failure. S results are
+/// shared by the tries.
+pub fn deploy_tries<N: Network>(
+    net: &N,
+    start: &BuildState,
+    mask: Option<Mask>,
+    tries: u32,
+) -> Result<Vec<Placement>, Stuck> {
     let analyzer = Analyzer::new();
     let mut cache = StabilityCache::new();
+    let first = follow(net, start, mask, None, &mut cache, &analyzer);
+    let Err(mut stuck) = first else {
+        return first;
+    };
+    for t in 0..tries {
+        let mut rng = Rng::new(crate::rng::mix(u64::from(t) + 1));
+        if let Ok(plan) = follow(net, start, mask, Some(&mut rng), &mut cache, &analyzer) {
+            return Ok(plan);
+        }
+    }
+    if tries > 0 {
+        stuck.why = format!(
+            "{}; none of {tries} rollouts sampled from the policy built it either",
+            stuck.why
+        );
+    }
+    Err(stuck)
+}
+
+/// One rollout of `net` from `start`: each step the most likely action the
+/// mask allows (`rng` `None`), or one drawn from the masked distribution.
+fn follow<N: Network>(
+    net: &N,
+    start: &BuildState,
+    mask: Option<Mask>,
+    mut rng: Option<&mut Rng>,
+    cache: &mut StabilityCache,
+    analyzer: &Analyzer,
+) -> Result<Vec<Placement>, Stuck> {
     let mut state = start.clone();
     let mut obs = Vec::new();
     while !state.done() {
@@ -423,8 +473,8 @@ pub fn deploy<N: Network>(
             );
             return Err(stuck(&state, why));
         }
-        // The most likely action that passes every constraint: the cheap
-        // ones mask the logits, S (and U) check the best until one passes.
+        // The chosen action that passes every constraint: the cheap ones
+        // mask the logits, S (and U) check the choice until one passes.
         let mut cands = match mask {
             Some(m) => cheap_candidates(&state, m),
             None => all_placements(&state),
@@ -434,7 +484,14 @@ pub fn deploy<N: Network>(
         let f = net.forward(&[&obs]);
         let logits = f.logits_of(0);
         let choice = loop {
-            let Some(a) = greedy(logits, &valid) else {
+            if valid.is_empty() {
+                break None;
+            }
+            let a = match rng.as_deref_mut() {
+                None => greedy(logits, &valid),
+                Some(r) => Some(sample(logits, &valid, r.unit()).0),
+            };
+            let Some(a) = a else {
                 break None;
             };
             let Some(k) = valid.iter().position(|&v| v == a) else {
@@ -442,12 +499,12 @@ pub fn deploy<N: Network>(
             };
             let p = cands[k];
             match mask {
-                Some(m) if !passes_expensive(&mut state, m, &p, &mut cache, &analyzer) => {
+                Some(m) if !passes_expensive(&mut state, m, &p, cache, analyzer) => {
                     valid.remove(k);
                     cands.remove(k);
                 }
                 Some(_) => break Some(p),
-                None => match mask::check(&mut state, &p, Mask::Full, &analyzer) {
+                None => match mask::check(&mut state, &p, Mask::Full, analyzer) {
                     Ok(_) => break Some(p),
                     Err(r) => {
                         let why = format!(
@@ -645,5 +702,43 @@ mod tests {
         let report = mask::check_plan(start, &plan, Mask::Full, &Analyzer::new());
         assert!(report.fault.is_none(), "{:?}", report.fault);
         eprintln!("built after {updates} updates");
+    }
+    /// An untrained policy whose most likely rollout shuts a cell of the
+    /// cube in: sampled tries find a way round (every step valid), the same
+    /// way each time, and with no tries deployment is the most likely
+    /// rollout's failure.
+    #[test]
+    fn sampled_tries_build_what_the_most_likely_rollout_does_not() {
+        let start = pillar();
+        let dims = start.target.dims();
+        let actions = Placement::action_count(&start.library, dims);
+        let stuck: Vec<PaperNet> = (0..100)
+            .map(|seed| PaperNet::new(dims, actions, seed))
+            .filter(|n| deploy(n, &start, Some(Mask::Full)).is_err())
+            .take(5)
+            .collect();
+        assert!(!stuck.is_empty(), "some initialisation gets stuck");
+        let mut rescued = 0;
+        for net in &stuck {
+            let greedy = deploy(net, &start, Some(Mask::Full)).unwrap_err();
+            let none = deploy_tries(net, &start, Some(Mask::Full), 0).unwrap_err();
+            assert_eq!(none.why, greedy.why);
+            assert_eq!(none.partial, greedy.partial);
+            match deploy_tries(net, &start, Some(Mask::Full), DEPLOY_TRIES) {
+                Ok(plan) => {
+                    rescued += 1;
+                    let report =
+                        mask::check_plan(start.clone(), &plan, Mask::Full, &Analyzer::new());
+                    assert!(report.fault.is_none(), "{:?}", report.fault);
+                    let again = deploy_tries(net, &start, Some(Mask::Full), DEPLOY_TRIES);
+                    assert_eq!(again.ok(), Some(plan), "repeatable");
+                }
+                Err(e) => {
+                    assert!(e.why.contains("none of 16 rollouts"), "{}", e.why);
+                    assert_eq!(e.partial, greedy.partial);
+                }
+            }
+        }
+        assert!(rescued > 0, "no sampled try built the cube");
     }
 }

@@ -1,5 +1,6 @@
 //! A trained policy as a planner: deployment by maximum likelihood over the
-//! masked distribution (see [`crate::learn::rollout::deploy`]). A paper
+//! masked distribution, then by sampling it (see
+//! [`crate::learn::rollout::deploy_tries`]). A paper
 //! network trained on a target's box ([`crate::learn::crop`]) deploys on the
 //! target moved into a box of its size, and its plan is moved back.
 
@@ -7,11 +8,12 @@ use super::{Budget, PlanError, PlanOutcome, Planner};
 use crate::env::BuildState;
 use crate::learn::crop::Crop;
 use crate::learn::network::Policy;
-use crate::learn::rollout::deploy;
+use crate::learn::rollout::{deploy_tries, DEPLOY_TRIES};
 use crate::mask::{check_plan, Mask};
 use crate::stability::Analyzer;
 
-/// Plans by following a trained network's most likely valid action.
+/// Plans by following a trained network's most likely valid action, then
+/// (while that fails) rollouts drawn from its masked distribution.
 #[derive(Debug, Clone)]
 pub struct PolicyPlanner {
     /// The network (the paper's is built for one workspace: the shape's, or
@@ -20,6 +22,21 @@ pub struct PolicyPlanner {
     /// The mask that filters its actions; `None` deploys a vanilla-RL policy
     /// unfiltered (it fails at the first action the full mask rejects).
     pub mask: Option<Mask>,
+    /// Sampled rollouts after the most likely one fails (0: maximum
+    /// likelihood only).
+    pub tries: u32,
+}
+
+impl PolicyPlanner {
+    /// The planner of `net` under `mask`, with [`DEPLOY_TRIES`] sampled
+    /// rollouts (training's early stop deploys the same way).
+    pub fn new(net: Policy, mask: Option<Mask>) -> Self {
+        PolicyPlanner {
+            net,
+            mask,
+            tries: DEPLOY_TRIES,
+        }
+    }
 }
 
 impl Planner for PolicyPlanner {
@@ -56,11 +73,14 @@ impl Planner for PolicyPlanner {
             }
         };
         let from = crop.as_ref().map_or(&start, |c| &c.1);
-        // One forward pass and one mask per step, at most `max_steps` steps:
-        // bounded, so the budget is not asked.
-        let steps = deploy(&self.net, from, self.mask).map_err(|s| PlanError::PolicyStuck {
-            why: s.why,
-            partial: back(s.partial),
+        // One forward pass and one mask per step, at most `max_steps` steps
+        // a rollout, `tries + 1` rollouts: bounded, so the budget is not
+        // asked.
+        let steps = deploy_tries(&self.net, from, self.mask, self.tries).map_err(|s| {
+            PlanError::PolicyStuck {
+                why: s.why,
+                partial: back(s.partial),
+            }
         })?;
         let steps = back(steps);
         let n = steps.len();

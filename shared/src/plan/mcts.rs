@@ -2,7 +2,9 @@
 //! rollouts.
 //!
 //! At each decision the planner grows a search tree from the current state
-//! for a fixed number of iterations (the per-decision budget). An iteration
+//! for a number of iterations (the per-decision budget: `iterations`, or
+//! fewer when the [`Budget`]'s share for the decision is spent first, as a
+//! time per step is). An iteration
 //! descends by UCT, expands one untried action, and finishes with a random
 //! rollout under the same mask for at most `max_lookahead` steps; its reward
 //! is the share of target voxels covered at the end (the sum of the MDP's step
@@ -114,7 +116,12 @@ impl Planner for MctsPlanner {
         let mut root = 0usize;
         let mut iterations = 0u64;
         while !state.done() && state.steps() < state.max_steps {
-            for _ in 0..self.iterations {
+            budget.decision();
+            for i in 0..self.iterations {
+                // At least one iteration a decision, so the build goes on.
+                if i > 0 && budget.decision_spent() {
+                    break;
+                }
                 iterations += 1;
                 if !tree.stopped {
                     tree.iterate(&mut state, root, budget);
@@ -352,5 +359,44 @@ mod tests {
             .plan(state, &mut NodeBudget(0))
             .unwrap_err();
         assert!(matches!(err, PlanError::TimeLimit { .. }), "{err:?}");
+    }
+    /// A budget whose every decision is spent at once: one iteration per
+    /// decision, however many `iterations` allows.
+    #[test]
+    fn a_spent_decision_takes_the_best_action_after_one_iteration() {
+        struct OneEach {
+            decisions: u64,
+        }
+        impl Budget for OneEach {
+            fn exhausted(&mut self) -> bool {
+                false
+            }
+            fn decision(&mut self) {
+                self.decisions += 1;
+            }
+            fn decision_spent(&mut self) -> bool {
+                true
+            }
+        }
+        let lib = Library::standard();
+        let d = Dims::new(4, 2, 3).unwrap();
+        let cells: Vec<_> = (0..24).map(|i| [i % 4, (i / 4) % 2, i / 8]).collect();
+        let shape = Shape::new("block", d, &cells).unwrap();
+        let state = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        let mut planner = MctsPlanner::new(Mask::Full, 3);
+        planner.iterations = 1000;
+        let mut budget = OneEach { decisions: 0 };
+        // One rollout a decision is nearly a random walk: it may dead-end.
+        let nodes = match planner.plan(state.clone(), &mut budget) {
+            Ok(out) => {
+                let report = mask::check_plan(state, &out.steps, Mask::Full, &Analyzer::new());
+                assert_eq!(report.fault, None);
+                out.nodes
+            }
+            Err(PlanError::Exhausted { nodes, .. }) => nodes,
+            Err(e) => panic!("{e:?}"),
+        };
+        assert!(budget.decisions > 1);
+        assert_eq!(nodes, budget.decisions);
     }
 }

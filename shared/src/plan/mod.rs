@@ -27,6 +27,17 @@ pub trait Budget {
     fn progress(&mut self, covered: usize, target: usize, steps: usize) {
         let _ = (covered, target, steps);
     }
+
+    /// A planner that commits to one action at a time (MCTS) begins
+    /// deciding its next one.
+    fn decision(&mut self) {}
+
+    /// Whether the current decision's share of the budget is spent (take the
+    /// best action found so far); never, unless the budget has per-decision
+    /// shares.
+    fn decision_spent(&mut self) -> bool {
+        false
+    }
 }
 
 /// A budget of search nodes.
