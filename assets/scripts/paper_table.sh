@@ -83,12 +83,14 @@ tries=$(grep -o '"deploy_tries": *[0-9]*' "$out/rl/report.json" | grep -o '[0-9]
 {
     echo "# The paper's table, re-run"
     echo
-    echo "Machine: $(nproc) cores, $(uname -m); took ${took} s. Sets: handmade and stablelego"
-    echo "whole, the first $sample shapes of selfsup and hard. MCTS: $mcts_said. RL: the paper"
-    echo "network trained on each shape (over its bounding box) for at most $rl_steps steps or"
-    echo "$rl_seconds s, stopping once it builds the shape,"
-    echo "deployed by maximum likelihood, then by up to $tries rollouts sampled from the policy."
-    echo "The generalist: ${GENERALIST:-trained here, warm start + $generalist_steps PPO steps}."
+    echo "Machine: $(nproc) cores, $(uname -m); took ${took} s. Sets: handmade and stablelego whole,"
+    echo "the first $sample shapes of selfsup and hard. Every plan is re-checked with the full mask."
+    echo
+    echo "- MCTS: $mcts_said."
+    echo "- RL: the paper network trained on each shape (over its bounding box) for at most $rl_steps"
+    echo "  steps or $rl_seconds s, stopping once it builds the shape; deployed by maximum likelihood,"
+    echo "  then by up to $tries rollouts sampled from the policy."
+    echo "- The generalist: ${GENERALIST:-trained here, warm start + $generalist_steps PPO steps}."
     echo
     echo "The seed paper reports RL + full mask (trained per shape) at 100 % on every set, and MCTS"
     echo "with its masks at 40 / 91.3 / 79 / 60 % with about 15 s per step."
@@ -96,7 +98,7 @@ tries=$(grep -o '"deploy_tries": *[0-9]*' "$out/rl/report.json" | grep -o '[0-9]
         echo
         echo "## $run"
         echo
-        sed -n '/^## Success/,/^## Time per shape/p' "$out/$run/report.md" | sed '1d;$d'
+        sed -n '/^## Success/,/^## Time per shape/p' "$out/$run/report.md" | grep '^|'
     done
 } >"$out/report.md"
 cat "$out/report.md"

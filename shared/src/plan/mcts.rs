@@ -12,6 +12,12 @@
 //! for the next decision. A rollout that completes the target is kept and
 //! returned at once.
 //!
+//! Dead ends are remembered: a node whose every valid action is expanded and
+//! leads to a dead end (or that has none left and is not the target) is
+//! dead; selection and the decision pass dead children by, and a dead root
+//! ends the search at once instead of spending the decision's budget on a
+//! state no action can finish.
+//!
 //! Actions are drawn lazily: the cheap constraints are enumerated when a node
 //! (or rollout state) is first visited, and S runs only on the action about
 //! to be taken, so a uniform draw among the cheap survivors that S accepts is
@@ -67,6 +73,9 @@ struct Node {
     untried: Option<Vec<Placement>>,
     visits: u32,
     value: f64,
+    /// No completion lies below: every valid action is expanded and dead,
+    /// or none is left.
+    dead: bool,
 }
 
 impl Node {
@@ -77,6 +86,7 @@ impl Node {
             untried: None,
             visits: 0,
             value: 0.0,
+            dead: false,
         }
     }
 }
@@ -135,21 +145,16 @@ impl Planner for MctsPlanner {
                         rejected: Rejected::default(),
                     });
                 }
-                if tree.solution.is_some() {
+                if tree.solution.is_some() || tree.nodes[root].dead {
                     break;
                 }
             }
             if let Some(steps) = tree.solution.take() {
                 return Ok(self.outcome(state, steps, iterations, tree.lp_solves));
             }
-            let best = tree.nodes[root].children.iter().copied().max_by(|&a, &b| {
-                let (na, nb) = (&tree.nodes[a], &tree.nodes[b]);
-                na.visits
-                    .cmp(&nb.visits)
-                    .then(na.value.total_cmp(&nb.value))
-            });
-            let Some(child) = best else {
-                // No valid action is left: the episode is truncated.
+            let Some(child) = tree.best_child(root) else {
+                // No valid action is left, or each leads to a dead end: the
+                // episode is truncated.
                 return Err(PlanError::Exhausted {
                     nodes: iterations,
                     rejected: Rejected::default(),
@@ -236,6 +241,22 @@ impl Tree<'_> {
             path.push(next);
             node = next;
         }
+        // A node whose valid actions are all expanded and dead (or that has
+        // none) is dead, and so is every node above it whose other children
+        // are dead too.
+        // The leaf at the step limit is dead too.
+        if !self.stopped && !state.done() {
+            let leaf = path.len() - 1;
+            for (i, &n) in path.iter().enumerate().rev() {
+                let node = &self.nodes[n];
+                let at_limit = i == leaf && state.steps() >= state.max_steps;
+                let expanded = node.untried.as_ref().is_some_and(|u| u.is_empty());
+                if !(at_limit || expanded && node.children.iter().all(|&c| self.nodes[c].dead)) {
+                    break;
+                }
+                self.nodes[n].dead = true;
+            }
+        }
         // Rollout.
         let rolled = self.rollout(state, budget);
         let reward = state.built.len() as f64 / state.target.voxels.len() as f64;
@@ -290,18 +311,38 @@ impl Tree<'_> {
         mask::check_costly(state, p, self.mask, self.analyzer, None).is_ok()
     }
 
-    /// The UCT choice among expanded children.
+    /// The action to take at `node`: its most visited child that is not a
+    /// dead end (ties: the higher value).
+    fn best_child(&self, node: usize) -> Option<usize> {
+        self.nodes[node]
+            .children
+            .iter()
+            .copied()
+            .filter(|&c| !self.nodes[c].dead)
+            .max_by(|&a, &b| {
+                let (na, nb) = (&self.nodes[a], &self.nodes[b]);
+                na.visits
+                    .cmp(&nb.visits)
+                    .then(na.value.total_cmp(&nb.value))
+            })
+    }
+
+    /// The UCT choice among expanded children that are not dead ends.
     fn select(&self, node: usize) -> Option<usize> {
         let n = &self.nodes[node];
         let ln = f64::from(n.visits.max(1)).ln();
-        n.children.iter().copied().max_by(|&a, &b| {
-            let u = |c: usize| {
-                let c = &self.nodes[c];
-                let v = f64::from(c.visits.max(1));
-                c.value / v + self.exploration * (ln / v).sqrt()
-            };
-            u(a).total_cmp(&u(b))
-        })
+        n.children
+            .iter()
+            .copied()
+            .filter(|&c| !self.nodes[c].dead)
+            .max_by(|&a, &b| {
+                let u = |c: usize| {
+                    let c = &self.nodes[c];
+                    let v = f64::from(c.visits.max(1));
+                    c.value / v + self.exploration * (ln / v).sqrt()
+                };
+                u(a).total_cmp(&u(b))
+            })
     }
 
     /// A random rollout under the mask; returns the steps it applied.
@@ -398,5 +439,65 @@ mod tests {
         };
         assert!(budget.decisions > 1);
         assert_eq!(nodes, budget.decisions);
+    }
+    /// A column of two voxels with one 1×1 in stock: after the first brick no
+    /// action is valid. The dead root ends the search at once, not after a
+    /// million idle iterations.
+    #[test]
+    fn a_dead_end_ends_the_search_at_once() {
+        let lib = Library::standard();
+        let d = Dims::new(1, 1, 2).unwrap();
+        let shape = Shape::new("column", d, &[[0, 0, 0], [0, 0, 1]]).unwrap();
+        let mut inventory = Inventory::paper(&lib);
+        for (k, c) in inventory.counts.iter_mut().enumerate() {
+            *c = u32::from(lib.kind(k).studs() == 1);
+        }
+        let state = BuildState::new(lib.clone(), shape, inventory, 60);
+        let mut planner = MctsPlanner::new(Mask::Full, 0);
+        planner.iterations = 1_000_000;
+        let err = planner.plan(state, &mut NodeBudget(u64::MAX)).unwrap_err();
+        let PlanError::Exhausted { nodes, .. } = err else {
+            panic!("{err:?}")
+        };
+        assert!(nodes < 10, "{nodes} iterations");
+    }
+
+    /// Selection and the decision pass a dead child by, however often it
+    /// was visited.
+    #[test]
+    fn dead_children_are_never_chosen() {
+        let analyzer = Analyzer::new();
+        let p = Placement {
+            kind: 0,
+            x: 0,
+            y: 0,
+            z: 0,
+            ori: 0,
+        };
+        let mut tree = Tree {
+            nodes: vec![Node::new(None), Node::new(Some(p)), Node::new(Some(p))],
+            mask: Mask::Full,
+            analyzer: &analyzer,
+            rng: Rng::new(0),
+            lookahead: DEFAULT_LOOKAHEAD,
+            exploration: std::f64::consts::SQRT_2,
+            lp_solves: 0,
+            solution: None,
+            stopped: false,
+        };
+        tree.nodes[0].children = vec![1, 2];
+        tree.nodes[0].visits = 11;
+        (tree.nodes[1].visits, tree.nodes[1].value) = (10, 9.0);
+        (tree.nodes[2].visits, tree.nodes[2].value) = (1, 0.1);
+        // Alive, the most visited is taken, and UCT explores the other.
+        assert_eq!(tree.best_child(0), Some(1));
+        assert_eq!(tree.select(0), Some(2));
+        tree.nodes[1].dead = true;
+        assert_eq!(tree.best_child(0), Some(2));
+        (tree.nodes[1].dead, tree.nodes[2].dead) = (false, true);
+        assert_eq!(tree.select(0), Some(1));
+        tree.nodes[1].dead = true;
+        assert_eq!(tree.best_child(0), None);
+        assert_eq!(tree.select(0), None);
     }
 }
