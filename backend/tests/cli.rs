@@ -396,23 +396,19 @@ fn eval_writes_the_table_and_weak_masks_fail_the_full_check() {
     )
     .unwrap();
     let out = out_dir("eval-out");
-    let o = run(&[
-        "eval",
-        set.to_str().unwrap(),
-        "--mask",
-        "intuitive,full",
-        "--time-limit",
-        "20",
-        "--jobs",
-        "2",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let md = String::from_utf8_lossy(&o.stdout);
+    let (md, report) = eval_ok(
+        &[
+            set.to_str().unwrap(),
+            "--mask",
+            "intuitive,full",
+            "--time-limit",
+            "20",
+            "--jobs",
+            "2",
+        ],
+        &out,
+    );
     assert!(md.contains("| search + full | 100.0 (100.0) |"), "{md}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     let rows = report["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 2);
     let intuitive = &rows[0]["sets"]["tiny"];
@@ -439,42 +435,58 @@ fn eval_writes_the_table_and_weak_masks_fail_the_full_check() {
     assert_eq!(o.status.code(), Some(0));
 }
 
+/// A set folder `name` (in a fresh test folder `dir`) holding `shape` alone.
+fn one_shape_set(dir: &str, name: &str, shape: &serde_json::Value) -> std::path::PathBuf {
+    let set = out_dir(dir).join(name);
+    std::fs::create_dir_all(&set).unwrap();
+    let file = format!("{}.json", shape["name"].as_str().unwrap());
+    std::fs::write(set.join(file), shape.to_string()).unwrap();
+    set
+}
+
+/// Runs `eval` with `args` and `--out out`, which must succeed: the table
+/// it printed and `report.json`.
+fn eval_ok(args: &[&str], out: &std::path::Path) -> (String, serde_json::Value) {
+    let mut all = vec!["eval"];
+    all.extend_from_slice(args);
+    all.extend(["--out", out.to_str().unwrap()]);
+    let o = run(&all);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let report =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    (String::from_utf8_lossy(&o.stdout).into_owned(), report)
+}
+
 /// Per-shape RL as rows of the table: the paper network trained on each
 /// shape (over its bounding box, so a cube in a corner of a 20×20×20
 /// workspace trains like a 2×2×2 one), under the full mask and as vanilla
 /// RL, then deployed and re-checked with the full mask.
 #[test]
 fn eval_trains_the_paper_network_per_shape() {
-    let set = out_dir("eval-rl-set").join("cubes");
-    std::fs::create_dir_all(&set).unwrap();
     let cells: Vec<[u32; 3]> = (0..8)
         .map(|i| [13 + i % 2, 4 + (i / 2) % 2, i / 4])
         .collect();
     let cube = serde_json::json!({ "name": "cube", "size": [20, 20, 20], "voxels": cells });
-    std::fs::write(set.join("cube.json"), cube.to_string()).unwrap();
+    let set = one_shape_set("eval-rl-set", "cubes", &cube);
     let out = out_dir("eval-rl-out");
-    let o = run(&[
-        "eval",
-        set.to_str().unwrap(),
-        "--planner",
-        "rl",
-        "--mask",
-        "full,none",
-        "--train-steps",
-        "20480",
-        "--train-seconds",
-        "100",
-        "--jobs",
-        "2",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let md = String::from_utf8_lossy(&o.stdout);
+    let (md, report) = eval_ok(
+        &[
+            set.to_str().unwrap(),
+            "--planner",
+            "rl",
+            "--mask",
+            "full,none",
+            "--train-steps",
+            "20480",
+            "--train-seconds",
+            "100",
+            "--jobs",
+            "2",
+        ],
+        &out,
+    );
     assert!(md.contains("| rl + full | 100.0 (100.0) |"), "{md}");
     assert!(md.contains("| rl + none |"), "{md}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["config"]["rl_train_steps"], 20480);
     // Deployment's sampled tries, stated in both reports.
     let tries = brickplan_shared::learn::rollout::DEPLOY_TRIES;
@@ -545,29 +557,23 @@ fn eval_trains_the_paper_network_per_shape() {
 /// pass the full check, and both reports state the budget.
 #[test]
 fn eval_runs_mcts_at_a_time_per_step() {
-    let set = out_dir("eval-mcts-step-set").join("walls");
-    std::fs::create_dir_all(&set).unwrap();
     let cells: Vec<[u32; 3]> = (0..12).map(|i| [i % 6, 0, i / 6]).collect();
     let wall = serde_json::json!({ "name": "wall", "size": [6, 1, 2], "voxels": cells });
-    std::fs::write(set.join("wall.json"), wall.to_string()).unwrap();
+    let set = one_shape_set("eval-mcts-step-set", "walls", &wall);
     let out = out_dir("eval-mcts-step-out");
-    let o = run(&[
-        "eval",
-        set.to_str().unwrap(),
-        "--planner",
-        "mcts",
-        "--iterations",
-        "1000000",
-        "--step-seconds",
-        "0.05",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let md = String::from_utf8_lossy(&o.stdout);
+    let (md, report) = eval_ok(
+        &[
+            set.to_str().unwrap(),
+            "--planner",
+            "mcts",
+            "--iterations",
+            "1000000",
+            "--step-seconds",
+            "0.05",
+        ],
+        &out,
+    );
     assert!(md.contains("| mcts + full | 100.0 (100.0) |"), "{md}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["config"]["mcts_step_seconds"], 0.05);
     let md_file = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md_file.contains("or 0.05 s per decision"), "{md_file}");
