@@ -2,10 +2,11 @@
 //! network, over the target's bounding box: `learn::crop`) or a set of
 //! shapes (the generalist, each episode on a shape drawn at random),
 //! environments stepped in lockstep batches on threads (sharing the network
-//! read-only), the update on the calling thread. After
-//! each update the policy is deployed as the policy planner deploys it (by
-//! maximum likelihood, then sampled rollouts) on the probe shapes (the first
-//! few of the set); training stops early once that builds them all. The reward curve is one row per update.
+//! read-only), the update on the calling thread. After each update the
+//! policy is deployed as the policy planner deploys it (by maximum
+//! likelihood, then sampled rollouts) on the probe shapes (the first few of
+//! the set); training stops early once that builds them all. The reward
+//! curve is one row per update.
 
 use std::time::Instant;
 
