@@ -3,7 +3,8 @@
 #   search + full (ours, training-free),
 #   MCTS + each of the paper's four masks, at a stated budget,
 #   RL per shape: the paper network trained on each shape under each mask,
-#   and vanilla RL (no mask),
+#   and vanilla RL (no mask); and RL + full deployed with a one-step
+#   lookahead for voxels shut in (ours, beyond the paper),
 #   the generalist (ours, beyond the paper): one policy for any shape, a warm
 #   start imitating the search planner on 200 generated shapes (seed 4242,
 #   none in an evaluation set), then PPO with the full mask,
@@ -24,7 +25,7 @@
 #   GENERALIST_STEPS (default 20000) of the generalist's PPO, or GENERALIST
 #   the path of a generalist policy to use instead of training one.
 # Needs the release binary (cargo build --release -p brickplan-backend).
-# Worst case on 2 cores with the defaults: about (shapes × (4 × 60 + 5 × 120)
+# Worst case on 2 cores with the defaults: about (shapes × (4 × 60 + 6 × 120)
 # / 2) seconds; the training of most shapes stops early.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -67,6 +68,9 @@ echo "== MCTS + each mask: $mcts_said"
 echo "== RL per shape + each mask, and vanilla RL: $rl_steps steps or $rl_seconds s of training per shape"
 "$bin" eval "${sets[@]}" --planner rl --mask all,none --train-steps "$rl_steps" \
     --train-seconds "$rl_seconds" --out "$out/rl" >/dev/null
+echo "== RL per shape + full mask, deployed with a one-step lookahead for voxels shut in (ours)"
+"$bin" eval "${sets[@]}" --planner rl --mask full --deploy-lookahead --train-steps "$rl_steps" \
+    --train-seconds "$rl_seconds" --out "$out/rl_lookahead" >/dev/null
 if [ -n "${GENERALIST:-}" ]; then
     echo "== the generalist: $GENERALIST"
     generalist="$GENERALIST"
@@ -89,16 +93,22 @@ tries=$(grep -o '"deploy_tries": *[0-9]*' "$out/rl/report.json" | grep -o '[0-9]
     echo "- MCTS: $mcts_said."
     echo "- RL: the paper network trained on each shape (over its bounding box) for at most $rl_steps"
     echo "  steps or $rl_seconds s, stopping once it builds the shape; deployed by maximum likelihood,"
-    echo "  then by up to $tries rollouts sampled from the policy."
+    echo "  then by up to $tries rollouts sampled from the policy. rl_lookahead (ours): the same, deployed"
+    echo "  (and early-stopped) passing by any action after which a voxel can no longer be filled."
     echo "- The generalist: ${GENERALIST:-trained here, warm start + $generalist_steps PPO steps}."
     echo
     echo "The seed paper reports RL + full mask (trained per shape) at 100 % on every set, and MCTS"
     echo "with its masks at 40 / 91.3 / 79 / 60 % with about 15 s per step."
-    for run in search mcts rl generalist; do
+    for run in search mcts rl rl_lookahead generalist; do
         echo
         echo "## $run"
         echo
-        sed -n '/^## Success/,/^## Time per shape/p' "$out/$run/report.md" | grep '^|'
+        sed -n '/^## Success/,/^## Time per shape/p' "$out/$run/report.md" | grep '^|' |
+            if [ "$run" = rl_lookahead ]; then
+                sed 's/^| rl + full |/| rl + full, lookahead (ours) |/'
+            else
+                cat
+            fi
     done
 } >"$out/report.md"
 cat "$out/report.md"

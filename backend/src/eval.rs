@@ -139,6 +139,9 @@ pub struct RlSettings {
     /// Sampled rollouts deployment tries after the most likely one fails
     /// (policy rows too; 0: maximum likelihood only).
     pub deploy_tries: u32,
+    /// Deployment passes by actions that shut a voxel in (policy rows too;
+    /// beyond the paper: `PolicyPlanner::lookahead`).
+    pub deploy_lookahead: bool,
     /// Extra reward for completing the shape (0: the paper's reward).
     pub completion_bonus: f32,
 }
@@ -313,6 +316,7 @@ fn run_one(
         Row::Policy(p) => (
             Box::new(PolicyPlanner {
                 tries: cfg.rl_settings.deploy_tries,
+                lookahead: cfg.rl_settings.deploy_lookahead,
                 ..PolicyPlanner::new(p.policy.clone(), p.mask)
             }),
             p.mask.unwrap_or(Mask::Full),
@@ -323,6 +327,7 @@ fn run_one(
             (
                 Box::new(PolicyPlanner {
                     tries: cfg.rl_settings.deploy_tries,
+                    lookahead: cfg.rl_settings.deploy_lookahead,
                     ..PolicyPlanner::new(net, mask)
                 }),
                 mask.unwrap_or(Mask::Full),
@@ -383,6 +388,7 @@ fn train_on(cfg: &EvalConfig, state: &BuildState, mask: Option<Mask>) -> (Policy
     let settings = TrainSettings {
         threads: 1,
         deploy_tries: cfg.rl_settings.deploy_tries,
+        deploy_lookahead: cfg.rl_settings.deploy_lookahead,
         completion_bonus: cfg.rl_settings.completion_bonus,
         ..TrainSettings::new(NetworkKind::Paper, mask, cfg.rl_settings.steps, cfg.seed)
     };
@@ -515,7 +521,7 @@ pub fn report_json(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult])
         "config": { "time_limit_s": cfg.time_limit.map_or(json!("per shape"), |t| json!(t.as_secs_f64())), "jobs": cfg.jobs, "seed": cfg.seed,
                     "mcts_iterations": cfg.iterations,
                     "mcts_step_seconds": cfg.step_seconds.map(|s| s.as_secs_f64()),
-                    "rl_train_steps": cfg.rl_settings.steps, "rl_train_seconds": cfg.rl_settings.seconds, "deploy_tries": cfg.rl_settings.deploy_tries, "rl_completion_bonus": cfg.rl_settings.completion_bonus,
+                    "rl_train_steps": cfg.rl_settings.steps, "rl_train_seconds": cfg.rl_settings.seconds, "deploy_tries": cfg.rl_settings.deploy_tries, "deploy_lookahead": cfg.rl_settings.deploy_lookahead, "rl_completion_bonus": cfg.rl_settings.completion_bonus,
                     "max_steps": cfg.max_steps.map_or(json!("per shape"), |n| json!(n)),
                     "success": "the plan passes the full mask (T, C, I, O, S) at every step and completes the target" },
         "sets": set_docs,
@@ -565,8 +571,16 @@ pub fn report_md(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult]) -
              paper's hyper-parameters, over the shape's bounding box, one thread per shape) for at \
              most {} environment steps or {:.0} s, stopping once deployment builds the shape; \
              deployed by maximum likelihood, then (while that fails) by up to {} rollouts \
-             sampled from the policy. Its times include the training.\n",
-            cfg.rl_settings.steps, cfg.rl_settings.seconds, cfg.rl_settings.deploy_tries
+             sampled from the policy{}. Its times include the training.\n",
+            cfg.rl_settings.steps,
+            cfg.rl_settings.seconds,
+            cfg.rl_settings.deploy_tries,
+            if cfg.rl_settings.deploy_lookahead {
+                ", passing by any action that shuts a voxel in (a one-step lookahead, beyond the \
+                 paper)"
+            } else {
+                ""
+            }
         );
     }
     let header = |md: &mut String, first: &str| {

@@ -105,6 +105,9 @@ pub struct TrainSettings {
     /// Sampled rollouts of the deployment that decides the early stop (as
     /// the policy planner that will deploy it has: `PolicyPlanner::tries`).
     pub deploy_tries: u32,
+    /// Whether that deployment looks one step ahead for voxels shut in
+    /// (`PolicyPlanner::lookahead`).
+    pub deploy_lookahead: bool,
 }
 
 impl TrainSettings {
@@ -129,6 +132,7 @@ impl TrainSettings {
             completion_bonus: network.default_completion_bonus(),
             warm_start_epochs: 0,
             deploy_tries: DEPLOY_TRIES,
+            deploy_lookahead: false,
         }
     }
 
@@ -391,7 +395,7 @@ pub fn train(
             };
             built = probes
                 .iter()
-                .filter(|p| deploy_tries(&net, p, s.mask, tries).is_ok())
+                .filter(|p| deploy_tries(&net, p, s.mask, tries, s.deploy_lookahead).is_ok())
                 .count() as u32;
             builds = built as usize == probes.len();
         }
@@ -486,6 +490,7 @@ mod tests {
             completion_bonus: 0.0,
             warm_start_epochs: 0,
             deploy_tries: DEPLOY_TRIES,
+            deploy_lookahead: false,
         }
     }
 

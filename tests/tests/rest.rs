@@ -929,6 +929,7 @@ fn a_training_job_streams_its_curve_and_stores_the_policy() {
         &start,
         Some(full),
         brickplan_shared::learn::rollout::DEPLOY_TRIES,
+        false,
     )
     .expect("the stored policy builds the cube");
     let report = brickplan_shared::mask::check_plan(

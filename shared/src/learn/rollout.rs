@@ -191,6 +191,7 @@ impl Env {
     }
 
     /// The candidates of the current state.
+    /// The candidates of the current state.
     fn refresh(&mut self) {
         self.cands = match (self.mask, self.mode) {
             (Some(m), MaskMode::Exact) => {
@@ -410,7 +411,7 @@ pub fn deploy<N: Network>(
     start: &BuildState,
     mask: Option<Mask>,
 ) -> Result<Vec<Placement>, Stuck> {
-    deploy_tries(net, start, mask, 0)
+    deploy_tries(net, start, mask, 0, false)
 }
 
 /// Deployment of the stochastic policy PPO trained: the most likely rollout
@@ -420,21 +421,35 @@ pub fn deploy<N: Network>(
 /// shape and every later deployment of the policy agree). The first rollout
 /// that builds the target, or the most likely one's failure. S results are
 /// shared by the tries.
+///
+/// With `lookahead` (beyond the paper, whose mask judges a step alone), a
+/// rollout also passes by an action after which some voxel can no longer be
+/// filled ([`mask::unfillable_voxel`]): the dead ends that end most of the
+/// per-shape policies' failed rollouts a few voxels from the end.
 pub fn deploy_tries<N: Network>(
     net: &N,
     start: &BuildState,
     mask: Option<Mask>,
     tries: u32,
+    lookahead: bool,
 ) -> Result<Vec<Placement>, Stuck> {
     let analyzer = Analyzer::new();
     let mut cache = StabilityCache::new();
-    let first = follow(net, start, mask, None, &mut cache, &analyzer);
+    let first = follow(net, start, mask, None, lookahead, &mut cache, &analyzer);
     let Err(mut stuck) = first else {
         return first;
     };
     for t in 0..tries {
         let mut rng = Rng::new(crate::rng::mix(u64::from(t) + 1));
-        if let Ok(plan) = follow(net, start, mask, Some(&mut rng), &mut cache, &analyzer) {
+        if let Ok(plan) = follow(
+            net,
+            start,
+            mask,
+            Some(&mut rng),
+            lookahead,
+            &mut cache,
+            &analyzer,
+        ) {
             return Ok(plan);
         }
     }
@@ -447,13 +462,24 @@ pub fn deploy_tries<N: Network>(
     Err(stuck)
 }
 
+/// Whether placing `p` leaves a voxel that no step under `mask` can fill.
+fn shuts_in(state: &mut BuildState, mask: Mask, p: Placement) -> bool {
+    state.apply(p);
+    let permanent = mask::cheap_actions(state, mask.permanent_stage());
+    let dead = mask::unfillable_voxel(state, mask, &permanent).is_some();
+    state.undo();
+    dead
+}
+
 /// One rollout of `net` from `start`: each step the most likely action the
-/// mask allows (`rng` `None`), or one drawn from the masked distribution.
+/// mask allows (`rng` `None`), or one drawn from the masked distribution;
+/// with `lookahead`, none that shuts a voxel in ([`deploy_tries`]).
 fn follow<N: Network>(
     net: &N,
     start: &BuildState,
     mask: Option<Mask>,
     mut rng: Option<&mut Rng>,
+    lookahead: bool,
     cache: &mut StabilityCache,
     analyzer: &Analyzer,
 ) -> Result<Vec<Placement>, Stuck> {
@@ -475,8 +501,21 @@ fn follow<N: Network>(
         }
         // The chosen action that passes every constraint: the cheap ones
         // mask the logits, S (and U) check the choice until one passes.
+        // A voxel no step can fill ends the rollout at once: it cannot
+        // build the target from here.
         let mut cands = match mask {
-            Some(m) => cheap_candidates(&state, m),
+            Some(m) => match mask::cheap_actions_or_dead_end(&state, m.cheap_stage()) {
+                Ok(cands) => cands,
+                Err(c) => {
+                    let why = format!(
+                        "a dead end after {} steps ({} of {} voxels built): voxel {c:?} can no longer be filled",
+                        state.steps(),
+                        state.built.len(),
+                        state.target.voxels.len()
+                    );
+                    return Err(stuck(&state, why));
+                }
+            },
             None => all_placements(&state),
         };
         net.observe(&state, &cands, &mut obs);
@@ -500,6 +539,10 @@ fn follow<N: Network>(
             let p = cands[k];
             match mask {
                 Some(m) if !passes_expensive(&mut state, m, &p, cache, analyzer) => {
+                    valid.remove(k);
+                    cands.remove(k);
+                }
+                Some(m) if lookahead && shuts_in(&mut state, m, p) => {
                     valid.remove(k);
                     cands.remove(k);
                 }
@@ -704,9 +747,9 @@ mod tests {
         eprintln!("built after {updates} updates");
     }
     /// An untrained policy whose most likely rollout shuts a cell of the
-    /// cube in: sampled tries find a way round (every step valid), the same
-    /// way each time, and with no tries deployment is the most likely
-    /// rollout's failure.
+    /// cube in (the rollout ends there, at once): sampled tries find a way
+    /// round (every step valid), the same way each time, and with no tries
+    /// deployment is the most likely rollout's failure.
     #[test]
     fn sampled_tries_build_what_the_most_likely_rollout_does_not() {
         let start = pillar();
@@ -721,16 +764,30 @@ mod tests {
         let mut rescued = 0;
         for net in &stuck {
             let greedy = deploy(net, &start, Some(Mask::Full)).unwrap_err();
-            let none = deploy_tries(net, &start, Some(Mask::Full), 0).unwrap_err();
+            // The rollout ended where it shut a cell in, and says which.
+            let mut at = start.clone();
+            for p in &greedy.partial {
+                at.apply(*p);
+            }
+            let shut = mask::cheap_actions_or_dead_end(&at, Mask::Heuristic).unwrap_err();
+            assert!(
+                greedy.why.starts_with("a dead end after")
+                    && greedy
+                        .why
+                        .contains(&format!("voxel {shut:?} can no longer be filled")),
+                "{}",
+                greedy.why
+            );
+            let none = deploy_tries(net, &start, Some(Mask::Full), 0, false).unwrap_err();
             assert_eq!(none.why, greedy.why);
             assert_eq!(none.partial, greedy.partial);
-            match deploy_tries(net, &start, Some(Mask::Full), DEPLOY_TRIES) {
+            match deploy_tries(net, &start, Some(Mask::Full), DEPLOY_TRIES, false) {
                 Ok(plan) => {
                     rescued += 1;
                     let report =
                         mask::check_plan(start.clone(), &plan, Mask::Full, &Analyzer::new());
                     assert!(report.fault.is_none(), "{:?}", report.fault);
-                    let again = deploy_tries(net, &start, Some(Mask::Full), DEPLOY_TRIES);
+                    let again = deploy_tries(net, &start, Some(Mask::Full), DEPLOY_TRIES, false);
                     assert_eq!(again.ok(), Some(plan), "repeatable");
                 }
                 Err(e) => {
@@ -740,5 +797,34 @@ mod tests {
             }
         }
         assert!(rescued > 0, "no sampled try built the cube");
+    }
+
+    /// With the lookahead, deployment never shuts a cell in: untrained
+    /// policies whose most likely rollout does build the cube once that
+    /// action is passed by, or stop where nothing is left.
+    #[test]
+    fn the_lookahead_passes_by_actions_that_shut_a_cell_in() {
+        let start = pillar();
+        let dims = start.target.dims();
+        let actions = Placement::action_count(&start.library, dims);
+        let stuck: Vec<PaperNet> = (0..100)
+            .map(|seed| PaperNet::new(dims, actions, seed))
+            .filter(|n| deploy(n, &start, Some(Mask::Full)).is_err())
+            .take(5)
+            .collect();
+        assert!(!stuck.is_empty(), "some initialisation gets stuck");
+        let mut built = 0;
+        for net in &stuck {
+            match deploy_tries(net, &start, Some(Mask::Full), 0, true) {
+                Ok(plan) => {
+                    built += 1;
+                    let report =
+                        mask::check_plan(start.clone(), &plan, Mask::Full, &Analyzer::new());
+                    assert!(report.fault.is_none(), "{:?}", report.fault);
+                }
+                Err(e) => assert!(!e.why.starts_with("a dead end"), "{}", e.why),
+            }
+        }
+        assert!(built > 0, "the lookahead rescued none of {}", stuck.len());
     }
 }

@@ -24,7 +24,7 @@ use std::str::FromStr;
 
 use crate::brick::KindIx;
 use crate::env::BuildState;
-use crate::grid::Cell;
+use crate::grid::{Cell, VoxelSet};
 use crate::placement::Placement;
 use crate::stability::{Analysis, Analyzer, Failure};
 
@@ -118,6 +118,20 @@ impl Mask {
 
     fn operable(self) -> bool {
         self != Mask::Intuitive
+    }
+
+    /// The part of the preset's cheap stage whose rejections are for good:
+    /// T, C, I and O. Bricks are only added (a taken cell stays taken, a
+    /// blocked layer stays blocked) and stock only shrinks, so a placement
+    /// they reject now stays rejected for the rest of the build. The path to
+    /// the plate is not such a rule (a floating placement may be linked
+    /// later), nor are S and U.
+    pub fn permanent_stage(self) -> Mask {
+        if self.operable() {
+            Mask::Operable
+        } else {
+            Mask::Intuitive
+        }
     }
 
     /// The constraints the preset checks, in the paper's order (from the
@@ -496,6 +510,51 @@ pub fn cheap_actions(state: &BuildState, mask: Mask) -> Vec<Placement> {
     cheap
 }
 
+/// A target voxel still open that no step under `mask` can ever fill, where
+/// `permanent` are the placements that pass its [`Mask::permanent_stage`]
+/// now: none of them covers it or, for a preset that wants a path to the
+/// plate, none that could ever be linked to the plate does
+/// ([`connectivity::groundable`]). The target can then no longer be
+/// completed, however many valid actions are left: a dead end the mask
+/// cannot see one step ahead, such as a cell shut in between two built
+/// layers.
+pub fn unfillable_voxel(state: &BuildState, mask: Mask, permanent: &[Placement]) -> Option<Cell> {
+    let covered = if mask.needs_path_to_plate() {
+        let slot = connectivity::voxel_slots(state);
+        connectivity::groundable(state, permanent, &slot).1
+    } else {
+        let mut covered = VoxelSet::new(state.target.dims());
+        for p in permanent {
+            for c in p.footprint(&state.library).cells() {
+                covered.insert(c);
+            }
+        }
+        covered
+    };
+    state
+        .target
+        .voxels
+        .iter()
+        .find(|&c| !state.built.contains(c) && !covered.contains(c))
+}
+
+/// The actions that pass the cheap constraints of `stage` ([`check_cheap`];
+/// planners pass a preset's [`Mask::cheap_stage`]), in flat-index order, or,
+/// where the build can no longer be completed, the voxel that no step can
+/// fill ([`unfillable_voxel`]). One pass over the placements serves both.
+pub fn cheap_actions_or_dead_end(state: &BuildState, stage: Mask) -> Result<Vec<Placement>, Cell> {
+    let mut actions = cheap_actions(state, stage.permanent_stage());
+    if let Some(c) = unfillable_voxel(state, stage, &actions) {
+        return Err(c);
+    }
+    // Of the cheap constraints, only the heuristic preset's path to the
+    // plate is not permanent.
+    if stage == Mask::Heuristic {
+        actions.retain(|p| connectivity::check(state, p).is_ok());
+    }
+    Ok(actions)
+}
+
 /// All valid actions of a state under `mask`, in flat-index order: the cheap
 /// constraints filter every candidate, S runs only on the survivors.
 pub fn valid_actions(state: &mut BuildState, mask: Mask, analyzer: &Analyzer) -> Vec<Placement> {
@@ -691,5 +750,88 @@ mod tests {
         }
         assert!(Mask::Full.describe().contains("S (stable under StableLego"));
         assert!(Mask::Heuristic.describe().contains("a path to the plate"));
+    }
+
+    use crate::brick::{Inventory, Library};
+    use crate::grid::{Dims, Shape};
+
+    /// A 1×1 column three layers high.
+    fn column() -> (BuildState, KindIx) {
+        let lib = Library::standard();
+        let k11 = lib.index_of(10).unwrap();
+        let d = Dims::new(1, 1, 3).unwrap();
+        let shape = Shape::new("column", d, &[[0, 0, 0], [0, 0, 1], [0, 0, 2]]).unwrap();
+        let inv = Inventory::paper(&lib);
+        (BuildState::new(lib, shape, inv, 10), k11)
+    }
+
+    #[test]
+    fn a_cell_shut_in_between_two_layers_can_no_longer_be_filled() {
+        let (mut s, k11) = column();
+        s.apply(Placement::new(&s.library, k11, 0, 0, 0, 0));
+        // The middle cell still has its brick (pressed from above); the top
+        // one floats, which only the path to the plate rejects.
+        assert_eq!(cheap_actions_or_dead_end(&s, Mask::Full).unwrap().len(), 2);
+        let staged = cheap_actions_or_dead_end(&s, Mask::Full.cheap_stage()).unwrap();
+        assert_eq!(staged.len(), 1);
+        assert_eq!(staged[0].z, 1);
+        // A brick on top (floating, so no mask but the intuitive one takes
+        // it) shuts the middle cell in: O rejects every brick there for good.
+        s.apply(Placement::new(&s.library, k11, 0, 0, 2, 0));
+        for m in [Mask::Operable, Mask::Heuristic, Mask::Full, Mask::Robot] {
+            assert_eq!(cheap_actions_or_dead_end(&s, m), Err([0, 0, 1]), "{m}");
+            assert_eq!(
+                cheap_actions_or_dead_end(&s, m.cheap_stage()),
+                Err([0, 0, 1])
+            );
+        }
+        // Without O the cell can still be filled (slid in from the side).
+        let open = cheap_actions_or_dead_end(&s, Mask::Intuitive).unwrap();
+        assert_eq!(open, cheap_actions(&s, Mask::Intuitive));
+        assert_eq!(open.len(), 1);
+    }
+
+    #[test]
+    fn a_voxel_no_brick_could_ever_link_to_the_plate_cannot_be_filled() {
+        // The top cell of the column, with the middle one not in the target:
+        // a brick there would float for good.
+        let lib = Library::standard();
+        let d = Dims::new(1, 1, 3).unwrap();
+        let shape = Shape::new("gap", d, &[[0, 0, 0], [0, 0, 2]]).unwrap();
+        let s = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 10);
+        for m in [Mask::Heuristic, Mask::Full, Mask::Robot] {
+            assert_eq!(cheap_actions_or_dead_end(&s, m), Err([0, 0, 2]), "{m}");
+        }
+        // Without a path to the plate it is a voxel like any other.
+        for m in [Mask::Intuitive, Mask::Operable] {
+            assert_eq!(cheap_actions_or_dead_end(&s, m).unwrap().len(), 2, "{m}");
+        }
+    }
+
+    #[test]
+    fn without_a_dead_end_the_actions_are_the_cheap_stage() {
+        // A 4×2×2 block, part-built: no voxel is shut in, and the answer is
+        // the cheap constraints' of the preset, or of its cheap stage
+        // (floating placements left out where it wants a path to the plate).
+        let lib = Library::standard();
+        let d = Dims::new(4, 2, 2).unwrap();
+        let cells: Vec<Cell> = (0..2)
+            .flat_map(|z| (0..2).flat_map(move |y| (0..4).map(move |x| [x, y, z])))
+            .collect();
+        let shape = Shape::new("block", d, &cells).unwrap();
+        let mut s = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 10);
+        let k12 = lib.index_of(9).unwrap();
+        s.apply(Placement::new(&lib, k12, 0, 0, 0, 0));
+        for m in Mask::PRESETS {
+            let own = cheap_actions_or_dead_end(&s, m).unwrap();
+            assert_eq!(own, cheap_actions(&s, m), "{m}");
+            let staged = cheap_actions_or_dead_end(&s, m.cheap_stage()).unwrap();
+            assert_eq!(staged, cheap_actions(&s, m.cheap_stage()), "{m}");
+            assert!(!staged.is_empty());
+        }
+        assert!(
+            cheap_actions(&s, Mask::Operable).len() > cheap_actions(&s, Mask::Heuristic).len(),
+            "some placements float"
+        );
     }
 }

@@ -25,6 +25,9 @@ pub struct PolicyPlanner {
     /// Sampled rollouts after the most likely one fails (0: maximum
     /// likelihood only).
     pub tries: u32,
+    /// Pass by actions that shut a voxel in (beyond the paper; see
+    /// [`deploy_tries`]).
+    pub lookahead: bool,
 }
 
 impl PolicyPlanner {
@@ -35,6 +38,7 @@ impl PolicyPlanner {
             net,
             mask,
             tries: DEPLOY_TRIES,
+            lookahead: false,
         }
     }
 }
@@ -76,12 +80,13 @@ impl Planner for PolicyPlanner {
         // One forward pass and one mask per step, at most `max_steps` steps
         // a rollout, `tries + 1` rollouts: bounded, so the budget is not
         // asked.
-        let steps = deploy_tries(&self.net, from, self.mask, self.tries).map_err(|s| {
-            PlanError::PolicyStuck {
-                why: s.why,
-                partial: back(s.partial),
-            }
-        })?;
+        let steps =
+            deploy_tries(&self.net, from, self.mask, self.tries, self.lookahead).map_err(|s| {
+                PlanError::PolicyStuck {
+                    why: s.why,
+                    partial: back(s.partial),
+                }
+            })?;
         let steps = back(steps);
         let n = steps.len();
         // The replay in the workspace gives each step's weakest score (and

@@ -6,17 +6,19 @@
 //! fewer when the [`Budget`]'s share for the decision is spent first, as a
 //! time per step is). An iteration
 //! descends by UCT, expands one untried action, and finishes with a random
-//! rollout under the same mask for at most `max_lookahead` steps; its reward
+//! rollout under the same mask for at most `max_lookahead` steps (or until a
+//! voxel can no longer be filled); its reward
 //! is the share of target voxels covered at the end (the sum of the MDP's step
 //! rewards). The most visited action is then taken, and its subtree is kept
 //! for the next decision. A rollout that completes the target is kept and
 //! returned at once.
 //!
 //! Dead ends are remembered: a node whose every valid action is expanded and
-//! leads to a dead end (or that has none left and is not the target) is
-//! dead; selection and the decision pass dead children by, and a dead root
-//! ends the search at once instead of spending the decision's budget on a
-//! state no action can finish.
+//! leads to a dead end (or that has none left and is not the target, or that
+//! has a voxel no step can fill: [`mask::unfillable_voxel`]) is dead;
+//! selection and the decision pass dead children by, and a dead root ends
+//! the search at once instead of spending the decision's budget on a state
+//! no action can finish.
 //!
 //! Actions are drawn lazily: the cheap constraints are enumerated when a node
 //! (or rollout state) is first visited, and S runs only on the action about
@@ -218,7 +220,10 @@ impl Tree<'_> {
                 break;
             }
             if self.nodes[node].untried.is_none() {
-                let mut cheap = mask::cheap_actions(state, self.mask);
+                // A state with a voxel no step can fill has nothing to try:
+                // it is dead at once, not after its subtree is exhausted.
+                let mut cheap =
+                    mask::cheap_actions_or_dead_end(state, self.mask).unwrap_or_default();
                 self.rng.shuffle(&mut cheap);
                 self.nodes[node].untried = Some(cheap);
             }
@@ -349,7 +354,10 @@ impl Tree<'_> {
     fn rollout(&mut self, state: &mut BuildState, budget: &mut dyn Budget) -> usize {
         let mut applied = 0;
         while applied < self.lookahead && !state.done() && state.steps() < state.max_steps {
-            let mut cands = mask::cheap_actions(state, self.mask);
+            // It ends where a voxel can no longer be filled.
+            let Ok(mut cands) = mask::cheap_actions_or_dead_end(state, self.mask) else {
+                break;
+            };
             let mut chosen = None;
             while !cands.is_empty() && !self.out_of_budget(budget) {
                 let p = cands.swap_remove(self.rng.below(cands.len()));
@@ -443,6 +451,28 @@ mod tests {
     /// A column of two voxels with one 1×1 in stock: after the first brick no
     /// action is valid. The dead root ends the search at once, not after a
     /// million idle iterations.
+    /// A start with a cell shut in between two built bricks is dead before
+    /// any of its valid actions (the other column's) is tried.
+    #[test]
+    fn a_voxel_no_step_can_fill_kills_the_node_at_once() {
+        let lib = Library::standard();
+        let k11 = lib.index_of(10).unwrap();
+        let d = Dims::new(2, 1, 3).unwrap();
+        let cells: Vec<[u32; 3]> = (0..6).map(|i| d.cell(i)).collect();
+        let shape = Shape::new("columns", d, &cells).unwrap();
+        let mut state = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        state.apply(Placement::new(&lib, k11, 0, 0, 0, 0));
+        state.apply(Placement::new(&lib, k11, 0, 0, 2, 0));
+        assert!(!mask::cheap_actions(&state, Mask::Full).is_empty());
+        let mut planner = MctsPlanner::new(Mask::Full, 0);
+        planner.iterations = 1_000_000;
+        let err = planner.plan(state, &mut NodeBudget(u64::MAX)).unwrap_err();
+        let PlanError::Exhausted { nodes, .. } = err else {
+            panic!("{err:?}")
+        };
+        assert_eq!(nodes, 1, "only the root");
+    }
+
     #[test]
     fn a_dead_end_ends_the_search_at_once() {
         let lib = Library::standard();

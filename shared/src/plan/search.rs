@@ -40,7 +40,7 @@
 
 use super::{Budget, Impossibility, PlanError, PlanOutcome, Planner, Prior, Rejected};
 use crate::env::BuildState;
-use crate::grid::{Cell, VoxelSet};
+use crate::grid::Cell;
 use crate::mask::robot::Manipulation;
 use crate::mask::stability::StabilityCache;
 use crate::mask::{self, Mask, Rejection, ScoreBoard};
@@ -125,7 +125,7 @@ impl Planner for SearchPlanner {
             return Err(PlanError::Impossible(why));
         }
         let cells: Vec<Cell> = start.target.voxels.iter().collect();
-        let slot = voxel_slots(&start);
+        let slot = mask::connectivity::voxel_slots(&start);
         // Reported scores come from a replay of the plan (what `check` and
         // the page compute), not from the search's own history: ties between
         // optimal force distributions make a brick's score depend on the
@@ -263,86 +263,17 @@ fn impossible(state: &BuildState, mask: Mask) -> Option<Impossibility> {
     if mask.needs_path_to_plate() {
         // S and the path to ground need every brick linked to the plate
         // through knob connections; side contacts carry no weight.
-        let slot = voxel_slots(state);
-        let (_, anchored) = groundable(state, &mask::cheap_actions(state, Mask::Operable), &slot);
+        let slot = mask::connectivity::voxel_slots(state);
+        let (_, anchored) = mask::connectivity::groundable(
+            state,
+            &mask::cheap_actions(state, Mask::Operable),
+            &slot,
+        );
         if let Some(c) = state.target.voxels.iter().find(|&c| !anchored.contains(c)) {
             return Some(Impossibility::Unanchorable(c));
         }
     }
     None
-}
-
-/// Which of `all` (the placements that pass T∧C∧I∧O now) could ever be
-/// linked to the plate: the least fixpoint of "sits on the plate, or
-/// touches a grounded brick, or has a stud right above or below a cell
-/// that a groundable placement covers". Conflicts between placements are
-/// ignored, so this over-approximates what can be built, and a voxel that
-/// no groundable placement covers is a dead end. Returns the flags and the
-/// cells the groundable placements cover.
-fn groundable(state: &BuildState, all: &[Placement], slot: &[u32]) -> (Vec<bool>, VoxelSet) {
-    let dims = state.target.dims();
-    let lib = &state.library;
-    let feet: Vec<_> = all.iter().map(|p| p.footprint(lib)).collect();
-    // Which placements cover each target voxel (by slot), as compressed
-    // lists built by counting.
-    let voxels = state.target.voxels.len();
-    let mut start = vec![0u32; voxels + 1];
-    for f in &feet {
-        for c in f.cells() {
-            start[slot[dims.index(c)] as usize + 1] += 1;
-        }
-    }
-    for k in 0..voxels {
-        start[k + 1] += start[k];
-    }
-    let mut next = start.clone();
-    let mut list = vec![0u32; start[voxels] as usize];
-    for (i, f) in feet.iter().enumerate() {
-        for c in f.cells() {
-            let s = slot[dims.index(c)] as usize;
-            list[next[s] as usize] = i as u32;
-            next[s] += 1;
-        }
-    }
-    let mut g: Vec<bool> = all.iter().map(|p| state.would_be_grounded(p)).collect();
-    let mut covered = VoxelSet::new(dims);
-    let mut work: Vec<usize> = (0..all.len()).filter(|&i| g[i]).collect();
-    // A placement becomes groundable when a cell right above or below one of
-    // its cells is covered by a groundable placement: spread from each one.
-    while let Some(i) = work.pop() {
-        for c in feet[i].cells() {
-            if covered.contains(c) {
-                continue;
-            }
-            covered.insert(c);
-            for z in [c[2].checked_sub(1), (c[2] + 1 < dims.z).then_some(c[2] + 1)] {
-                let Some(z) = z else { continue };
-                let s = slot[dims.index([c[0], c[1], z])];
-                if s == u32::MAX {
-                    continue;
-                }
-                let s = s as usize;
-                for &j in &list[start[s] as usize..start[s + 1] as usize] {
-                    if !g[j as usize] {
-                        g[j as usize] = true;
-                        work.push(j as usize);
-                    }
-                }
-            }
-        }
-    }
-    (g, covered)
-}
-
-/// Per cell of the workspace, its target voxel's slot (`u32::MAX` outside
-/// the target).
-fn voxel_slots(state: &BuildState) -> Vec<u32> {
-    let dims = state.target.dims();
-    let mut slot = vec![u32::MAX; dims.volume()];
-    for (i, c) in state.target.voxels.iter().enumerate() {
-        slot[dims.index(c)] = i as u32;
-    }
-    slot
 }
 
 fn steps_lower_bound(state: &BuildState, cells: usize) -> usize {
@@ -620,7 +551,7 @@ impl Search<'_> {
         let viable = if cheap == base {
             vec![true; all.len()]
         } else {
-            groundable(&self.state, &all, &self.slot).0
+            mask::connectivity::groundable(&self.state, &all, &self.slot).0
         };
         let lib = &self.state.library;
         let dims = self.state.target.dims();
