@@ -48,7 +48,9 @@ for s in handmade stablelego selfsup hard; do
         selfsup | hard) n="$sample" ;;
         *) n=100000 ;;
     esac
-    find "$b/$s" -maxdepth 1 -name '*.json' ! -name '*.plan.json' | sort | head -n "$n" |
+    # awk reads to the end (head would close the pipe early: under pipefail
+    # sort's SIGPIPE failed the script at random).
+    find "$b/$s" -maxdepth 1 -name '*.json' ! -name '*.plan.json' | sort | awk -v n="$n" 'NR <= n' |
         while read -r f; do cp "$f" "$dir/"; done
     sets+=("$dir")
 done

@@ -746,12 +746,10 @@ mod tests {
         assert!(report.fault.is_none(), "{:?}", report.fault);
         eprintln!("built after {updates} updates");
     }
-    /// An untrained policy whose most likely rollout shuts a cell of the
-    /// cube in (the rollout ends there, at once): sampled tries find a way
-    /// round (every step valid), the same way each time, and with no tries
-    /// deployment is the most likely rollout's failure.
-    #[test]
-    fn sampled_tries_build_what_the_most_likely_rollout_does_not() {
+
+    /// The cube, and up to five untrained paper networks whose most likely
+    /// rollout under the full mask gets stuck there.
+    fn stuck_on_the_cube() -> (BuildState, Vec<PaperNet>) {
         let start = pillar();
         let dims = start.target.dims();
         let actions = Placement::action_count(&start.library, dims);
@@ -761,6 +759,16 @@ mod tests {
             .take(5)
             .collect();
         assert!(!stuck.is_empty(), "some initialisation gets stuck");
+        (start, stuck)
+    }
+
+    /// An untrained policy whose most likely rollout shuts a cell of the
+    /// cube in (the rollout ends there, at once): sampled tries find a way
+    /// round (every step valid), the same way each time, and with no tries
+    /// deployment is the most likely rollout's failure.
+    #[test]
+    fn sampled_tries_build_what_the_most_likely_rollout_does_not() {
+        let (start, stuck) = stuck_on_the_cube();
         let mut rescued = 0;
         for net in &stuck {
             let greedy = deploy(net, &start, Some(Mask::Full)).unwrap_err();
@@ -804,15 +812,7 @@ mod tests {
     /// action is passed by, or stop where nothing is left.
     #[test]
     fn the_lookahead_passes_by_actions_that_shut_a_cell_in() {
-        let start = pillar();
-        let dims = start.target.dims();
-        let actions = Placement::action_count(&start.library, dims);
-        let stuck: Vec<PaperNet> = (0..100)
-            .map(|seed| PaperNet::new(dims, actions, seed))
-            .filter(|n| deploy(n, &start, Some(Mask::Full)).is_err())
-            .take(5)
-            .collect();
-        assert!(!stuck.is_empty(), "some initialisation gets stuck");
+        let (start, stuck) = stuck_on_the_cube();
         let mut built = 0;
         for net in &stuck {
             match deploy_tries(net, &start, Some(Mask::Full), 0, true) {
