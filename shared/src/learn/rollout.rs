@@ -191,7 +191,6 @@ impl Env {
     }
 
     /// The candidates of the current state.
-    /// The candidates of the current state.
     fn refresh(&mut self) {
         self.cands = match (self.mask, self.mode) {
             (Some(m), MaskMode::Exact) => {
@@ -465,8 +464,7 @@ pub fn deploy_tries<N: Network>(
 /// Whether placing `p` leaves a voxel that no step under `mask` can fill.
 fn shuts_in(state: &mut BuildState, mask: Mask, p: Placement) -> bool {
     state.apply(p);
-    let permanent = mask::cheap_actions(state, mask.permanent_stage());
-    let dead = mask::unfillable_voxel(state, mask, &permanent).is_some();
+    let dead = mask::cheap_actions_or_dead_end(state, mask).is_err();
     state.undo();
     dead
 }
@@ -538,11 +536,10 @@ fn follow<N: Network>(
             };
             let p = cands[k];
             match mask {
-                Some(m) if !passes_expensive(&mut state, m, &p, cache, analyzer) => {
-                    valid.remove(k);
-                    cands.remove(k);
-                }
-                Some(m) if lookahead && shuts_in(&mut state, m, p) => {
+                Some(m)
+                    if !passes_expensive(&mut state, m, &p, cache, analyzer)
+                        || lookahead && shuts_in(&mut state, m, p) =>
+                {
                     valid.remove(k);
                     cands.remove(k);
                 }

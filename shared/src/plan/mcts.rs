@@ -451,6 +451,25 @@ mod tests {
     /// A column of two voxels with one 1×1 in stock: after the first brick no
     /// action is valid. The dead root ends the search at once, not after a
     /// million idle iterations.
+    #[test]
+    fn a_dead_end_ends_the_search_at_once() {
+        let lib = Library::standard();
+        let d = Dims::new(1, 1, 2).unwrap();
+        let shape = Shape::new("column", d, &[[0, 0, 0], [0, 0, 1]]).unwrap();
+        let mut inventory = Inventory::paper(&lib);
+        for (k, c) in inventory.counts.iter_mut().enumerate() {
+            *c = u32::from(lib.kind(k).studs() == 1);
+        }
+        let state = BuildState::new(lib.clone(), shape, inventory, 60);
+        let mut planner = MctsPlanner::new(Mask::Full, 0);
+        planner.iterations = 1_000_000;
+        let err = planner.plan(state, &mut NodeBudget(u64::MAX)).unwrap_err();
+        let PlanError::Exhausted { nodes, .. } = err else {
+            panic!("{err:?}")
+        };
+        assert!(nodes < 10, "{nodes} iterations");
+    }
+
     /// A start with a cell shut in between two built bricks is dead before
     /// any of its valid actions (the other column's) is tried.
     #[test]
@@ -471,25 +490,6 @@ mod tests {
             panic!("{err:?}")
         };
         assert_eq!(nodes, 1, "only the root");
-    }
-
-    #[test]
-    fn a_dead_end_ends_the_search_at_once() {
-        let lib = Library::standard();
-        let d = Dims::new(1, 1, 2).unwrap();
-        let shape = Shape::new("column", d, &[[0, 0, 0], [0, 0, 1]]).unwrap();
-        let mut inventory = Inventory::paper(&lib);
-        for (k, c) in inventory.counts.iter_mut().enumerate() {
-            *c = u32::from(lib.kind(k).studs() == 1);
-        }
-        let state = BuildState::new(lib.clone(), shape, inventory, 60);
-        let mut planner = MctsPlanner::new(Mask::Full, 0);
-        planner.iterations = 1_000_000;
-        let err = planner.plan(state, &mut NodeBudget(u64::MAX)).unwrap_err();
-        let PlanError::Exhausted { nodes, .. } = err else {
-            panic!("{err:?}")
-        };
-        assert!(nodes < 10, "{nodes} iterations");
     }
 
     /// Selection and the decision pass a dead child by, however often it
