@@ -19,6 +19,7 @@
 //! no threads, files or clocks. Time limits enter as a [`plan::Budget`].
 
 pub mod assembly;
+pub mod audit;
 pub mod brick;
 pub mod colour;
 pub mod env;

@@ -22,6 +22,11 @@ pub const PAPER_MAX_STEPS: usize = 60;
 /// 4.4 s and 0.45 GB, and the cost grows faster than the count.
 pub const STRUCTURE_BRICKS_MAX: usize = 8192;
 
+/// Most part references an LDraw import walks (every type-1 line, once
+/// per time its sub-model is placed): a model that nests sub-models many
+/// times over is refused before it costs unbounded time.
+pub const LDRAW_LINES_MAX: usize = 1_000_000;
+
 /// A lower bound on the steps that cover `cells` voxels with `inventory`:
 /// the largest bricks first, as if every stud could be used. `usize::MAX`
 /// when the inventory holds fewer studs than that.

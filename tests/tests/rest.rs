@@ -610,11 +610,11 @@ fn designs_survive_kill_9_and_running_jobs_are_marked_interrupted() {
     );
     assert_eq!(st, 200);
     let lib = brickplan_shared::brick::Library::standard();
-    let (placements, marks) =
-        brickplan_shared::format::export::read_ldraw(ldr.as_str().unwrap(), &lib).unwrap();
+    let model =
+        brickplan_shared::format::ldraw::import(ldr.as_str().unwrap(), &lib, false).unwrap();
     let stored = brickplan_shared::format::plan::read_plan(&out["plan"], &lib).unwrap();
-    assert_eq!(placements, stored.steps);
-    assert_eq!(marks, stored.steps.len());
+    assert_eq!(model.plan.steps, stored.steps);
+    assert_eq!(model.steps.len(), stored.steps.len());
     for f in ["bricklink", "csv"] {
         let (st, text) = get(
             &s,
@@ -796,9 +796,11 @@ fn painted_designs_colour_their_plans_and_every_export() {
         text.as_str().unwrap().to_string()
     };
     let lib = brickplan_shared::brick::Library::standard();
-    let (_, colours, _) =
-        brickplan_shared::format::export::read_ldraw_coloured(&export("ldraw"), &lib).unwrap();
-    assert_eq!(colours.iter().filter(|c| **c == Some(4)).count(), red);
+    let model = brickplan_shared::format::ldraw::import(&export("ldraw"), &lib, false).unwrap();
+    assert_eq!(
+        model.plan.colours.iter().filter(|c| **c == Some(4)).count(),
+        red
+    );
     assert!(export("bricklink").contains("<COLOR>5</COLOR>"));
     assert!(export("csv").contains(",Red,"));
     // Repainted all white: the plan stays, every export is white.

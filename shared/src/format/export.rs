@@ -1,9 +1,8 @@
 //! Exports of a plan for people and shops: LDraw build instructions (`.ldr`,
 //! one `0 STEP` per placement), a BrickLink wanted list (XML) and a bill of
 //! materials (CSV), each brick in its painted LEGO colour or else its kind's
-//! ([`crate::colour`]); and the LDraw reader that takes such a file back to
-//! placements and colours. Strings in, strings out: the browser runs this
-//! too.
+//! ([`crate::colour`]); [`super::ldraw`] reads such a file back.
+//! Strings in, strings out: the browser runs this too.
 //!
 //! LDraw units: 20 LDU per stud horizontally, 24 LDU per brick layer, −Y up.
 //! A brick part's origin is the centre of its top face, its long side along
@@ -16,13 +15,8 @@ use std::fmt::Write as _;
 
 use crate::brick::Library;
 use crate::colour::{brick_colour, LegoColour};
-use crate::error::{Error, Result};
+use crate::format::ldraw::Frame;
 use crate::format::plan::Plan;
-use crate::placement::Placement;
-
-/// LDU per stud and per layer.
-const STUD: i64 = 20;
-const LAYER: i64 = 24;
 
 /// The plan as an LDraw model with one step per placement.
 pub fn ldraw(plan: &Plan, library: &Library) -> String {
@@ -36,6 +30,17 @@ pub fn ldraw_steps(
     plan: &Plan,
     library: &Library,
     steps: Option<&[std::ops::Range<usize>]>,
+) -> String {
+    ldraw_in_frame(plan, library, steps, &Frame::default())
+}
+
+/// [`ldraw_steps`] in the coordinates of `frame`: an imported model
+/// written back where its author had it.
+pub fn ldraw_in_frame(
+    plan: &Plan,
+    library: &Library,
+    steps: Option<&[std::ops::Range<usize>]>,
+    frame: &Frame,
 ) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "0 {}", plan.shape);
@@ -65,10 +70,7 @@ pub fn ldraw_steps(
     for (i, p) in plan.steps.iter().enumerate() {
         let kind = library.kind(p.kind);
         let (dx, dy) = kind.extent(p.ori);
-        // Centre of the footprint in half-studs keeps it integral.
-        let x = (2 * i64::from(p.x) + i64::from(dx)) * STUD / 2;
-        let z = (2 * i64::from(p.y) + i64::from(dy)) * STUD / 2;
-        let y = -LAYER * (i64::from(p.z) + 1);
+        let [x, y, z] = frame.position(p, library);
         let turned = dy > dx;
         let m = if turned {
             "0 0 1 0 1 0 -1 0 0"
@@ -94,85 +96,6 @@ pub fn ldraw_steps(
         }
     }
     out
-}
-
-/// Reads an LDraw model written by [`ldraw`] (or any model of the library's
-/// parts on the grid): the placements of its type-1 lines in order, and the
-/// number of `0 STEP` lines.
-pub fn read_ldraw(text: &str, library: &Library) -> Result<(Vec<Placement>, usize)> {
-    read_ldraw_coloured(text, library).map(|(steps, _, marks)| (steps, marks))
-}
-
-/// [`read_ldraw`] with each brick's LDraw colour code (`None` where the
-/// code is not a catalogue colour, such as 16, "the parent's colour").
-pub fn read_ldraw_coloured(
-    text: &str,
-    library: &Library,
-) -> Result<(Vec<Placement>, Vec<Option<u32>>, usize)> {
-    let mut steps = Vec::new();
-    let mut colours = Vec::new();
-    let mut step_marks = 0;
-    for (n, line) in text.lines().enumerate() {
-        let at = |what: &str| Error::format(format!("line {}", n + 1), what);
-        let t: Vec<&str> = line.split_whitespace().collect();
-        match t.first() {
-            Some(&"0") if t.get(1) == Some(&"STEP") => step_marks += 1,
-            Some(&"1") => {
-                if t.len() != 15 {
-                    return Err(at("a type-1 line has 15 fields"));
-                }
-                let num = |i: usize| -> Result<i64> {
-                    t[i].parse::<f64>()
-                        .ok()
-                        .filter(|v| v.is_finite() && v.fract() == 0.0)
-                        .map(|v| v as i64)
-                        .ok_or_else(|| {
-                            at("expected integral coordinates and an axis-aligned rotation")
-                        })
-                };
-                let part = t[14].trim_end_matches(".dat").to_ascii_lowercase();
-                let kind = library
-                    .bricks
-                    .iter()
-                    .position(|k| {
-                        k.ldraw.as_deref().map(str::to_ascii_lowercase) == Some(part.clone())
-                    })
-                    .ok_or_else(|| at(&format!("part {part} is not in the library")))?;
-                let (x, y, z) = (num(2)?, num(3)?, num(4)?);
-                let m: Vec<i64> = (5..14).map(num).collect::<Result<_>>()?;
-                let turned = match m.as_slice() {
-                    [1, 0, 0, 0, 1, 0, 0, 0, 1] | [-1, 0, 0, 0, 1, 0, 0, 0, -1] => false,
-                    [0, 0, 1, 0, 1, 0, -1, 0, 0] | [0, 0, -1, 0, 1, 0, 1, 0, 0] => true,
-                    _ => return Err(at("only turns about the vertical axis are supported")),
-                };
-                let k = library.kind(kind);
-                let (a, b) = (k.size[0].min(k.size[1]), k.size[0].max(k.size[1]));
-                // Long side along LDraw X unless turned.
-                let (dx, dy) = if turned { (a, b) } else { (b, a) };
-                let ori = u8::from(k.extent(0) != (dx, dy) && !k.is_square());
-                let x0 = 2 * x - i64::from(dx) * STUD;
-                let z0 = 2 * z - i64::from(dy) * STUD;
-                if x0 % (2 * STUD) != 0 || z0 % (2 * STUD) != 0 || y % LAYER != 0 || y >= 0 {
-                    return Err(at("the brick is off the stud grid"));
-                }
-                let (gx, gy, gz) = (x0 / (2 * STUD), z0 / (2 * STUD), -y / LAYER - 1);
-                let fits = |v: i64| u32::try_from(v).ok();
-                let (Some(gx), Some(gy), Some(gz)) = (fits(gx), fits(gy), fits(gz)) else {
-                    return Err(at(
-                        "the brick is outside the grid (negative studs or layers)",
-                    ));
-                };
-                steps.push(Placement::new(library, kind, gx, gy, gz, ori));
-                colours.push(
-                    t[1].parse::<u32>()
-                        .ok()
-                        .filter(|&c| crate::colour::by_ldraw(c).is_some()),
-                );
-            }
-            _ => {}
-        }
-    }
-    Ok((steps, colours, step_marks))
 }
 
 /// Parts needed: (kind index, its LEGO colour) → count, by kind and then
@@ -236,6 +159,15 @@ pub fn bom_csv(plan: &Plan, library: &Library) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::format::ldraw::import;
+
+    /// The bricks of an LDraw text and its number of steps.
+    fn read_ldraw(text: &str, lib: &Library) -> Result<(Vec<Placement>, usize), String> {
+        import(text, lib, false)
+            .map(|m| (m.plan.steps, m.steps.len()))
+            .map_err(|e| e.to_string())
+    }
+    use crate::placement::Placement;
 
     fn plan() -> (Plan, Library) {
         let lib = Library::standard();
@@ -275,7 +207,8 @@ mod tests {
         // The second 2x4 painted white, the 1x1 red; the rest unpainted.
         plan.colours = vec![None, Some(15), Some(4), None];
         let text = ldraw(&plan, &lib);
-        let (back, colours, _) = read_ldraw_coloured(&text, &lib).unwrap();
+        let m = import(&text, &lib, false).unwrap();
+        let (back, colours) = (m.plan.steps, m.plan.colours);
         assert_eq!(back, plan.steps);
         // Unpainted bricks are written in their kind's colour.
         assert_eq!(colours, vec![Some(0), Some(15), Some(4), Some(25)]);
@@ -296,14 +229,15 @@ mod tests {
         // A code outside the catalogue (16: the parent's colour) reads as
         // unpainted.
         let line = "1 16 20 -24 40 0 0 1 0 1 0 -1 0 0 3001.dat";
-        assert_eq!(read_ldraw_coloured(line, &lib).unwrap().1, vec![None]);
+        assert_eq!(import(line, &lib, false).unwrap().plan.colours, vec![None]);
     }
 
     #[test]
     fn ldraw_reader_rejects_what_is_off_the_grid() {
         let lib = Library::standard();
         for bad in [
-            "1 0 25 -24 40 0 0 1 0 1 0 -1 0 0 3001.dat",
+            // Two bricks on different grids: one is off.
+            "1 0 20 -24 40 0 0 1 0 1 0 -1 0 0 3001.dat\n1 0 25 -48 40 0 0 1 0 1 0 -1 0 0 3001.dat",
             "1 0 20 -24 40 0 0 1 0 1 0 -1 0 0 9999.dat",
             "1 0 20 -24 40 1 0 0 0 0 1 0 1 0 3001.dat",
             "1 0 20 -24",

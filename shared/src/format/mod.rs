@@ -1,6 +1,6 @@
 //! The interchange formats of `docs/formats.md`: shapes, plans (and
 //! structures), brick libraries and inventories, in brickplan's own JSON and in
-//! StableLego's forms; exports (LDraw, BrickLink, CSV) and MagicaVoxel import.
+//! StableLego's forms; exports (LDraw, BrickLink, CSV); LDraw and MagicaVoxel import.
 //!
 //! Readers walk a parsed [`serde_json::Value`] so that every error names the
 //! path of the field that is wrong (`steps[12].ori: expected 0 or 1`). Readers
@@ -9,6 +9,7 @@
 pub mod doc;
 pub mod export;
 mod json;
+pub mod ldraw;
 pub mod library;
 pub mod plan;
 pub mod policy;

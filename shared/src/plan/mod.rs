@@ -7,6 +7,7 @@
 pub mod deploy;
 pub mod explain;
 pub mod mcts;
+pub mod reorder;
 pub mod search;
 
 use std::fmt;

@@ -1,0 +1,239 @@
+//! The audit of an author's build order: an imported model's bricks
+//! replayed in the author's order under a mask, every step that fails
+//! with its constraint, and, where some step fails, the proposal: the same
+//! bricks in an order that passes, as close to the author's as the search
+//! keeps it ([`crate::plan::reorder`]), with the bricks it moved.
+//!
+//! The replay does not stop at the first failure: a brick the mask rejects
+//! for O, the path to the plate, S or U is placed anyway (the author's
+//! model goes on), so every failing step is found, not just the first.
+
+use std::ops::Range;
+
+use crate::brick::{Inventory, Library};
+use crate::env::BuildState;
+use crate::format::ldraw::Model;
+use crate::format::plan::Plan;
+use crate::mask::{check_plan, check_step, Mask, Rejection};
+use crate::plan::reorder::{reorder, ReorderError};
+use crate::plan::Budget;
+use crate::stability::Analyzer;
+
+/// A step of the author's order that the mask rejects.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepFault {
+    /// The brick's place in the author's order (from 0).
+    pub brick: usize,
+    /// The author's step it belongs to (from 0).
+    pub step: usize,
+    /// What rejects it.
+    pub rejection: Rejection,
+}
+
+/// A brick the proposal places elsewhere than the author did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Moved {
+    /// Its place in the author's order (from 0).
+    pub brick: usize,
+    /// Its place in the proposal (from 0).
+    pub to: usize,
+}
+
+/// An order of the model's bricks that passes the mask.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Proposal {
+    /// The author's brick indices in the proposed order.
+    pub order: Vec<usize>,
+    /// The bricks in that order, with their colours.
+    pub plan: Plan,
+    /// Its steps: the author's, split where a moved brick comes in (a
+    /// step is a run of bricks of one author step).
+    pub steps: Vec<Range<usize>>,
+    /// The fewest bricks that, taken out and put back elsewhere, turn the
+    /// author's order into the proposal (those off a longest common
+    /// subsequence of the two), by author index.
+    pub moved: Vec<Moved>,
+    /// The author's steps (from 0) that lose a moved brick.
+    pub changed_steps: Vec<usize>,
+    /// The weakest brick's score after each step (masks with S).
+    pub max_scores: Vec<Option<f64>>,
+}
+
+/// The audit of a model under a mask.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Audit {
+    /// The mask it was replayed with.
+    pub mask: Mask,
+    /// Every step of the author's order the mask rejects, in order.
+    pub faults: Vec<StepFault>,
+    /// Where some step fails: the proposal, or why none was found.
+    pub proposal: Option<Result<Proposal, ReorderError>>,
+}
+
+impl Audit {
+    /// Whether the author's order passes the mask.
+    pub fn valid(&self) -> bool {
+        self.faults.is_empty()
+    }
+}
+
+/// The build state an audit starts from: nothing built, the model's shape
+/// as the target, its bricks as the inventory, one step per brick.
+pub fn start_state(model: &Model, library: &Library) -> BuildState {
+    let mut inventory = Inventory {
+        counts: vec![0; library.len()],
+    };
+    for p in &model.plan.steps {
+        inventory.counts[p.kind] += 1;
+    }
+    BuildState::new(
+        library.clone(),
+        model.shape.clone(),
+        inventory,
+        model.plan.steps.len(),
+    )
+}
+
+/// Replays the author's order under `mask`: every step that fails.
+pub fn replay(model: &Model, library: &Library, mask: Mask, analyzer: &Analyzer) -> Vec<StepFault> {
+    let mut state = start_state(model, library);
+    let mut faults = Vec::new();
+    for (i, p) in model.plan.steps.iter().enumerate() {
+        match check_step(&mut state, p, mask, analyzer) {
+            Ok(_) => {
+                state.apply(*p);
+            }
+            Err(rejection) => {
+                // The author's model goes on past a brick that would fall or
+                // cannot be pressed; one that collides or is out of stock
+                // cannot be placed at all (an import never has one).
+                let placeable = !matches!(
+                    rejection,
+                    Rejection::Collision { .. }
+                        | Rejection::OutsideWorkspace
+                        | Rejection::Inventory { .. }
+                );
+                faults.push(StepFault {
+                    brick: i,
+                    step: model.step_of(i),
+                    rejection,
+                });
+                if placeable {
+                    state.apply(*p);
+                }
+            }
+        }
+    }
+    faults
+}
+
+/// Audits `model` under `mask`: the replay, and where it fails the proposal
+/// within `budget`.
+pub fn audit(
+    model: &Model,
+    library: &Library,
+    mask: Mask,
+    analyzer: &Analyzer,
+    budget: &mut dyn Budget,
+) -> Audit {
+    let faults = replay(model, library, mask, analyzer);
+    let proposal = (!faults.is_empty()).then(|| propose(model, library, mask, analyzer, budget));
+    Audit {
+        mask,
+        faults,
+        proposal,
+    }
+}
+
+/// The proposal: the reordering, re-checked with the mask as the final
+/// arbiter, and what it moved.
+pub fn propose(
+    model: &Model,
+    library: &Library,
+    mask: Mask,
+    analyzer: &Analyzer,
+    budget: &mut dyn Budget,
+) -> Result<Proposal, ReorderError> {
+    let start = start_state(model, library);
+    let order = reorder(&start, &model.plan.steps, mask, analyzer, budget)?;
+    let steps: Vec<_> = order.iter().map(|&i| model.plan.steps[i]).collect();
+    let check = check_plan(start, &steps, mask, analyzer);
+    debug_assert!(check.fault.is_none(), "the reordering passes the mask");
+    let colours = if model.plan.colours.is_empty() {
+        Vec::new()
+    } else {
+        order.iter().map(|&i| model.plan.colour(i)).collect()
+    };
+    let mut groups: Vec<Range<usize>> = Vec::new();
+    for (at, &i) in order.iter().enumerate() {
+        match groups.last_mut() {
+            Some(r) if model.step_of(order[r.start]) == model.step_of(i) => r.end = at + 1,
+            _ => groups.push(at..at + 1),
+        }
+    }
+    let kept = longest_increasing(&order);
+    let mut moved: Vec<Moved> = order
+        .iter()
+        .enumerate()
+        .filter(|&(at, _)| !kept[at])
+        .map(|(to, &brick)| Moved { brick, to })
+        .collect();
+    moved.sort_by_key(|m| m.brick);
+    let mut changed_steps: Vec<usize> = moved.iter().map(|m| model.step_of(m.brick)).collect();
+    changed_steps.dedup();
+    Ok(Proposal {
+        plan: Plan {
+            shape: model.plan.shape.clone(),
+            steps,
+            colours,
+        },
+        steps: groups,
+        moved,
+        changed_steps,
+        max_scores: check.steps.iter().map(|s| s.max_score).collect(),
+        order,
+    })
+}
+
+/// Marks the positions of one longest increasing subsequence of `seq`
+/// (patience sorting, O(n log n)).
+fn longest_increasing(seq: &[usize]) -> Vec<bool> {
+    // tails[l]: position of the smallest tail of an increasing run of
+    // length l + 1; back[i]: the position before i on its run.
+    let mut tails: Vec<usize> = Vec::new();
+    let mut back: Vec<Option<usize>> = vec![None; seq.len()];
+    for (i, &v) in seq.iter().enumerate() {
+        let l = tails.partition_point(|&t| seq[t] < v);
+        back[i] = l.checked_sub(1).map(|p| tails[p]);
+        if l == tails.len() {
+            tails.push(i);
+        } else {
+            tails[l] = i;
+        }
+    }
+    let mut keep = vec![false; seq.len()];
+    let mut at = tails.last().copied();
+    while let Some(i) = at {
+        keep[i] = true;
+        at = back[i];
+    }
+    keep
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fewest_moves_turn_one_order_into_the_other() {
+        let kept = |s: &[usize]| -> Vec<usize> {
+            let k = longest_increasing(s);
+            s.iter().zip(&k).filter(|x| *x.1).map(|x| *x.0).collect()
+        };
+        assert_eq!(kept(&[0, 1, 2, 3]), vec![0, 1, 2, 3]);
+        // One brick delayed: only it moves.
+        assert_eq!(kept(&[0, 2, 3, 1, 4]), vec![0, 2, 3, 4]);
+        assert_eq!(kept(&[3, 2, 1, 0]).len(), 1);
+        assert!(kept(&[]).is_empty());
+    }
+}
