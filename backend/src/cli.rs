@@ -50,8 +50,13 @@ enum Command {
     /// Building instructions from a plan: steps of a few bricks, each checked
     /// in any order a person may place them, with pictures (a booklet).
     Instructions(InstructionsArgs),
-    /// Import a MagicaVoxel .vox model or a StableLego task graph as a shape.
+    /// Import an LDraw model (.ldr, .mpd: the shape and the author's order),
+    /// a MagicaVoxel .vox model or a StableLego task graph as a shape.
     Import(ImportArgs),
+    /// Replay an LDraw model's own build order with the mask: every step
+    /// that fails, and an order that passes, as close to the author's as the
+    /// search keeps it. Exit 0 when the author's order is valid, 1 otherwise.
+    Audit(AuditArgs),
     /// Train a policy with PPO and the action mask on a shape or a set of shapes.
     Train(TrainArgs),
 }
@@ -168,14 +173,47 @@ struct InstructionsArgs {
 
 #[derive(Debug, Args)]
 struct ImportArgs {
-    /// A MagicaVoxel `.vox` file or a StableLego task graph (`.json`).
+    /// An LDraw model (`.ldr`, `.mpd`), a MagicaVoxel `.vox` file or a
+    /// StableLego task graph (`.json`).
     model: PathBuf,
     /// The shape file to write.
     #[arg(short, long, value_name = "SHAPE.json")]
     output: PathBuf,
-    /// The shape's name (default: the file's stem).
+    /// The shape's name (default: an LDraw model's own, else the file's stem).
     #[arg(long)]
     name: Option<String>,
+    /// LDraw: also write the author's order as a plan (its colours kept).
+    #[arg(long, value_name = "PLAN.json")]
+    plan_out: Option<PathBuf>,
+    /// LDraw: import the supported bricks and list what was left out,
+    /// rather than fail listing every unsupported line.
+    #[arg(long)]
+    skip_unsupported: bool,
+}
+
+#[derive(Debug, Args)]
+struct AuditArgs {
+    /// The LDraw model (`.ldr`, `.mpd`).
+    model: PathBuf,
+    /// The mask to replay it with: intuitive, operable, heuristic, full or robot.
+    #[arg(long, default_value = "full", value_parser = parse_mask)]
+    mask: Mask,
+    /// Write the proposed order as a plan.
+    #[arg(short, long, value_name = "PLAN.json")]
+    output: Option<PathBuf>,
+    /// Write the model with its bricks and steps in the proposed order
+    /// (flattened, in the author's coordinates).
+    #[arg(long, value_name = "FIXED.ldr")]
+    ldraw_out: Option<PathBuf>,
+    /// Seconds the search for a proposal may take.
+    #[arg(long, default_value_t = 10.0)]
+    time_limit: f64,
+    /// Import the supported bricks and audit those, listing what was left out.
+    #[arg(long)]
+    skip_unsupported: bool,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Debug, Args)]
@@ -449,6 +487,7 @@ pub fn run(args: Vec<OsString>, out: &mut dyn Write, err: &mut dyn Write) -> i32
         Command::Export(a) => export(a, out),
         Command::Instructions(a) => instructions(a, out),
         Command::Import(a) => import(a, out),
+        Command::Audit(a) => audit(a, out),
         Command::Train(a) => train(a, out, err),
     };
     match result {
@@ -861,7 +900,167 @@ fn instructions(a: InstructionsArgs, out: &mut dyn Write) -> Result<i32, VerbErr
     Ok(0)
 }
 
+/// Reads an LDraw model named on the command line: any import error is
+/// bad input, every unsupported line listed.
+fn read_model(
+    path: &Path,
+    library: &Library,
+    skip_unsupported: bool,
+    name: Option<&str>,
+) -> Result<brickplan_shared::format::ldraw::Model, InputError> {
+    let text = io::ldraw_text(path)?;
+    ops::import_ldraw(&text, library, skip_unsupported, name).map_err(|e| {
+        let hint = if matches!(
+            e,
+            brickplan_shared::format::ldraw::ImportError::Unsupported(_)
+        ) {
+            " (--skip-unsupported imports the rest)"
+        } else {
+            ""
+        };
+        InputError(format!("{}: {e}{hint}", path.display()))
+    })
+}
+
+/// Says what an import left out.
+fn report_dropped(
+    out: &mut dyn Write,
+    dropped: &[brickplan_shared::format::ldraw::Unsupported],
+) -> std::io::Result<()> {
+    if !dropped.is_empty() {
+        writeln!(out, "left out {} unsupported lines:", dropped.len())?;
+        for u in dropped {
+            writeln!(out, "  {u}")?;
+        }
+    }
+    Ok(())
+}
+
+fn import_ldraw(a: ImportArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
+    let library = Library::standard();
+    let m = read_model(&a.model, &library, a.skip_unsupported, a.name.as_deref())?;
+    let answer = ops::import_answer(&m, &library);
+    io::write(&a.output, &io::json_text(&answer.shape, false))?;
+    if let Some(p) = &a.plan_out {
+        io::write(p, &io::json_text(&answer.plan, true))?;
+    }
+    let d = m.shape.dims();
+    write!(
+        out,
+        "imported {} bricks in {} step{} ({} voxels, {}x{}x{}) into {}",
+        m.plan.steps.len(),
+        m.steps.len(),
+        if m.steps.len() == 1 { "" } else { "s" },
+        m.shape.voxels.len(),
+        d.x,
+        d.y,
+        d.z,
+        a.output.display()
+    )?;
+    match &a.plan_out {
+        Some(p) => writeln!(out, "; the author's order into {}", p.display())?,
+        None => writeln!(out)?,
+    }
+    report_dropped(out, &m.dropped)?;
+    Ok(0)
+}
+
+fn audit(a: AuditArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
+    let library = Library::standard();
+    let limit = io::time_limit(a.time_limit)?;
+    let m = read_model(&a.model, &library, a.skip_unsupported, None)?;
+    let mut clock = Clock::new(limit, None);
+    let (doc, fixed) = ops::audit_model(&m, &library, a.mask, &mut clock);
+    if let (Some(path), Some(p)) = (&a.output, &doc.proposal) {
+        io::write(path, &io::json_text(&p.plan, true))?;
+    }
+    if let (Some(path), Some(text)) = (&a.ldraw_out, &fixed) {
+        io::write(path, text)?;
+    }
+    if a.json {
+        writeln!(out, "{}", io::json_text(&doc, true).trim_end())?;
+        return Ok(if doc.valid { 0 } else { 1 });
+    }
+    report_dropped(out, &m.dropped)?;
+    if doc.valid {
+        writeln!(
+            out,
+            "valid: the author's order of {} bricks in {} steps passes the {} mask",
+            doc.bricks, doc.steps, doc.mask
+        )?;
+        return Ok(0);
+    }
+    writeln!(
+        out,
+        "invalid: {} of the {} bricks fail the {} mask in the author's order:",
+        doc.faults.len(),
+        doc.bricks,
+        doc.mask
+    )?;
+    const SHOWN: usize = 20;
+    for f in doc.faults.iter().take(SHOWN) {
+        writeln!(out, "  {}", f.message)?;
+    }
+    if doc.faults.len() > SHOWN {
+        writeln!(
+            out,
+            "  and {} more (--json lists all)",
+            doc.faults.len() - SHOWN
+        )?;
+    }
+    match (&doc.proposal, &doc.no_proposal) {
+        (Some(p), _) => {
+            let steps: Vec<String> = p
+                .changed_steps
+                .iter()
+                .map(|s| (s + 1).to_string())
+                .collect();
+            writeln!(
+                out,
+                "proposed order: {} of {} bricks moved (steps {} changed); it passes the {} mask",
+                p.moved.len(),
+                doc.bricks,
+                steps.join(", "),
+                doc.mask
+            )?;
+            for mv in p.moved.iter().take(SHOWN) {
+                writeln!(
+                    out,
+                    "  brick {} (line {}) goes {}",
+                    mv.brick + 1,
+                    mv.line,
+                    match mv.to {
+                        0 => "first".to_string(),
+                        to => format!("after brick {}", p.order[to - 1] + 1),
+                    }
+                )?;
+            }
+            if p.moved.len() > SHOWN {
+                writeln!(out, "  and {} more", p.moved.len() - SHOWN)?;
+            }
+            for (flag, path) in [("plan", &a.output), ("model", &a.ldraw_out)] {
+                if let Some(path) = path {
+                    writeln!(out, "{flag} written to {}", path.display())?;
+                }
+            }
+        }
+        (None, Some(why)) => writeln!(out, "no order proposed: {why}")?,
+        (None, None) => {}
+    }
+    Ok(1)
+}
+
 fn import(a: ImportArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
+    if io::is_ldraw(&a.model) {
+        return import_ldraw(a, out);
+    }
+    if a.plan_out.is_some() || a.skip_unsupported {
+        return Err(InputError(format!(
+            "{}: --plan-out and --skip-unsupported are for LDraw models (.ldr, .mpd)",
+            a.model.display()
+        ))
+        .into());
+    }
     let name = a.name.clone().unwrap_or_else(|| {
         a.model
             .file_stem()

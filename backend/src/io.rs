@@ -65,6 +65,23 @@ pub fn read_json(path: &Path) -> Result<Value, InputError> {
     read_json_limited(path, DOCUMENT_MAX_BYTES)
 }
 
+/// The text of an LDraw model (at most [`DOCUMENT_MAX_BYTES`]). LDraw files
+/// written by older editors are not always UTF-8 (an author's name in
+/// Latin-1): bytes that are not read as U+FFFD, which only comments hold.
+pub fn ldraw_text(path: &Path) -> Result<String, InputError> {
+    let bytes = read_bytes(path, DOCUMENT_MAX_BYTES)?;
+    Ok(String::from_utf8_lossy(&bytes).into_owned())
+}
+
+/// Whether `path` names an LDraw model (`.ldr`, `.mpd`, `.dat`).
+pub fn is_ldraw(path: &Path) -> bool {
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+        ["ldr", "mpd", "dat"]
+            .iter()
+            .any(|x| e.eq_ignore_ascii_case(x))
+    })
+}
+
 /// The library (standard unless a file is given) and the inventory counts the
 /// library file carried, if any.
 pub fn library(path: Option<&Path>) -> Result<(Library, Option<Inventory>), InputError> {

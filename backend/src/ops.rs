@@ -5,12 +5,16 @@
 
 use std::time::Instant;
 
+use brickplan_shared::audit;
 use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::BuildState;
 use brickplan_shared::format::doc::{
-    CheckReport, CheckedStep, FaultDoc, GeneratedDoc, ManipulationDoc, PlacementDoc, PlanDoc,
-    StabilityReport,
+    AuditAnswer, AuditFaultDoc, CheckReport, CheckedStep, FaultDoc, GeneratedDoc, ImportAnswer,
+    ManipulationDoc, MovedDoc, PlacementDoc, PlanDoc, ProposalDoc, StabilityReport, StepRangeDoc,
+    UnsupportedLineDoc,
 };
+use brickplan_shared::format::export::ldraw_in_frame;
+use brickplan_shared::format::ldraw::{self, ImportError, Model, Unsupported};
 use brickplan_shared::format::plan::{
     structure_assembly, write_outcome, write_plan, Plan, PlanReport,
 };
@@ -437,4 +441,145 @@ pub fn start_state(
     let (inventory, max_steps) =
         brickplan_shared::limits::resolve(&target, &library, inventory, max_steps);
     BuildState::new(library, target, inventory, max_steps)
+}
+
+/// The lines an import left out, as documents.
+fn unsupported_docs(lines: &[Unsupported]) -> Vec<UnsupportedLineDoc> {
+    lines
+        .iter()
+        .map(|u| UnsupportedLineDoc {
+            line: u.line,
+            part: u.part.clone(),
+            reason: u.reason.clone(),
+        })
+        .collect()
+}
+
+/// An import's failure as a `422` detail: every unsupported line.
+pub fn unsupported_detail(e: &ImportError) -> Option<Vec<UnsupportedLineDoc>> {
+    match e {
+        ImportError::Unsupported(u) => Some(unsupported_docs(u)),
+        ImportError::Invalid(_) => None,
+    }
+}
+
+/// Reads an LDraw model; `name` replaces its own.
+pub fn import_ldraw(
+    text: &str,
+    library: &Library,
+    skip_unsupported: bool,
+    name: Option<&str>,
+) -> Result<Model, ImportError> {
+    let mut m = ldraw::import(text, library, skip_unsupported)?;
+    if let Some(n) = name {
+        m.name = n.to_string();
+        m.shape.name = n.to_string();
+        m.plan.shape = n.to_string();
+    }
+    Ok(m)
+}
+
+/// A plan document of `plan` whose bricks are the model's stock.
+fn model_plan_doc(
+    model: &Model,
+    plan: &Plan,
+    library: &Library,
+    mask: &str,
+    planner: &str,
+    scores: &[Option<f64>],
+) -> PlanDoc {
+    let inventory = audit::start_state(model, library).inventory;
+    write_plan(
+        &PlanReport {
+            plan,
+            mask,
+            planner,
+            seed: 0,
+            inventory: &inventory,
+            step_scores: scores,
+            manipulations: &[],
+        },
+        library,
+    )
+}
+
+/// The import's answer: shape, the author's order, steps, lines, what was
+/// left out, the frame.
+pub fn import_answer(model: &Model, library: &Library) -> ImportAnswer {
+    ImportAnswer {
+        shape: brickplan_shared::format::shape::write_shape(&model.shape),
+        plan: model_plan_doc(model, &model.plan, library, Mask::VANILLA, "author", &[]),
+        steps: StepRangeDoc::all(&model.steps),
+        lines: model.lines.clone(),
+        dropped: unsupported_docs(&model.dropped),
+        frame: [model.frame.x, model.frame.y, model.frame.z],
+    }
+}
+
+/// Audits the author's order of `model` under `mask` (the proposal's
+/// search within `budget`): the report and, where one was found, the
+/// proposal as an LDraw model in the author's frame.
+pub fn audit_model(
+    model: &Model,
+    library: &Library,
+    mask: Mask,
+    budget: &mut dyn Budget,
+) -> (AuditAnswer, Option<String>) {
+    let a = audit::audit(model, library, mask, &Analyzer::new(), budget);
+    let faults = a
+        .faults
+        .iter()
+        .map(|f| {
+            let (weakest, score) = match f.rejection {
+                Rejection::Stability { brick, score, .. } => (Some(brick), Some(score)),
+                _ => (None, None),
+            };
+            AuditFaultDoc {
+                brick: f.brick,
+                line: model.lines[f.brick],
+                step: f.step,
+                placement: PlacementDoc::of(&model.plan.steps[f.brick], library),
+                constraint: f.rejection.constraint().name().to_string(),
+                message: audit::describe(model, library, f),
+                weakest,
+                score,
+            }
+        })
+        .collect();
+    let (proposal, no_proposal, text) = match &a.proposal {
+        None => (None, None, None),
+        Some(Err(e)) => (None, Some(e.to_string()), None),
+        Some(Ok(p)) => {
+            let doc = ProposalDoc {
+                plan: model_plan_doc(model, &p.plan, library, mask.name(), "audit", &p.max_scores),
+                order: p.order.clone(),
+                steps: StepRangeDoc::all(&p.steps),
+                moved: p
+                    .moved
+                    .iter()
+                    .map(|m| MovedDoc {
+                        brick: m.brick,
+                        line: model.lines[m.brick],
+                        to: m.to,
+                    })
+                    .collect(),
+                changed_steps: p.changed_steps.clone(),
+            };
+            let text = ldraw_in_frame(&p.plan, library, Some(&p.steps), &model.frame);
+            (Some(doc), None, Some(text))
+        }
+    };
+    (
+        AuditAnswer {
+            valid: a.valid(),
+            mask: mask.name().to_string(),
+            bricks: model.plan.steps.len(),
+            steps: model.steps.len(),
+            faults,
+            proposal,
+            no_proposal,
+            dropped: unsupported_docs(&model.dropped),
+        },
+        text,
+    )
 }

@@ -1148,3 +1148,132 @@ fn instructions_write_a_booklet_and_reject_bad_options() {
         "step 1 of the plan fails the full mask",
     );
 }
+
+fn ldraw(name: &str) -> String {
+    assets().join("ldraw").join(name).display().to_string()
+}
+
+#[test]
+fn an_ldraw_model_imports_to_its_shape_and_the_authors_order() {
+    let dir = out_dir("import-ldraw");
+    std::fs::create_dir_all(&dir).unwrap();
+    let shape = dir.join("gate.json");
+    let plan = dir.join("gate.plan.json");
+    let (s, p) = (shape.to_str().unwrap(), plan.to_str().unwrap());
+    let o = run(&["import", &ldraw("submodels.mpd"), "-o", s, "--plan-out", p]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.starts_with("imported 7 bricks in 3 steps (28 voxels, 8x2x4)"),
+        "{text}"
+    );
+    // The author's order is a plan of that shape: check replays it.
+    let o = run(&["check", s, p]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    assert_eq!(doc["planner"], "author");
+    assert_eq!(doc["steps"][0]["colour"], 1);
+    assert_eq!(doc["steps"][6]["colour"], 14);
+    // Unsupported lines: exit 2 naming each, or imported without them.
+    let o = run(&["import", &ldraw("unsupported.ldr"), "-o", s]);
+    assert_bad_input(&o, "4 unsupported lines: line 4 (3062b.dat)");
+    assert!(stderr(&o).contains("line 7 (wheel.ldr)"));
+    assert!(stderr(&o).contains("--skip-unsupported"));
+    let o = run(&[
+        "import",
+        &ldraw("tilted.ldr"),
+        "-o",
+        s,
+        "--skip-unsupported",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("left out 3 unsupported lines"), "{text}");
+    assert!(
+        text.contains("line 4 (3001.dat): tilted or mirrored"),
+        "{text}"
+    );
+    // LDraw-only flags on another format are bad input.
+    let vox = tmp("x.json", "{\"size\": [1, 1, 1], \"voxels\": [[0,0,0]]}");
+    let o = run(&["import", vox.to_str().unwrap(), "-o", s, "--plan-out", p]);
+    assert_bad_input(&o, "are for LDraw models");
+}
+
+#[test]
+fn audit_exits_0_for_a_valid_order_and_1_with_a_proposal_that_checks() {
+    let o = run(&["audit", &ldraw("valid.ldr")]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("valid: the author's order of 8 bricks"));
+    let dir = out_dir("audit");
+    std::fs::create_dir_all(&dir).unwrap();
+    let plan = dir.join("fixed.plan.json");
+    let fixed = dir.join("fixed.ldr");
+    let o = run(&[
+        "audit",
+        &ldraw("collapses.ldr"),
+        "-o",
+        plan.to_str().unwrap(),
+        "--ldraw-out",
+        fixed.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains(
+            "brick 5 (line 12, 1x8) in step 3: stability: brick 1 (line 6, 1x1) scores 1.0000"
+        ),
+        "{text}"
+    );
+    assert!(
+        text.contains("brick 8 (line 16, 1x1) in step 4: operability"),
+        "{text}"
+    );
+    assert!(
+        text.contains("2 of 8 bricks moved (steps 2, 3 changed)"),
+        "{text}"
+    );
+    // The reordered model audits valid; the plan checks against the shape
+    // the model imports to.
+    let o = run(&["audit", fixed.to_str().unwrap()]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let shape = dir.join("shape.json");
+    let o = run(&[
+        "import",
+        &ldraw("collapses.ldr"),
+        "-o",
+        shape.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = run(&["check", shape.to_str().unwrap(), plan.to_str().unwrap()]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    // The JSON report: every fault with its constraint, the proposal.
+    let o = run(&["audit", &ldraw("collapses.ldr"), "--json", "--mask", "full"]);
+    assert_eq!(o.status.code(), Some(1));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(doc["valid"], false);
+    assert_eq!(doc["faults"][0]["constraint"], "stability");
+    assert_eq!(doc["faults"][0]["weakest"], 0);
+    assert_eq!(doc["faults"][1]["constraint"], "operability");
+    assert_eq!(
+        doc["proposal"]["order"],
+        serde_json::json!([0, 1, 2, 5, 6, 7, 3, 4])
+    );
+    // Bad input: exit 2.
+    assert_bad_input(&run(&["audit", &ldraw("tilted.ldr")]), "tilted or mirrored");
+    assert_bad_input(
+        &run(&["audit", &ldraw("valid.ldr"), "--time-limit", "0"]),
+        "--time-limit",
+    );
+    assert_bad_input(&run(&["audit", "/nonexistent.ldr"]), "cannot read");
+}

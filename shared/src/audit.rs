@@ -127,6 +127,33 @@ pub fn replay(model: &Model, library: &Library, mask: Mask, analyzer: &Analyzer)
     faults
 }
 
+/// A fault in words, numbered as people count (bricks and steps from 1):
+/// "brick 5 (line 12, 1x8) in step 3: S, brick 1 (line 6) scores 1.0000
+/// (…)".
+pub fn describe(model: &Model, library: &Library, f: &StepFault) -> String {
+    let name = |b: usize| {
+        let line = model.lines.get(b).copied().unwrap_or(0);
+        let kind = &library.kind(model.plan.steps[b].kind).name;
+        format!("brick {} (line {line}, {kind})", b + 1)
+    };
+    let why = match &f.rejection {
+        Rejection::Stability {
+            brick,
+            score,
+            failure,
+        } => {
+            let mut s = format!("stability: {} scores {score:.4}", name(*brick));
+            if let Some(why) = failure {
+                s.push_str(&format!(" ({why})"));
+            }
+            s
+        }
+        Rejection::Collision { brick, .. } => format!("collision: it overlaps {}", name(*brick)),
+        r => r.to_string(),
+    };
+    format!("{} in step {}: {why}", name(f.brick), f.step + 1)
+}
+
 /// Audits `model` under `mask`: the replay, and where it fails the proposal
 /// within `budget`.
 pub fn audit(
