@@ -1278,3 +1278,112 @@ fn slow_idle_and_oversized_clients_are_cut_off() {
         "a body that never arrives: {answer}"
     );
 }
+
+fn ldraw_fixture(name: &str) -> String {
+    std::fs::read_to_string(assets().join("ldraw").join(name)).unwrap()
+}
+
+#[test]
+fn ldraw_models_import_and_their_orders_are_audited() {
+    let data = temp_dir("ldraw");
+    let s = Server::start(&data);
+    let (_, doc) = get(&s, "/api/v1/openapi.json");
+    for p in ["/api/v1/import", "/api/v1/audit"] {
+        assert!(doc["paths"].get(p).is_some(), "OpenAPI lists {p}");
+    }
+    // Import: the shape, the author's order with colours, its steps.
+    let (st, m) = post(
+        &s,
+        "/api/v1/import",
+        &json!({ "ldraw": ldraw_fixture("submodels.mpd") }),
+    );
+    assert_eq!(st, 200, "{m}");
+    assert_eq!(m["shape"]["name"], "main");
+    assert_eq!(m["shape"]["size"], json!([8, 2, 4]));
+    assert_eq!(m["plan"]["steps"].as_array().unwrap().len(), 7);
+    assert_eq!(m["plan"]["steps"][3]["colour"], 4);
+    assert_eq!(m["steps"][1], json!({ "start": 3, "end": 6 }));
+    assert_eq!(m["lines"][6], 9);
+    // The author's order is a plan of that shape: /check replays it.
+    let (st, c) = post(
+        &s,
+        "/api/v1/check",
+        &json!({ "shape": m["shape"], "plan": m["plan"] }),
+    );
+    assert_eq!((st, &c["valid"]), (200, &json!(true)), "{c}");
+    // Unsupported lines: 422 listing every one, or left out on request.
+    let text = ldraw_fixture("unsupported.ldr");
+    let (st, e) = post(&s, "/api/v1/import", &json!({ "ldraw": text }));
+    assert_error(&e, st, 422);
+    let lines: Vec<_> = e["detail"]["lines"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l["line"].as_u64().unwrap())
+        .collect();
+    assert_eq!(lines, vec![4, 5, 6, 7], "{e}");
+    assert_eq!(e["detail"]["lines"][0]["part"], "3062b.dat");
+    let (st, m) = post(
+        &s,
+        "/api/v1/import",
+        &json!({ "ldraw": text, "skip_unsupported": true, "name": "kept" }),
+    );
+    assert_eq!(st, 200, "{m}");
+    assert_eq!(m["dropped"].as_array().unwrap().len(), 4);
+    assert_eq!(m["shape"]["name"], "kept");
+    // Audit: a valid order, and one that collapses with its proposal.
+    let (st, a) = post(
+        &s,
+        "/api/v1/audit",
+        &json!({ "ldraw": ldraw_fixture("valid.ldr") }),
+    );
+    assert_eq!((st, &a["valid"]), (200, &json!(true)), "{a}");
+    assert!(a.get("proposal").is_none());
+    let (st, a) = post(
+        &s,
+        "/api/v1/audit",
+        &json!({ "ldraw": ldraw_fixture("collapses.ldr"), "mask": "full" }),
+    );
+    assert_eq!((st, &a["valid"]), (200, &json!(false)), "{a}");
+    assert_eq!(a["faults"][0]["brick"], 4);
+    assert_eq!(a["faults"][0]["constraint"], "stability");
+    assert!(a["faults"][0]["score"].as_f64().unwrap() >= 0.99);
+    assert_eq!(a["faults"][1]["constraint"], "operability");
+    assert_eq!(a["proposal"]["moved"].as_array().unwrap().len(), 2);
+    assert_eq!(a["proposal"]["plan"]["mask"], "full");
+    let (st, c) = post(
+        &s,
+        "/api/v1/check",
+        &json!({ "shape": post(&s, "/api/v1/import", &json!({ "ldraw": ldraw_fixture("collapses.ldr") })).1["shape"], "plan": a["proposal"]["plan"] }),
+    );
+    assert_eq!((st, &c["valid"]), (200, &json!(true)), "{c}");
+    // Bad requests: 4xx with a message.
+    for (path, body, needle) in [
+        (
+            "/api/v1/audit",
+            json!({ "ldraw": ldraw_fixture("valid.ldr"), "mask": "strong" }),
+            "unknown mask",
+        ),
+        (
+            "/api/v1/audit",
+            json!({ "ldraw": ldraw_fixture("valid.ldr"), "time_limit_s": 0 }),
+            "time_limit_s",
+        ),
+        (
+            "/api/v1/audit",
+            json!({ "ldraw": ldraw_fixture("tilted.ldr") }),
+            "tilted or mirrored",
+        ),
+        ("/api/v1/import", json!({ "ldraw": "" }), "no model"),
+        ("/api/v1/import", json!({ "ldraw": 7 }), "ldraw"),
+        (
+            "/api/v1/import",
+            json!({ "ldraw": ldraw_fixture("valid.ldr"), "name": "" }),
+            "name",
+        ),
+    ] {
+        let (st, e) = post(&s, path, &body);
+        assert_error(&e, st, 422);
+        assert!(e.to_string().contains(needle), "{path} {body}: {e}");
+    }
+}

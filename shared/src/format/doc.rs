@@ -998,9 +998,10 @@ pub struct AuditRequest {
     /// As for `POST /import`.
     #[serde(default)]
     pub skip_unsupported: bool,
-    /// Seconds the search for a proposal may take (default 10).
+    /// Seconds the search for a proposal may take (default 10, at most
+    /// 60).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub time_limit: Option<f64>,
+    pub time_limit_s: Option<f64>,
 }
 
 #[cfg(test)]

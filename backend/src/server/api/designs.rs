@@ -33,7 +33,7 @@ pub struct DesignUpdate {
     pub notes: Option<String>,
 }
 
-fn check_name(name: &str) -> Result<(), ApiError> {
+pub(super) fn check_name(name: &str) -> Result<(), ApiError> {
     if name.trim().is_empty() || name.chars().count() > NAME_MAX {
         return Err(ApiError::invalid(
             "name",

@@ -1,7 +1,8 @@
 //! The REST API under `/api/v1`, a module and a router per resource:
 //! [`solve`] (plan, check, stability, mask, generate), [`designs`] (and
 //! their stored plans and exports), [`jobs`] (plan and training jobs, their
-//! Server-Sent Events) and [`policies`]. Handlers are thin: they parse the
+//! Server-Sent Events), [`policies`] and [`models`] (LDraw import and the
+//! audit of an author's order). Handlers are thin: they parse the
 //! interchange formats with the shared crate, hand solves to the pool, and
 //! answer JSON. Here: the limits every resource shares, the request
 //! helpers, health, the library and the OpenAPI document (generated from the
@@ -9,6 +10,7 @@
 
 pub mod designs;
 pub mod jobs;
+pub mod models;
 pub mod policies;
 pub mod rules;
 pub mod solve;
@@ -120,6 +122,8 @@ fn at_most_steps(plan: &Plan, field: &str) -> Result<(), ApiError> {
         jobs::job_events,
         policies::list_policies,
         policies::get_policy,
+        models::import,
+        models::audit,
     ),
     components(schemas(
         PlanRequest,
@@ -268,6 +272,7 @@ pub fn router() -> Router<Arc<AppState>> {
         .merge(designs::router())
         .merge(jobs::router())
         .merge(policies::router())
+        .merge(models::router())
 }
 
 /// `GET /health`'s answer.

@@ -196,6 +196,19 @@ fn rules(library: &Library) -> Vec<(&'static str, &'static str, Value)> {
             "plan",
             plan("The plan document as it was posted."),
         ),
+        ("AuditRequest", "mask", json!({ "enum": masks() })),
+        (
+            "AuditRequest",
+            "time_limit_s",
+            json!({
+                "exclusiveMinimum": 0, "maximum": super::models::AUDIT_LIMIT_S,
+                "description": format!(
+                    "Seconds the search for a proposal may take (default {}; at most {}).",
+                    super::DEFAULT_LIMIT_S, super::models::AUDIT_LIMIT_S
+                ),
+            }),
+        ),
+        ("ImportRequest", "name", name()),
         ("TrainRequest", "kind", json!({ "enum": ["train"] })),
         ("TrainRequest", "mask", json!({ "enum": mask_or_vanilla() })),
         ("TrainRequest", "network", json!({ "enum": networks })),
