@@ -182,6 +182,7 @@ pub fn propose(
     budget: &mut dyn Budget,
 ) -> Result<Proposal, ReorderError> {
     let start = start_state(model, library);
+    finished_model(&start, &model.plan.steps, mask, analyzer)?;
     let order = reorder(&start, &model.plan.steps, mask, analyzer, budget)?;
     let steps: Vec<_> = order.iter().map(|&i| model.plan.steps[i]).collect();
     let check = check_plan(start, &steps, mask, analyzer);
@@ -220,6 +221,36 @@ pub fn propose(
         max_scores: check.steps.iter().map(|s| s.max_score).collect(),
         order,
     })
+}
+
+/// What no order can mend: a brick of the finished model not linked to
+/// the plate (where the mask wants every brick linked), or a finished
+/// model that fails S (the step that completes its failing part fails in
+/// any order). Spares the search a hopeless walk through every order.
+fn finished_model(
+    start: &BuildState,
+    bricks: &[crate::placement::Placement],
+    mask: Mask,
+    analyzer: &Analyzer,
+) -> Result<(), ReorderError> {
+    if !mask.needs_path_to_plate() {
+        return Ok(());
+    }
+    let mut state = start.clone();
+    for p in bricks {
+        state.apply(*p);
+    }
+    if let Some(brick) = (0..bricks.len()).find(|&b| !state.is_grounded(b)) {
+        return Err(ReorderError::Floating { brick });
+    }
+    if mask.runs_stability() {
+        let a = analyzer.analyse(&state.assembly);
+        if !a.passes() {
+            let (brick, score) = a.weakest().unwrap_or((0, 1.0));
+            return Err(ReorderError::Unstable { brick, score });
+        }
+    }
+    Ok(())
 }
 
 /// Marks the positions of one longest increasing subsequence of `seq`

@@ -10,6 +10,7 @@ use brickplan_shared::format::ldraw::{import, Frame, ImportError, Model};
 use brickplan_shared::format::{self, plan::read_plan};
 use brickplan_shared::mask::{check_plan, Mask, Rejection};
 use brickplan_shared::placement::Placement;
+use brickplan_shared::plan::reorder::ReorderError;
 use brickplan_shared::plan::NodeBudget;
 use brickplan_shared::stability::Analyzer;
 
@@ -206,6 +207,36 @@ fn an_order_that_collapses_is_caught_at_its_step_and_reordered() {
     // Colours follow their bricks.
     assert_eq!(p.plan.colour(3), Some(4));
     assert_eq!(p.plan.colour(7), Some(14));
+    // Without its second foot the finished staircase falls: no order can
+    // pass, and the audit says so at once rather than search every order.
+    let text = fixture("collapses.ldr");
+    let cut = text.lines().take(12).collect::<Vec<_>>().join("\n");
+    let alone = import(&cut, &lib, false).unwrap();
+    assert_eq!(alone.plan.steps.len(), 5);
+    let a = audit::audit(
+        &alone,
+        &lib,
+        Mask::Full,
+        &Analyzer::new(),
+        &mut NodeBudget(10_000),
+    );
+    match a.proposal {
+        Some(Err(ReorderError::Unstable { brick: 0, score })) => assert!(score >= 0.99),
+        other => panic!("expected an unstable finished model, got {other:?}"),
+    }
+    // A brick in the air: no order links it to the plate.
+    let floating =
+        "1 4 0 0 0 1 0 0 0 1 0 0 0 1 3005.dat\n1 4 40 -48 0 1 0 0 0 1 0 0 0 1 3005.dat\n";
+    let m2 = import(floating, &lib, false).unwrap();
+    let a = audit::audit(
+        &m2,
+        &lib,
+        Mask::Heuristic,
+        &Analyzer::new(),
+        &mut NodeBudget(10_000),
+    );
+    assert_eq!(a.faults.len(), 1);
+    assert_eq!(a.proposal, Some(Err(ReorderError::Floating { brick: 1 })));
     // Without S the staircase stands; only the shut-in column brick fails.
     let weak = audit::audit(
         &m,

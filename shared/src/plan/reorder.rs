@@ -21,7 +21,7 @@ use crate::stability::Analyzer;
 use super::Budget;
 
 /// Why no order was found.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum ReorderError {
     /// The budget ran out; the longest valid prefix placed this many bricks.
     TimeLimit {
@@ -29,6 +29,20 @@ pub enum ReorderError {
         best: usize,
         /// Search nodes.
         nodes: u64,
+    },
+    /// The finished model has a brick not linked to the plate: no order
+    /// can pass a mask that wants every brick linked.
+    Floating {
+        /// The brick (its index in the given order).
+        brick: usize,
+    },
+    /// The finished model itself fails S: whatever the order, the step
+    /// that completes the failing part fails.
+    Unstable {
+        /// The weakest brick (its index in the given order).
+        brick: usize,
+        /// Its score.
+        score: f64,
     },
     /// No order of these bricks passes the mask.
     Exhausted {
@@ -45,6 +59,16 @@ impl std::fmt::Display for ReorderError {
             ReorderError::TimeLimit { best, nodes } => write!(
                 f,
                 "the time limit ran out after {nodes} search nodes (the longest valid start placed {best} bricks)"
+            ),
+            ReorderError::Floating { brick } => write!(
+                f,
+                "brick {} is not linked to the plate in the finished model, so no order can pass",
+                brick + 1
+            ),
+            ReorderError::Unstable { brick, score } => write!(
+                f,
+                "the finished model itself does not stand (brick {} scores {score:.4}), so no order can pass",
+                brick + 1
             ),
             ReorderError::Exhausted { best, nodes } => write!(
                 f,

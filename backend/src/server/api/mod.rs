@@ -416,6 +416,15 @@ mod tests {
         ("RobotModel", "## Robot model"),
         ("Volume", "## Robot model"),
         ("Grasp", "## Robot model"),
+        ("ImportAnswer", "## LDraw import"),
+        ("ImportRequest", "## LDraw import"),
+        ("StepRangeDoc", "## LDraw import"),
+        ("UnsupportedLineDoc", "## LDraw import"),
+        ("AuditRequest", "## LDraw import"),
+        ("AuditAnswer", "## LDraw import"),
+        ("AuditFaultDoc", "## LDraw import"),
+        ("ProposalDoc", "## LDraw import"),
+        ("MovedDoc", "## LDraw import"),
     ];
 
     /// Request and answer bodies of one endpoint each, documented by the
