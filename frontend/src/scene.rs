@@ -25,8 +25,10 @@ pub struct SceneKey {
     /// The design's voxels: how many, and a hash of them; a hash of their
     /// paint.
     pub voxels: (usize, u64, u64),
-    /// The plan shown: its steps, the step shown, the bricks highlighted.
-    pub plan: (usize, usize, usize),
+    /// The plan shown: its steps, the step shown, the bricks highlighted,
+    /// a hash of its placements (another order of the same bricks, such as
+    /// an audit's proposal, is another scene).
+    pub plan: (usize, usize, usize, u64),
     /// Studs, ghosts, heat map (the plate's colour with it), LEGO colours.
     pub options: [bool; 4],
 }
@@ -54,8 +56,17 @@ impl SceneKey {
                 hash_cells(design.voxels().iter()),
                 hash_cells(paint),
             ),
-            plan: stepper.map_or((0, 0, 0), |s| {
-                (s.len(), s.step, s.highlighted(instructions))
+            plan: stepper.map_or((0, 0, 0, 0), |s| {
+                let order = s
+                    .steps
+                    .iter()
+                    .map(|p| [p.kind as u32, p.x, p.y, p.z, u32::from(p.ori)]);
+                (
+                    s.len(),
+                    s.step,
+                    s.highlighted(instructions),
+                    hash_cells(order),
+                )
             }),
             options,
         }

@@ -3,13 +3,17 @@
 //! inventory chosen, the plan being made or stepped through, imports and
 //! exports as text or bytes.
 
+use brickplan_shared::audit::{self, Audit};
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::format::export::{bom_csv, bricklink_xml, ldraw};
+use brickplan_shared::format::export::{bom_csv, bricklink_xml, ldraw, ldraw_in_frame};
+use brickplan_shared::format::ldraw::{self as ldraw_import, ImportError, Model};
 use brickplan_shared::format::parse;
 use brickplan_shared::format::shape::{read_shape, write_shape};
 use brickplan_shared::format::vox::read_vox;
 use brickplan_shared::grid::{Dims, Shape};
 use brickplan_shared::mask::Mask;
+use brickplan_shared::plan::NodeBudget;
+use brickplan_shared::stability::Analyzer;
 
 use crate::request::{self, read_answer};
 use crate::sculpt::{Design, MAX_WORKSPACE};
@@ -72,6 +76,54 @@ pub enum Status {
     Failed(String),
 }
 
+/// Search nodes the page gives an audit's proposal (each places a brick,
+/// or takes one back): bounded work on the page's thread, where a clock
+/// cannot stop it.
+pub const AUDIT_NODES: u64 = 20_000;
+
+/// Which order of an imported model the build shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Order {
+    /// The author's, as the file lists it.
+    Author,
+    /// The audit's proposal.
+    Proposal,
+}
+
+/// An imported LDraw model and the audit of its author's order.
+#[derive(Debug, Clone)]
+pub struct ModelAudit {
+    /// The model (its bricks in the author's order, lines, steps, frame).
+    pub model: Model,
+    /// The audit under the session's mask when it ran.
+    pub audit: Audit,
+    /// Which order the build shows.
+    pub showing: Order,
+}
+
+impl ModelAudit {
+    /// The fault of brick `i` of the order shown, in words (the author's
+    /// order only: the proposal passes).
+    pub fn fault_of(&self, library: &Library, i: usize) -> Option<String> {
+        if self.showing != Order::Author {
+            return None;
+        }
+        self.audit
+            .faults
+            .iter()
+            .find(|f| f.brick == i)
+            .map(|f| audit::describe(&self.model, library, f))
+    }
+
+    /// The bricks of the order shown that fail (indices into it).
+    pub fn failing(&self) -> Vec<usize> {
+        match self.showing {
+            Order::Author => self.audit.faults.iter().map(|f| f.brick).collect(),
+            Order::Proposal => Vec::new(),
+        }
+    }
+}
+
 /// The app's state.
 #[derive(Debug, Clone)]
 pub struct Session {
@@ -93,6 +145,8 @@ pub struct Session {
     pub stepper: Option<Stepper>,
     /// What planning is doing.
     pub status: Status,
+    /// The imported LDraw model whose order the build shows, with its audit.
+    pub model: Option<ModelAudit>,
     /// Plans of earlier designs, newest last: undo and redo bring a design
     /// back with its plan.
     shelf: Vec<Stepper>,
@@ -128,6 +182,7 @@ impl Session {
             time_limit_s: 20.0,
             stepper: None,
             status: Status::Idle,
+            model: None,
             shelf: Vec::new(),
         }
     }
@@ -148,6 +203,7 @@ impl Session {
     /// Drops the plan (the design changed); it stays on the shelf, so that
     /// undo can bring it back with its design.
     pub fn forget_plan(&mut self) {
+        self.model = None;
         if let Some(st) = self.stepper.take() {
             self.shelf.retain(|s| s.shape.voxels != st.shape.voxels);
             self.shelf.push(st);
@@ -197,9 +253,15 @@ impl Session {
         }
     }
 
-    /// Imports a file by its name and bytes: a shape or a StableLego task
-    /// graph as JSON, or a MagicaVoxel `.vox` model.
-    pub fn import(&mut self, name: &str, bytes: &[u8]) -> Result<(), String> {
+    /// Imports a file by its name and bytes: an LDraw model (`.ldr`,
+    /// `.mpd`: see [`Session::import_ldraw`]), a shape or a StableLego task
+    /// graph as JSON, or a MagicaVoxel `.vox` model. `Ok` carries a notice
+    /// to show (what an LDraw import left out).
+    pub fn import(&mut self, name: &str, bytes: &[u8]) -> Result<Option<String>, String> {
+        let lower = name.to_ascii_lowercase();
+        if [".ldr", ".mpd", ".dat"].iter().any(|e| lower.ends_with(e)) {
+            return self.import_ldraw(name, bytes);
+        }
         let stem = name
             .rsplit(['/', '\\'])
             .next()
@@ -227,7 +289,117 @@ impl Session {
             ));
         }
         self.open(&shape);
-        Ok(())
+        Ok(None)
+    }
+
+    /// Opens an LDraw model with its author's order and audits that order
+    /// under the session's mask: the build shows the author's order at its
+    /// first failing brick (or complete when it passes). Unsupported lines
+    /// are left out and named in the notice.
+    pub fn import_ldraw(&mut self, name: &str, bytes: &[u8]) -> Result<Option<String>, String> {
+        let text = String::from_utf8_lossy(bytes);
+        let model = match ldraw_import::import(&text, &self.library, false) {
+            Ok(m) => m,
+            Err(ImportError::Unsupported(_)) => ldraw_import::import(&text, &self.library, true)
+                .map_err(|e| format!("{name}: {e}"))?,
+            Err(e) => return Err(format!("{name}: {e}")),
+        };
+        let d = model.shape.dims();
+        if d.x.max(d.y).max(d.z) > MAX_WORKSPACE {
+            return Err(format!(
+                "{name}: the model spans {}×{}×{}, larger than {MAX_WORKSPACE} per side",
+                d.x, d.y, d.z
+            ));
+        }
+        let notice = (!model.dropped.is_empty()).then(|| {
+            let lines: Vec<String> = model
+                .dropped
+                .iter()
+                .take(5)
+                .map(|u| u.to_string())
+                .collect();
+            let more = model.dropped.len().saturating_sub(5);
+            format!(
+                "{name}: left out {} unsupported line{}: {}{}",
+                model.dropped.len(),
+                if model.dropped.len() == 1 { "" } else { "s" },
+                lines.join("; "),
+                if more > 0 {
+                    format!("; and {more} more")
+                } else {
+                    String::new()
+                }
+            )
+        });
+        self.open(&model.shape);
+        self.audit_model(model);
+        Ok(notice)
+    }
+
+    /// Audits `model`'s order under the session's mask and shows it.
+    fn audit_model(&mut self, model: Model) {
+        let audit = audit::audit(
+            &model,
+            &self.library,
+            self.mask,
+            &Analyzer::new(),
+            &mut NodeBudget(AUDIT_NODES),
+        );
+        self.model = Some(ModelAudit {
+            model,
+            audit,
+            showing: Order::Author,
+        });
+        self.show_order(Order::Author);
+    }
+
+    /// Audits the model shown again, under the session's mask as it is now.
+    pub fn reaudit(&mut self) {
+        if let Some(m) = self.model.take() {
+            self.audit_model(m.model);
+        }
+    }
+
+    /// Shows `order` of the imported model (the proposal only where the
+    /// audit found one): the author's at its first failing brick, the
+    /// proposal complete.
+    pub fn show_order(&mut self, order: Order) {
+        let Some(m) = self.model.as_mut() else {
+            return;
+        };
+        let steps = match (order, &m.audit.proposal) {
+            (Order::Proposal, Some(Ok(p))) => p.plan.steps.clone(),
+            (Order::Proposal, _) => return,
+            (Order::Author, _) => m.model.plan.steps.clone(),
+        };
+        m.showing = order;
+        let inventory = audit::start_state(&m.model, &self.library).inventory;
+        let n = steps.len();
+        let at = match order {
+            Order::Author => m.audit.faults.first().map_or(n, |f| f.brick + 1),
+            Order::Proposal => n,
+        };
+        let mut st = Stepper::new(
+            m.model.shape.clone(),
+            inventory,
+            m.audit.mask,
+            steps,
+            vec![None; n],
+        );
+        st.go(at);
+        self.stepper = Some(st);
+        self.status = Status::Planned { steps: n };
+    }
+
+    /// The proposal as an LDraw model in the author's coordinates: its
+    /// file name and text.
+    pub fn proposal_ldraw(&self) -> Option<(String, String)> {
+        let m = self.model.as_ref()?;
+        let Some(Ok(p)) = &m.audit.proposal else {
+            return None;
+        };
+        let text = ldraw_in_frame(&p.plan, &self.library, Some(&p.steps), &m.model.frame);
+        Some((format!("{}-reordered.ldr", m.model.name), text))
     }
 
     /// The design as shape JSON text.
@@ -248,6 +420,8 @@ impl Session {
     /// The plan request for the design, and marks planning as started.
     pub fn start_planning(&mut self, at: Planner) -> Result<String, String> {
         let shape = self.design.shape()?;
+        // A plan of the model's shape replaces the model's orders.
+        self.model = None;
         let body = request::request(
             &shape,
             self.mask,
@@ -450,6 +624,64 @@ mod tests {
         assert!(!kept.contains_key("a"));
         assert_eq!(kept["tower"]["name"], "tower");
         assert_eq!(kept.len(), 2);
+    }
+
+    #[test]
+    fn an_ldraw_model_opens_at_its_first_failing_brick_with_the_proposal_beside() {
+        let mut s = Session::new();
+        let text = include_str!("../../assets/ldraw/collapses.ldr");
+        assert_eq!(s.import("collapses.ldr", text.as_bytes()), Ok(None));
+        let m = s.model.as_ref().unwrap();
+        assert_eq!((m.model.plan.steps.len(), m.showing), (8, Order::Author));
+        assert_eq!(m.failing(), vec![4, 7]);
+        // The build shows the author's order up to its first failing brick.
+        let st = s.stepper.as_ref().unwrap();
+        assert_eq!((st.len(), st.step), (8, 5));
+        assert_eq!(st.steps, m.model.plan.steps);
+        let why = m.fault_of(&s.library, 4).unwrap();
+        assert!(
+            why.starts_with("brick 5 (line 12, 1x8) in step 3: stability"),
+            "{why}"
+        );
+        assert_eq!(m.fault_of(&s.library, 3), None);
+        assert_eq!(s.design.voxels(), &m.model.shape.voxels);
+        // The proposal: the same bricks in another order, complete.
+        s.show_order(Order::Proposal);
+        let m = s.model.as_ref().unwrap();
+        let st = s.stepper.as_ref().unwrap();
+        assert_eq!(m.showing, Order::Proposal);
+        assert_eq!(st.step, 8);
+        assert_ne!(st.steps, m.model.plan.steps);
+        assert!(m.failing().is_empty() && m.fault_of(&s.library, 4).is_none());
+        let (name, ldr) = s.proposal_ldraw().unwrap();
+        assert_eq!(name, "collapses-reordered.ldr");
+        assert!(ldr.contains("3008.dat"));
+        // Another mask audits again: without S only the column fails.
+        s.mask = Mask::Operable;
+        s.reaudit();
+        assert_eq!(s.model.as_ref().unwrap().failing(), vec![7]);
+        // Planning the shape leaves the model's orders.
+        s.start_planning(Planner::Page).unwrap();
+        assert!(s.model.is_none());
+        // Unsupported lines are left out and named; a valid order shows
+        // complete.
+        let text = include_str!("../../assets/ldraw/unsupported.ldr");
+        let notice = s
+            .import("unsupported.ldr", text.as_bytes())
+            .unwrap()
+            .unwrap();
+        assert!(
+            notice.contains("left out 4 unsupported lines: line 4 (3062b.dat)"),
+            "{notice}"
+        );
+        assert!(s.model.as_ref().unwrap().audit.valid());
+        let st = s.stepper.as_ref().unwrap();
+        assert_eq!((st.len(), st.step), (2, 2));
+        // What cannot be read at all is an error.
+        assert!(s
+            .import("empty.ldr", b"0 nothing")
+            .unwrap_err()
+            .starts_with("empty.ldr: no model"));
     }
 
     #[test]

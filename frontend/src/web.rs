@@ -152,7 +152,7 @@ pub fn pick_file(inbox: &Inbox) {
         return;
     };
     input.set_type("file");
-    input.set_accept(".json,.vox");
+    input.set_accept(".json,.vox,.ldr,.mpd");
     let inbox = inbox.clone();
     let target = input.clone();
     let on_change = Closure::<dyn FnMut()>::new(move || {

@@ -696,6 +696,52 @@ fn the_page_plans_an_example_and_draws_it() {
     std::fs::write(shots.join("small-window.png"), browser.screenshot()).unwrap();
     browser.resize(1280, 800);
 
+    // An LDraw model dropped on the page: it opens in its author's order at
+    // the first failing brick, with the reason, and the proposed order can
+    // be stepped through.
+    browser.open(&format!("{url}/"));
+    browser.wait_status("the page", 60, |s| s["initialised"] == true);
+    let model = std::fs::read_to_string(root().join("assets/ldraw/collapses.ldr")).unwrap();
+    let drop = "const [text, name] = arguments; \
+        const dt = new DataTransfer(); \
+        dt.items.add(new File([text], name, { type: 'text/plain' })); \
+        const canvas = document.getElementById('brickplan'); \
+        for (const kind of ['dragenter', 'dragover', 'drop']) { \
+          canvas.dispatchEvent(new DragEvent(kind, { dataTransfer: dt, bubbles: true, cancelable: true })); \
+        } \
+        return true;";
+    browser.call(
+        "POST",
+        &browser.at("execute/sync"),
+        Some(json!({ "script": drop, "args": [model, "collapses.ldr"] })),
+    );
+    let s = browser.wait_status("the dropped model's audit", 60, |s| {
+        s.get("audit_valid").is_some()
+    });
+    assert_eq!(s["model"], "collapses", "{s}");
+    assert_eq!(s["audit_valid"], false, "{s}");
+    assert_eq!(s["audit_faults"], 2, "{s}");
+    assert_eq!(
+        s["first_fault"],
+        json!({ "brick": 5, "line": 12, "constraint": "stability" }),
+        "{s}"
+    );
+    assert_eq!(
+        (s["order"].as_str(), s["step"].as_u64()),
+        (Some("author"), Some(5)),
+        "{s}"
+    );
+    assert_eq!(s["proposal"]["moved"], 2, "{s}");
+    std::fs::write(shots.join("ldraw-audit.png"), browser.screenshot()).unwrap();
+    browser.click_widget("order_proposal");
+    let s = browser.wait_status("the proposed order", 20, |s| s["order"] == "proposal");
+    assert_eq!(s["step"], 8, "{s}");
+    let (colours, _) = picture_stats(&browser.screenshot());
+    assert!(colours > 8, "a blank canvas: {colours} colours");
+    browser.click_widget("audit_first");
+    let s = browser.wait_status("the first failing brick", 20, |s| s["order"] == "author");
+    assert_eq!(s["step"], 5, "{s}");
+
     // The 10,000-voxel scene: the page measures its own frame time.
     browser.open(&format!("{url}/?bench=10000"));
     let title = browser.wait_title(&["ms/frame"], 180);

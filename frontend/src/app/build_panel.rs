@@ -11,6 +11,10 @@ impl App {
             return;
         }
         ui.heading("Build");
+        if self.session.model.is_some() {
+            self.audit_section(ui);
+            ui.separator();
+        }
         // Instruction steps: a few bricks each, safe in any order.
         let mut regroup = false;
         ui.horizontal(|ui| {
@@ -181,9 +185,20 @@ impl App {
                     "StableLego's score of the weakest brick: 0 is no load, 1 the limit",
                 );
             }
+            if let Some(why) = self
+                .session
+                .model
+                .as_ref()
+                .and_then(|m| m.fault_of(&lib, i))
+            {
+                ui.colored_label(FAULT, format!("✗ fails: {why}"));
+            }
         } else {
             ui.label("nothing built yet");
         }
+        let Some(st) = self.session.stepper.as_mut() else {
+            return;
+        };
         if self.view.heat {
             let stress = st.stress(&lib, &self.analyzer);
             if let Some((b, s)) = stress.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) {
@@ -249,6 +264,138 @@ impl App {
         });
     }
 
+    /// The audit of an imported LDraw model: whether the author's order
+    /// passes, its first failing brick with the reason (and a button to show
+    /// it), every other failure, and the proposed order to step through.
+    fn audit_section(&mut self, ui: &mut egui::Ui) {
+        let lib = self.session.library.clone();
+        let Some(m) = self.session.model.as_ref() else {
+            return;
+        };
+        // What the section shows, taken out first (the widgets below need
+        // the app mutably).
+        let a = &m.audit;
+        let header = format!(
+            "{}: {} bricks in {} steps, the author's order",
+            m.model.name,
+            m.model.plan.steps.len(),
+            m.model.steps.len()
+        );
+        let (valid, mask, showing) = (a.valid(), a.mask, m.showing);
+        let faults: Vec<(String, usize)> = a
+            .faults
+            .iter()
+            .take(100)
+            .map(|f| {
+                (
+                    brickplan_shared::audit::describe(&m.model, &lib, f),
+                    f.brick,
+                )
+            })
+            .collect();
+        let count = a.faults.len();
+        let proposal = match &a.proposal {
+            Some(Ok(p)) => {
+                let changed: Vec<String> = p
+                    .changed_steps
+                    .iter()
+                    .map(|s| (s + 1).to_string())
+                    .collect();
+                Some(Ok(format!(
+                    "proposed order: {} of {} bricks moved (steps {} changed); it passes",
+                    p.moved.len(),
+                    p.plan.steps.len(),
+                    changed.join(", ")
+                )))
+            }
+            Some(Err(e)) => Some(Err(format!("no order proposed: {e}"))),
+            None => None,
+        };
+        ui.strong(header);
+        let mut go_to = None;
+        let mut show = None;
+        if valid {
+            ui.colored_label(
+                egui::Color32::from_rgb(60, 160, 80),
+                format!("✔ passes the {mask} mask at every step"),
+            );
+        } else {
+            ui.colored_label(
+                FAULT,
+                format!("✗ {count} of its steps fail the {mask} mask"),
+            );
+            if let Some((text, brick)) = faults.first() {
+                ui.label(format!("first: {text}"));
+                let b = ui.button("show the first failing brick");
+                self.mark("audit_first", &b);
+                if b.clicked() {
+                    go_to = Some(brick + 1);
+                }
+            }
+            if count > 1 {
+                ui.collapsing(format!("all {count} failures"), |ui| {
+                    for (text, brick) in &faults {
+                        if ui.link(text).clicked() {
+                            go_to = Some(brick + 1);
+                        }
+                    }
+                });
+            }
+            match proposal {
+                Some(Ok(text)) => {
+                    ui.label(text);
+                    ui.horizontal(|ui| {
+                        for (order, label, name) in [
+                            (Order::Author, "author's order", "order_author"),
+                            (Order::Proposal, "proposed order", "order_proposal"),
+                        ] {
+                            let r = ui.selectable_label(showing == order, label);
+                            self.mark(name, &r);
+                            if r.clicked() && showing != order {
+                                show = Some(order);
+                            }
+                        }
+                    });
+                }
+                Some(Err(text)) => {
+                    ui.label(text);
+                }
+                None => {}
+            }
+        }
+        let file = self.session.proposal_ldraw();
+        let mut again = false;
+        ui.horizontal(|ui| {
+            again = ui
+                .button(format!("audit again ({} mask)", self.session.mask))
+                .on_hover_text("the mask is chosen in the Plan panel")
+                .clicked();
+            if let Some((name, text)) = &file {
+                if ui.button("download the proposed .ldr").clicked() {
+                    if let Err(e) = web::download(name, text, "text/plain") {
+                        self.notice = Some(e);
+                    }
+                }
+            }
+        });
+        if again {
+            self.session.reaudit();
+        } else if let Some(order) = show {
+            self.session.show_order(order);
+        } else if let Some(step) = go_to {
+            if showing != Order::Author {
+                self.session.show_order(Order::Author);
+            }
+            if let Some(st) = self.session.stepper.as_mut() {
+                st.go(step);
+            }
+        } else {
+            return;
+        }
+        self.playing = false;
+        self.report_audit();
+    }
+
     /// Groups the plan into instruction steps of the chosen size and shows
     /// the one the build is in; reports their number in `#status`.
     pub(super) fn group_instructions(&mut self) {
@@ -284,6 +431,9 @@ impl App {
         });
     }
 }
+
+/// The colour of a failing step.
+pub(super) const FAULT: egui::Color32 = egui::Color32::from_rgb(230, 80, 40);
 
 fn size_label(size: StepSize) -> String {
     format!("{} to {} bricks", size.min, size.max)

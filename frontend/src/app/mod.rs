@@ -30,7 +30,7 @@ use eframe::egui;
 use crate::camera::{pick, project, Camera, Hit, LAYER_HEIGHT};
 use crate::render::Frame;
 use crate::scene::{self, BoxInstance, BuildLook, SceneKey};
-use crate::session::{Planner, Session, Status};
+use crate::session::{Order, Planner, Session, Status};
 use crate::training::{self, Curve, TrainStatus};
 use crate::web::{self, Event, Inbox, ServerJob, ServerPlan, WorkerPlan};
 
@@ -469,7 +469,12 @@ impl App {
                     }
                 }
                 Event::File { name, bytes } => match self.session.import(&name, &bytes) {
-                    Ok(()) => self.after_open(),
+                    Ok(notice) => {
+                        self.after_open();
+                        if notice.is_some() {
+                            self.notice = notice;
+                        }
+                    }
                     Err(e) => self.notice = Some(e),
                 },
                 Event::Designs { list, announce } => {
@@ -479,7 +484,7 @@ impl App {
                     self.server_designs = list;
                 }
                 Event::Design(text) => match self.session.import("design.json", text.as_bytes()) {
-                    Ok(()) => self.after_open(),
+                    Ok(_) => self.after_open(),
                     Err(e) => self.notice = Some(e),
                 },
                 Event::Notice(n) => self.notice = Some(n),
@@ -497,6 +502,55 @@ impl App {
         self.follow_design();
         self.camera.fit(self.session.design.dims());
         self.mode = Mode::Sculpt;
+        if self.session.model.is_some() {
+            // An LDraw model opens at its audit: the build in the author's
+            // order, at its first failing brick.
+            self.mode = Mode::Build;
+            self.report_audit();
+        }
+    }
+
+    /// Reports the audit of the model shown in `#status` and the title.
+    pub(super) fn report_audit(&mut self) {
+        let Some(m) = &self.session.model else {
+            return;
+        };
+        let a = &m.audit;
+        let proposal = match &a.proposal {
+            Some(Ok(p)) => {
+                serde_json::json!({ "moved": p.moved.len(), "steps": p.plan.steps.len() })
+            }
+            Some(Err(e)) => serde_json::json!({ "none": e.to_string() }),
+            None => serde_json::Value::Null,
+        };
+        let first = a.faults.first().map(|f| {
+            serde_json::json!({
+                "brick": f.brick + 1,
+                "line": m.model.lines[f.brick],
+                "constraint": f.rejection.constraint().name(),
+            })
+        });
+        let order = match m.showing {
+            Order::Author => "author",
+            Order::Proposal => "proposal",
+        };
+        let step = self.session.stepper.as_ref().map(|s| s.step);
+        let title = format!(
+            "brickplan: audited {}: {}",
+            m.model.name,
+            if a.valid() { "valid" } else { "invalid" }
+        );
+        let fields = serde_json::json!({
+            "model": m.model.name,
+            "bricks": m.model.plan.steps.len(),
+            "audit_valid": a.valid(),
+            "audit_faults": a.faults.len(),
+            "first_fault": first,
+            "proposal": proposal,
+            "order": order,
+            "step": step,
+        });
+        self.report(fields, Some(&title));
     }
 
     /// The sculpt tools and the layer follow the design's workspace (after

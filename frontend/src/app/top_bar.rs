@@ -92,7 +92,7 @@ impl App {
                 self.session.open_example(i);
                 self.after_open();
             }
-            if ui.button("Import…").on_hover_text("shape JSON, StableLego task graph or MagicaVoxel .vox (or drop a file on the page)").clicked() {
+            if ui.button("Import…").on_hover_text("LDraw model (.ldr, .mpd: its build order audited), shape JSON, StableLego task graph or MagicaVoxel .vox (or drop a file on the page)").clicked() {
                 web::pick_file(&self.inbox);
             }
             if ui.button("Export shape").clicked() {
@@ -270,7 +270,7 @@ impl App {
         }
         if let Some(text) = open {
             match self.session.import("design.json", text.as_bytes()) {
-                Ok(()) => self.after_open(),
+                Ok(_) => self.after_open(),
                 Err(e) => self.notice = Some(e),
             }
             ui.close();
@@ -307,5 +307,8 @@ const HELP: &[(&str, &str)] = &[
         "click (Paint)",
         "paint the voxel with the brush's LEGO colour",
     ),
-    ("drop a file", "open a shape, task graph or .vox"),
+    (
+        "drop a file",
+        "open an LDraw model (.ldr, .mpd), a shape, task graph or .vox",
+    ),
 ];

@@ -214,6 +214,18 @@ impl App {
             }
         }
         let mut outlined = vec![(current, egui::Color32::WHITE)];
+        // An imported model's failing bricks, as far as they are built.
+        if let Some(m) = &self.session.model {
+            let failing: Vec<_> = m
+                .failing()
+                .into_iter()
+                .filter(|&b| b < st.step)
+                .map(|b| st.steps[b])
+                .collect();
+            if !failing.is_empty() {
+                outlined.push((failing, build_panel::FAULT));
+            }
+        }
         if self.view.heat {
             let stress = st.stress(&lib, &self.analyzer);
             if let Some((b, _)) = stress.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) {
