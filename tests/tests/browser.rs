@@ -702,7 +702,7 @@ fn the_page_plans_an_example_and_draws_it() {
     browser.open(&format!("{url}/"));
     browser.wait_status("the page", 60, |s| s["initialised"] == true);
     let model = std::fs::read_to_string(root().join("assets/ldraw/collapses.ldr")).unwrap();
-    let drop = "const [text, name] = arguments; \
+    let drop_file = "const [text, name] = arguments; \
         const dt = new DataTransfer(); \
         dt.items.add(new File([text], name, { type: 'text/plain' })); \
         const canvas = document.getElementById('brickplan'); \
@@ -713,7 +713,7 @@ fn the_page_plans_an_example_and_draws_it() {
     browser.call(
         "POST",
         &browser.at("execute/sync"),
-        Some(json!({ "script": drop, "args": [model, "collapses.ldr"] })),
+        Some(json!({ "script": drop_file, "args": [model, "collapses.ldr"] })),
     );
     let s = browser.wait_status("the dropped model's audit", 60, |s| {
         s.get("audit_valid").is_some()

@@ -191,7 +191,7 @@ impl App {
                 .as_ref()
                 .and_then(|m| m.fault_of(&lib, i))
             {
-                ui.colored_label(FAULT, format!("✗ fails: {why}"));
+                ui.colored_label(FAULT, format!("this step fails: {why}"));
             }
         } else {
             ui.label("nothing built yet");
@@ -317,12 +317,12 @@ impl App {
         if valid {
             ui.colored_label(
                 egui::Color32::from_rgb(60, 160, 80),
-                format!("✔ passes the {mask} mask at every step"),
+                format!("passes the {mask} mask at every step"),
             );
         } else {
             ui.colored_label(
                 FAULT,
-                format!("✗ {count} of its steps fail the {mask} mask"),
+                format!("{count} of its steps fail the {mask} mask"),
             );
             if let Some((text, brick)) = faults.first() {
                 ui.label(format!("first: {text}"));
