@@ -998,14 +998,20 @@ fn audit(a: AuditArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         doc.mask
     )?;
     const SHOWN: usize = 20;
-    for f in doc.faults.iter().take(SHOWN) {
+    // The failures of their own first; steps where only an earlier
+    // failure persists are counted.
+    let (own, persisting): (Vec<_>, Vec<_>) = doc.faults.iter().partition(|f| f.follows.is_none());
+    for f in own.iter().take(SHOWN) {
         writeln!(out, "  {}", f.message)?;
     }
-    if doc.faults.len() > SHOWN {
+    if own.len() > SHOWN {
+        writeln!(out, "  and {} more (--json lists all)", own.len() - SHOWN)?;
+    }
+    if !persisting.is_empty() {
         writeln!(
             out,
-            "  and {} more (--json lists all)",
-            doc.faults.len() - SHOWN
+            "  and {} more steps where a brick that failed before still fails (--json lists them)",
+            persisting.len()
         )?;
     }
     match (&doc.proposal, &doc.no_proposal) {

@@ -543,6 +543,7 @@ pub fn audit_model(
                 message: audit::describe(model, library, f),
                 weakest,
                 score,
+                follows: f.follows,
             }
         })
         .collect();

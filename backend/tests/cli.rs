@@ -1269,6 +1269,33 @@ fn audit_exits_0_for_a_valid_order_and_1_with_a_proposal_that_checks() {
         doc["proposal"]["order"],
         serde_json::json!([0, 1, 2, 5, 6, 7, 3, 4])
     );
+    // A real-size model built layer by layer: the failures of their own are
+    // listed, the steps where an earlier failure persists counted, and the
+    // reordered model passes.
+    let o = run(&[
+        "audit",
+        &ldraw("tree-by-layers.ldr"),
+        "--ldraw-out",
+        fixed.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("connectivity: the brick would not be linked to the base plate"),
+        "{text}"
+    );
+    assert!(
+        text.contains("more steps where a brick that failed before still fails"),
+        "{text}"
+    );
+    assert!(text.contains("bricks moved"), "{text}");
+    let o = run(&["audit", fixed.to_str().unwrap()]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
     // Bad input: exit 2.
     assert_bad_input(&run(&["audit", &ldraw("tilted.ldr")]), "tilted or mirrored");
     assert_bad_input(

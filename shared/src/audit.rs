@@ -14,7 +14,7 @@ use crate::brick::{Inventory, Library};
 use crate::env::BuildState;
 use crate::format::ldraw::Model;
 use crate::format::plan::Plan;
-use crate::mask::{check_plan, check_step, Mask, Rejection};
+use crate::mask::{check_cheap, check_costly, check_plan, Mask, Rejection};
 use crate::plan::reorder::{reorder, ReorderError};
 use crate::plan::Budget;
 use crate::stability::Analyzer;
@@ -28,6 +28,11 @@ pub struct StepFault {
     pub step: usize,
     /// What rejects it.
     pub rejection: Rejection,
+    /// S: the weakest brick failed at an earlier step already (as the brick
+    /// placed, or as the weakest one of an S failure; its index in the
+    /// author's order): the step may add no failure of its own, the earlier
+    /// one persists.
+    pub follows: Option<usize>,
 }
 
 /// A brick the proposal places elsewhere than the author did.
@@ -97,9 +102,14 @@ pub fn start_state(model: &Model, library: &Library) -> BuildState {
 /// Replays the author's order under `mask`: every step that fails.
 pub fn replay(model: &Model, library: &Library, mask: Mask, analyzer: &Analyzer) -> Vec<StepFault> {
     let mut state = start_state(model, library);
-    let mut faults = Vec::new();
+    let mut faults: Vec<StepFault> = Vec::new();
+    let mut failed = vec![false; model.plan.steps.len()];
     for (i, p) in model.plan.steps.iter().enumerate() {
-        match check_step(&mut state, p, mask, analyzer) {
+        // As the planners check: the cheap stage (with the path to the
+        // plate, so a floating brick is named as such), then S and U.
+        let verdict = check_cheap(&state, p, mask.cheap_stage())
+            .and_then(|()| check_costly(&mut state, p, mask, analyzer, None));
+        match verdict {
             Ok(_) => {
                 state.apply(*p);
             }
@@ -113,10 +123,23 @@ pub fn replay(model: &Model, library: &Library, mask: Mask, analyzer: &Analyzer)
                         | Rejection::OutsideWorkspace
                         | Rejection::Inventory { .. }
                 );
+                let follows = match rejection {
+                    Rejection::Stability { brick, .. } if brick != i && failed[brick] => {
+                        Some(brick)
+                    }
+                    _ => None,
+                };
+                // A brick fails from here on: the one placed, and the
+                // weakest one of an S failure.
+                failed[i] = true;
+                if let Rejection::Stability { brick, .. } = rejection {
+                    failed[brick] = true;
+                }
                 faults.push(StepFault {
                     brick: i,
                     step: model.step_of(i),
                     rejection,
+                    follows,
                 });
                 if placeable {
                     state.apply(*p);
@@ -151,7 +174,12 @@ pub fn describe(model: &Model, library: &Library, f: &StepFault) -> String {
         Rejection::Collision { brick, .. } => format!("collision: it overlaps {}", name(*brick)),
         r => r.to_string(),
     };
-    format!("{} in step {}: {why}", name(f.brick), f.step + 1)
+    let persists = if f.follows.is_some() {
+        " (a brick that failed before)"
+    } else {
+        ""
+    };
+    format!("{} in step {}: {why}{persists}", name(f.brick), f.step + 1)
 }
 
 /// Audits `model` under `mask`: the replay, and where it fails the proposal

@@ -207,6 +207,22 @@ fn an_order_that_collapses_is_caught_at_its_step_and_reordered() {
     // Colours follow their bricks.
     assert_eq!(p.plan.colour(3), Some(4));
     assert_eq!(p.plan.colour(7), Some(14));
+    // One more brick on the broken staircase: its step fails S with the
+    // same weakest brick, a failure that persists rather than a new one.
+    let text = fixture("collapses.ldr");
+    let mut lines: Vec<&str> = text.lines().collect();
+    lines.insert(12, "1 14 150 -120 10 1 0 0 0 1 0 0 0 1 3005.dat");
+    let more = import(&lines.join("\n"), &lib, false).unwrap();
+    let faults = audit::replay(&more, &lib, Mask::Full, &Analyzer::new());
+    assert_eq!(
+        faults
+            .iter()
+            .map(|f| (f.brick, f.follows))
+            .collect::<Vec<_>>(),
+        vec![(4, None), (5, Some(0)), (8, None)],
+        "{faults:?}"
+    );
+    assert!(audit::describe(&more, &lib, &faults[1]).ends_with("(a brick that failed before)"));
     // Without its second foot the finished staircase falls: no order can
     // pass, and the audit says so at once rather than search every order.
     let text = fixture("collapses.ldr");

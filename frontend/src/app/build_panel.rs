@@ -282,9 +282,13 @@ impl App {
             m.model.steps.len()
         );
         let (valid, mask, showing) = (a.valid(), a.mask, m.showing);
+        // Failures of their own (not an earlier failing brick that still
+        // fails), listed; the others counted.
+        let persisting = a.faults.iter().filter(|f| f.follows.is_some()).count();
         let faults: Vec<(String, usize)> = a
             .faults
             .iter()
+            .filter(|f| f.follows.is_none())
             .take(100)
             .map(|f| {
                 (
@@ -320,10 +324,7 @@ impl App {
                 format!("passes the {mask} mask at every step"),
             );
         } else {
-            ui.colored_label(
-                FAULT,
-                format!("{count} of its steps fail the {mask} mask"),
-            );
+            ui.colored_label(FAULT, format!("{count} of its steps fail the {mask} mask"));
             if let Some((text, brick)) = faults.first() {
                 ui.label(format!("first: {text}"));
                 let b = ui.button("show the first failing brick");
@@ -338,6 +339,11 @@ impl App {
                         if ui.link(text).clicked() {
                             go_to = Some(brick + 1);
                         }
+                    }
+                    if persisting > 0 {
+                        ui.label(format!(
+                            "and {persisting} steps where a brick that failed before still fails"
+                        ));
                     }
                 });
             }

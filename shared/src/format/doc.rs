@@ -916,6 +916,10 @@ pub struct AuditFaultDoc {
     /// Stability: its score.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub score: Option<f64>,
+    /// Stability: the weakest brick failed at an earlier step already (its
+    /// index): this step may add no failure of its own.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub follows: Option<usize>,
 }
 
 /// A brick the proposal moves.
