@@ -205,7 +205,7 @@ struct AuditArgs {
     /// (flattened, in the author's coordinates).
     #[arg(long, value_name = "FIXED.ldr")]
     ldraw_out: Option<PathBuf>,
-    /// Seconds the search for a proposal may take.
+    /// Seconds the audit may take: the replay and the search for a proposal.
     #[arg(long, default_value_t = 10.0)]
     time_limit: f64,
     /// Import the supported bricks and audit those, listing what was left out.
@@ -990,13 +990,24 @@ fn audit(a: AuditArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         )?;
         return Ok(0);
     }
-    writeln!(
-        out,
-        "invalid: {} of the {} bricks fail the {} mask in the author's order:",
-        doc.faults.len(),
-        doc.bricks,
-        doc.mask
-    )?;
+    if doc.replayed < doc.bricks {
+        writeln!(
+            out,
+            "incomplete: the time limit ran out after replaying {} of the {} bricks; {} of them fail the {} mask",
+            doc.replayed,
+            doc.bricks,
+            doc.faults.len(),
+            doc.mask
+        )?;
+    } else {
+        writeln!(
+            out,
+            "invalid: {} of the {} bricks fail the {} mask in the author's order:",
+            doc.faults.len(),
+            doc.bricks,
+            doc.mask
+        )?;
+    }
     const SHOWN: usize = 20;
     // The failures of their own first; steps where only an earlier
     // failure persists are counted.

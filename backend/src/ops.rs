@@ -548,6 +548,14 @@ pub fn audit_model(
         })
         .collect();
     let (proposal, no_proposal, text) = match &a.proposal {
+        None if a.replayed < a.bricks => (
+            None,
+            Some(format!(
+                "the time limit ran out during the replay, after {} of {} bricks (raise the time limit)",
+                a.replayed, a.bricks
+            )),
+            None,
+        ),
         None => (None, None, None),
         Some(Err(e)) => (None, Some(e.to_string()), None),
         Some(Ok(p)) => {
@@ -575,6 +583,7 @@ pub fn audit_model(
             valid: a.valid(),
             mask: mask.name().to_string(),
             bricks: model.plan.steps.len(),
+            replayed: a.replayed,
             steps: model.steps.len(),
             faults,
             proposal,

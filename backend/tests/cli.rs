@@ -1296,6 +1296,27 @@ fn audit_exits_0_for_a_valid_order_and_1_with_a_proposal_that_checks() {
         "{}",
         String::from_utf8_lossy(&o.stdout)
     );
+    // The time limit holds for the replay too (asked before each brick; 170
+    // bricks cannot be checked in a microsecond): a replay cut short is not
+    // valid.
+    let o = run(&[
+        "audit",
+        &ldraw("tree-by-layers.ldr"),
+        "--time-limit",
+        "0.000001",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(doc["replayed"].as_u64().unwrap() < 170, "{doc}");
+    assert_eq!(doc["valid"], false);
+    assert!(
+        doc["no_proposal"]
+            .as_str()
+            .unwrap()
+            .contains("ran out during the replay"),
+        "{doc}"
+    );
     // Bad input: exit 2.
     assert_bad_input(&run(&["audit", &ldraw("tilted.ldr")]), "tilted or mirrored");
     assert_bad_input(

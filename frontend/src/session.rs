@@ -12,7 +12,7 @@ use brickplan_shared::format::shape::{read_shape, write_shape};
 use brickplan_shared::format::vox::read_vox;
 use brickplan_shared::grid::{Dims, Shape};
 use brickplan_shared::mask::Mask;
-use brickplan_shared::plan::NodeBudget;
+use brickplan_shared::plan::{Budget, NodeBudget};
 use brickplan_shared::stability::Analyzer;
 
 use crate::request::{self, read_answer};
@@ -76,10 +76,25 @@ pub enum Status {
     Failed(String),
 }
 
-/// Search nodes the page gives an audit's proposal (each places a brick,
-/// or takes one back): bounded work on the page's thread, where a clock
-/// cannot stop it.
+/// Seconds an audit may take on the page's thread (the replay and the
+/// proposal's search; the page waits for it).
+pub const AUDIT_SECONDS: f64 = 5.0;
+
+/// Without a clock (tests), the units of work an audit may take: bricks
+/// replayed and search nodes (each places a brick or takes one back).
 pub const AUDIT_NODES: u64 = 20_000;
+
+/// A budget that ends at a time of a clock in milliseconds.
+struct Deadline {
+    now: fn() -> f64,
+    until_ms: f64,
+}
+
+impl Budget for Deadline {
+    fn exhausted(&mut self) -> bool {
+        (self.now)() >= self.until_ms
+    }
+}
 
 /// Which order of an imported model the build shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -147,6 +162,9 @@ pub struct Session {
     pub status: Status,
     /// The imported LDraw model whose order the build shows, with its audit.
     pub model: Option<ModelAudit>,
+    /// The page's clock in milliseconds, where there is one: audits stop
+    /// after [`AUDIT_SECONDS`] by it, else after [`AUDIT_NODES`].
+    pub clock: Option<fn() -> f64>,
     /// Plans of earlier designs, newest last: undo and redo bring a design
     /// back with its plan.
     shelf: Vec<Stepper>,
@@ -183,6 +201,7 @@ impl Session {
             stepper: None,
             status: Status::Idle,
             model: None,
+            clock: None,
             shelf: Vec::new(),
         }
     }
@@ -338,13 +357,19 @@ impl Session {
 
     /// Audits `model`'s order under the session's mask and shows it.
     fn audit_model(&mut self, model: Model) {
-        let audit = audit::audit(
-            &model,
-            &self.library,
-            self.mask,
-            &Analyzer::new(),
-            &mut NodeBudget(AUDIT_NODES),
-        );
+        let mut nodes = NodeBudget(AUDIT_NODES);
+        let mut deadline;
+        let budget: &mut dyn Budget = match self.clock {
+            Some(now) => {
+                deadline = Deadline {
+                    now,
+                    until_ms: now() + AUDIT_SECONDS * 1e3,
+                };
+                &mut deadline
+            }
+            None => &mut nodes,
+        };
+        let audit = audit::audit(&model, &self.library, self.mask, &Analyzer::new(), budget);
         self.model = Some(ModelAudit {
             model,
             audit,

@@ -71,14 +71,21 @@ pub struct Audit {
     pub mask: Mask,
     /// Every step of the author's order the mask rejects, in order.
     pub faults: Vec<StepFault>,
-    /// Where some step fails: the proposal, or why none was found.
+    /// The model's bricks.
+    pub bricks: usize,
+    /// Bricks the replay checked before the budget ran out (all of them
+    /// unless it did).
+    pub replayed: usize,
+    /// Where some step fails: the proposal, or why none was found (none
+    /// when the replay did not finish).
     pub proposal: Option<Result<Proposal, ReorderError>>,
 }
 
 impl Audit {
-    /// Whether the author's order passes the mask.
+    /// Whether the author's order passes the mask (every brick replayed,
+    /// none failing).
     pub fn valid(&self) -> bool {
-        self.faults.is_empty()
+        self.faults.is_empty() && self.replayed == self.bricks
     }
 }
 
@@ -99,12 +106,35 @@ pub fn start_state(model: &Model, library: &Library) -> BuildState {
     )
 }
 
-/// Replays the author's order under `mask`: every step that fails.
-pub fn replay(model: &Model, library: &Library, mask: Mask, analyzer: &Analyzer) -> Vec<StepFault> {
+/// What a replay found: every step that fails, as far as it got.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replay {
+    /// The failing steps, in order.
+    pub faults: Vec<StepFault>,
+    /// Bricks replayed: all of them, unless the budget ran out first.
+    pub replayed: usize,
+}
+
+/// Replays the author's order under `mask`: every step that fails, as long
+/// as `budget` lasts (asked before each brick: the robot's U can take a
+/// second a step on a structure that has failed already).
+pub fn replay(
+    model: &Model,
+    library: &Library,
+    mask: Mask,
+    analyzer: &Analyzer,
+    budget: &mut dyn Budget,
+) -> Replay {
     let mut state = start_state(model, library);
     let mut faults: Vec<StepFault> = Vec::new();
     let mut failed = vec![false; model.plan.steps.len()];
     for (i, p) in model.plan.steps.iter().enumerate() {
+        if budget.exhausted() {
+            return Replay {
+                faults,
+                replayed: i,
+            };
+        }
         // As the planners check: the cheap stage (with the path to the
         // plate, so a floating brick is named as such), then S and U.
         let verdict = check_cheap(&state, p, mask.cheap_stage())
@@ -147,7 +177,10 @@ pub fn replay(model: &Model, library: &Library, mask: Mask, analyzer: &Analyzer)
             }
         }
     }
-    faults
+    Replay {
+        faults,
+        replayed: model.plan.steps.len(),
+    }
 }
 
 /// A fault in words, numbered as people count (bricks and steps from 1):
@@ -182,8 +215,8 @@ pub fn describe(model: &Model, library: &Library, f: &StepFault) -> String {
     format!("{} in step {}: {why}{persists}", name(f.brick), f.step + 1)
 }
 
-/// Audits `model` under `mask`: the replay, and where it fails the proposal
-/// within `budget`.
+/// Audits `model` under `mask`: the replay, and where it fails the proposal,
+/// both within `budget`.
 pub fn audit(
     model: &Model,
     library: &Library,
@@ -191,11 +224,16 @@ pub fn audit(
     analyzer: &Analyzer,
     budget: &mut dyn Budget,
 ) -> Audit {
-    let faults = replay(model, library, mask, analyzer);
-    let proposal = (!faults.is_empty()).then(|| propose(model, library, mask, analyzer, budget));
+    let Replay { faults, replayed } = replay(model, library, mask, analyzer, budget);
+    let bricks = model.plan.steps.len();
+    // A replay the budget cut short leaves no budget for a search.
+    let proposal = (replayed == bricks && !faults.is_empty())
+        .then(|| propose(model, library, mask, analyzer, budget));
     Audit {
         mask,
         faults,
+        bricks,
+        replayed,
         proposal,
     }
 }

@@ -108,7 +108,24 @@ fn sub_models_are_placed_with_their_transforms_and_the_referencing_colour() {
     // are not the model's); lines are those of the parts in their file.
     assert_eq!(m.steps, vec![0..3, 3..6, 6..7]);
     assert_eq!(m.lines, vec![15, 17, 19, 15, 17, 19, 9]);
-    assert!(audit::replay(&m, &Library::standard(), Mask::Full, &Analyzer::new()).is_empty());
+    let r = audit::replay(
+        &m,
+        &Library::standard(),
+        Mask::Full,
+        &Analyzer::new(),
+        &mut NodeBudget(100),
+    );
+    assert_eq!((r.faults.len(), r.replayed), (0, 7));
+    // A budget that runs out stops the replay: not valid, not proposed.
+    let a = audit::audit(
+        &m,
+        &Library::standard(),
+        Mask::Full,
+        &Analyzer::new(),
+        &mut NodeBudget(3),
+    );
+    assert_eq!((a.replayed, a.bricks, a.valid()), (3, 7, false));
+    assert!(a.proposal.is_none());
 }
 
 #[test]
@@ -213,7 +230,14 @@ fn an_order_that_collapses_is_caught_at_its_step_and_reordered() {
     let mut lines: Vec<&str> = text.lines().collect();
     lines.insert(12, "1 14 150 -120 10 1 0 0 0 1 0 0 0 1 3005.dat");
     let more = import(&lines.join("\n"), &lib, false).unwrap();
-    let faults = audit::replay(&more, &lib, Mask::Full, &Analyzer::new());
+    let faults = audit::replay(
+        &more,
+        &lib,
+        Mask::Full,
+        &Analyzer::new(),
+        &mut NodeBudget(100),
+    )
+    .faults;
     assert_eq!(
         faults
             .iter()

@@ -282,6 +282,15 @@ impl App {
             m.model.steps.len()
         );
         let (valid, mask, showing) = (a.valid(), a.mask, m.showing);
+        let incomplete = (a.replayed < a.bricks).then(|| {
+            format!(
+                "the audit ran out of time after {} of {} bricks (the page gives it {} s; \
+                 brickplan audit and POST /api/v1/audit take longer limits)",
+                a.replayed,
+                a.bricks,
+                crate::session::AUDIT_SECONDS
+            )
+        });
         // Failures of their own (not an earlier failing brick that still
         // fails), listed; the others counted.
         let persisting = a.faults.iter().filter(|f| f.follows.is_some()).count();
@@ -324,6 +333,9 @@ impl App {
                 format!("passes the {mask} mask at every step"),
             );
         } else {
+            if let Some(why) = incomplete {
+                ui.label(why);
+            }
             ui.colored_label(FAULT, format!("{count} of its steps fail the {mask} mask"));
             if let Some((text, brick)) = faults.first() {
                 ui.label(format!("first: {text}"));

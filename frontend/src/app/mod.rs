@@ -207,6 +207,7 @@ impl App {
         let inbox = Inbox::default();
         inbox.attach(&cc.egui_ctx);
         let mut session = Session::new();
+        session.clock = Some(web::now_ms);
         if let Some(name) = web::query("example") {
             if let Some(i) = session.examples.iter().position(|s| s.name == name) {
                 session.open_example(i);
@@ -545,6 +546,7 @@ impl App {
             "bricks": m.model.plan.steps.len(),
             "audit_valid": a.valid(),
             "audit_faults": a.faults.len(),
+            "replayed": a.replayed,
             "first_fault": first,
             "proposal": proposal,
             "order": order,

@@ -961,6 +961,9 @@ pub struct AuditAnswer {
     pub mask: String,
     /// The model's bricks.
     pub bricks: usize,
+    /// Bricks the replay checked (fewer than `bricks` when the time limit
+    /// ran out first: then `valid` is false and `no_proposal` says so).
+    pub replayed: usize,
     /// The author's steps.
     pub steps: usize,
     /// Every step of the author's order the mask rejects, in order.
@@ -1002,8 +1005,8 @@ pub struct AuditRequest {
     /// As for `POST /import`.
     #[serde(default)]
     pub skip_unsupported: bool,
-    /// Seconds the search for a proposal may take (default 10, at most
-    /// 60).
+    /// Seconds the audit may take, the replay and the search for a
+    /// proposal together (default 10, at most 60).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_limit_s: Option<f64>,
 }

@@ -203,7 +203,7 @@ fn rules(library: &Library) -> Vec<(&'static str, &'static str, Value)> {
             json!({
                 "exclusiveMinimum": 0, "maximum": super::models::AUDIT_LIMIT_S,
                 "description": format!(
-                    "Seconds the search for a proposal may take (default {}; at most {}).",
+                    "Seconds the audit may take, the replay and the search for a proposal together (default {}; at most {}).",
                     super::DEFAULT_LIMIT_S, super::models::AUDIT_LIMIT_S
                 ),
             }),
