@@ -1149,6 +1149,17 @@ fn instructions_write_a_booklet_and_reject_bad_options() {
     );
 }
 
+/// Asserts the exit code, showing what the tool printed otherwise.
+fn exits(o: &Output, code: i32) {
+    assert_eq!(
+        o.status.code(),
+        Some(code),
+        "stdout: {}\nstderr: {}",
+        String::from_utf8_lossy(&o.stdout),
+        stderr(o)
+    );
+}
+
 fn ldraw(name: &str) -> String {
     assets().join("ldraw").join(name).display().to_string()
 }
@@ -1161,7 +1172,7 @@ fn an_ldraw_model_imports_to_its_shape_and_the_authors_order() {
     let plan = dir.join("gate.plan.json");
     let (s, p) = (shape.to_str().unwrap(), plan.to_str().unwrap());
     let o = run(&["import", &ldraw("submodels.mpd"), "-o", s, "--plan-out", p]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    exits(&o, 0);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(
         text.starts_with("imported 7 bricks in 3 steps (28 voxels, 8x2x4)"),
@@ -1169,7 +1180,7 @@ fn an_ldraw_model_imports_to_its_shape_and_the_authors_order() {
     );
     // The author's order is a plan of that shape: check replays it.
     let o = run(&["check", s, p]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    exits(&o, 0);
     let doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
     assert_eq!(doc["planner"], "author");
@@ -1187,7 +1198,7 @@ fn an_ldraw_model_imports_to_its_shape_and_the_authors_order() {
         s,
         "--skip-unsupported",
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    exits(&o, 0);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("left out 3 unsupported lines"), "{text}");
     assert!(
@@ -1203,7 +1214,7 @@ fn an_ldraw_model_imports_to_its_shape_and_the_authors_order() {
 #[test]
 fn audit_exits_0_for_a_valid_order_and_1_with_a_proposal_that_checks() {
     let o = run(&["audit", &ldraw("valid.ldr")]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    exits(&o, 0);
     assert!(String::from_utf8_lossy(&o.stdout).starts_with("valid: the author's order of 8 bricks"));
     let dir = out_dir("audit");
     std::fs::create_dir_all(&dir).unwrap();
@@ -1217,7 +1228,7 @@ fn audit_exits_0_for_a_valid_order_and_1_with_a_proposal_that_checks() {
         "--ldraw-out",
         fixed.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    exits(&o, 1);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(
         text.contains(
@@ -1236,12 +1247,7 @@ fn audit_exits_0_for_a_valid_order_and_1_with_a_proposal_that_checks() {
     // The reordered model audits valid; the plan checks against the shape
     // the model imports to.
     let o = run(&["audit", fixed.to_str().unwrap()]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stdout)
-    );
+    exits(&o, 0);
     let shape = dir.join("shape.json");
     let o = run(&[
         "import",
@@ -1249,14 +1255,9 @@ fn audit_exits_0_for_a_valid_order_and_1_with_a_proposal_that_checks() {
         "-o",
         shape.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    exits(&o, 0);
     let o = run(&["check", shape.to_str().unwrap(), plan.to_str().unwrap()]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stdout)
-    );
+    exits(&o, 0);
     // The JSON report: every fault with its constraint, the proposal.
     let o = run(&["audit", &ldraw("collapses.ldr"), "--json", "--mask", "full"]);
     assert_eq!(o.status.code(), Some(1));
@@ -1278,7 +1279,7 @@ fn audit_exits_0_for_a_valid_order_and_1_with_a_proposal_that_checks() {
         "--ldraw-out",
         fixed.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    exits(&o, 1);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(
         text.contains("connectivity: the brick would not be linked to the base plate"),
@@ -1290,12 +1291,7 @@ fn audit_exits_0_for_a_valid_order_and_1_with_a_proposal_that_checks() {
     );
     assert!(text.contains("bricks moved"), "{text}");
     let o = run(&["audit", fixed.to_str().unwrap()]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stdout)
-    );
+    exits(&o, 0);
     // The time limit holds for the replay too (asked before each brick; 170
     // bricks cannot be checked in a microsecond): a replay cut short is not
     // valid.
@@ -1306,7 +1302,7 @@ fn audit_exits_0_for_a_valid_order_and_1_with_a_proposal_that_checks() {
         "0.000001",
         "--json",
     ]);
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    exits(&o, 1);
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(doc["replayed"].as_u64().unwrap() < 170, "{doc}");
     assert_eq!(doc["valid"], false);
