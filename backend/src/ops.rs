@@ -574,7 +574,13 @@ pub fn audit_model(
                     .collect(),
                 changed_steps: p.changed_steps.clone(),
             };
-            let text = ldraw_in_frame(&p.plan, library, Some(&p.steps), &model.frame);
+            let text = ldraw_in_frame(
+                &p.plan,
+                library,
+                Some(&p.steps),
+                &model.frame,
+                Some(&model.header),
+            );
             (Some(doc), None, Some(text))
         }
     };

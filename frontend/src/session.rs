@@ -423,7 +423,13 @@ impl Session {
         let Some(Ok(p)) = &m.audit.proposal else {
             return None;
         };
-        let text = ldraw_in_frame(&p.plan, &self.library, Some(&p.steps), &m.model.frame);
+        let text = ldraw_in_frame(
+            &p.plan,
+            &self.library,
+            Some(&p.steps),
+            &m.model.frame,
+            Some(&m.model.header),
+        );
         Some((format!("{}-reordered.ldr", m.model.name), text))
     }
 

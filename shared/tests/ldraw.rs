@@ -317,11 +317,16 @@ fn brickplans_own_export_imports_back_to_the_same_plan() {
     // A model written back in its author's frame imports to the same
     // bricks in the same frame.
     let m = model("collapses.ldr");
-    let back = ldraw_in_frame(&m.plan, &lib, Some(&m.steps), &m.frame);
+    let back = ldraw_in_frame(&m.plan, &lib, Some(&m.steps), &m.frame, Some(&m.header));
+    // Under the author's own header lines.
+    assert!(
+        back.starts_with("0 Staircase built out before its second foot\n0 Name: collapses.ldr\n0 Author: brickplan tests\n"),
+        "{back}"
+    );
     let again = import(&back, &lib, false).unwrap();
     assert_eq!(
-        (again.plan.steps, again.steps, again.frame),
-        (m.plan.steps, m.steps, m.frame)
+        (again.plan.steps, again.steps, again.frame, again.name),
+        (m.plan.steps, m.steps, m.frame, m.name)
     );
 }
 

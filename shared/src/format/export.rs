@@ -31,21 +31,33 @@ pub fn ldraw_steps(
     library: &Library,
     steps: Option<&[std::ops::Range<usize>]>,
 ) -> String {
-    ldraw_in_frame(plan, library, steps, &Frame::default())
+    ldraw_in_frame(plan, library, steps, &Frame::default(), None)
 }
 
-/// [`ldraw_steps`] in the coordinates of `frame`: an imported model
-/// written back where its author had it.
+/// [`ldraw_steps`] in the coordinates of `frame`, under `header` (an
+/// imported model's own meta lines; else brickplan's title, name and
+/// author): an imported model written back where its author had it.
 pub fn ldraw_in_frame(
     plan: &Plan,
     library: &Library,
     steps: Option<&[std::ops::Range<usize>]>,
     frame: &Frame,
+    header: Option<&[String]>,
 ) -> String {
     let mut out = String::new();
-    let _ = writeln!(out, "0 {}", plan.shape);
-    let _ = writeln!(out, "0 Name: {}.ldr", plan.shape);
-    let _ = writeln!(out, "0 Author: brickplan");
+    match header {
+        Some(lines) => {
+            for l in lines {
+                let _ = writeln!(out, "{l}");
+            }
+            let _ = writeln!(out, "0 // reordered by brickplan audit");
+        }
+        None => {
+            let _ = writeln!(out, "0 {}", plan.shape);
+            let _ = writeln!(out, "0 Name: {}.ldr", plan.shape);
+            let _ = writeln!(out, "0 Author: brickplan");
+        }
+    }
     match steps {
         Some(s) => {
             let _ = writeln!(

@@ -135,6 +135,9 @@ pub struct Model {
     pub dropped: Vec<Unsupported>,
     /// Where the grid lies in the author's coordinates.
     pub frame: Frame,
+    /// The main model's header: its meta lines before its first part or
+    /// step (title, `Name:`, `Author:`, …), kept for writing it back.
+    pub header: Vec<String>,
 }
 
 impl Model {
@@ -209,9 +212,13 @@ fn rest_after(line: &str, n: usize) -> &str {
     s.trim_end()
 }
 
-/// Splits the text into its files (one, or the `0 FILE` sections) and the
-/// main model's name.
-fn split(text: &str) -> (Vec<(String, File)>, Option<String>) {
+/// The files of a text, the main model's name and its header (the meta
+/// lines before its first part or step: title, `Name:`, `Author:`, …).
+type Split = (Vec<(String, File)>, Option<String>, Vec<String>);
+
+/// Splits the text into its files (one, or the `0 FILE` sections), the
+/// main model's name and header.
+fn split(text: &str) -> Split {
     let mut files: Vec<(String, File)> = Vec::new();
     let mut current: Option<usize> = None;
     let mut mpd = false;
@@ -220,14 +227,26 @@ fn split(text: &str) -> (Vec<(String, File)>, Option<String>) {
     let mut in_data = false;
     // Lines of the main model seen so far (its first is its title).
     let mut main_lines = 0;
+    let mut header: Vec<String> = Vec::new();
+    let mut header_open = true;
     for (n, line) in text.lines().enumerate() {
         let n = n + 1;
         let t: Vec<&str> = line.split_whitespace().collect();
         let Some(&kind) = t.first() else { continue };
-        let first_of_main = files.len() <= 1 && {
+        let in_main = files.len() <= 1;
+        let first_of_main = in_main && {
             main_lines += 1;
             main_lines == 1 || (mpd && main_lines == 2)
         };
+        if in_main && header_open {
+            match (kind, t.get(1).copied()) {
+                // The main model's own `0 FILE` line opens it.
+                ("0", Some("FILE")) => {}
+                ("0", Some("NOFILE" | "STEP" | "ROTSTEP")) => header_open = false,
+                ("0", _) => header.push(line.trim_end().to_string()),
+                _ => header_open = false,
+            }
+        }
         if kind == "0" {
             match t.get(1).copied() {
                 Some("FILE") => {
@@ -282,7 +301,7 @@ fn split(text: &str) -> (Vec<(String, File)>, Option<String>) {
         })
         .filter(|n| !n.is_empty())
         .or(title.filter(|t| !t.is_empty()));
-    (files, name)
+    (files, name, header)
 }
 
 /// The file lines go to: the current `0 FILE` section, or the whole text
@@ -503,7 +522,7 @@ pub fn supported_parts(library: &Library) -> String {
 /// author's order. With `skip_unsupported`, unsupported lines are left out
 /// ([`Model::dropped`]) instead of failing the import.
 pub fn import(text: &str, library: &Library, skip_unsupported: bool) -> Result<Model, ImportError> {
-    let (files, name) = split(text);
+    let (files, name, header) = split(text);
     if files.is_empty() {
         return Err(ImportError::Invalid(
             "no model: the text has no type-1 lines".into(),
@@ -546,13 +565,15 @@ pub fn import(text: &str, library: &Library, skip_unsupported: bool) -> Result<M
             format!("no brick can be imported: {}", list(&bad))
         }));
     }
-    build(
+    let mut m = build(
         name.unwrap_or_else(|| "model".into()),
         frame,
         &kept,
         library,
         bad,
-    )
+    )?;
+    m.header = header;
+    Ok(m)
 }
 
 /// A brick on the grid: its raw line and placement.
@@ -737,5 +758,6 @@ fn build(
         lines: kept.iter().map(|k| k.0.line).collect(),
         dropped,
         frame,
+        header: Vec::new(),
     })
 }
