@@ -970,12 +970,13 @@ fn audit(a: AuditArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let limit = io::time_limit(a.time_limit)?;
     let m = read_model(&a.model, &library, a.skip_unsupported, None)?;
     let mut clock = Clock::new(limit, None);
-    let (doc, fixed) = ops::audit_model(&m, &library, a.mask, &mut clock);
+    let (doc, audit) = ops::audit_model(&m, &library, a.mask, &mut clock);
     if let (Some(path), Some(p)) = (&a.output, &doc.proposal) {
         io::write(path, &io::json_text(&p.plan, true))?;
     }
-    if let (Some(path), Some(text)) = (&a.ldraw_out, &fixed) {
-        io::write(path, text)?;
+    if let (Some(path), Some(Ok(p))) = (&a.ldraw_out, &audit.proposal) {
+        let text = brickplan_shared::audit::proposal_ldraw(&m, &library, p);
+        io::write(path, &text)?;
     }
     if a.json {
         writeln!(out, "{}", io::json_text(&doc, true).trim_end())?;

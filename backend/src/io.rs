@@ -75,11 +75,9 @@ pub fn ldraw_text(path: &Path) -> Result<String, InputError> {
 
 /// Whether `path` names an LDraw model (`.ldr`, `.mpd`, `.dat`).
 pub fn is_ldraw(path: &Path) -> bool {
-    path.extension().and_then(|e| e.to_str()).is_some_and(|e| {
-        ["ldr", "mpd", "dat"]
-            .iter()
-            .any(|x| e.eq_ignore_ascii_case(x))
-    })
+    path.file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(brickplan_shared::format::ldraw::is_model_name)
 }
 
 /// The library (standard unless a file is given) and the inventory counts the

@@ -13,7 +13,6 @@ use brickplan_shared::format::doc::{
     ManipulationDoc, MovedDoc, PlacementDoc, PlanDoc, ProposalDoc, StabilityReport, StepRangeDoc,
     UnsupportedLineDoc,
 };
-use brickplan_shared::format::export::ldraw_in_frame;
 use brickplan_shared::format::ldraw::{self, ImportError, Model, Unsupported};
 use brickplan_shared::format::plan::{
     structure_assembly, write_outcome, write_plan, Plan, PlanReport,
@@ -443,8 +442,8 @@ pub fn start_state(
     BuildState::new(library, target, inventory, max_steps)
 }
 
-/// The lines an import left out, as documents.
-fn unsupported_docs(lines: &[Unsupported]) -> Vec<UnsupportedLineDoc> {
+/// The lines an import left out (or refused), as documents.
+pub fn unsupported_docs(lines: &[Unsupported]) -> Vec<UnsupportedLineDoc> {
     lines
         .iter()
         .map(|u| UnsupportedLineDoc {
@@ -453,14 +452,6 @@ fn unsupported_docs(lines: &[Unsupported]) -> Vec<UnsupportedLineDoc> {
             reason: u.reason.clone(),
         })
         .collect()
-}
-
-/// An import's failure as a `422` detail: every unsupported line.
-pub fn unsupported_detail(e: &ImportError) -> Option<Vec<UnsupportedLineDoc>> {
-    match e {
-        ImportError::Unsupported(u) => Some(unsupported_docs(u)),
-        ImportError::Invalid(_) => None,
-    }
 }
 
 /// Reads an LDraw model; `name` replaces its own.
@@ -488,7 +479,7 @@ fn model_plan_doc(
     planner: &str,
     scores: &[Option<f64>],
 ) -> PlanDoc {
-    let inventory = audit::start_state(model, library).inventory;
+    let inventory = Inventory::counting(library, &model.plan.steps);
     write_plan(
         &PlanReport {
             plan,
@@ -516,15 +507,15 @@ pub fn import_answer(model: &Model, library: &Library) -> ImportAnswer {
     }
 }
 
-/// Audits the author's order of `model` under `mask` (the proposal's
-/// search within `budget`): the report and, where one was found, the
-/// proposal as an LDraw model in the author's frame.
+/// Audits the author's order of `model` under `mask` within `budget`: the
+/// report, and the audit itself (its proposal for
+/// [`audit::proposal_ldraw`]).
 pub fn audit_model(
     model: &Model,
     library: &Library,
     mask: Mask,
     budget: &mut dyn Budget,
-) -> (AuditAnswer, Option<String>) {
+) -> (AuditAnswer, audit::Audit) {
     let a = audit::audit(model, library, mask, &Analyzer::new(), budget);
     let faults = a
         .faults
@@ -547,17 +538,16 @@ pub fn audit_model(
             }
         })
         .collect();
-    let (proposal, no_proposal, text) = match &a.proposal {
+    let (proposal, no_proposal) = match &a.proposal {
         None if a.replayed < a.bricks => (
             None,
             Some(format!(
                 "the time limit ran out during the replay, after {} of {} bricks (raise the time limit)",
                 a.replayed, a.bricks
             )),
-            None,
         ),
-        None => (None, None, None),
-        Some(Err(e)) => (None, Some(e.to_string()), None),
+        None => (None, None),
+        Some(Err(e)) => (None, Some(e.to_string())),
         Some(Ok(p)) => {
             let doc = ProposalDoc {
                 plan: model_plan_doc(model, &p.plan, library, mask.name(), "audit", &p.max_scores),
@@ -574,14 +564,7 @@ pub fn audit_model(
                     .collect(),
                 changed_steps: p.changed_steps.clone(),
             };
-            let text = ldraw_in_frame(
-                &p.plan,
-                library,
-                Some(&p.steps),
-                &model.frame,
-                Some(&model.header),
-            );
-            (Some(doc), None, Some(text))
+            (Some(doc), None)
         }
     };
     (
@@ -596,6 +579,6 @@ pub fn audit_model(
             no_proposal,
             dropped: unsupported_docs(&model.dropped),
         },
-        text,
+        a,
     )
 }

@@ -5,8 +5,8 @@
 
 use brickplan_shared::audit::{self, Audit};
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::format::export::{bom_csv, bricklink_xml, ldraw, ldraw_in_frame};
-use brickplan_shared::format::ldraw::{self as ldraw_import, ImportError, Model};
+use brickplan_shared::format::export::{bom_csv, bricklink_xml, ldraw};
+use brickplan_shared::format::ldraw::{self as ldraw_import, Model};
 use brickplan_shared::format::parse;
 use brickplan_shared::format::shape::{read_shape, write_shape};
 use brickplan_shared::format::vox::read_vox;
@@ -277,8 +277,7 @@ impl Session {
     /// graph as JSON, or a MagicaVoxel `.vox` model. `Ok` carries a notice
     /// to show (what an LDraw import left out).
     pub fn import(&mut self, name: &str, bytes: &[u8]) -> Result<Option<String>, String> {
-        let lower = name.to_ascii_lowercase();
-        if [".ldr", ".mpd", ".dat"].iter().any(|e| lower.ends_with(e)) {
+        if ldraw_import::is_model_name(name) {
             return self.import_ldraw(name, bytes);
         }
         let stem = name
@@ -317,12 +316,8 @@ impl Session {
     /// are left out and named in the notice.
     pub fn import_ldraw(&mut self, name: &str, bytes: &[u8]) -> Result<Option<String>, String> {
         let text = String::from_utf8_lossy(bytes);
-        let model = match ldraw_import::import(&text, &self.library, false) {
-            Ok(m) => m,
-            Err(ImportError::Unsupported(_)) => ldraw_import::import(&text, &self.library, true)
-                .map_err(|e| format!("{name}: {e}"))?,
-            Err(e) => return Err(format!("{name}: {e}")),
-        };
+        let model =
+            ldraw_import::import(&text, &self.library, true).map_err(|e| format!("{name}: {e}"))?;
         let d = model.shape.dims();
         if d.x.max(d.y).max(d.z) > MAX_WORKSPACE {
             return Err(format!(
@@ -331,23 +326,11 @@ impl Session {
             ));
         }
         let notice = (!model.dropped.is_empty()).then(|| {
-            let lines: Vec<String> = model
-                .dropped
-                .iter()
-                .take(5)
-                .map(|u| u.to_string())
-                .collect();
-            let more = model.dropped.len().saturating_sub(5);
             format!(
-                "{name}: left out {} unsupported line{}: {}{}",
+                "{name}: left out {} unsupported line{}: {}",
                 model.dropped.len(),
                 if model.dropped.len() == 1 { "" } else { "s" },
-                lines.join("; "),
-                if more > 0 {
-                    format!("; and {more} more")
-                } else {
-                    String::new()
-                }
+                ldraw_import::list_lines(&model.dropped, 5)
             )
         });
         self.open(&model.shape);
@@ -398,7 +381,7 @@ impl Session {
             (Order::Author, _) => m.model.plan.steps.clone(),
         };
         m.showing = order;
-        let inventory = audit::start_state(&m.model, &self.library).inventory;
+        let inventory = Inventory::counting(&self.library, &m.model.plan.steps);
         let n = steps.len();
         let at = match order {
             Order::Author => m.audit.faults.first().map_or(n, |f| f.brick + 1),
@@ -423,13 +406,7 @@ impl Session {
         let Some(Ok(p)) = &m.audit.proposal else {
             return None;
         };
-        let text = ldraw_in_frame(
-            &p.plan,
-            &self.library,
-            Some(&p.steps),
-            &m.model.frame,
-            Some(&m.model.header),
-        );
+        let text = audit::proposal_ldraw(&m.model, &self.library, p);
         Some((format!("{}-reordered.ldr", m.model.name), text))
     }
 

@@ -12,7 +12,8 @@ use std::ops::Range;
 
 use crate::brick::{Inventory, Library};
 use crate::env::BuildState;
-use crate::format::ldraw::Model;
+use crate::format::export::ldraw_in_frame;
+use crate::format::ldraw::{runs, Model};
 use crate::format::plan::Plan;
 use crate::mask::{check_cheap, check_costly, check_plan, Mask, Rejection};
 use crate::plan::reorder::{reorder, ReorderError};
@@ -92,16 +93,10 @@ impl Audit {
 /// The build state an audit starts from: nothing built, the model's shape
 /// as the target, its bricks as the inventory, one step per brick.
 pub fn start_state(model: &Model, library: &Library) -> BuildState {
-    let mut inventory = Inventory {
-        counts: vec![0; library.len()],
-    };
-    for p in &model.plan.steps {
-        inventory.counts[p.kind] += 1;
-    }
     BuildState::new(
         library.clone(),
         model.shape.clone(),
-        inventory,
+        Inventory::counting(library, &model.plan.steps),
         model.plan.steps.len(),
     )
 }
@@ -258,13 +253,8 @@ pub fn propose(
     } else {
         order.iter().map(|&i| model.plan.colour(i)).collect()
     };
-    let mut groups: Vec<Range<usize>> = Vec::new();
-    for (at, &i) in order.iter().enumerate() {
-        match groups.last_mut() {
-            Some(r) if model.step_of(order[r.start]) == model.step_of(i) => r.end = at + 1,
-            _ => groups.push(at..at + 1),
-        }
-    }
+    let author_steps: Vec<usize> = order.iter().map(|&i| model.step_of(i)).collect();
+    let groups = runs(&author_steps);
     let kept = longest_increasing(&order);
     let mut moved: Vec<Moved> = order
         .iter()
@@ -287,6 +277,18 @@ pub fn propose(
         max_scores: check.steps.iter().map(|s| s.max_score).collect(),
         order,
     })
+}
+
+/// The proposal as an LDraw model: flattened, in the author's coordinates,
+/// under the author's header, a `0 STEP` per proposal step.
+pub fn proposal_ldraw(model: &Model, library: &Library, p: &Proposal) -> String {
+    ldraw_in_frame(
+        &p.plan,
+        library,
+        Some(&p.steps),
+        &model.frame,
+        Some(&model.header),
+    )
 }
 
 /// What no order can mend: a brick of the finished model not linked to

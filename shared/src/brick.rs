@@ -243,6 +243,16 @@ impl Inventory {
         }
     }
 
+    /// Exactly the bricks of `placements`: one of a kind per placement of
+    /// it (an imported model's own stock).
+    pub fn counting(library: &Library, placements: &[crate::placement::Placement]) -> Self {
+        let mut counts = vec![0; library.len()];
+        for p in placements {
+            counts[p.kind] += 1;
+        }
+        Inventory { counts }
+    }
+
     /// An unlimited supply of every kind.
     pub fn unlimited(library: &Library) -> Self {
         Inventory {

@@ -39,6 +39,12 @@ pub struct Footprint {
 }
 
 impl Footprint {
+    /// Whether the two footprints share a stud position (in any layers):
+    /// one brick lies over or under the other where their layers touch.
+    pub fn overlaps_in_plan(&self, other: &Footprint) -> bool {
+        self.x0 < other.x1 && other.x0 < self.x1 && self.y0 < other.y1 && other.y0 < self.y1
+    }
+
     /// The cells, x fastest.
     pub fn cells(self) -> impl Iterator<Item = Cell> {
         (self.y0..self.y1).flat_map(move |y| (self.x0..self.x1).map(move |x| [x, y, self.z]))

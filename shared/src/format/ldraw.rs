@@ -109,12 +109,40 @@ pub enum ImportError {
 }
 
 fn list(u: &[Unsupported]) -> String {
-    const SHOWN: usize = 20;
-    let mut s: Vec<String> = u.iter().take(SHOWN).map(ToString::to_string).collect();
-    if u.len() > SHOWN {
-        s.push(format!("and {} more", u.len() - SHOWN));
+    list_lines(u, 20)
+}
+
+/// The first `shown` of `lines` in one line, `; ` between them, and how
+/// many more there are.
+pub fn list_lines(lines: &[Unsupported], shown: usize) -> String {
+    let mut s: Vec<String> = lines.iter().take(shown).map(ToString::to_string).collect();
+    if lines.len() > shown {
+        s.push(format!("and {} more", lines.len() - shown));
     }
     s.join("; ")
+}
+
+/// The file extensions of LDraw models (`.ldr`, `.mpd`, and `.dat` as a
+/// single-part file).
+pub const EXTENSIONS: [&str; 3] = ["ldr", "mpd", "dat"];
+
+/// Whether a file name names an LDraw model (by [`EXTENSIONS`], any case).
+pub fn is_model_name(name: &str) -> bool {
+    name.rsplit_once('.')
+        .is_some_and(|(_, e)| EXTENSIONS.iter().any(|x| e.eq_ignore_ascii_case(x)))
+}
+
+/// The runs of equal neighbours of `keys`: consecutive, non-empty ranges
+/// that cover it (the bricks of one step).
+pub fn runs<K: PartialEq>(keys: &[K]) -> Vec<Range<usize>> {
+    let mut out: Vec<Range<usize>> = Vec::new();
+    for (i, k) in keys.iter().enumerate() {
+        match out.last_mut() {
+            Some(r) if keys[r.start] == *k => r.end = i + 1,
+            _ => out.push(i..i + 1),
+        }
+    }
+    out
 }
 
 /// An imported model: the shape its bricks fill, and the author's order.
@@ -182,6 +210,20 @@ struct Raw {
     t: [f64; 3],
     colour: Option<u32>,
     step: usize,
+}
+
+impl Raw {
+    /// The studs it covers along LDraw X and Z: a part's long side runs
+    /// along its X unless it is turned.
+    fn extent(&self, library: &Library) -> (u32, u32) {
+        let k = library.kind(self.kind);
+        let (short, long) = (k.size[0].min(k.size[1]), k.size[0].max(k.size[1]));
+        if self.turned {
+            (short, long)
+        } else {
+            (long, short)
+        }
+    }
 }
 
 /// The name a type-1 line gives, normalised for lookup (LDraw names are
@@ -278,8 +320,8 @@ fn split(text: &str) -> Split {
             continue;
         }
         if in_data {
-            // An embedded file's base64 lines (`0 !: …`) are 0-lines; any
-            // other line ends nothing, but keeps the data section honest.
+            // An embedded file (`0 !DATA`) holds no parts: nothing in it is
+            // read until the next `0 FILE`.
             continue;
         }
         let Some(f) = file_for(&mut files, &mut current, mpd) else {
@@ -565,15 +607,14 @@ pub fn import(text: &str, library: &Library, skip_unsupported: bool) -> Result<M
             format!("no brick can be imported: {}", list(&bad))
         }));
     }
-    let mut m = build(
+    build(
         name.unwrap_or_else(|| "model".into()),
         frame,
+        header,
         &kept,
         library,
         bad,
-    )?;
-    m.header = header;
-    Ok(m)
+    )
 }
 
 /// A brick on the grid: its raw line and placement.
@@ -590,13 +631,7 @@ fn to_grid(
     let corners: Vec<[f64; 3]> = bricks
         .iter()
         .map(|b| {
-            let k = library.kind(b.kind);
-            let (short, long) = (k.size[0].min(k.size[1]), k.size[0].max(k.size[1]));
-            let (ex, ez) = if b.turned {
-                (short, long)
-            } else {
-                (long, short)
-            };
+            let (ex, ez) = b.extent(library);
             [
                 b.t[0] - f64::from(ex) * STUD as f64 / 2.0,
                 b.t[1],
@@ -614,11 +649,14 @@ fn to_grid(
             (c[2].round() as i64).rem_euclid(STUD),
         )
     };
+    // Each brick's grid phase, where its position is whole.
+    let phases: Vec<Option<(i64, i64, i64)>> = corners
+        .iter()
+        .map(|c| c.iter().all(|&v| whole(v)).then(|| phase(c)))
+        .collect();
     let mut counts: HashMap<(i64, i64, i64), usize> = HashMap::new();
-    for c in &corners {
-        if c.iter().all(|&v| whole(v)) {
-            *counts.entry(phase(c)).or_default() += 1;
-        }
+    for p in phases.iter().flatten() {
+        *counts.entry(*p).or_default() += 1;
     }
     // The phase most bricks share (ties: the smallest, so the choice is
     // the same on every machine).
@@ -628,8 +666,7 @@ fn to_grid(
         .map(|(p, _)| *p);
     let mut on: Vec<(usize, [i64; 3])> = Vec::new();
     for (i, c) in corners.iter().enumerate() {
-        let ok = c.iter().all(|&v| whole(v)) && Some(phase(c)) == grid;
-        if ok {
+        if grid.is_some() && phases[i] == grid {
             on.push((
                 i,
                 [
@@ -678,12 +715,7 @@ fn to_grid(
             (c[2] - frame.z) / STUD,
             (frame.y - LAYER - c[1]) / LAYER,
         );
-        let (short, long) = (k.size[0].min(k.size[1]), k.size[0].max(k.size[1]));
-        let (ex, ey) = if b.turned {
-            (short, long)
-        } else {
-            (long, short)
-        };
+        let (ex, ey) = b.extent(library);
         if gx + i64::from(ex) > side || gy + i64::from(ey) > side || gz >= side {
             return Err(ImportError::Invalid(format!(
                 "line {}: the model spans more than {MAX_SIDE} studs or layers",
@@ -715,6 +747,7 @@ fn to_grid(
 fn build(
     name: String,
     frame: Frame,
+    header: Vec<String>,
     kept: &[Placed],
     library: &Library,
     dropped: Vec<Unsupported>,
@@ -738,13 +771,8 @@ fn build(
             }
         }
     }
-    let mut steps: Vec<Range<usize>> = Vec::new();
-    for (i, (b, _)) in kept.iter().enumerate() {
-        match steps.last_mut() {
-            Some(r) if kept[r.start].0.step == b.step => r.end = i + 1,
-            _ => steps.push(i..i + 1),
-        }
-    }
+    let author_steps: Vec<usize> = kept.iter().map(|k| k.0.step).collect();
+    let steps = runs(&author_steps);
     let plan = Plan {
         shape: name.clone(),
         steps: kept.iter().map(|k| k.1).collect(),
@@ -758,6 +786,6 @@ fn build(
         lines: kept.iter().map(|k| k.0.line).collect(),
         dropped,
         frame,
-        header: Vec::new(),
+        header,
     })
 }

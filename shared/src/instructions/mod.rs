@@ -146,12 +146,10 @@ pub fn pressed_from_below(placed: &[Placement], i: usize, library: &Library) -> 
     if f.z == 0 {
         return false;
     }
-    let overlaps =
-        |g: &crate::placement::Footprint| f.x0 < g.x1 && g.x0 < f.x1 && f.y0 < g.y1 && g.y0 < f.y1;
     let (mut under, mut over) = (false, false);
     for p in &placed[..i] {
         let g = p.footprint(library);
-        if overlaps(&g) {
+        if f.overlaps_in_plan(&g) {
             under |= g.z + 1 == f.z;
             over |= g.z == f.z + 1;
         }
@@ -218,7 +216,7 @@ impl Mirror {
 fn attaches(state: &BuildState, b: &Placement, a: &Placement) -> bool {
     let lib = &state.library;
     let (f, g) = (b.footprint(lib), a.footprint(lib));
-    f.z.abs_diff(g.z) == 1 && f.x0 < g.x1 && g.x0 < f.x1 && f.y0 < g.y1 && g.y0 < f.y1
+    f.z.abs_diff(g.z) == 1 && f.overlaps_in_plan(&g)
 }
 
 /// Whether the bricks of `step`, placed on `state`, pass `mask` in every

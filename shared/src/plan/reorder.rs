@@ -111,8 +111,11 @@ pub fn reorder(
             return Err(ReorderError::TimeLimit { best, nodes });
         }
         let mut chosen = None;
-        let candidates: Vec<usize> = left.range(cursor..).copied().collect();
-        for i in candidates {
+        // The bricks left from `cursor` on, in order; `left` changes only
+        // at the brick tried, so each step asks for the next one after it.
+        let mut from = cursor;
+        while let Some(&i) = left.range(from..).next() {
+            from = i + 1;
             let p = &bricks[i];
             if check_cheap(&state, p, stage).is_err()
                 || check_costly(&mut state, p, mask, analyzer, Some(&mut cache)).is_err()
@@ -168,9 +171,8 @@ fn shuts_in(
                 if !left.contains(&q) {
                     return false;
                 }
-                let g = bricks[q].footprint(&state.library);
-                let overlaps = g.x0 < f.x1 && f.x0 < g.x1 && g.y0 < f.y1 && f.y0 < g.y1;
-                overlaps && check_cheap(state, &bricks[q], permanent).is_err()
+                f.overlaps_in_plan(&bricks[q].footprint(&state.library))
+                    && check_cheap(state, &bricks[q], permanent).is_err()
             })
         })
     })
@@ -191,15 +193,10 @@ mod tests {
             .collect();
         let hi = |a: usize| cells.iter().map(|c| c[a] + 1).max().unwrap_or(1);
         let dims = Dims::new(hi(0), hi(1), hi(2)).unwrap();
-        let mut inv = Inventory::unlimited(lib);
-        inv.counts.iter_mut().for_each(|c| *c = 0);
-        for b in bricks {
-            inv.counts[b.kind] += 1;
-        }
         BuildState::new(
             lib.clone(),
             Shape::new("t", dims, &cells).unwrap(),
-            inv,
+            Inventory::counting(lib, bricks),
             bricks.len(),
         )
     }

@@ -227,14 +227,19 @@ fn shape_of(v: &Value, library: &Library, solve: bool) -> Result<Shape, ApiError
 
 /// `shape`, if the solver endpoints take a workspace that large.
 fn solvable(shape: Shape) -> Result<Shape, ApiError> {
-    let d = shape.dims();
+    solvable_dims(shape.dims())?;
+    Ok(shape)
+}
+
+/// Whether the solver endpoints take a workspace of `d`.
+fn solvable_dims(d: Dims) -> Result<(), ApiError> {
     if d.x > SOLVE_SIDE || d.y > SOLVE_SIDE || d.z > SOLVE_SIDE {
         return Err(ApiError::invalid_with(
             "shape too large to solve",
             json!({ "size": [d.x, d.y, d.z], "limit": [SOLVE_SIDE, SOLVE_SIDE, SOLVE_SIDE] }),
         ));
     }
-    Ok(shape)
+    Ok(())
 }
 
 fn plan_of(v: &Value, library: &Library, field: &str) -> Result<Plan, ApiError> {

@@ -28,11 +28,11 @@ fn model_of(
         super::designs::check_name(n)?;
     }
     ops::import_ldraw(text, library, skip_unsupported, name).map_err(|e| match &e {
-        ImportError::Unsupported(_) => ApiError::invalid_with(
+        ImportError::Unsupported(u) => ApiError::invalid_with(
             "unsupported LDraw lines",
             json!({
                 "message": format!("ldraw: {e} (skip_unsupported imports the rest)"),
-                "lines": ops::unsupported_detail(&e),
+                "lines": ops::unsupported_docs(u),
             }),
         ),
         ImportError::Invalid(m) => ApiError::invalid("ldraw", format!("ldraw: {m}")),
@@ -77,16 +77,7 @@ pub async fn audit(
         .run(ticket, move || {
             let m = model_of(&r.ldraw, &library, r.skip_unsupported, None)?;
             at_most_steps(&m.plan, "ldraw")?;
-            let d = m.shape.dims();
-            if d.x.max(d.y).max(d.z) > SOLVE_SIDE {
-                return Err(ApiError::invalid(
-                    "ldraw",
-                    format!(
-                        "ldraw: the model spans {}x{}x{}; an audit takes at most {SOLVE_SIDE} studs or layers a side",
-                        d.x, d.y, d.z
-                    ),
-                ));
-            }
+            solvable_dims(m.shape.dims())?;
             let mut budget = SolveBudget::new(limit, None);
             Ok(Json(ops::audit_model(&m, &library, mask, &mut budget).0))
         })
