@@ -45,6 +45,9 @@ enum Command {
     Eval(EvalArgs),
     /// Serve the REST API and the web app.
     Serve(ServeArgs),
+    /// Run jobs from the shared PostgreSQL queue (plan and training jobs any
+    /// `serve --database` accepted); start one or more per machine.
+    Worker(WorkerArgs),
     /// Export a plan: LDraw build steps, BrickLink wanted list, or CSV bill of materials.
     Export(ExportArgs),
     /// Building instructions from a plan: steps of a few bricks, each checked
@@ -224,6 +227,11 @@ struct ServeArgs {
     /// Data folder (the SQLite database; created).
     #[arg(long, default_value = "brickplan-data", value_name = "DIR")]
     data: PathBuf,
+    /// A PostgreSQL database (`postgres://user:password@host:port/name`)
+    /// shared by any number of servers, in place of the SQLite file under
+    /// `--data`; jobs then run on `brickplan worker`s.
+    #[arg(long, env = "BRICKPLAN_DATABASE", value_name = "URL")]
+    database: Option<String>,
     /// Folder of the web app bundle.
     #[arg(long, default_value = "frontend/dist", value_name = "DIR")]
     web: PathBuf,
@@ -238,6 +246,23 @@ struct ServeArgs {
     /// Solves that may wait for a worker before requests get 503.
     #[arg(long, default_value_t = 128)]
     queue: usize,
+}
+
+#[derive(Debug, Args)]
+struct WorkerArgs {
+    /// The PostgreSQL database the servers use (`postgres://…`).
+    #[arg(long, env = "BRICKPLAN_DATABASE", value_name = "URL")]
+    database: String,
+    /// Jobs run at once (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Seconds a job's lease lasts: a job whose worker stops renewing it
+    /// (died, cut off) is taken by another worker after this long.
+    #[arg(long, default_value_t = crate::server::work::LEASE.as_secs_f64(), value_name = "SECONDS")]
+    lease_seconds: f64,
+    /// The worker's name in the jobs it takes (default: host:pid).
+    #[arg(long)]
+    name: Option<String>,
 }
 
 #[derive(Debug, Args)]
@@ -484,6 +509,7 @@ pub fn run(args: Vec<OsString>, out: &mut dyn Write, err: &mut dyn Write) -> i32
         Command::Generate(a) => generate(a, out),
         Command::Eval(a) => eval(a, out),
         Command::Serve(a) => serve(a),
+        Command::Worker(a) => worker(a),
         Command::Export(a) => export(a, out),
         Command::Instructions(a) => instructions(a, out),
         Command::Import(a) => import(a, out),
@@ -1116,15 +1142,54 @@ fn serve(a: ServeArgs) -> Result<i32, VerbError> {
         Some(n) => io::at_least_one(n, "--workers")?,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
+    if let Some(url) = &a.database {
+        database_url(url, "--database")?;
+    }
     crate::server::run(crate::server::ServeConfig {
         addr: a.addr,
         data: a.data,
+        database: a.database,
         web: a.web,
         workers,
         queue: a.queue,
         allow_hosts: a.allow_hosts,
     })
     .map_err(|e| InputError(format!("serve: {e:#}")))?;
+    Ok(0)
+}
+
+/// A PostgreSQL URL, or a clear error.
+fn database_url(url: &str, flag: &str) -> Result<(), InputError> {
+    if url.starts_with("postgres://") || url.starts_with("postgresql://") {
+        Ok(())
+    } else {
+        Err(InputError(format!(
+            "{flag}: {:?} is not a PostgreSQL URL (postgres://user:password@host:port/name); without it the server keeps its SQLite file under --data",
+            crate::server::redacted(url)
+        )))
+    }
+}
+
+fn worker(a: WorkerArgs) -> Result<i32, VerbError> {
+    database_url(&a.database, "--database")?;
+    let threads = match a.threads {
+        Some(n) => io::at_least_one(n, "--threads")?,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    if !(a.lease_seconds >= 1.0 && a.lease_seconds <= 3600.0) {
+        return Err(InputError(format!(
+            "--lease-seconds: expected 1 to 3600, got {}",
+            a.lease_seconds
+        ))
+        .into());
+    }
+    crate::server::work::run_worker(crate::server::work::WorkerConfig {
+        database: a.database,
+        threads,
+        lease: std::time::Duration::from_secs_f64(a.lease_seconds),
+        name: a.name.unwrap_or_else(crate::server::work::default_name),
+    })
+    .map_err(|e| InputError(format!("worker: {e:#}")))?;
     Ok(0)
 }
 

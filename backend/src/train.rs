@@ -261,6 +261,9 @@ pub enum TrainError {
     /// The paper network is built for one workspace.
     #[error("the paper network serves one workspace: {0} has size {1:?}, the first shape {2:?} (train the generalist on sets of mixed sizes)")]
     MixedSizes(String, [u32; 3], [u32; 3]),
+    /// A checkpoint that does not fit these settings.
+    #[error("cannot resume: {0}")]
+    Checkpoint(String),
 }
 
 /// Trains a network on `starts` (one shape for the paper network, or
@@ -271,6 +274,29 @@ pub fn train(
     starts: &[BuildState],
     s: &TrainSettings,
     on_point: &mut dyn FnMut(&CurvePoint) -> bool,
+) -> Result<Trained, TrainError> {
+    train_from(starts, s, None, &mut |p, _| on_point(p))
+}
+
+/// Where an earlier run of the same training stopped: its network (a
+/// checkpoint) and the environment steps it had taken.
+#[derive(Debug, Clone)]
+pub struct Resume {
+    /// The network as it was.
+    pub net: Policy,
+    /// Environment steps taken before.
+    pub env_steps: u64,
+}
+
+/// [`train`], resuming from `resume` when given (its network goes on
+/// learning, its steps count against `s.max_steps`; the optimiser's moments
+/// and the curve start afresh); `on_point` also sees the network, to write
+/// checkpoints.
+pub fn train_from(
+    starts: &[BuildState],
+    s: &TrainSettings,
+    resume: Option<Resume>,
+    on_point: &mut dyn FnMut(&CurvePoint, &mut Policy) -> bool,
 ) -> Result<Trained, TrainError> {
     // The paper network learns on the targets' boxes (every mask but the
     // robot's): its size follows the targets, not the workspace.
@@ -293,8 +319,30 @@ pub fn train(
     };
     let first = starts.first().ok_or(TrainError::NoShapes)?;
     let dims = first.target.dims();
-    let mut net = match s.network {
-        NetworkKind::Paper => {
+    let resumed_steps = resume.as_ref().map_or(0, |r| r.env_steps);
+    let mut net = match (s.network, resume) {
+        (_, Some(r)) => {
+            if r.net.name() != s.network.name() {
+                return Err(TrainError::Checkpoint(format!(
+                    "the checkpoint is a {} network, not {}",
+                    r.net.name(),
+                    s.network.name()
+                )));
+            }
+            if let Policy::Paper(p) = &r.net {
+                let actions = Placement::action_count(&first.library, dims);
+                if p.dims != dims || p.actions != actions {
+                    return Err(TrainError::Checkpoint(format!(
+                        "the checkpoint's network is for a {:?} workspace with {} actions, this shape's for {:?} with {actions}",
+                        [p.dims.x, p.dims.y, p.dims.z],
+                        p.actions,
+                        [dims.x, dims.y, dims.z]
+                    )));
+                }
+            }
+            r.net
+        }
+        (NetworkKind::Paper, None) => {
             if let Some(o) = starts.iter().find(|o| o.target.dims() != dims) {
                 let d = o.target.dims();
                 return Err(TrainError::MixedSizes(
@@ -306,7 +354,7 @@ pub fn train(
             let actions = Placement::action_count(&first.library, dims);
             Policy::Paper(PaperNet::new(dims, actions, s.seed))
         }
-        NetworkKind::Generalist => Policy::Generalist(GeneralistNet::new(s.seed)),
+        (NetworkKind::Generalist, None) => Policy::Generalist(GeneralistNet::new(s.seed)),
     };
     let probes = &starts[..starts.len().min(PROBES)];
     let mut opt = Adam::new(s.ppo.lr);
@@ -342,7 +390,7 @@ pub fn train(
     let per_env = s.ppo.steps_per_update.div_ceil(envs_n).max(1);
     let began = Instant::now();
     let warm = match s.mask {
-        Some(mask) if s.warm_start_epochs > 0 => Some(warm_start(
+        Some(mask) if s.warm_start_epochs > 0 && resumed_steps == 0 => Some(warm_start(
             &mut net,
             &mut opt,
             starts,
@@ -354,7 +402,7 @@ pub fn train(
         _ => None,
     };
     let mut curve = Vec::new();
-    let mut env_steps = 0u64;
+    let mut env_steps = resumed_steps;
     let mut builds = false;
     for u in 1u32.. {
         if env_steps >= s.max_steps {
@@ -421,7 +469,7 @@ pub fn train(
             ],
         };
         curve.push(point);
-        if !on_point(&point) || (builds && s.stop_when_built) {
+        if !on_point(&point, &mut net) || (builds && s.stop_when_built) {
             break;
         }
     }

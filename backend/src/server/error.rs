@@ -133,6 +133,12 @@ impl From<rusqlite::Error> for ApiError {
     }
 }
 
+impl From<crate::server::db::StoreError> for ApiError {
+    fn from(e: crate::server::db::StoreError) -> Self {
+        ApiError::internal(format!("storage: {e}"))
+    }
+}
+
 /// The body limit, bytes (2 MiB).
 pub const BODY_LIMIT: usize = 2 * 1024 * 1024;
 /// The longest a request body may take to arrive, whole.

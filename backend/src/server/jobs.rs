@@ -54,6 +54,22 @@ impl Pool {
         self.workers + self.queue - self.admit.available_permits()
     }
 
+    /// Runs `work` once a worker is free (it does its heavy part on a
+    /// blocking thread).
+    pub async fn run_async<T>(
+        &self,
+        _ticket: Ticket,
+        work: impl std::future::Future<Output = T>,
+    ) -> Result<T, ApiError> {
+        let _worker = self
+            .run
+            .clone()
+            .acquire_owned()
+            .await
+            .map_err(ApiError::internal)?;
+        Ok(work.await)
+    }
+
     /// Runs `f` on a blocking thread once a worker is free.
     pub async fn run<T: Send + 'static>(
         &self,
@@ -72,8 +88,9 @@ impl Pool {
     }
 }
 
-/// What a job's watchers see.
-#[derive(Debug, Clone, PartialEq)]
+/// What a job's watchers see (on the PostgreSQL store, the progress a
+/// worker publishes in the job's row, which any server streams).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct JobView {
     /// Where the job is.
     pub status: JobStatus,
@@ -94,6 +111,20 @@ pub struct JobView {
 }
 
 impl JobView {
+    /// A job nobody has taken yet.
+    pub fn queued() -> JobView {
+        JobView {
+            status: JobStatus::Queued,
+            nodes: 0,
+            elapsed_s: 0.0,
+            covered: (0, 0),
+            steps: 0,
+            outcome: None,
+            point: None,
+            curve: Vec::new(),
+        }
+    }
+
     /// Whether the job has ended.
     pub fn finished(&self) -> bool {
         self.status.finished()
@@ -141,10 +172,34 @@ pub const EVENT_NAMES: [&str; 4] = ["progress", "done", "failed", "cancelled"];
 
 /// A live job: its cancel flag and the state it publishes.
 pub struct JobCtl {
-    /// Set by `DELETE /jobs/{id}`.
+    /// Set by `DELETE /jobs/{id}` (on the PostgreSQL store, by the worker
+    /// when its lease renewal hears of a cancel request, or loses the job).
     pub cancel: AtomicBool,
     /// The latest state.
     pub view: watch::Sender<JobView>,
+    /// Whether a training job writes checkpoints (a worker of the shared
+    /// queue stores them; the embedded server has no one to resume).
+    pub checkpoints: bool,
+    /// A training job's latest checkpoint not yet stored.
+    pub checkpoint: Mutex<Option<Value>>,
+}
+
+impl JobCtl {
+    /// A queued job's control, outside any registry (a worker's).
+    pub fn new(checkpoints: bool) -> Arc<JobCtl> {
+        let (view, _) = watch::channel(JobView::queued());
+        Arc::new(JobCtl {
+            cancel: AtomicBool::new(false),
+            view,
+            checkpoints,
+            checkpoint: Mutex::new(None),
+        })
+    }
+
+    /// Whether a client asked to stop the job.
+    pub fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
 }
 
 /// Live jobs by id (finished ones leave; the database keeps them).
@@ -156,20 +211,7 @@ pub struct Jobs {
 impl Jobs {
     /// Registers job `id` as queued.
     pub fn start(&self, id: i64) -> Arc<JobCtl> {
-        let (view, _) = watch::channel(JobView {
-            status: JobStatus::Queued,
-            nodes: 0,
-            elapsed_s: 0.0,
-            covered: (0, 0),
-            steps: 0,
-            outcome: None,
-            point: None,
-            curve: Vec::new(),
-        });
-        let ctl = Arc::new(JobCtl {
-            cancel: AtomicBool::new(false),
-            view,
-        });
+        let ctl = JobCtl::new(false);
         self.lock().insert(id, ctl.clone());
         ctl
     }

@@ -1,15 +1,18 @@
 //! `brickplan serve`: the Axum + tokio server. It serves the web app (the
 //! bundle in `frontend/dist`, or a page saying how to build it) at `/` and the
 //! REST API under `/api/v1` ([`api`]). Requests enter as HTTP; solves run on
-//! a bounded worker pool ([`jobs`]); designs, plans and jobs persist in SQLite
-//! under the data folder ([`db`]). Logs go to stderr through `tracing`;
-//! Ctrl+C or SIGTERM shut it down gracefully.
+//! a bounded worker pool ([`jobs`]); designs, plans, policies and jobs
+//! persist in SQLite under the data folder, or in a PostgreSQL database that
+//! many servers share ([`db`]), where jobs wait for `brickplan worker`s
+//! ([`work`]). Logs go to stderr through `tracing`; Ctrl+C or SIGTERM shut it
+//! down gracefully.
 
 pub mod api;
 pub mod conn;
 pub mod db;
 pub mod error;
 pub mod jobs;
+pub mod work;
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -35,6 +38,9 @@ pub struct ServeConfig {
     pub addr: SocketAddr,
     /// Folder of the database (created).
     pub data: PathBuf,
+    /// A PostgreSQL URL: the shared store and job queue instead of the
+    /// SQLite file under `data`.
+    pub database: Option<String>,
     /// Folder of the web app bundle (`index.html`, JS, `.wasm`).
     pub web: PathBuf,
     /// Concurrent solves.
@@ -194,6 +200,15 @@ async fn web_missing(State(s): State<Arc<AppState>>, uri: Uri) -> Response {
 /// Runs the server until Ctrl+C or SIGTERM; prints the URL on stdout once
 /// it listens.
 pub fn run(cfg: ServeConfig) -> anyhow::Result<()> {
+    init_logging();
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?;
+    rt.block_on(serve(cfg))
+}
+
+/// Logs to stderr, `RUST_LOG` filtering (`info` by default).
+pub(crate) fn init_logging() {
     let _ = tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
         .with_env_filter(
@@ -201,22 +216,48 @@ pub fn run(cfg: ServeConfig) -> anyhow::Result<()> {
                 .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
         )
         .try_init();
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()?;
-    rt.block_on(serve(cfg))
+}
+
+/// A database URL without its password, for logs and messages.
+pub fn redacted(url: &str) -> String {
+    match (url.find("://"), url.rfind('@')) {
+        (Some(scheme), Some(at)) if at > scheme => {
+            let user = &url[scheme + 3..at];
+            match user.split_once(':') {
+                Some((name, _)) => format!("{}{name}:***{}", &url[..scheme + 3], &url[at..]),
+                None => url.to_string(),
+            }
+        }
+        _ => url.to_string(),
+    }
 }
 
 async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
-    std::fs::create_dir_all(&cfg.data)
-        .map_err(|e| anyhow::anyhow!("{}: cannot create: {e}", cfg.data.display()))?;
-    let db = Db::open(&cfg.data.join("brickplan.sqlite3"))?;
-    let interrupted = db.mark_interrupted()?;
-    if interrupted > 0 {
-        tracing::warn!(
-            "{interrupted} jobs were running when the server stopped: marked interrupted"
-        );
-    }
+    let (db, interrupted, store) = match &cfg.database {
+        Some(url) => {
+            let db = Db::connect(url)
+                .await
+                .map_err(|e| anyhow::anyhow!("{}: {e}", redacted(url)))?;
+            // Jobs belong to the queue's workers, not to this server: none
+            // is interrupted by its start.
+            (db, 0, redacted(url))
+        }
+        None => {
+            std::fs::create_dir_all(&cfg.data)
+                .map_err(|e| anyhow::anyhow!("{}: cannot create: {e}", cfg.data.display()))?;
+            let db = Db::open_sqlite(&cfg.data.join("brickplan.sqlite3"))?;
+            let interrupted = match &db {
+                Db::Sqlite(d) => d.mark_interrupted()?,
+                Db::Postgres(_) => 0,
+            };
+            if interrupted > 0 {
+                tracing::warn!(
+                    "{interrupted} jobs were running when the server stopped: marked interrupted"
+                );
+            }
+            (db, interrupted, cfg.data.display().to_string())
+        }
+    };
     let listener = tokio::net::TcpListener::bind(cfg.addr)
         .await
         .map_err(|e| anyhow::anyhow!("{}: cannot listen: {e}", cfg.addr))?;
@@ -235,10 +276,7 @@ async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
     // Listening for Ctrl+C and SIGTERM before the URL is printed: a client
     // that starts on the URL may stop the server at once.
     let signalled = shutdown_signal();
-    println!(
-        "brickplan serving on http://{local}/ (data in {})",
-        cfg.data.display()
-    );
+    println!("brickplan serving on http://{local}/ (data in {store})");
     tracing::info!(
         "listening on {local}; {} workers, queue {}; web app from {}",
         cfg.workers,
@@ -259,7 +297,7 @@ async fn serve(cfg: ServeConfig) -> anyhow::Result<()> {
 /// Ctrl+C or SIGTERM, listened for from the moment this is called (the
 /// handlers are installed before it returns, so a signal that comes before
 /// the future is first polled is not lost).
-fn shutdown_signal() -> impl std::future::Future<Output = ()> {
+pub(crate) fn shutdown_signal() -> impl std::future::Future<Output = ()> {
     #[cfg(unix)]
     {
         use tokio::signal::unix::{signal, SignalKind};
@@ -287,7 +325,20 @@ fn shutdown_signal() -> impl std::future::Future<Output = ()> {
 
 #[cfg(test)]
 mod tests {
-    use super::host_allowed;
+    use super::{host_allowed, redacted};
+
+    #[test]
+    fn database_urls_lose_their_password_in_messages() {
+        assert_eq!(
+            redacted("postgres://bp:s3cret@db.example:5432/brickplan"),
+            "postgres://bp:***@db.example:5432/brickplan"
+        );
+        assert_eq!(
+            redacted("postgres://postgres@127.0.0.1:5432/brickplan"),
+            "postgres://postgres@127.0.0.1:5432/brickplan"
+        );
+        assert_eq!(redacted("host=db user=bp"), "host=db user=bp");
+    }
 
     #[test]
     fn only_addresses_localhost_and_allowed_names_are_answered() {

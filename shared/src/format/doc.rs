@@ -692,6 +692,14 @@ pub struct JobDoc {
     /// While it runs: how far it is.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub progress: Option<JobProgress>,
+    /// How many times a worker took it (more than 1: a worker that ran it
+    /// died or lost its lease, and another took it again).
+    #[serde(default)]
+    pub attempts: u32,
+    /// The worker that took it last (`null` while queued; the server's own
+    /// pool on the embedded SQLite store).
+    #[serde(default)]
+    pub worker: Option<String>,
 }
 
 /// A running job's progress.
@@ -1349,6 +1357,8 @@ mod tests {
                     target: 2,
                     curve: vec![point],
                 }),
+                attempts: 1,
+                worker: Some("w".into()),
             },
             &["result", "error"],
         );

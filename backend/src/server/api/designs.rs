@@ -53,7 +53,8 @@ pub async fn create_design(
     check_name(&r.name)?;
     let shape = write_shape(&shape_of(&r.shape, &s.library, false)?);
     let d =
-        s.db.create_design(&r.name, &shape, r.notes.as_deref().unwrap_or(""))?
+        s.db.create_design(&r.name, &shape, r.notes.as_deref().unwrap_or(""))
+            .await?
             .ok_or_else(|| ApiError::internal("the stored design vanished"))?;
     Ok((StatusCode::CREATED, Json(d)).into_response())
 }
@@ -61,7 +62,7 @@ pub async fn create_design(
 /// Every design (without shapes).
 #[utoipa::path(get, path = "/api/v1/designs", responses((status = 200, description = "Every design, oldest first, without shapes", body = Vec<Design>)))]
 pub async fn list_designs(State(s): State<Arc<AppState>>) -> Result<Json<Vec<Design>>, ApiError> {
-    Ok(Json(s.db.designs()?))
+    Ok(Json(s.db.designs().await?))
 }
 
 /// One design.
@@ -71,7 +72,8 @@ pub async fn get_design(
     State(s): State<Arc<AppState>>,
     Path(id): Path<i64>,
 ) -> Result<Json<Design>, ApiError> {
-    s.db.design(id)?
+    s.db.design(id)
+        .await?
         .map(Json)
         .ok_or_else(|| ApiError::not_found("design", id))
 }
@@ -95,11 +97,13 @@ pub async fn put_design(
         .transpose()?;
     if !s
         .db
-        .update_design(id, r.name.as_deref(), shape.as_ref(), r.notes.as_deref())?
+        .update_design(id, r.name.as_deref(), shape.as_ref(), r.notes.as_deref())
+        .await?
     {
         return Err(ApiError::not_found("design", id));
     }
-    s.db.design(id)?
+    s.db.design(id)
+        .await?
         .map(Json)
         .ok_or_else(|| ApiError::not_found("design", id))
 }
@@ -111,7 +115,7 @@ pub async fn delete_design(
     State(s): State<Arc<AppState>>,
     Path(id): Path<i64>,
 ) -> Result<StatusCode, ApiError> {
-    if s.db.delete_design(id)? {
+    if s.db.delete_design(id).await? {
         Ok(StatusCode::NO_CONTENT)
     } else {
         Err(ApiError::not_found("design", id))
@@ -136,7 +140,8 @@ pub async fn create_design_plan(
     JsonBody(r): JsonBody<DesignPlanRequest>,
 ) -> Result<Response, ApiError> {
     let design =
-        s.db.design(id)?
+        s.db.design(id)
+            .await?
             .ok_or_else(|| ApiError::not_found("design", id))?;
     let shape = design
         .shape
@@ -160,7 +165,7 @@ pub async fn create_design_plan(
             serde_json::to_value(fault).unwrap_or(Value::Null),
         ));
     }
-    let stored = s.db.create_plan(id, &r.plan)?;
+    let stored = s.db.create_plan(id, &r.plan).await?;
     Ok((StatusCode::CREATED, Json(stored)).into_response())
 }
 
@@ -171,10 +176,10 @@ pub async fn list_design_plans(
     State(s): State<Arc<AppState>>,
     Path(id): Path<i64>,
 ) -> Result<Json<Vec<StoredPlan>>, ApiError> {
-    if s.db.design(id)?.is_none() {
+    if s.db.design(id).await?.is_none() {
         return Err(ApiError::not_found("design", id));
     }
-    Ok(Json(s.db.plans(id)?))
+    Ok(Json(s.db.plans(id).await?))
 }
 
 /// `?bricks_per_step=` (export and booklet): `MIN..MAX` or `N`, or none.
@@ -188,9 +193,10 @@ fn step_size(
 
 /// The shape design `id` was stored with (the target its plans build),
 /// 404 when there is no such design.
-fn design_target(s: &AppState, id: i64) -> Result<Option<Shape>, ApiError> {
+async fn design_target(s: &AppState, id: i64) -> Result<Option<Shape>, ApiError> {
     let design =
-        s.db.design(id)?
+        s.db.design(id)
+            .await?
             .ok_or_else(|| ApiError::not_found("design", id))?;
     design
         .shape
@@ -236,11 +242,12 @@ pub async fn export_design_plan(
         ));
     }
     let doc =
-        s.db.plan(id, pid)?
+        s.db.plan(id, pid)
+            .await?
             .ok_or_else(|| ApiError::not_found("plan", pid))?;
     let text = match size {
         Some(size) => {
-            let target = design_target(&s, id)?;
+            let target = design_target(&s, id).await?;
             let library = s.library.clone();
             let ticket = s.pool.admit()?;
             s.pool
@@ -253,7 +260,7 @@ pub async fn export_design_plan(
         None => {
             let mut plan = plan_of(&doc, &s.library, "plan")?;
             // The design's paint, as it is now, colours its plans.
-            if let Some(target) = design_target(&s, id)? {
+            if let Some(target) = design_target(&s, id).await? {
                 plan.repaint(&target.paint, &s.library);
             }
             ops::export(&plan, &s.library, format).map_err(|e| ApiError::invalid("format", e))?
@@ -333,9 +340,10 @@ pub async fn design_plan_instructions(
         .as_deref()
         .map_or(Ok(Palette::Kind), Palette::parse)
         .map_err(|e| ApiError::invalid("colours", format!("colours: {e}")))?;
-    let target = design_target(&s, id)?;
+    let target = design_target(&s, id).await?;
     let doc =
-        s.db.plan(id, pid)?
+        s.db.plan(id, pid)
+            .await?
             .ok_or_else(|| ApiError::not_found("plan", pid))?;
     let library = s.library.clone();
     let ticket = s.pool.admit()?;

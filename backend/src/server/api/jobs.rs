@@ -2,6 +2,7 @@
 //! Server-Sent Events.
 
 use super::*;
+use crate::server::db::NewPolicy;
 
 /// The resource's routes (under `/api/v1`).
 pub fn router() -> Router<Arc<AppState>> {
@@ -11,16 +12,30 @@ pub fn router() -> Router<Arc<AppState>> {
         .route("/jobs/{id}/events", get(job_events))
 }
 
-pub(super) fn job_doc(s: &AppState, id: i64) -> Result<JobDoc, ApiError> {
+pub(super) async fn job_doc(s: &AppState, id: i64) -> Result<JobDoc, ApiError> {
     let mut job =
-        s.db.job(id)?
+        s.db.job(id)
+            .await?
             .ok_or_else(|| ApiError::not_found("job", id))?;
     if let Some(ctl) = s.jobs.get(id) {
         let view = ctl.view.borrow();
         job.status = view.status;
         job.progress = Some(view.progress());
+    } else if job.status == JobStatus::Running {
+        // A worker of the shared queue runs it: the progress it published.
+        if let Some(view) = published(s, id).await? {
+            job.progress = Some(view.progress());
+        }
     }
     Ok(job)
+}
+
+/// The progress job `id`'s worker published (PostgreSQL store).
+async fn published(s: &AppState, id: i64) -> Result<Option<JobView>, ApiError> {
+    Ok(s.db
+        .job_progress(id)
+        .await?
+        .and_then(|v| serde_json::from_value::<JobView>(v).ok()))
 }
 
 /// Largest workspace a training job may ask for: the paper network's
@@ -43,6 +58,23 @@ pub async fn create_job(
     State(s): State<Arc<AppState>>,
     JsonBody(r): JsonBody<TrainRequest>,
 ) -> Result<Response, ApiError> {
+    let job = train_job_of(&r, &s.library)?;
+    submit(&s, "train", job.request).await
+}
+
+/// A validated training request: what to train, and the request as it is
+/// stored (every default filled in, so a worker runs what was accepted).
+pub(crate) struct TrainJob {
+    /// The start state.
+    pub start: BuildState,
+    /// The settings.
+    pub settings: crate::train::TrainSettings,
+    /// The stored request.
+    pub request: Value,
+}
+
+/// Checks a training request and fills in its defaults.
+pub(crate) fn train_job_of(r: &TrainRequest, library: &Library) -> Result<TrainJob, ApiError> {
     if r.kind != "train" {
         return Err(ApiError::invalid(
             "kind",
@@ -52,7 +84,7 @@ pub async fn create_job(
             ),
         ));
     }
-    let target = shape_of(&r.shape, &s.library, true)?;
+    let target = shape_of(&r.shape, library, true)?;
     let d = target.dims();
     if d.volume() > TRAIN_CELLS {
         return Err(ApiError::invalid(
@@ -86,99 +118,98 @@ pub async fn create_job(
             )
         })?,
     };
-    let ticket = s.pool.admit()?;
+    let seed = r.seed.unwrap_or(0);
     let start = ops::start_state(
-        s.library.clone(),
+        library.clone(),
         target,
-        Some(Inventory::paper(&s.library)),
+        Some(Inventory::paper(library)),
         Some(DEFAULT_MAX_STEPS),
     );
     let request = json!({ "kind": "train", "shape": r.shape, "mask": Mask::name_or_vanilla(mask),
-        "steps": steps, "seed": r.seed.unwrap_or(0),
-        "network": network.name() });
-    let settings = crate::train::TrainSettings::new(network, mask, steps, r.seed.unwrap_or(0));
-    run_job(&s, ticket, "train", &request, move |ctl, state, id| {
-        run_training(&start, &settings, ctl, &state.db, id)
-            .map(|r| serde_json::to_value(r).unwrap_or(Value::Null))
-            .map_err(|e| ErrorBody::new("training failed", e).value())
+        "steps": steps, "seed": seed, "network": network.name() });
+    Ok(TrainJob {
+        start,
+        settings: crate::train::TrainSettings::new(network, mask, steps, seed),
+        request,
     })
 }
 
-/// Records a job's end (status, result, error) in the database and tells its
-/// watchers; the job leaves the live registry.
-/// The one job runner, for plan and training jobs: stores the job (`kind`,
-/// `request`), runs `work` on the pool (the job is `running` once a worker
-/// takes it), and records how it ended: `done` with the result, `failed`
-/// with the error body, or `cancelled` when a client asked (with the partial
-/// result, if the work left one). Answers `202 Accepted` with the job.
-pub(super) fn run_job<F>(
+/// The most jobs the shared queue holds waiting before requests get 503.
+pub const QUEUE_MAX: i64 = 10_000;
+/// The worker name the embedded server's own pool records.
+pub const LOCAL_WORKER: &str = "server";
+
+/// The one way a job starts, plan or training: the job is stored with its
+/// `request` (as accepted, defaults filled in) and answered `202 Accepted`.
+/// On the PostgreSQL store it waits in the shared queue for a worker
+/// (`brickplan worker`); on the embedded SQLite store this server's pool
+/// runs it. Either way [`crate::server::work::execute`] runs it and
+/// [`crate::server::db::Db::finish_job`] records how it ended.
+pub(super) async fn submit(
     s: &Arc<AppState>,
-    ticket: crate::server::jobs::Ticket,
     kind: &str,
-    request: &Value,
-    work: F,
-) -> Result<Response, ApiError>
-where
-    F: FnOnce(&Arc<crate::server::jobs::JobCtl>, &AppState, i64) -> Result<Value, Value>
-        + Send
-        + 'static,
-{
-    let id = s.db.create_job(kind, request)?;
+    request: Value,
+) -> Result<Response, ApiError> {
+    if let crate::server::db::Db::Postgres(pg) = &s.db {
+        if pg.queued().await? >= QUEUE_MAX {
+            return Err(ApiError::busy(QUEUE_MAX as usize));
+        }
+        let id = s.db.create_job(kind, &request).await?;
+        return accepted(s, id).await;
+    }
+    let ticket = s.pool.admit()?;
+    let id = s.db.create_job(kind, &request).await?;
     let ctl = s.jobs.start(id);
     let state = s.clone();
+    let kind = kind.to_string();
     tokio::spawn(async move {
-        let (ctl2, worker_state) = (ctl.clone(), state.clone());
+        let st = state.clone();
+        let c = ctl.clone();
         let out = state
             .pool
-            .run(ticket, move || {
-                ctl2.view.send_modify(|v| v.status = JobStatus::Running);
-                work(&ctl2, &worker_state, id)
+            .run_async(ticket, async move {
+                let attempt = st.db.start_job(id, LOCAL_WORKER).await?;
+                c.view.send_modify(|v| v.status = JobStatus::Running);
+                let ran =
+                    crate::server::work::execute(&st.library, &st.db, &kind, &request, &c, None)
+                        .await;
+                Ok::<_, ApiError>((attempt, ran))
             })
             .await;
-        let cancelled = ctl.cancel.load(Ordering::Relaxed);
-        let cancel_body = || ErrorBody::new("cancelled", "cancelled by a client").value();
-        let (status, result, error) = match out {
-            Ok(Ok(doc)) if cancelled => (JobStatus::Cancelled, Some(doc), Some(cancel_body())),
-            Ok(Err(_)) if cancelled => (JobStatus::Cancelled, None, Some(cancel_body())),
-            Ok(Ok(doc)) => (JobStatus::Done, Some(doc), None),
-            Ok(Err(e)) => (JobStatus::Failed, None, Some(e)),
-            Err(e) => (JobStatus::Failed, None, Some(e.body().value())),
+        let (attempt, ran) = match out.and_then(|r| r) {
+            Ok(x) => x,
+            Err(e) => (1, crate::server::work::Ran::failed(e.body().value())),
         };
-        finish_job(&state, &ctl, id, status, result, error);
+        let status = ran.end.status;
+        if let Err(e) = state
+            .db
+            .finish_job(id, attempt, &ran.end, ran.policy.as_ref())
+            .await
+        {
+            tracing::error!("job {id}: cannot store its end: {e}");
+        }
+        let stored = state.db.job(id).await.ok().flatten();
+        ctl.view.send_modify(|v| {
+            v.status = status;
+            v.outcome = stored.and_then(|j| {
+                if status == JobStatus::Done {
+                    j.result
+                } else {
+                    j.error
+                }
+            });
+        });
+        state.jobs.end(id);
+        tracing::info!("job {id} {}", status.name());
     });
-    accepted(s, id)
-}
-
-fn finish_job(
-    state: &AppState,
-    ctl: &crate::server::jobs::JobCtl,
-    id: i64,
-    status: JobStatus,
-    result: Option<Value>,
-    error: Option<Value>,
-) {
-    if let Err(e) = state
-        .db
-        .set_job(id, status, result.as_ref(), error.as_ref())
-    {
-        tracing::error!("job {id}: cannot store its end: {e}");
-    }
-    ctl.view.send_modify(|v| {
-        v.status = status;
-        v.outcome = if status == JobStatus::Done {
-            result
-        } else {
-            error
-        };
-    });
-    state.jobs.end(id);
-    tracing::info!("job {id} {}", status.name());
+    accepted(s, id).await
 }
 
 /// `202 Accepted` with the job row and its location.
-pub(super) fn accepted(s: &AppState, id: i64) -> Result<Response, ApiError> {
+pub(super) async fn accepted(s: &AppState, id: i64) -> Result<Response, ApiError> {
     let row =
-        s.db.job(id)?
+        s.db.job(id)
+            .await?
             .ok_or_else(|| ApiError::internal("job vanished"))?;
     Ok((
         StatusCode::ACCEPTED,
@@ -188,53 +219,86 @@ pub(super) fn accepted(s: &AppState, id: i64) -> Result<Response, ApiError> {
         .into_response())
 }
 
-/// Trains on the calling (blocking) thread, publishing each curve point;
-/// stores the policy and returns what it made.
-pub(super) fn run_training(
-    start: &BuildState,
-    settings: &crate::train::TrainSettings,
+/// Seconds between a training job's checkpoints (when it writes them).
+pub const CHECKPOINT_S: f64 = 5.0;
+
+/// Trains on the calling (blocking) thread, publishing each curve point
+/// (and, for a worker of the shared queue, a checkpoint every
+/// [`CHECKPOINT_S`]); resumes from `checkpoint` (a policy document an
+/// earlier attempt stored) when given. Returns the policy to store and the
+/// result without its id.
+pub(crate) fn run_training(
+    job: TrainJob,
     ctl: &crate::server::jobs::JobCtl,
-    db: &crate::server::db::Db,
-    job: i64,
-) -> Result<TrainResult, String> {
+    checkpoint: Option<&Value>,
+) -> Result<(NewPolicy, TrainResult), String> {
+    let TrainJob {
+        start, settings, ..
+    } = job;
+    let resume = match checkpoint {
+        None => None,
+        Some(doc) => {
+            let (net, meta) = read_policy(doc).map_err(|e| format!("the checkpoint: {e}"))?;
+            tracing::info!(
+                "resuming training from its checkpoint at {} steps",
+                meta.trained_steps
+            );
+            Some(crate::train::Resume {
+                net,
+                env_steps: meta.trained_steps,
+            })
+        }
+    };
     let began = std::time::Instant::now();
-    let trained = crate::train::train(std::slice::from_ref(start), settings, &mut |p| {
-        ctl.view.send_modify(|v| {
-            v.elapsed_s = began.elapsed().as_secs_f64();
-            v.nodes = p.env_steps;
-            v.point = Some(p.doc());
-            v.curve.push(p.doc());
-        });
-        !ctl.cancel.load(Ordering::Relaxed)
-    })
+    let mut last_checkpoint = 0.0;
+    let trained = crate::train::train_from(
+        std::slice::from_ref(&start),
+        &settings,
+        resume,
+        &mut |p, net| {
+            let elapsed = began.elapsed().as_secs_f64();
+            ctl.view.send_modify(|v| {
+                v.elapsed_s = elapsed;
+                v.nodes = p.env_steps;
+                v.point = Some(p.doc());
+                v.curve.push(p.doc());
+            });
+            if ctl.checkpoints && elapsed - last_checkpoint >= CHECKPOINT_S {
+                last_checkpoint = elapsed;
+                let meta = settings.policy_meta(&start.target.name, &start.library, p.env_steps);
+                let doc = brickplan_shared::format::policy::write_policy(net, &meta);
+                *ctl.checkpoint.lock().unwrap_or_else(|e| e.into_inner()) = Some(doc);
+            }
+            !ctl.cancelled()
+        },
+    )
     .map_err(|e| e.to_string())?;
     let mut net = trained.net;
     let mask = Mask::name_or_vanilla(settings.mask);
     let meta = settings.policy_meta(&start.target.name, &start.library, trained.env_steps);
     let doc = brickplan_shared::format::policy::write_policy(&mut net, &meta);
-    let policy_id = db
-        .create_policy(
-            Some(job),
-            &start.target.name,
-            mask,
-            trained.env_steps,
-            trained.builds,
-            &doc,
-        )
-        .map_err(|e| format!("cannot store the policy: {e}"))?;
-    Ok(TrainResult {
-        policy_id,
-        builds: trained.builds,
-        env_steps: trained.env_steps,
-        updates: trained.curve.len(),
-        curve: trained.curve.iter().map(|p| p.doc()).collect(),
-    })
+    Ok((
+        NewPolicy {
+            shape: start.target.name.clone(),
+            mask: mask.to_string(),
+            trained_steps: trained.env_steps,
+            builds: trained.builds,
+            doc,
+        },
+        TrainResult {
+            policy_id: 0,
+            builds: trained.builds,
+            env_steps: trained.env_steps,
+            updates: trained.curve.len(),
+            curve: trained.curve.iter().map(|p| p.doc()).collect(),
+        },
+    ))
 }
 
 /// Every job, newest first (without results).
 #[utoipa::path(get, path = "/api/v1/jobs", responses((status = 200, description = "Every job, newest first (`result` left out)", body = Vec<JobDoc>)))]
 pub async fn list_jobs(State(s): State<Arc<AppState>>) -> Result<Json<Vec<JobDoc>>, ApiError> {
-    Ok(Json(s.db.jobs()?))
+    Ok(Json(s.db.jobs().await?))
 }
 
 /// One job, with its result when done and its progress while running.
@@ -244,7 +308,7 @@ pub async fn get_job(
     State(s): State<Arc<AppState>>,
     Path(id): Path<i64>,
 ) -> Result<Json<JobDoc>, ApiError> {
-    job_doc(&s, id).map(Json)
+    job_doc(&s, id).await.map(Json)
 }
 
 /// Cancels a queued or running job.
@@ -254,18 +318,29 @@ pub async fn cancel_job(
     State(s): State<Arc<AppState>>,
     Path(id): Path<i64>,
 ) -> Result<Response, ApiError> {
+    use crate::server::db::CancelOutcome;
+    let ended = |status: JobStatus| {
+        ApiError::conflict("the job has ended", json!({ "id": id, "status": status }))
+    };
+    if s.db.queued() {
+        return match s.db.cancel_job(id).await? {
+            CancelOutcome::Cancelled | CancelOutcome::Requested => {
+                Ok((StatusCode::ACCEPTED, Json(job_doc(&s, id).await?)).into_response())
+            }
+            CancelOutcome::Ended(status) => Err(ended(status)),
+            CancelOutcome::Missing => Err(ApiError::not_found("job", id)),
+        };
+    }
     let row =
-        s.db.job(id)?
+        s.db.job(id)
+            .await?
             .ok_or_else(|| ApiError::not_found("job", id))?;
     match s.jobs.get(id) {
         Some(ctl) => {
             ctl.cancel.store(true, Ordering::Relaxed);
-            Ok((StatusCode::ACCEPTED, Json(job_doc(&s, id)?)).into_response())
+            Ok((StatusCode::ACCEPTED, Json(job_doc(&s, id).await?)).into_response())
         }
-        None => Err(ApiError::conflict(
-            "the job has ended",
-            json!({ "id": id, "status": row.status }),
-        )),
+        None => Err(ended(row.status)),
     }
 }
 
@@ -280,56 +355,134 @@ pub async fn job_events(
     Path(id): Path<i64>,
 ) -> Result<Sse<impl Stream<Item = Result<Event, std::convert::Infallible>>>, ApiError> {
     let row =
-        s.db.job(id)?
+        s.db.job(id)
+            .await?
             .ok_or_else(|| ApiError::not_found("job", id))?;
-    let rx = s.jobs.get(id).map(|c| c.view.subscribe());
-    // A job that has ended answers its last state once.
-    let last = JobView {
-        status: match row.status {
-            JobStatus::Done | JobStatus::Cancelled => row.status,
-            _ => JobStatus::Failed,
-        },
-        nodes: 0,
-        elapsed_s: 0.0,
-        covered: (0, 0),
-        steps: 0,
-        outcome: row.result.clone().or(row.error.clone()),
-        point: None,
-        curve: Vec::new(),
+    let source = match s.jobs.get(id) {
+        Some(c) => Source::Live(c.view.subscribe()),
+        None if s.db.queued() && !row.status.finished() => Source::Stored(s.clone(), None),
+        // A job that has ended answers its last state once.
+        None => {
+            let mut view = stored_view(&row, None);
+            if !view.finished() {
+                // On the embedded store a job nobody runs any more ended
+                // with this server.
+                view.status = JobStatus::Failed;
+            }
+            Source::Ended(view)
+        }
     };
     let shutdown = s.shutdown.subscribe();
-    // State: the live job's receiver (or its stored end), whether an event
-    // was sent already, whether the stream is over.
     let stream = stream::unfold(
-        (rx, last, false, false, shutdown),
-        |(rx, last, sent, ended, mut shutdown)| async move {
-            if ended {
-                return None;
-            }
-            let Some(mut rx) = rx else {
-                return Some((Ok(sse_event(&last)), (None, last, true, true, shutdown)));
-            };
-            if sent {
-                tokio::select! {
-                    changed = rx.changed() => {
-                        if changed.is_err() {
-                            // The sender is gone; its last state stays readable.
-                            let view = rx.borrow().clone();
-                            return Some((Ok(sse_event(&view)), (None, last, true, true, shutdown)));
+        (source, shutdown),
+        move |(source, mut shutdown)| async move {
+            match source {
+                Source::Done => None,
+                Source::Ended(view) => Some((Ok(sse_event(&view)), (Source::Done, shutdown))),
+                Source::Live(mut rx) => {
+                    // The first event at once, then one per change.
+                    let view = rx.borrow_and_update().clone();
+                    let next = if view.finished() {
+                        Source::Done
+                    } else {
+                        Source::Waiting(rx)
+                    };
+                    Some((Ok(sse_event(&view)), (next, shutdown)))
+                }
+                Source::Waiting(mut rx) => {
+                    tokio::select! {
+                        changed = rx.changed() => {
+                            if changed.is_err() {
+                                // The sender is gone; its last state stays readable.
+                                let view = rx.borrow().clone();
+                                return Some((Ok(sse_event(&view)), (Source::Done, shutdown)));
+                            }
                         }
+                        _ = shutdown.changed() => return None,
                     }
-                    _ = shutdown.changed() => return None,
+                    let view = rx.borrow_and_update().clone();
+                    let next = if view.finished() {
+                        Source::Done
+                    } else {
+                        Source::Waiting(rx)
+                    };
+                    Some((Ok(sse_event(&view)), (next, shutdown)))
+                }
+                Source::Stored(state, last) => {
+                    // The shared queue: the job's row, read again until it
+                    // changes (any server streams any worker's job).
+                    let mut first = last.is_none();
+                    loop {
+                        if !first {
+                            tokio::select! {
+                                _ = tokio::time::sleep(POLL) => {}
+                                _ = shutdown.changed() => return None,
+                            }
+                        }
+                        first = false;
+                        let row = match state.db.job(id).await {
+                            Ok(Some(row)) => row,
+                            Ok(None) => return None,
+                            Err(e) => {
+                                tracing::warn!("job {id}: events: {e}");
+                                continue;
+                            }
+                        };
+                        let progress = if row.status.finished() {
+                            None
+                        } else {
+                            published(&state, id).await.ok().flatten()
+                        };
+                        let view = stored_view(&row, progress);
+                        if last.as_ref() == Some(&view) {
+                            continue;
+                        }
+                        let next = if view.finished() {
+                            Source::Done
+                        } else {
+                            Source::Stored(state, Some(view.clone()))
+                        };
+                        return Some((Ok(sse_event(&view)), (next, shutdown)));
+                    }
                 }
             }
-            let view = rx.borrow_and_update().clone();
-            let ended = view.finished();
-            Some((
-                Ok(sse_event(&view)),
-                (Some(rx), last, true, ended, shutdown),
-            ))
         },
     );
     Ok(Sse::new(stream).keep_alive(KeepAlive::default()))
+}
+
+/// How often a stream of a job in the shared queue reads its row.
+const POLL: Duration = Duration::from_millis(200);
+
+/// Where a job's events come from.
+enum Source {
+    /// This server runs it: its first state is due.
+    Live(tokio::sync::watch::Receiver<JobView>),
+    /// This server runs it: the next change is due.
+    Waiting(tokio::sync::watch::Receiver<JobView>),
+    /// A worker of the shared queue runs it: its row, and the last state sent.
+    Stored(Arc<AppState>, Option<JobView>),
+    /// It has ended: this last state, once.
+    Ended(JobView),
+    /// The stream is over.
+    Done,
+}
+
+/// A job's state from its stored row (and the progress its worker
+/// published): a queued or running job as it is, an ended one with its
+/// result or error (an interrupted one as failed).
+fn stored_view(row: &JobDoc, progress: Option<JobView>) -> JobView {
+    let mut view = progress.unwrap_or_else(JobView::queued);
+    view.status = match row.status {
+        JobStatus::Interrupted => JobStatus::Failed,
+        s => s,
+    };
+    view.outcome = match row.status {
+        JobStatus::Done => row.result.clone(),
+        s if s.finished() => row.error.clone().or(row.result.clone()),
+        _ => None,
+    };
+    view
 }
 
 fn sse_event(view: &JobView) -> Event {

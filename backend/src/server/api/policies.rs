@@ -14,7 +14,7 @@ pub fn router() -> Router<Arc<AppState>> {
 pub async fn list_policies(
     State(s): State<Arc<AppState>>,
 ) -> Result<Json<Vec<PolicySummary>>, ApiError> {
-    Ok(Json(s.db.policies()?))
+    Ok(Json(s.db.policies().await?))
 }
 
 /// One policy file (`brickplan-policy`), for `brickplan plan --planner policy`.
@@ -24,7 +24,8 @@ pub async fn get_policy(
     State(s): State<Arc<AppState>>,
     Path(id): Path<i64>,
 ) -> Result<Json<Value>, ApiError> {
-    s.db.policy(id)?
+    s.db.policy(id)
+        .await?
         .map(Json)
         .ok_or_else(|| ApiError::not_found("policy", id))
 }

@@ -1,6 +1,6 @@
 //! Solves: plan (synchronously or as a job), check, stability, mask, generate.
 
-use super::jobs::run_job;
+use super::jobs::submit;
 use super::*;
 
 /// The resource's routes (under `/api/v1`).
@@ -23,7 +23,7 @@ pub struct AsyncQuery {
 }
 
 /// A parsed plan request.
-pub struct PlanJob {
+pub(crate) struct PlanJob {
     state: BuildState,
     settings: PlanSettings,
     limit: Duration,
@@ -33,7 +33,7 @@ pub struct PlanJob {
 
 /// The stored policy `id` as a planner for `target` under `mask` (a
 /// vanilla-RL policy deploys unmasked).
-fn stored_policy(
+async fn stored_policy(
     db: &crate::server::db::Db,
     id: Option<i64>,
     target: &Shape,
@@ -47,7 +47,8 @@ fn stored_policy(
         )
     })?;
     let doc = db
-        .policy(id)?
+        .policy(id)
+        .await?
         .ok_or_else(|| ApiError::not_found("policy", id))?;
     let (net, meta) =
         read_policy(&doc).map_err(|e| ApiError::internal(format!("stored policy {id}: {e}")))?;
@@ -55,7 +56,8 @@ fn stored_policy(
         .map_err(|e| ApiError::invalid("policy_id", format!("policy_id: policy {id} was {e}")))
 }
 
-fn parse_plan_request(
+/// Checks a plan request; what to solve.
+pub(crate) async fn plan_job_of(
     r: &PlanRequest,
     library: &Library,
     db: &crate::server::db::Db,
@@ -67,7 +69,7 @@ fn parse_plan_request(
         None => (PlannerKind::Search, None),
         Some(rules::POLICY_PLANNER) => (
             PlannerKind::Search,
-            Some(stored_policy(db, r.policy_id, &target, library, mask)?),
+            Some(stored_policy(db, r.policy_id, &target, library, mask).await?),
         ),
         Some(p) => (
             p.parse()
@@ -169,7 +171,9 @@ fn no_plan(e: &PlanError, start: &BuildState, mask: Mask) -> NoPlanBody {
     }
 }
 
-fn solve_plan(
+/// Solves a checked plan request on the calling (blocking) thread,
+/// publishing progress to `ctl` when given.
+pub(crate) fn solve_plan(
     job: PlanJob,
     ctl: Option<Arc<crate::server::jobs::JobCtl>>,
 ) -> Result<PlanAnswer, NoPlanBody> {
@@ -220,20 +224,13 @@ pub async fn plan(
     } else {
         SYNC_LIMIT_S
     };
-    let job = parse_plan_request(&r, &s.library, &s.db, max)?;
-    let ticket = s.pool.admit()?;
+    let job = plan_job_of(&r, &s.library, &s.db, max).await?;
     if q.run_async {
-        let request = serde_json::to_value(
-            json!({ "shape": r.shape, "mask": r.mask, "planner": r.planner,
-                "policy_id": r.policy_id }),
-        )
-        .unwrap_or(Value::Null);
-        return run_job(&s, ticket, "plan", &request, move |ctl, _, _| {
-            solve_plan(job, Some(ctl.clone()))
-                .map(|a| serde_json::to_value(a).unwrap_or(Value::Null))
-                .map_err(|b| serde_json::to_value(b).unwrap_or(Value::Null))
-        });
+        // Stored as posted: whoever runs the job reads and checks it again.
+        let request = serde_json::to_value(&r).unwrap_or(Value::Null);
+        return submit(&s, "plan", request).await;
     }
+    let ticket = s.pool.admit()?;
     match s.pool.run(ticket, move || solve_plan(job, None)).await? {
         Ok(answer) => Ok(Json(answer).into_response()),
         Err(body) => Ok((StatusCode::UNPROCESSABLE_ENTITY, Json(body)).into_response()),

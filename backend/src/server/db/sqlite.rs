@@ -1,6 +1,6 @@
-//! SQLite persistence: designs, their plans, and jobs. One file under the
-//! data folder, WAL journal, schema versions in `PRAGMA user_version`
-//! (migrations run in order at start-up). Documents are stored as JSON text.
+//! The embedded store: one SQLite file under the data folder, WAL journal,
+//! schema versions in `PRAGMA user_version` (the migrations run in order
+//! at start-up).
 
 use std::path::Path;
 use std::sync::Mutex;
@@ -8,62 +8,16 @@ use std::sync::Mutex;
 use brickplan_shared::format::doc::{Design, JobDoc, JobStatus, ShapeDoc};
 use rusqlite::types::Type;
 use rusqlite::{params, Connection, OptionalExtension};
-use serde::Serialize;
 use serde_json::Value;
-use utoipa::ToSchema;
 
-/// Schema migrations; entry `i` takes the schema from version `i` to `i + 1`.
-const MIGRATIONS: &[&str] = &[
-    "CREATE TABLE designs (
-        id INTEGER PRIMARY KEY AUTOINCREMENT,
-        name TEXT NOT NULL,
-        shape TEXT NOT NULL,
-        notes TEXT NOT NULL DEFAULT '',
-        created TEXT NOT NULL,
-        updated TEXT NOT NULL
-    );
-    CREATE TABLE plans (
-        id INTEGER PRIMARY KEY AUTOINCREMENT,
-        design_id INTEGER NOT NULL REFERENCES designs(id) ON DELETE CASCADE,
-        plan TEXT NOT NULL,
-        created TEXT NOT NULL
-    );
-    CREATE INDEX plans_by_design ON plans(design_id);
-    CREATE TABLE jobs (
-        id INTEGER PRIMARY KEY AUTOINCREMENT,
-        kind TEXT NOT NULL,
-        status TEXT NOT NULL,
-        request TEXT NOT NULL,
-        result TEXT,
-        error TEXT,
-        created TEXT NOT NULL,
-        updated TEXT NOT NULL
-    );",
-    "CREATE TABLE policies (
-        id INTEGER PRIMARY KEY AUTOINCREMENT,
-        job_id INTEGER,
-        shape TEXT NOT NULL,
-        mask TEXT NOT NULL,
-        trained_steps INTEGER NOT NULL,
-        builds INTEGER NOT NULL,
-        doc TEXT NOT NULL,
-        created TEXT NOT NULL
-    );",
-];
+use super::{
+    json_text, migration, now, same_build, Dialect, JobEnd, NewPolicy, PolicySummary, ResultOf,
+    StoredPlan, MIGRATIONS,
+};
 
-/// The database.
-pub struct Db {
+/// The SQLite store.
+pub struct Sqlite {
     conn: Mutex<Connection>,
-}
-
-/// Now as RFC 3339 UTC, to the millisecond.
-pub fn now() -> String {
-    const FORMAT: &[time::format_description::FormatItem<'static>] = time::macros::format_description!(
-        "[year]-[month]-[day]T[hour]:[minute]:[second].[subsecond digits:3]Z"
-    );
-    time::OffsetDateTime::now_utc()
-        .format(FORMAT)
-        .unwrap_or_default()
 }
 
 /// Column `col`'s JSON text as `T`; a row whose text does not parse (written
@@ -100,39 +54,6 @@ fn json_opt<T: serde::de::DeserializeOwned>(
     }
 }
 
-/// A plan stored with a design.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct StoredPlan {
-    /// Id.
-    pub id: i64,
-    /// The design it builds.
-    pub design_id: i64,
-    /// RFC 3339.
-    pub created: String,
-    /// The plan document as it was posted (brickplan's form or StableLego's).
-    #[schema(value_type = Object)]
-    pub plan: Value,
-}
-
-/// A stored policy, without its weights.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct PolicySummary {
-    /// Id.
-    pub id: i64,
-    /// The training job that made it (`null`: imported).
-    pub job_id: Option<i64>,
-    /// The shape it was trained on.
-    pub shape: String,
-    /// The mask it learnt under (`none`: vanilla RL).
-    pub mask: String,
-    /// Environment steps it was trained for.
-    pub trained_steps: i64,
-    /// Whether deployment built the shape.
-    pub builds: bool,
-    /// RFC 3339.
-    pub created: String,
-}
-
 /// The rows of a list that read; a row that does not (damaged) is left out
 /// with a warning instead of failing the whole list.
 fn readable<T>(what: &str, rows: impl Iterator<Item = rusqlite::Result<T>>) -> Vec<T> {
@@ -146,13 +67,9 @@ fn readable<T>(what: &str, rows: impl Iterator<Item = rusqlite::Result<T>>) -> V
     .collect()
 }
 
-fn json_text<T: Serialize>(doc: &T) -> String {
-    serde_json::to_string(doc).unwrap_or_default()
-}
-
-impl Db {
+impl Sqlite {
     /// Opens (or creates) the database at `path` and migrates it.
-    pub fn open(path: &Path) -> rusqlite::Result<Db> {
+    pub fn open(path: &Path) -> rusqlite::Result<Sqlite> {
         let conn = Connection::open(path)?;
         // A damaged file is refused at start, before anything is written to
         // it, rather than failing requests one by one.
@@ -189,11 +106,11 @@ impl Db {
         let version: i64 = conn.pragma_query_value(None, "user_version", |r| r.get(0))?;
         for (i, m) in MIGRATIONS.iter().enumerate().skip(version.max(0) as usize) {
             let tx = conn.unchecked_transaction()?;
-            tx.execute_batch(m)?;
+            tx.execute_batch(&migration(m, Dialect::Sqlite))?;
             tx.pragma_update(None, "user_version", (i + 1) as i64)?;
             tx.commit()?;
         }
-        Ok(Db {
+        Ok(Sqlite {
             conn: Mutex::new(conn),
         })
     }
@@ -304,16 +221,8 @@ impl Db {
             )?;
             // The plans stored with the old shape do not build a new one
             // (a new name or paint leaves what they build as it was).
-            let built = |text: &str| {
-                serde_json::from_str::<ShapeDoc>(text)
-                    .ok()
-                    .map(|d| (d.size, d.voxels))
-            };
             let same = match (&shape, &old) {
-                (Some(new), Some(old)) => {
-                    let new = built(new);
-                    new.is_some() && new == built(old)
-                }
+                (Some(new), Some(old)) => same_build(new, old),
                 _ => true,
             };
             if !same {
@@ -376,35 +285,6 @@ impl Db {
         })
     }
 
-    /// Stores a trained policy document; returns its id.
-    pub fn create_policy(
-        &self,
-        job: Option<i64>,
-        shape: &str,
-        mask: &str,
-        trained_steps: u64,
-        builds: bool,
-        doc: &Value,
-    ) -> rusqlite::Result<i64> {
-        let t = now();
-        self.with(|c| {
-            c.execute(
-                "INSERT INTO policies (job_id, shape, mask, trained_steps, builds, doc, created)
-                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
-                params![
-                    job,
-                    shape,
-                    mask,
-                    trained_steps as i64,
-                    builds,
-                    doc.to_string(),
-                    t
-                ],
-            )?;
-            Ok(c.last_insert_rowid())
-        })
-    }
-
     /// Every policy, newest first, without its weights.
     pub fn policies(&self) -> rusqlite::Result<Vec<PolicySummary>> {
         self.with(|c| {
@@ -448,23 +328,67 @@ impl Db {
         })
     }
 
-    /// Sets a job's status (and its result or error when given).
-    pub fn set_job(
+    /// Marks job `id` running for `worker` (the server's own pool);
+    /// returns the attempt's number.
+    pub fn start_job(&self, id: i64, worker: &str) -> rusqlite::Result<i64> {
+        self.with(|c| {
+            c.query_row(
+                "UPDATE jobs SET status = 'running', attempts = attempts + 1, worker = ?2,
+                 updated = ?3 WHERE id = ?1 RETURNING attempts",
+                params![id, worker, now()],
+                |r| r.get(0),
+            )
+        })
+    }
+
+    /// Stores how attempt `attempt` of job `id` ended, with the policy a
+    /// training job made, in one transaction; `false` when the attempt no
+    /// longer holds the job.
+    pub fn finish_job(
         &self,
         id: i64,
-        status: JobStatus,
-        result: Option<&Value>,
-        error: Option<&Value>,
-    ) -> rusqlite::Result<()> {
-        let result = result.map(Value::to_string);
-        let error = error.map(Value::to_string);
+        attempt: i64,
+        end: &JobEnd,
+        policy: Option<&(NewPolicy, ResultOf)>,
+    ) -> rusqlite::Result<bool> {
         self.with(|c| {
-            c.execute(
-                "UPDATE jobs SET status = ?2, result = COALESCE(?3, result),
-                 error = COALESCE(?4, error), updated = ?5 WHERE id = ?1",
-                params![id, status.name(), result, error, now()],
+            let tx = c.unchecked_transaction()?;
+            let t = now();
+            let mut result = end.result.clone();
+            if let Some((p, result_of)) = policy {
+                tx.execute(
+                    "INSERT INTO policies (job_id, shape, mask, trained_steps, builds, doc, created)
+                     VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+                    params![
+                        id,
+                        p.shape,
+                        p.mask,
+                        p.trained_steps as i64,
+                        p.builds,
+                        p.doc.to_string(),
+                        t
+                    ],
+                )?;
+                result = Some(result_of(tx.last_insert_rowid()));
+            }
+            let n = tx.execute(
+                "UPDATE jobs SET status = ?3, result = COALESCE(?4, result),
+                 error = COALESCE(?5, error), updated = ?6, lease_until = NULL
+                 WHERE id = ?1 AND attempts = ?2 AND status IN ('queued', 'running')",
+                params![
+                    id,
+                    attempt,
+                    end.status.name(),
+                    result.as_ref().map(Value::to_string),
+                    end.error.as_ref().map(Value::to_string),
+                    t
+                ],
             )?;
-            Ok(())
+            if n == 0 {
+                return Ok(false);
+            }
+            tx.commit()?;
+            Ok(true)
         })
     }
 
@@ -482,6 +406,8 @@ impl Db {
             created: r.get(5)?,
             updated: r.get(6)?,
             progress: None,
+            attempts: r.get::<_, i64>(7)?.clamp(0, u32::MAX as i64) as u32,
+            worker: r.get(8)?,
         })
     }
 
@@ -489,9 +415,9 @@ impl Db {
     pub fn job(&self, id: i64) -> rusqlite::Result<Option<JobDoc>> {
         self.with(|c| {
             c.query_row(
-                "SELECT id, kind, status, result, error, created, updated FROM jobs WHERE id = ?1",
+                "SELECT id, kind, status, result, error, created, updated, attempts, worker FROM jobs WHERE id = ?1",
                 [id],
-                Db::job_row,
+                Sqlite::job_row,
             )
             .optional()
         })
@@ -501,9 +427,9 @@ impl Db {
     pub fn jobs(&self) -> rusqlite::Result<Vec<JobDoc>> {
         self.with(|c| {
             let mut st = c.prepare(
-                "SELECT id, kind, status, NULL, error, created, updated FROM jobs ORDER BY id DESC",
+                "SELECT id, kind, status, NULL, error, created, updated, attempts, worker FROM jobs ORDER BY id DESC",
             )?;
-            let rows = st.query_map([], Db::job_row)?;
+            let rows = st.query_map([], Sqlite::job_row)?;
             Ok(readable("job", rows))
         })
     }
@@ -531,7 +457,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("t.sqlite3");
         let _ = std::fs::remove_file(&path);
-        let db = Db::open(&path).unwrap();
+        let db = Sqlite::open(&path).unwrap();
         let shape = ShapeDoc {
             name: "wall".into(),
             size: [2, 1, 1],
@@ -573,9 +499,9 @@ mod tests {
         db.create_plan(id, &json!({"steps": []})).unwrap();
         assert!(!db.update_design(9999, Some("x"), None, None).unwrap());
         let job = db.create_job("plan", &json!({})).unwrap();
-        db.set_job(job, JobStatus::Running, None, None).unwrap();
+        assert_eq!(db.start_job(job, "here").unwrap(), 1);
         drop(db);
-        let db = Db::open(&path).unwrap();
+        let db = Sqlite::open(&path).unwrap();
         assert_eq!(db.mark_interrupted().unwrap(), 1);
         assert_eq!(db.job(job).unwrap().unwrap().status, JobStatus::Interrupted);
         assert_eq!(db.design(id).unwrap().unwrap().notes, "two layers");
@@ -590,12 +516,12 @@ mod tests {
     }
 
     /// A new database in a fresh folder: the folder, the file, the database.
-    fn fresh(name: &str) -> (std::path::PathBuf, std::path::PathBuf, Db) {
+    fn fresh(name: &str) -> (std::path::PathBuf, std::path::PathBuf, Sqlite) {
         let dir = std::env::temp_dir().join(format!("brickplan-db-{name}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("t.sqlite3");
         let _ = std::fs::remove_file(&path);
-        let db = Db::open(&path).unwrap();
+        let db = Sqlite::open(&path).unwrap();
         (dir, path, db)
     }
 
@@ -624,7 +550,7 @@ mod tests {
             *b = 0xA5;
         }
         std::fs::write(&path, &bytes).unwrap();
-        let e = Db::open(&path)
+        let e = Sqlite::open(&path)
             .err()
             .map(|e| e.to_string())
             .unwrap_or_default();
