@@ -108,6 +108,9 @@ pub struct JobView {
     pub point: Option<CurvePointDoc>,
     /// Training jobs: every point of the reward curve so far.
     pub curve: Vec<CurvePointDoc>,
+    /// Training jobs: the environment steps of the latest checkpoint.
+    #[serde(default)]
+    pub checkpoint_steps: Option<u64>,
 }
 
 impl JobView {
@@ -122,6 +125,7 @@ impl JobView {
             outcome: None,
             point: None,
             curve: Vec::new(),
+            checkpoint_steps: None,
         }
     }
 
@@ -138,6 +142,7 @@ impl JobView {
             best_covered: self.covered.0,
             target: self.covered.1,
             curve: self.curve.clone(),
+            checkpoint_steps: self.checkpoint_steps,
         }
     }
 

@@ -717,6 +717,11 @@ pub struct JobProgress {
     /// A training job's reward curve so far (its result holds all of it).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub curve: Vec<CurvePointDoc>,
+    /// A training job on a worker of the shared queue: the environment
+    /// steps of its latest stored checkpoint (where another worker resumes
+    /// it if this one dies).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint_steps: Option<u64>,
 }
 
 /// The data of a job's Server-Sent Event: `progress` while it runs, then one
@@ -1356,6 +1361,7 @@ mod tests {
                     best_covered: 1,
                     target: 2,
                     curve: vec![point],
+                    checkpoint_steps: Some(256),
                 }),
                 attempts: 1,
                 worker: Some("w".into()),

@@ -268,6 +268,8 @@ pub(crate) fn run_training(
                 let meta = settings.policy_meta(&start.target.name, &start.library, p.env_steps);
                 let doc = brickplan_shared::format::policy::write_policy(net, &meta);
                 *ctl.checkpoint.lock().unwrap_or_else(|e| e.into_inner()) = Some(doc);
+                ctl.view
+                    .send_modify(|v| v.checkpoint_steps = Some(p.env_steps));
             }
             !ctl.cancelled()
         },
