@@ -2,9 +2,10 @@
 # The one gate, run by CI (through .ci/run) and by developers before they push:
 # formatting, lints, every test, the wasm32 builds of the shared crate and the
 # web app, the web app in headless Chromium, and a short run of every fuzz
-# target, schemathesis against the real server and a short soak. It installs
+# target, schemathesis against the real server, a short soak, and the
+# scale-out scenario on a private PostgreSQL server. It installs
 # what it needs (rustfmt, clippy, the wasm32 target, wasm-bindgen-cli,
-# Chromium, schemathesis, the nightly toolchain and cargo-fuzz).
+# Chromium, schemathesis, PostgreSQL, the nightly toolchain and cargo-fuzz).
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -46,6 +47,13 @@ tests/scripts/schemathesis.sh
 step "soak: mixed traffic, kill -9 and restart, acknowledged writes checked (1 min)"
 # `cargo run -p brickplan-e2e --bin soak -- --minutes 30` for a long run.
 cargo run -q -p brickplan-e2e --bin soak -- --minutes 1 --kill-every 10
+
+step "scale-out: 2 servers, 3 workers, kill -9 and restarts on a private PostgreSQL"
+# Starts a private PostgreSQL server with tests/scripts/postgres.sh (installs
+# it when missing; BRICKPLAN_TEST_DATABASE=postgres://… uses one you have).
+# Every job must end exactly once with its result.
+cargo build -q -p brickplan-backend --bin brickplan
+cargo run -q -p brickplan-e2e --bin scale
 
 step "benchmarks compile"
 # Only the shared crate has benchmarks; naming it keeps the server's

@@ -42,6 +42,10 @@ struct Args {
     /// processes (comma-separated) instead of running the scenario.
     #[arg(long, value_delimiter = ',')]
     throughput: Vec<usize>,
+    /// `--throughput`: plan this shape file in every job (default: small
+    /// walls of a few milliseconds each, which measures the queue's own cost).
+    #[arg(long, value_name = "SHAPE.json")]
+    shape: Option<PathBuf>,
 }
 
 /// The lease the scenario's workers take: short, so a killed worker's job
@@ -135,19 +139,20 @@ struct Proc {
 }
 
 impl Proc {
+    /// A server on the shared store at `url`, or (`url` empty) on its
+    /// own SQLite file under the temporary folder.
     fn server(binary: &Path, url: &str, dir: &Path, name: &str) -> Result<Proc, String> {
         let log =
             std::fs::File::create(dir.join(format!("{name}.log"))).map_err(|e| e.to_string())?;
-        let mut child = Command::new(binary)
-            .args([
-                "serve",
-                "--addr",
-                "127.0.0.1:0",
-                "--workers",
-                "2",
-                "--database",
-                url,
-            ])
+        let mut cmd = Command::new(binary);
+        cmd.args(["serve", "--addr", "127.0.0.1:0", "--workers", "2", "--queue", "1024"]);
+        if url.is_empty() {
+            cmd.arg("--data").arg(dir.join(format!("{name}-data")));
+        } else {
+            cmd.args(["--database", url]);
+        }
+        let mut child = cmd
+            .env_remove("BRICKPLAN_DATABASE")
             .arg("--web")
             .arg(dir.join("no-web-app"))
             .env("RUST_LOG", "warn")
@@ -271,7 +276,11 @@ fn training_shape() -> Value {
 const TRAIN_STEPS: u64 = 12_000;
 
 fn submit_plan(agent: &ureq::Agent, server: &str, i: usize) -> Result<i64, String> {
-    let body = json!({"shape": wall(i)});
+    submit_shape(agent, server, i, wall(i))
+}
+
+fn submit_shape(agent: &ureq::Agent, server: &str, i: usize, shape: Value) -> Result<i64, String> {
+    let body = json!({"shape": shape});
     let (status, doc) = call(
         agent,
         "POST",
@@ -595,10 +604,24 @@ fn scenario(args: &Args, binary: &Path, url: &str, dir: &Path) -> Result<String,
 
 fn throughput(args: &Args, binary: &Path, url: &str, dir: &Path) -> Result<String, String> {
     let agent = agent();
+    let shape = match &args.shape {
+        Some(p) => Some(
+            std::fs::read_to_string(p)
+                .map_err(|e| format!("{}: {e}", p.display()))
+                .and_then(|t| {
+                    serde_json::from_str::<Value>(&t).map_err(|e| format!("{}: {e}", p.display()))
+                })?,
+        ),
+        None => None,
+    };
     let server = Proc::server(binary, url, dir, "server")?;
+    let embedded = Proc::server(binary, "", dir, "embedded")?;
     let mut out =
-        String::from("| worker processes | plan jobs | seconds | jobs/s |\n|---|---|---|---|\n");
-    for &n in &args.throughput {
+        String::from("| runs the jobs | plan jobs | seconds | jobs/s |\n|---|---|---|---|\n");
+    // The baseline first: the embedded server's own pool of 2 on its SQLite
+    // file.
+    for &n in std::iter::once(&0).chain(&args.throughput) {
+        let target = if n == 0 { &embedded.url } else { &server.url };
         let workers: Vec<Proc> = (0..n)
             .map(|i| Proc::worker(binary, url, dir, &format!("tp-{n}-{i}")))
             .collect::<Result<_, _>>()?;
@@ -607,23 +630,28 @@ fn throughput(args: &Args, binary: &Path, url: &str, dir: &Path) -> Result<Strin
         let t = Instant::now();
         let mut ids = Vec::new();
         for i in 0..args.plans {
-            ids.push(submit_plan(&agent, &server.url, i)?);
+            ids.push(match &shape {
+                Some(s) => submit_shape(&agent, target, i, s.clone())?,
+                None => submit_plan(&agent, target, i)?,
+            });
         }
         for id in &ids {
-            let d = wait_job(
-                &agent,
-                &[&server.url],
-                *id,
-                Duration::from_secs(600),
-                finished,
-            )?;
+            let d = wait_job(&agent, &[target], *id, Duration::from_secs(600), finished)?;
             if d["status"] != "done" {
                 return Err(format!("plan job {id}: {}", d["status"]));
             }
         }
         let s = t.elapsed().as_secs_f64();
+        let who = if n == 0 {
+            "the embedded server (SQLite, --workers 2)".to_string()
+        } else {
+            format!(
+                "{n} worker process{} (--threads 1)",
+                if n == 1 { "" } else { "es" }
+            )
+        };
         out += &format!(
-            "| {n} | {} | {s:.2} | {:.1} |\n",
+            "| {who} | {} | {s:.2} | {:.1} |\n",
             ids.len(),
             ids.len() as f64 / s
         );

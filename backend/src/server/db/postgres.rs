@@ -496,7 +496,26 @@ impl Pg {
         let mut c = self.client().await?;
         let tx = c.transaction().await?;
         let t = now();
-        let mut result = end.result.clone();
+        // The fenced end first: an attempt that no longer holds the job (or
+        // a job that has ended) stores nothing.
+        let n = tx
+            .execute(
+                "UPDATE jobs SET status = $3, result = COALESCE($4, result),
+                 error = COALESCE($5, error), updated = $6, lease_until = NULL
+                 WHERE id = $1 AND attempts = $2 AND status IN ('queued', 'running')",
+                &[
+                    &id,
+                    &attempt,
+                    &end.status.name(),
+                    &end.result.as_ref().map(Value::to_string),
+                    &end.error.as_ref().map(Value::to_string),
+                    &t,
+                ],
+            )
+            .await?;
+        if n == 0 {
+            return Ok(false);
+        }
         if let Some((p, result_of)) = policy {
             let pid: i64 = tx
                 .query_one(
@@ -514,26 +533,11 @@ impl Pg {
                 )
                 .await?
                 .try_get(0)?;
-            result = Some(result_of(pid));
-        }
-        let n = tx
-            .execute(
-                "UPDATE jobs SET status = $3, result = COALESCE($4, result),
-                 error = COALESCE($5, error), updated = $6, lease_until = NULL
-                 WHERE id = $1 AND attempts = $2 AND status IN ('queued', 'running')",
-                &[
-                    &id,
-                    &attempt,
-                    &end.status.name(),
-                    &result.as_ref().map(Value::to_string),
-                    &end.error.as_ref().map(Value::to_string),
-                    &t,
-                ],
+            tx.execute(
+                "UPDATE jobs SET result = $2 WHERE id = $1",
+                &[&id, &result_of(pid).to_string()],
             )
             .await?;
-        if n == 0 {
-            // Dropping the transaction rolls the policy back.
-            return Ok(false);
         }
         tx.commit().await?;
         Ok(true)

@@ -354,7 +354,24 @@ impl Sqlite {
         self.with(|c| {
             let tx = c.unchecked_transaction()?;
             let t = now();
-            let mut result = end.result.clone();
+            // The fenced end first: an attempt that no longer holds the job
+            // (or a job that has ended) stores nothing.
+            let n = tx.execute(
+                "UPDATE jobs SET status = ?3, result = COALESCE(?4, result),
+                 error = COALESCE(?5, error), updated = ?6, lease_until = NULL
+                 WHERE id = ?1 AND attempts = ?2 AND status IN ('queued', 'running')",
+                params![
+                    id,
+                    attempt,
+                    end.status.name(),
+                    end.result.as_ref().map(Value::to_string),
+                    end.error.as_ref().map(Value::to_string),
+                    t
+                ],
+            )?;
+            if n == 0 {
+                return Ok(false);
+            }
             if let Some((p, result_of)) = policy {
                 tx.execute(
                     "INSERT INTO policies (job_id, shape, mask, trained_steps, builds, doc, created)
@@ -369,23 +386,11 @@ impl Sqlite {
                         t
                     ],
                 )?;
-                result = Some(result_of(tx.last_insert_rowid()));
-            }
-            let n = tx.execute(
-                "UPDATE jobs SET status = ?3, result = COALESCE(?4, result),
-                 error = COALESCE(?5, error), updated = ?6, lease_until = NULL
-                 WHERE id = ?1 AND attempts = ?2 AND status IN ('queued', 'running')",
-                params![
-                    id,
-                    attempt,
-                    end.status.name(),
-                    result.as_ref().map(Value::to_string),
-                    end.error.as_ref().map(Value::to_string),
-                    t
-                ],
-            )?;
-            if n == 0 {
-                return Ok(false);
+                let result = result_of(tx.last_insert_rowid());
+                tx.execute(
+                    "UPDATE jobs SET result = ?2 WHERE id = ?1",
+                    params![id, result.to_string()],
+                )?;
             }
             tx.commit()?;
             Ok(true)
@@ -512,6 +517,47 @@ mod tests {
             "plans go with their design"
         );
         assert!(!db.delete_design(id).unwrap());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_job_ends_once_fenced_by_its_attempt_with_its_policy_or_not_at_all() {
+        let (dir, _, db) = fresh("fence");
+        let job = db.create_job("train", &json!({})).unwrap();
+        let first = db.start_job(job, "a").unwrap();
+        let second = db.start_job(job, "b").unwrap();
+        assert_eq!((first, second), (1, 2));
+        let end = JobEnd {
+            status: JobStatus::Done,
+            result: None,
+            error: None,
+        };
+        let policy = (
+            NewPolicy {
+                shape: "s".into(),
+                mask: "full".into(),
+                trained_steps: 10,
+                builds: true,
+                doc: json!({"weights": []}),
+            },
+            Box::new(|id| json!({ "policy_id": id })) as ResultOf,
+        );
+        // The first attempt lost the job to the second: nothing is stored.
+        assert!(!db.finish_job(job, first, &end, Some(&policy)).unwrap());
+        assert!(
+            db.policies().unwrap().is_empty(),
+            "no policy without its job's end"
+        );
+        assert_eq!(db.job(job).unwrap().unwrap().status, JobStatus::Running);
+        assert!(db.finish_job(job, second, &end, Some(&policy)).unwrap());
+        let stored = db.job(job).unwrap().unwrap();
+        let policies = db.policies().unwrap();
+        assert_eq!(policies.len(), 1);
+        assert_eq!(stored.result, Some(json!({ "policy_id": policies[0].id })));
+        assert_eq!((stored.attempts, stored.worker.as_deref()), (2, Some("b")));
+        // An ended job does not end again.
+        assert!(!db.finish_job(job, second, &end, Some(&policy)).unwrap());
+        assert_eq!(db.policies().unwrap().len(), 1);
         let _ = std::fs::remove_dir_all(&dir);
     }
 
