@@ -145,7 +145,15 @@ impl Proc {
         let log =
             std::fs::File::create(dir.join(format!("{name}.log"))).map_err(|e| e.to_string())?;
         let mut cmd = Command::new(binary);
-        cmd.args(["serve", "--addr", "127.0.0.1:0", "--workers", "2", "--queue", "1024"]);
+        cmd.args([
+            "serve",
+            "--addr",
+            "127.0.0.1:0",
+            "--workers",
+            "2",
+            "--queue",
+            "1024",
+        ]);
         if url.is_empty() {
             cmd.arg("--data").arg(dir.join(format!("{name}-data")));
         } else {
@@ -397,7 +405,7 @@ fn worker_of(doc: &Value) -> Option<String> {
 fn scenario(args: &Args, binary: &Path, url: &str, dir: &Path) -> Result<String, String> {
     let began = Instant::now();
     let agent = agent();
-    let mut servers = vec![
+    let mut servers = [
         Proc::server(binary, url, dir, "server-a")?,
         Proc::server(binary, url, dir, "server-b")?,
     ];
