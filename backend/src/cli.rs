@@ -389,6 +389,11 @@ struct EvalArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     jobs: Option<usize>,
+    /// Spread the (row, shape) pairs over the workers of this PostgreSQL
+    /// queue (`brickplan worker --database URL`) instead of this machine's
+    /// threads; the report is the same (the times are the workers').
+    #[arg(long, value_name = "URL")]
+    database: Option<String>,
     /// Planner seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -1369,10 +1374,18 @@ fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} shapes {elapsed} {msg}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let results = evaluation::evaluate(&sets, &cfg, &|r| {
+    let shown = |r: &evaluation::ShapeResult| {
         bar.set_message(format!("{}/{} {}+{}", r.set, r.shape, r.planner, r.mask));
         bar.inc(1);
-    });
+    };
+    let results = match &a.database {
+        None => evaluation::evaluate(&sets, &cfg, &shown),
+        Some(url) => {
+            database_url(url, "--database")?;
+            evaluation::evaluate_queued(&sets, &cfg, url, &shown)
+                .map_err(|e| InputError(format!("eval --database: {e}")))?
+        }
+    };
     bar.finish_and_clear();
     let md = evaluation::write_outputs(&a.out, &sets, &cfg, &results)?;
     write!(out, "{md}")?;

@@ -28,6 +28,7 @@ use brickplan_shared::plan::deploy::PolicyPlanner;
 use brickplan_shared::plan::explain::why_no_plan;
 use brickplan_shared::plan::{Planner, PlannerKind};
 use brickplan_shared::stability::Analyzer;
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
 use brickplan_shared::limits;
@@ -130,7 +131,7 @@ impl Row<'_> {
 }
 
 /// Per-shape RL's training budget and settings (`eval --planner rl`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RlSettings {
     /// Environment steps per shape at most.
     pub steps: u64,
@@ -719,4 +720,287 @@ pub fn write_outputs(
     let md = report_md(sets, cfg, results);
     io::write(&out.join("report.md"), &md)?;
     Ok(md)
+}
+
+/// One (row, shape) pair of an evaluation as a job of the shared queue
+/// (`eval --database`): the whole configuration travels with it (the
+/// policies' networks, the library, inventory and robot), so any worker runs
+/// it exactly as [`evaluate`] would here.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct EvalJob {
+    planners: Vec<String>,
+    masks: Vec<String>,
+    /// `(name, mask or "none", policy document)`.
+    policies: Vec<(String, String, Value)>,
+    rl: Vec<String>,
+    rl_settings: RlSettings,
+    time_limit_s: Option<f64>,
+    seed: u64,
+    iterations: u32,
+    step_seconds: Option<f64>,
+    max_steps: Option<usize>,
+    library: Library,
+    inventory: Option<Vec<u32>>,
+    robot: RobotModel,
+    row: usize,
+    set: String,
+    name: String,
+    shape: Value,
+}
+
+/// What a worker sends back for an [`EvalJob`]: the part of a
+/// [`ShapeResult`] the coordinator cannot recompute from the shape.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct EvalAnswer {
+    /// `valid`, `fails_full_check` or `no_plan`.
+    status: String,
+    detail: Option<String>,
+    ms: f64,
+    steps: Vec<Placement>,
+    step_scores: Vec<Option<f64>>,
+    manipulations: Vec<Option<(brickplan_shared::robot::Grasp, Option<Placement>)>>,
+    trained_ms: Option<f64>,
+}
+
+impl EvalJob {
+    /// Row `row` of `cfg` on shape `name` of set `set`.
+    fn new(cfg: &EvalConfig, row: usize, set: &str, name: &str, shape: &Shape) -> EvalJob {
+        let ids: Vec<u32> = cfg.library.bricks.iter().map(|b| b.id).collect();
+        EvalJob {
+            planners: cfg.planners.iter().map(|p| p.name().to_string()).collect(),
+            masks: cfg.masks.iter().map(|m| m.name().to_string()).collect(),
+            policies: cfg
+                .policies
+                .iter()
+                .map(|p| {
+                    let meta = brickplan_shared::format::policy::PolicyMeta {
+                        shape: p.name.clone(),
+                        library: ids.clone(),
+                        mask: p.mask,
+                        trained_steps: 0,
+                    };
+                    let doc = brickplan_shared::format::policy::write_policy(
+                        &mut p.policy.clone(),
+                        &meta,
+                    );
+                    (
+                        p.name.clone(),
+                        Mask::name_or_vanilla(p.mask).to_string(),
+                        doc,
+                    )
+                })
+                .collect(),
+            rl: cfg
+                .rl
+                .iter()
+                .map(|m| Mask::name_or_vanilla(*m).to_string())
+                .collect(),
+            rl_settings: cfg.rl_settings,
+            time_limit_s: cfg.time_limit.map(|t| t.as_secs_f64()),
+            seed: cfg.seed,
+            iterations: cfg.iterations,
+            step_seconds: cfg.step_seconds.map(|s| s.as_secs_f64()),
+            max_steps: cfg.max_steps,
+            library: cfg.library.clone(),
+            inventory: cfg.inventory.as_ref().map(|i| i.counts.clone()),
+            robot: cfg.robot.clone(),
+            row,
+            set: set.to_string(),
+            name: name.to_string(),
+            shape: serde_json::to_value(brickplan_shared::format::shape::write_shape(shape))
+                .unwrap_or(Value::Null),
+        }
+    }
+
+    /// The configuration and the shape back.
+    fn config(&self) -> Result<(EvalConfig, Shape), String> {
+        let mask = |m: &str| m.parse::<Mask>().map_err(|e| format!("mask: {e}"));
+        let vanilla = |m: &str| Mask::parse_or_vanilla(m).map_err(|e| format!("mask: {e}"));
+        let policies = self
+            .policies
+            .iter()
+            .map(|(name, m, doc)| {
+                let (policy, _) = brickplan_shared::format::policy::read_policy(doc)
+                    .map_err(|e| format!("policy {name}: {e}"))?;
+                Ok(EvalPolicy {
+                    name: name.clone(),
+                    policy,
+                    mask: vanilla(m)?,
+                })
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        let cfg = EvalConfig {
+            planners: self
+                .planners
+                .iter()
+                .map(|p| p.parse::<PlannerKind>())
+                .collect::<Result<_, _>>()?,
+            masks: self
+                .masks
+                .iter()
+                .map(|m| mask(m))
+                .collect::<Result<_, _>>()?,
+            policies,
+            rl: self
+                .rl
+                .iter()
+                .map(|m| vanilla(m))
+                .collect::<Result<_, _>>()?,
+            rl_settings: self.rl_settings,
+            time_limit: self
+                .time_limit_s
+                .map(Duration::try_from_secs_f64)
+                .transpose()
+                .map_err(|e| format!("time_limit_s: {e}"))?,
+            jobs: 1,
+            seed: self.seed,
+            iterations: self.iterations,
+            step_seconds: self
+                .step_seconds
+                .map(Duration::try_from_secs_f64)
+                .transpose()
+                .map_err(|e| format!("step_seconds: {e}"))?,
+            max_steps: self.max_steps,
+            library: self.library.clone(),
+            inventory: self.inventory.clone().map(|counts| Inventory { counts }),
+            robot: self.robot.clone(),
+        };
+        if self.row >= cfg.row_count() {
+            return Err(format!("row {} of {}", self.row, cfg.row_count()));
+        }
+        let shape = brickplan_shared::format::shape::read_shape(&self.shape, &cfg.library)
+            .map_err(|e| format!("shape: {e}"))?;
+        Ok((cfg, shape))
+    }
+}
+
+/// Runs one [`EvalJob`] (a worker of the shared queue): its answer.
+pub fn run_job(request: &Value) -> Result<Value, String> {
+    let job: EvalJob = serde_json::from_value(request.clone()).map_err(|e| e.to_string())?;
+    let (cfg, shape) = job.config()?;
+    let rows = cfg.rows();
+    let r = run_one(
+        &cfg,
+        &Analyzer::new(),
+        (job.row, rows[job.row]),
+        &job.set,
+        &job.name,
+        &shape,
+    );
+    let (status, detail) = match r.status {
+        Status::Valid => ("valid", None),
+        Status::FailsFullCheck(d) => ("fails_full_check", Some(d)),
+        Status::NoPlan(d) => ("no_plan", Some(d)),
+    };
+    serde_json::to_value(EvalAnswer {
+        status: status.to_string(),
+        detail,
+        ms: r.ms,
+        steps: r.steps,
+        step_scores: r.step_scores,
+        manipulations: r
+            .manipulations
+            .iter()
+            .map(|m| m.map(|m| (m.grasp, m.support)))
+            .collect(),
+        trained_ms: r.trained_ms,
+    })
+    .map_err(|e| e.to_string())
+}
+
+/// [`evaluate`] spread over the workers of the shared queue at `url`: one
+/// job per (row, shape), the results in the same order, each shape's result
+/// as [`evaluate`] makes it here (the same plans and table; the times are
+/// the workers').
+pub fn evaluate_queued(
+    sets: &[BenchSet],
+    cfg: &EvalConfig,
+    url: &str,
+    progress: &(dyn Fn(&ShapeResult) + Sync),
+) -> Result<Vec<ShapeResult>, String> {
+    use crate::server::db::Db;
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(|e| e.to_string())?;
+    rt.block_on(async {
+        let db = Db::connect(url)
+            .await
+            .map_err(|e| format!("{}: {e}", crate::server::redacted(url)))?;
+        let rows = cfg.rows();
+        let mut pending = Vec::new();
+        for (row, r) in rows.iter().enumerate() {
+            for set in sets {
+                for (name, shape) in &set.shapes {
+                    let job = EvalJob::new(cfg, row, &set.name, name, shape);
+                    let request = serde_json::to_value(&job).map_err(|e| e.to_string())?;
+                    let id = db
+                        .create_job("eval", &request)
+                        .await
+                        .map_err(|e| e.to_string())?;
+                    pending.push((id, row, *r, set.name.clone(), name.clone(), shape));
+                }
+            }
+        }
+        let mut results: Vec<Option<ShapeResult>> = vec![None; pending.len()];
+        let mut left = pending.len();
+        while left > 0 {
+            for (i, (id, row, r, set, name, shape)) in pending.iter().enumerate() {
+                if results[i].is_some() {
+                    continue;
+                }
+                let Some(doc) = db.job(*id).await.map_err(|e| e.to_string())? else {
+                    return Err(format!("eval job {id} vanished from the queue"));
+                };
+                if !doc.status.finished() {
+                    continue;
+                }
+                let answer: EvalAnswer = match (doc.status, doc.result) {
+                    (brickplan_shared::format::doc::JobStatus::Done, Some(v)) => {
+                        serde_json::from_value(v).map_err(|e| format!("eval job {id}: {e}"))?
+                    }
+                    (status, _) => {
+                        return Err(format!(
+                            "eval job {id} ({set}/{name}) {}: {}",
+                            status.name(),
+                            doc.error.unwrap_or(Value::Null)
+                        ))
+                    }
+                };
+                let (inventory, _) = cfg.limits(shape);
+                let status = match (answer.status.as_str(), answer.detail) {
+                    ("valid", _) => Status::Valid,
+                    ("fails_full_check", d) => Status::FailsFullCheck(d.unwrap_or_default()),
+                    (_, d) => Status::NoPlan(d.unwrap_or_default()),
+                };
+                let result = ShapeResult {
+                    set: set.clone(),
+                    shape: name.clone(),
+                    row: *row,
+                    planner: r.planner(),
+                    mask: r.mask(),
+                    complexity: complexity(shape),
+                    status,
+                    ms: answer.ms,
+                    steps: answer.steps,
+                    step_scores: answer.step_scores,
+                    manipulations: answer
+                        .manipulations
+                        .into_iter()
+                        .map(|m| m.map(|(grasp, support)| Manipulation { grasp, support }))
+                        .collect(),
+                    inventory,
+                    trained_ms: answer.trained_ms,
+                };
+                progress(&result);
+                results[i] = Some(result);
+                left -= 1;
+            }
+            if left > 0 {
+                tokio::time::sleep(Duration::from_millis(200)).await;
+            }
+        }
+        Ok(results.into_iter().flatten().collect())
+    })
 }

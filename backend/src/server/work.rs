@@ -1,5 +1,5 @@
-//! Running jobs, wherever they run: [`execute`] is what a plan or training
-//! job does with its stored request, on this server's pool (the embedded
+//! Running jobs, wherever they run: [`execute`] is what a plan, training or
+//! evaluation job does with its stored request, on this server's pool (the embedded
 //! SQLite store) or on a `brickplan worker` that takes jobs from the shared
 //! queue (PostgreSQL; [`run_worker`]).
 //!
@@ -145,6 +145,15 @@ pub async fn execute(
                     Ran::ended(JobStatus::Cancelled, None, Some(cancelled_body()))
                 }
                 Ok(Err(e)) => Ran::failed(ErrorBody::new("training failed", e).value()),
+                Err(e) => thread(e),
+            }
+        }
+        "eval" => {
+            // One (row, shape) of `brickplan eval --database`.
+            let request = request.clone();
+            match tokio::task::spawn_blocking(move || crate::eval::run_job(&request)).await {
+                Ok(Ok(answer)) => Ran::ended(JobStatus::Done, Some(answer), None),
+                Ok(Err(e)) => Ran::failed(ErrorBody::new("evaluation failed", e).value()),
                 Err(e) => thread(e),
             }
         }

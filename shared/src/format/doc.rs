@@ -672,7 +672,8 @@ impl JobStatus {
 pub struct JobDoc {
     /// Id.
     pub id: i64,
-    /// `plan` or `train`.
+    /// `plan`, `train`, or `eval` (one shape of `brickplan eval
+    /// --database`).
     pub kind: String,
     /// Where it is.
     pub status: JobStatus,

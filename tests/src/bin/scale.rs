@@ -602,12 +602,93 @@ fn scenario(args: &Args, binary: &Path, url: &str, dir: &Path) -> Result<String,
     log += &format!(
         "training job {watched}: {attempts} attempts; killed after its checkpoint at {checkpointed} steps, its curve goes on from {first_steps}\n"
     );
+    // `eval --database`: the hand-made set spread over the workers gives
+    // the report a local run gives (the same table and plans; times aside).
+    let set = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets/benchmarks/handmade");
+    let (local, queued) = (dir.join("eval-local"), dir.join("eval-queued"));
+    for (out, extra) in [(&local, None), (&queued, Some(url))] {
+        let mut cmd = Command::new(binary);
+        cmd.arg("eval").arg(&set).arg("--out").arg(out);
+        if let Some(u) = extra {
+            cmd.args(["--database", u]);
+        }
+        let status = cmd
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit())
+            .status()
+            .map_err(|e| e.to_string())?;
+        if !status.success() {
+            return Err(format!("{log}eval {}: {status}", out.display()));
+        }
+    }
+    match same_outputs(&local, &queued) {
+        Ok(n) => log += &format!(
+            "eval of the hand-made set through the queue: the same report and {n} plan files as the local run\n"
+        ),
+        Err(e) => failures.push(format!("eval --database differs from the local run: {e}")),
+    }
     log += &format!("scenario took {:.1} s\n", began.elapsed().as_secs_f64());
     if failures.is_empty() {
         Ok(log + "scale scenario passed\n")
     } else {
         Err(format!("{log}{}", failures.join("\n")))
     }
+}
+
+/// `v` without what differs between runs: times and the thread count.
+fn timeless(v: &Value) -> Value {
+    match v {
+        Value::Object(m) => Value::Object(
+            m.iter()
+                .filter(|(k, _)| {
+                    !matches!(
+                        k.as_str(),
+                        "ms" | "median_ms" | "max_ms" | "trained_ms" | "jobs" | "plan_ms"
+                    )
+                })
+                .map(|(k, v)| (k.clone(), timeless(v)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.iter().map(timeless).collect()),
+        v => v.clone(),
+    }
+}
+
+/// Whether two `eval` output folders hold the same report and plans (times
+/// aside); how many plan files.
+fn same_outputs(a: &Path, b: &Path) -> Result<usize, String> {
+    let read = |p: &Path| -> Result<Value, String> {
+        let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
+    };
+    let (ra, rb) = (read(&a.join("report.json"))?, read(&b.join("report.json"))?);
+    if timeless(&ra["rows"]) != timeless(&rb["rows"])
+        || timeless(&ra["shapes"]) != timeless(&rb["shapes"])
+    {
+        return Err(format!("report.json: {} vs {}", ra["rows"], rb["rows"]));
+    }
+    let list = |d: &Path| -> Vec<PathBuf> {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(d.join("plans/handmade"))
+            .map(|it| it.filter_map(|e| e.ok()).map(|e| e.path()).collect())
+            .unwrap_or_default();
+        files.sort();
+        files
+    };
+    let (fa, fb) = (list(a), list(b));
+    let names = |f: &[PathBuf]| {
+        f.iter()
+            .map(|p| p.file_name().map(|n| n.to_owned()))
+            .collect::<Vec<_>>()
+    };
+    if names(&fa) != names(&fb) || fa.is_empty() {
+        return Err(format!("plan files: {} vs {}", fa.len(), fb.len()));
+    }
+    for (x, y) in fa.iter().zip(&fb) {
+        if timeless(&read(x)?) != timeless(&read(y)?) {
+            return Err(format!("{} differs", x.display()));
+        }
+    }
+    Ok(fa.len())
 }
 
 fn throughput(args: &Args, binary: &Path, url: &str, dir: &Path) -> Result<String, String> {
