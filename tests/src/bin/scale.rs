@@ -602,6 +602,54 @@ fn scenario(args: &Args, binary: &Path, url: &str, dir: &Path) -> Result<String,
     log += &format!(
         "training job {watched}: {attempts} attempts; killed after its checkpoint at {checkpointed} steps, its curve goes on from {first_steps}\n"
     );
+    // Cancel reaches the worker that runs a job: a training job taken
+    // through server A, cancelled through server B while it runs.
+    let cancelled = submit_training(&agent, &a, 99)?;
+    wait_job(&agent, &[&b], cancelled, Duration::from_secs(300), |d| {
+        d["status"] == "running"
+    })?;
+    let (status, _) = call(
+        &agent,
+        "DELETE",
+        &format!("{b}/api/v1/jobs/{cancelled}"),
+        None,
+    )?;
+    let end = wait_job(&agent, &[&a], cancelled, Duration::from_secs(60), finished)?;
+    if status != 202 || end["status"] != "cancelled" {
+        failures.push(format!(
+            "training job {cancelled}: cancel through server B answered {status}, the job ended {}",
+            end["status"]
+        ));
+    } else {
+        log += &format!(
+            "cancelled running training job {cancelled} through server B: its worker stopped it\n"
+        );
+    }
+    // A queued job is cancelled at once: with every worker stopped, none
+    // takes it.
+    // (The store, not a worker, ends it; the workers are back afterwards.)
+    let paused: Vec<String> = workers.keys().cloned().collect();
+    for name in &paused {
+        if let Some(mut w) = workers.remove(name) {
+            w.kill();
+        }
+    }
+    let queued = submit_plan(&agent, &a, 0)?;
+    let (status, doc) = call(&agent, "DELETE", &format!("{b}/api/v1/jobs/{queued}"), None)?;
+    let (again, _) = call(&agent, "DELETE", &format!("{a}/api/v1/jobs/{queued}"), None)?;
+    if status != 202 || doc["status"] != "cancelled" || again != 409 {
+        failures.push(format!(
+            "queued job {queued}: cancel answered {status} {doc}, again {again}"
+        ));
+    }
+    for name in &paused {
+        workers.insert(name.clone(), Proc::worker(binary, url, dir, name)?);
+    }
+    match parity(&agent, binary, &a, dir) {
+        Ok(n) => log += &format!("the PostgreSQL and SQLite stores gave the same {n} answers\n"),
+        Err(e) => failures.push(format!("stores differ: {e}")),
+    }
+
     // `eval --database`: the hand-made set spread over the workers gives
     // the report a local run gives (the same table and plans; times aside).
     let set = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets/benchmarks/handmade");
@@ -633,6 +681,128 @@ fn scenario(args: &Args, binary: &Path, url: &str, dir: &Path) -> Result<String,
     } else {
         Err(format!("{log}{}", failures.join("\n")))
     }
+}
+
+/// `v` with what differs between stores (ids, times) blanked.
+fn idless(v: &Value) -> Value {
+    match v {
+        Value::Object(m) => Value::Object(
+            m.iter()
+                .map(|(k, v)| {
+                    let v = match k.as_str() {
+                        "id" | "design_id" | "created" | "updated" => Value::Null,
+                        _ => idless(v),
+                    };
+                    (k.clone(), v)
+                })
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.iter().map(idless).collect()),
+        v => v.clone(),
+    }
+}
+
+/// The same requests to server `pg` (the PostgreSQL store) and to an
+/// embedded server (SQLite): the same statuses and bodies, ids and times
+/// aside; how many answers were compared.
+fn parity(agent: &ureq::Agent, binary: &Path, pg: &str, dir: &Path) -> Result<usize, String> {
+    let embedded = Proc::server(binary, "", dir, "parity-sqlite")?;
+    let lite = embedded.url.as_str();
+    let shape = wall(4);
+    let plan = {
+        let (_, answer) = call(
+            agent,
+            "POST",
+            &format!("{lite}/api/v1/plan"),
+            Some(&json!({"shape": shape})),
+        )?;
+        answer["plan"].clone()
+    };
+    let mut compared = 0;
+    let mut ids: HashMap<&str, (i64, i64)> = HashMap::new();
+    let steps: Vec<(&str, &str, String, Option<Value>)> = vec![
+        (
+            "create",
+            "POST",
+            "/api/v1/designs".into(),
+            Some(json!({"name": "parity", "shape": shape, "notes": "n"})),
+        ),
+        ("get", "GET", "/api/v1/designs/{d}".into(), None),
+        (
+            "rename",
+            "PUT",
+            "/api/v1/designs/{d}".into(),
+            Some(json!({"name": "renamed"})),
+        ),
+        (
+            "store plan",
+            "POST",
+            "/api/v1/designs/{d}/plans".into(),
+            Some(json!({"plan": plan})),
+        ),
+        (
+            "list plans",
+            "GET",
+            "/api/v1/designs/{d}/plans".into(),
+            None,
+        ),
+        (
+            "bad plan",
+            "POST",
+            "/api/v1/designs/{d}/plans".into(),
+            Some(json!({"plan": {"steps": [{"brick_id": 5, "x": 40, "y": 0, "z": 0}]}})),
+        ),
+        (
+            "reshape",
+            "PUT",
+            "/api/v1/designs/{d}".into(),
+            Some(json!({"shape": wall(7)})),
+        ),
+        (
+            "plans after",
+            "GET",
+            "/api/v1/designs/{d}/plans".into(),
+            None,
+        ),
+        ("delete", "DELETE", "/api/v1/designs/{d}".into(), None),
+        ("gone", "GET", "/api/v1/designs/{d}".into(), None),
+        ("delete again", "DELETE", "/api/v1/designs/{d}".into(), None),
+        ("no job", "GET", "/api/v1/jobs/987654321".into(), None),
+        (
+            "no policy",
+            "GET",
+            "/api/v1/policies/987654321".into(),
+            None,
+        ),
+    ];
+    for (what, method, path, body) in steps {
+        let mut answers = Vec::new();
+        for (k, server) in [pg, lite].into_iter().enumerate() {
+            let d = ids
+                .get("design")
+                .map_or(0, |p| if k == 0 { p.0 } else { p.1 });
+            let url = format!("{server}{}", path.replace("{d}", &d.to_string()));
+            let (status, doc) = call(agent, method, &url, body.as_ref())?;
+            if what == "create" {
+                let id = doc["id"].as_i64().unwrap_or(0);
+                let e = ids.entry("design").or_insert((0, 0));
+                if k == 0 {
+                    e.0 = id
+                } else {
+                    e.1 = id
+                }
+            }
+            answers.push((status, idless(&doc)));
+        }
+        if answers[0] != answers[1] {
+            return Err(format!(
+                "{what}: PostgreSQL {:?} vs SQLite {:?}",
+                answers[0], answers[1]
+            ));
+        }
+        compared += 1;
+    }
+    Ok(compared)
 }
 
 /// `v` without what differs between runs: times and the thread count.
