@@ -73,17 +73,11 @@ impl Pool {
     /// Runs `f` on a blocking thread once a worker is free.
     pub async fn run<T: Send + 'static>(
         &self,
-        _ticket: Ticket,
+        ticket: Ticket,
         f: impl FnOnce() -> T + Send + 'static,
     ) -> Result<T, ApiError> {
-        let _worker = self
-            .run
-            .clone()
-            .acquire_owned()
-            .await
-            .map_err(ApiError::internal)?;
-        tokio::task::spawn_blocking(f)
-            .await
+        self.run_async(ticket, tokio::task::spawn_blocking(f))
+            .await?
             .map_err(|e| ApiError::internal(format!("solver thread: {e}")))
     }
 }

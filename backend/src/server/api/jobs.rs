@@ -361,7 +361,7 @@ pub async fn job_events(
             .await?
             .ok_or_else(|| ApiError::not_found("job", id))?;
     let source = match s.jobs.get(id) {
-        Some(c) => Source::Live(c.view.subscribe()),
+        Some(c) => Source::Live(c.view.subscribe(), true),
         None if s.db.queued() && !row.status.finished() => Source::Stored(s.clone(), None),
         // A job that has ended answers its last state once.
         None => {
@@ -381,32 +381,25 @@ pub async fn job_events(
             match source {
                 Source::Done => None,
                 Source::Ended(view) => Some((Ok(sse_event(&view)), (Source::Done, shutdown))),
-                Source::Live(mut rx) => {
+                Source::Live(mut rx, first) => {
                     // The first event at once, then one per change.
-                    let view = rx.borrow_and_update().clone();
-                    let next = if view.finished() {
-                        Source::Done
-                    } else {
-                        Source::Waiting(rx)
-                    };
-                    Some((Ok(sse_event(&view)), (next, shutdown)))
-                }
-                Source::Waiting(mut rx) => {
-                    tokio::select! {
-                        changed = rx.changed() => {
-                            if changed.is_err() {
-                                // The sender is gone; its last state stays readable.
-                                let view = rx.borrow().clone();
-                                return Some((Ok(sse_event(&view)), (Source::Done, shutdown)));
+                    if !first {
+                        tokio::select! {
+                            changed = rx.changed() => {
+                                if changed.is_err() {
+                                    // The sender is gone; its last state stays readable.
+                                    let view = rx.borrow().clone();
+                                    return Some((Ok(sse_event(&view)), (Source::Done, shutdown)));
+                                }
                             }
+                            _ = shutdown.changed() => return None,
                         }
-                        _ = shutdown.changed() => return None,
                     }
                     let view = rx.borrow_and_update().clone();
                     let next = if view.finished() {
                         Source::Done
                     } else {
-                        Source::Waiting(rx)
+                        Source::Live(rx, false)
                     };
                     Some((Ok(sse_event(&view)), (next, shutdown)))
                 }
@@ -458,10 +451,9 @@ const POLL: Duration = Duration::from_millis(200);
 
 /// Where a job's events come from.
 enum Source {
-    /// This server runs it: its first state is due.
-    Live(tokio::sync::watch::Receiver<JobView>),
-    /// This server runs it: the next change is due.
-    Waiting(tokio::sync::watch::Receiver<JobView>),
+    /// This server runs it; `true` before its first event (due at once),
+    /// then each change is.
+    Live(tokio::sync::watch::Receiver<JobView>, bool),
     /// A worker of the shared queue runs it: its row, and the last state sent.
     Stored(Arc<AppState>, Option<JobView>),
     /// It has ended: this last state, once.
