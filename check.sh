@@ -24,6 +24,16 @@ cargo fmt --all -- --check
 step "cargo clippy (native, all targets)"
 cargo clippy --workspace --all-targets -- -D warnings
 
+step "a private PostgreSQL server (the store's tests and the scale-out scenario)"
+# BRICKPLAN_TEST_DATABASE=postgres://… uses a server you have instead.
+if [ -z "${BRICKPLAN_TEST_DATABASE:-}" ]; then
+    pgdir=$(mktemp -d "${TMPDIR:-/tmp}/brickplan-pg.XXXXXX")
+    BRICKPLAN_TEST_DATABASE=$(tests/scripts/postgres.sh start "$pgdir/db")
+    export BRICKPLAN_TEST_DATABASE
+    trap 'tests/scripts/postgres.sh stop "$pgdir/db"; rm -rf "$pgdir"' EXIT
+fi
+echo "$BRICKPLAN_TEST_DATABASE"
+
 step "cargo test"
 cargo test --workspace
 
@@ -48,10 +58,9 @@ step "soak: mixed traffic, kill -9 and restart, acknowledged writes checked (1 m
 # `cargo run -p brickplan-e2e --bin soak -- --minutes 30` for a long run.
 cargo run -q -p brickplan-e2e --bin soak -- --minutes 1 --kill-every 10
 
-step "scale-out: 2 servers, 3 workers, kill -9 and restarts on a private PostgreSQL"
-# Starts a private PostgreSQL server with tests/scripts/postgres.sh (installs
-# it when missing; BRICKPLAN_TEST_DATABASE=postgres://… uses one you have).
-# Every job must end exactly once with its result.
+step "scale-out: 2 servers, 3 workers, kill -9 and restarts on PostgreSQL"
+# On the gate's private server (above; tests/scripts/postgres.sh installs
+# PostgreSQL when missing). Every job must end exactly once with its result.
 cargo build -q -p brickplan-backend --bin brickplan
 cargo run -q -p brickplan-e2e --bin scale
 

@@ -573,9 +573,17 @@ fn scenario(args: &Args, binary: &Path, url: &str, dir: &Path) -> Result<String,
         ));
     }
     let (_, listed) = call(&agent, "GET", &format!("{b}/api/v1/jobs"), None)?;
+    // Jobs from before the scenario (a database given with
+    // BRICKPLAN_TEST_DATABASE that others used) are not its business.
+    let since = all.iter().copied().min().unwrap_or(0);
     let listed: Vec<i64> = listed
         .as_array()
-        .map(|l| l.iter().filter_map(|j| j["id"].as_i64()).collect())
+        .map(|l| {
+            l.iter()
+                .filter_map(|j| j["id"].as_i64())
+                .filter(|&id| id >= since)
+                .collect()
+        })
         .unwrap_or_default();
     let given: HashSet<i64> = all.iter().copied().collect();
     let unique: HashSet<i64> = listed.iter().copied().collect();

@@ -13,7 +13,7 @@
 
 use std::time::Duration;
 
-use brickplan_shared::format::doc::{Design, JobDoc, JobStatus, ShapeDoc};
+use brickplan_shared::format::doc::{Design, ErrorBody, JobDoc, JobStatus, ShapeDoc};
 use deadpool_postgres::{Manager, ManagerConfig, Object, Pool, RecyclingMethod, Runtime};
 use serde_json::Value;
 use tokio_postgres::{NoTls, Row};
@@ -29,6 +29,9 @@ const NOW_MS: &str = "(extract(epoch from clock_timestamp()) * 1000)::bigint";
 const MIGRATION_LOCK: i64 = 0x6272_6963_6b70;
 /// Connections per process at most.
 const POOL_SIZE: usize = 16;
+/// Times a job is taken at most: a job whose workers die on it this many
+/// times fails (a job that crashes its worker does not take the queue down).
+pub const MAX_ATTEMPTS: i64 = 10;
 /// How long a request waits for a connection (or to make one).
 const CONNECT_TIMEOUT: Duration = Duration::from_secs(10);
 
@@ -405,22 +408,39 @@ impl Pg {
 
     /// Takes the oldest job that is queued, or running under a lease that
     /// ran out, for `worker` with a lease of `lease`.
+    ///
+    /// A job taken [`MAX_ATTEMPTS`] times whose lease ran out again (its
+    /// workers keep dying on it) fails instead of being taken once more.
     pub async fn claim(&self, worker: &str, lease: Duration) -> Result<Option<Claim>, StoreError> {
         let lease_ms = lease.as_millis() as i64;
-        let row = self
-            .client()
-            .await?
+        let c = self.client().await?;
+        let poisoned = ErrorBody::new(
+            "worker died",
+            format!("the job was taken {MAX_ATTEMPTS} times and its worker stopped each time before it ended"),
+        )
+        .value()
+        .to_string();
+        c.execute(
+            &format!(
+                "UPDATE jobs SET status = 'failed', error = $1, updated = $2, lease_until = NULL
+                 WHERE status = 'running' AND lease_until < {NOW_MS} AND attempts >= $3"
+            ),
+            &[&poisoned, &now(), &MAX_ATTEMPTS],
+        )
+        .await?;
+        let row = c
             .query_opt(
                 &format!(
                     "UPDATE jobs SET status = 'running', attempts = attempts + 1, worker = $1,
                      lease_until = {NOW_MS} + $2, updated = $3
                      WHERE id = (SELECT id FROM jobs
                                  WHERE status = 'queued'
-                                    OR (status = 'running' AND lease_until < {NOW_MS})
+                                    OR (status = 'running' AND lease_until < {NOW_MS}
+                                        AND attempts < $4)
                                  ORDER BY id FOR UPDATE SKIP LOCKED LIMIT 1)
                      RETURNING id, kind, request, attempts, checkpoint, cancel"
                 ),
-                &[&worker, &lease_ms, &now()],
+                &[&worker, &lease_ms, &now(), &MAX_ATTEMPTS],
             )
             .await?;
         let Some(r) = row else { return Ok(None) };
@@ -600,5 +620,231 @@ impl Pg {
             .query_one("SELECT count(*) FROM jobs WHERE status = 'queued'", &[])
             .await?
             .try_get(0)?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! Against a real PostgreSQL: `BRICKPLAN_TEST_DATABASE` (the gate starts
+    //! a private server and sets it). Each test works in a database of its
+    //! own, so tests running at once do not take each other's jobs.
+
+    use super::*;
+    use serde_json::json;
+
+    /// A fresh database on the test server, or `None` (with a note) when
+    /// no server is given.
+    async fn fresh(name: &str) -> Option<Pg> {
+        let Ok(url) = std::env::var("BRICKPLAN_TEST_DATABASE") else {
+            eprintln!("BRICKPLAN_TEST_DATABASE is not set: the PostgreSQL store test {name} did not run (./check.sh sets it)");
+            return None;
+        };
+        let cfg: tokio_postgres::Config = url.parse().expect("a PostgreSQL URL");
+        let (admin, conn) = cfg.connect(NoTls).await.expect("the test server");
+        tokio::spawn(conn);
+        let db = format!("bp_test_{name}_{}", std::process::id());
+        for sql in [
+            format!("DROP DATABASE IF EXISTS {db}"),
+            format!("CREATE DATABASE {db}"),
+        ] {
+            admin.batch_execute(&sql).await.expect("a test database");
+        }
+        let mut cfg = cfg;
+        cfg.dbname(&db);
+        let mgr = Manager::from_config(
+            cfg,
+            NoTls,
+            ManagerConfig {
+                recycling_method: RecyclingMethod::Fast,
+            },
+        );
+        let pool = Pool::builder(mgr)
+            .max_size(4)
+            .runtime(Runtime::Tokio1)
+            .build()
+            .expect("a pool");
+        let pg = Pg { pool };
+        pg.migrate().await.expect("migrations");
+        // A second migration run finds nothing to do.
+        pg.migrate().await.expect("migrations again");
+        Some(pg)
+    }
+
+    fn done() -> JobEnd {
+        JobEnd {
+            status: JobStatus::Done,
+            result: Some(json!({"ok": true})),
+            error: None,
+        }
+    }
+
+    #[tokio::test]
+    async fn a_lapsed_lease_passes_the_job_on_and_fences_the_first_worker_out() {
+        let Some(pg) = fresh("lease").await else {
+            return;
+        };
+        let id = pg.create_job("plan", &json!({"n": 1})).await.unwrap();
+        let short = Duration::from_millis(300);
+        let a = pg.claim("a", short).await.unwrap().expect("the queued job");
+        assert_eq!(
+            (a.id, a.attempt, a.request.clone()),
+            (id, 1, json!({"n": 1}))
+        );
+        assert!(pg.claim("b", short).await.unwrap().is_none(), "it is a's");
+        assert_eq!(
+            pg.renew(id, 1, short, Some(&json!({"nodes": 5})), None)
+                .await
+                .unwrap(),
+            Lease::Held { cancel: false }
+        );
+        assert_eq!(
+            pg.job_progress(id).await.unwrap(),
+            Some(json!({"nodes": 5}))
+        );
+        tokio::time::sleep(Duration::from_millis(450)).await;
+        let b = pg
+            .claim("b", short)
+            .await
+            .unwrap()
+            .expect("a's lease ran out");
+        assert_eq!((b.id, b.attempt), (id, 2));
+        assert_eq!(
+            pg.renew(id, 1, short, None, None).await.unwrap(),
+            Lease::Lost
+        );
+        assert!(
+            !pg.finish_job(id, 1, &done(), None).await.unwrap(),
+            "a is fenced out"
+        );
+        assert!(pg.finish_job(id, 2, &done(), None).await.unwrap());
+        assert!(
+            !pg.finish_job(id, 2, &done(), None).await.unwrap(),
+            "it ended once"
+        );
+        let job = pg.job(id).await.unwrap().unwrap();
+        assert_eq!(job.status, JobStatus::Done);
+        assert_eq!((job.attempts, job.worker.as_deref()), (2, Some("b")));
+        assert_eq!(job.result, Some(json!({"ok": true})));
+    }
+
+    #[tokio::test]
+    async fn cancel_ends_a_queued_job_at_once_and_asks_a_running_ones_worker() {
+        let Some(pg) = fresh("cancel").await else {
+            return;
+        };
+        let queued = pg.create_job("plan", &json!({})).await.unwrap();
+        assert_eq!(
+            pg.cancel_job(queued).await.unwrap(),
+            CancelOutcome::Cancelled
+        );
+        assert_eq!(
+            pg.cancel_job(queued).await.unwrap(),
+            CancelOutcome::Ended(JobStatus::Cancelled)
+        );
+        assert!(
+            pg.claim("a", LEASE_TEST).await.unwrap().is_none(),
+            "nothing left to take"
+        );
+        let running = pg.create_job("train", &json!({})).await.unwrap();
+        let c = pg.claim("a", LEASE_TEST).await.unwrap().unwrap();
+        assert_eq!(
+            pg.cancel_job(running).await.unwrap(),
+            CancelOutcome::Requested
+        );
+        assert_eq!(
+            pg.renew(running, c.attempt, LEASE_TEST, None, None)
+                .await
+                .unwrap(),
+            Lease::Held { cancel: true }
+        );
+        assert_eq!(
+            pg.cancel_job(999_999).await.unwrap(),
+            CancelOutcome::Missing
+        );
+        // Handed back by a stopping worker, it is taken again at once.
+        assert!(pg.release(running, c.attempt).await.unwrap());
+        let again = pg.claim("b", LEASE_TEST).await.unwrap();
+        assert_eq!(
+            again.map(|c| c.id),
+            None,
+            "a cancelled job's next taker ends it"
+        );
+        assert_eq!(
+            pg.job(running).await.unwrap().unwrap().status,
+            JobStatus::Cancelled
+        );
+    }
+
+    const LEASE_TEST: Duration = Duration::from_secs(30);
+
+    #[tokio::test]
+    async fn a_job_its_workers_keep_dying_on_fails_after_max_attempts() {
+        let Some(pg) = fresh("poison").await else {
+            return;
+        };
+        let id = pg.create_job("plan", &json!({})).await.unwrap();
+        let short = Duration::from_millis(1);
+        for attempt in 1..=MAX_ATTEMPTS {
+            let c = pg.claim("w", short).await.unwrap().expect("taken again");
+            assert_eq!(c.attempt, attempt);
+            tokio::time::sleep(Duration::from_millis(5)).await;
+        }
+        assert!(pg.claim("w", short).await.unwrap().is_none());
+        let job = pg.job(id).await.unwrap().unwrap();
+        assert_eq!(job.status, JobStatus::Failed);
+        assert_eq!(job.error.unwrap()["error"], "worker died");
+    }
+
+    #[tokio::test]
+    async fn a_training_jobs_policy_is_stored_with_its_end_once() {
+        let Some(pg) = fresh("policy").await else {
+            return;
+        };
+        let id = pg.create_job("train", &json!({})).await.unwrap();
+        let c = pg.claim("a", LEASE_TEST).await.unwrap().unwrap();
+        assert!(
+            pg.renew(
+                id,
+                c.attempt,
+                LEASE_TEST,
+                None,
+                Some(&json!({"weights": 1}))
+            )
+            .await
+            .unwrap()
+                == Lease::Held { cancel: false }
+        );
+        let policy = (
+            NewPolicy {
+                shape: "s".into(),
+                mask: "full".into(),
+                trained_steps: 7,
+                builds: false,
+                doc: json!({"weights": 2}),
+            },
+            Box::new(|pid| json!({ "policy_id": pid })) as ResultOf,
+        );
+        assert!(pg
+            .finish_job(id, c.attempt, &done(), Some(&policy))
+            .await
+            .unwrap());
+        assert!(!pg
+            .finish_job(id, c.attempt, &done(), Some(&policy))
+            .await
+            .unwrap());
+        let policies = pg.policies().await.unwrap();
+        assert_eq!(policies.len(), 1);
+        assert_eq!(
+            (policies[0].job_id, policies[0].trained_steps),
+            (Some(id), 7)
+        );
+        assert_eq!(
+            pg.job(id).await.unwrap().unwrap().result,
+            Some(json!({ "policy_id": policies[0].id }))
+        );
+        assert_eq!(
+            pg.policy(policies[0].id).await.unwrap(),
+            Some(json!({"weights": 2}))
+        );
     }
 }
