@@ -11,7 +11,8 @@ set -euo pipefail
 usage() { echo "usage: $0 start|stop DIR" >&2; exit 2; }
 [ $# -eq 2 ] || usage
 cmd=$1
-dir=$2
+# Absolute: the commands below run from another folder.
+dir=$(realpath -m "$2")
 
 find_bin() {
     for d in /usr/lib/postgresql/*/bin; do
@@ -39,6 +40,8 @@ fi
 # Commands run as the cluster's owner: `postgres` when we are root.
 as_owner() {
     if [ "$(id -u)" -eq 0 ]; then
+        # From a folder the owner may enter (the caller's may be private).
+        cd /
         # runuser keeps no tty and needs no password; su is the fallback.
         if command -v runuser >/dev/null 2>&1; then
             runuser -u postgres -- "$@"
@@ -53,7 +56,6 @@ as_owner() {
 case "$cmd" in
 start)
     mkdir -p "$dir"
-    dir=$(cd "$dir" && pwd)
     if [ "$(id -u)" -eq 0 ]; then
         # The owner must reach the folder: a private temporary parent
         # (mktemp -d, mode 0700) is opened for traversal only.
