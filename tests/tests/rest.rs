@@ -729,6 +729,7 @@ fn designs_survive_kill_9_and_running_jobs_are_marked_interrupted() {
     );
     assert_eq!(st, 200);
     assert_eq!(h["interrupted_at_start"], 1, "{h}");
+    assert_eq!(h["store"], "sqlite", "{h}");
     let (_, d3) = get(&s, &format!("/api/v1/designs/{id}"));
     assert_eq!(d3["notes"], "two pillars and a lintel", "{d3}");
     let sorted = |v: &Value| {

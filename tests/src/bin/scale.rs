@@ -726,6 +726,15 @@ fn parity(agent: &ureq::Agent, binary: &Path, pg: &str, dir: &Path) -> Result<us
         )?;
         answer["plan"].clone()
     };
+    for (server, store) in [(pg, "postgres"), (lite, "sqlite")] {
+        let (_, h) = call(agent, "GET", &format!("{server}/api/v1/health"), None)?;
+        if h["store"] != store {
+            return Err(format!(
+                "{server} says its store is {}, not {store}",
+                h["store"]
+            ));
+        }
+    }
     let mut compared = 0;
     let mut ids: HashMap<&str, (i64, i64)> = HashMap::new();
     let steps: Vec<(&str, &str, String, Option<Value>)> = vec![

@@ -189,6 +189,9 @@ pub(super) async fn submit(
             tracing::error!("job {id}: cannot store its end: {e}");
         }
         let stored = state.db.job(id).await.ok().flatten();
+        // Out of the registry before its watchers hear the end: a client
+        // that heard it finds the job ended (a cancel then answers 409).
+        state.jobs.end(id);
         ctl.view.send_modify(|v| {
             v.status = status;
             v.outcome = stored.and_then(|j| {
@@ -199,7 +202,6 @@ pub(super) async fn submit(
                 }
             });
         });
-        state.jobs.end(id);
         tracing::info!("job {id} {}", status.name());
     });
     accepted(s, id).await

@@ -295,6 +295,9 @@ pub struct Health {
     pub load: usize,
     /// Jobs marked interrupted at start-up.
     pub interrupted_at_start: usize,
+    /// `sqlite` (the embedded file; this server runs jobs) or `postgres`
+    /// (the shared store; `brickplan worker`s run jobs).
+    pub store: String,
 }
 
 /// Liveness and load.
@@ -307,6 +310,7 @@ pub async fn health(State(s): State<Arc<AppState>>) -> Json<Health> {
         queue_limit: s.pool.queue,
         load: s.pool.load(),
         interrupted_at_start: s.interrupted_at_start,
+        store: if s.db.queued() { "postgres" } else { "sqlite" }.into(),
     })
 }
 
