@@ -71,6 +71,22 @@ fn readable<T>(what: &str, rows: Vec<Row>, f: impl Fn(&Row) -> Result<T, StoreEr
         .collect()
 }
 
+/// A design row; its shape when `shape` (the list leaves shapes out).
+fn design_row(r: &Row, shape: bool) -> Result<Design, StoreError> {
+    Ok(Design {
+        id: r.try_get("id")?,
+        name: r.try_get("name")?,
+        shape: if shape {
+            Some(json_col(r, "shape")?)
+        } else {
+            None
+        },
+        notes: r.try_get("notes")?,
+        created: r.try_get("created")?,
+        updated: r.try_get("updated")?,
+    })
+}
+
 fn job_row(r: &Row) -> Result<JobDoc, StoreError> {
     let status: String = r.try_get("status")?;
     Ok(JobDoc {
@@ -123,6 +139,38 @@ impl Pg {
             .map_err(|e| StoreError::Pool(e.to_string()))
     }
 
+    async fn query(
+        &self,
+        sql: &str,
+        params: &[&(dyn tokio_postgres::types::ToSql + Sync)],
+    ) -> Result<Vec<Row>, StoreError> {
+        Ok(self.client().await?.query(sql, params).await?)
+    }
+
+    async fn query_opt(
+        &self,
+        sql: &str,
+        params: &[&(dyn tokio_postgres::types::ToSql + Sync)],
+    ) -> Result<Option<Row>, StoreError> {
+        Ok(self.client().await?.query_opt(sql, params).await?)
+    }
+
+    async fn query_one(
+        &self,
+        sql: &str,
+        params: &[&(dyn tokio_postgres::types::ToSql + Sync)],
+    ) -> Result<Row, StoreError> {
+        Ok(self.client().await?.query_one(sql, params).await?)
+    }
+
+    async fn execute(
+        &self,
+        sql: &str,
+        params: &[&(dyn tokio_postgres::types::ToSql + Sync)],
+    ) -> Result<u64, StoreError> {
+        Ok(self.client().await?.execute(sql, params).await?)
+    }
+
     async fn migrate(&self) -> Result<(), StoreError> {
         let mut c = self.client().await?;
         let tx = c.transaction().await?;
@@ -168,8 +216,6 @@ impl Pg {
     ) -> Result<Option<Design>, StoreError> {
         let t = now();
         let id: i64 = self
-            .client()
-            .await?
             .query_one(
                 "INSERT INTO designs (name, shape, notes, created, updated) VALUES ($1, $2, $3, $4, $4) RETURNING id",
                 &[&name, &json_text(shape), &notes, &t],
@@ -182,46 +228,23 @@ impl Pg {
     /// One design, with its shape.
     pub async fn design(&self, id: i64) -> Result<Option<Design>, StoreError> {
         let row = self
-            .client()
-            .await?
             .query_opt(
                 "SELECT id, name, shape, notes, created, updated FROM designs WHERE id = $1",
                 &[&id],
             )
             .await?;
-        row.map(|r| {
-            Ok(Design {
-                id: r.try_get("id")?,
-                name: r.try_get("name")?,
-                shape: Some(json_col(&r, "shape")?),
-                notes: r.try_get("notes")?,
-                created: r.try_get("created")?,
-                updated: r.try_get("updated")?,
-            })
-        })
-        .transpose()
+        row.map(|r| design_row(&r, true)).transpose()
     }
 
     /// Every design, without shapes, oldest first.
     pub async fn designs(&self) -> Result<Vec<Design>, StoreError> {
         let rows = self
-            .client()
-            .await?
             .query(
                 "SELECT id, name, notes, created, updated FROM designs ORDER BY id",
                 &[],
             )
             .await?;
-        Ok(readable("design", rows, |r| {
-            Ok(Design {
-                id: r.try_get("id")?,
-                name: r.try_get("name")?,
-                shape: None,
-                notes: r.try_get("notes")?,
-                created: r.try_get("created")?,
-                updated: r.try_get("updated")?,
-            })
-        }))
+        Ok(readable("design", rows, |r| design_row(r, false)))
     }
 
     /// Updates the given fields of a design; `false` when it does not exist.
@@ -259,8 +282,6 @@ impl Pg {
     /// Deletes a design and its plans; `false` when it does not exist.
     pub async fn delete_design(&self, id: i64) -> Result<bool, StoreError> {
         let n = self
-            .client()
-            .await?
             .execute("DELETE FROM designs WHERE id = $1", &[&id])
             .await?;
         Ok(n > 0)
@@ -270,8 +291,6 @@ impl Pg {
     pub async fn create_plan(&self, design: i64, plan: &Value) -> Result<StoredPlan, StoreError> {
         let t = now();
         let id: i64 = self
-            .client()
-            .await?
             .query_one(
                 "INSERT INTO plans (design_id, plan, created) VALUES ($1, $2, $3) RETURNING id",
                 &[&design, &plan.to_string(), &t],
@@ -289,8 +308,6 @@ impl Pg {
     /// The plans of a design, oldest first.
     pub async fn plans(&self, design: i64) -> Result<Vec<StoredPlan>, StoreError> {
         let rows = self
-            .client()
-            .await?
             .query(
                 "SELECT id, plan, created FROM plans WHERE design_id = $1 ORDER BY id",
                 &[&design],
@@ -309,8 +326,6 @@ impl Pg {
     /// One plan of a design.
     pub async fn plan(&self, design: i64, id: i64) -> Result<Option<Value>, StoreError> {
         let row = self
-            .client()
-            .await?
             .query_opt(
                 "SELECT plan FROM plans WHERE design_id = $1 AND id = $2",
                 &[&design, &id],
@@ -322,8 +337,6 @@ impl Pg {
     /// Every policy, newest first, without its weights.
     pub async fn policies(&self) -> Result<Vec<PolicySummary>, StoreError> {
         let rows = self
-            .client()
-            .await?
             .query(
                 "SELECT id, job_id, shape, mask, trained_steps, builds, created FROM policies ORDER BY id DESC",
                 &[],
@@ -345,8 +358,6 @@ impl Pg {
     /// One policy's document.
     pub async fn policy(&self, id: i64) -> Result<Option<Value>, StoreError> {
         let row = self
-            .client()
-            .await?
             .query_opt("SELECT doc FROM policies WHERE id = $1", &[&id])
             .await?;
         row.map(|r| json_col(&r, "doc")).transpose()
@@ -356,8 +367,6 @@ impl Pg {
     pub async fn create_job(&self, kind: &str, request: &Value) -> Result<i64, StoreError> {
         let t = now();
         Ok(self
-            .client()
-            .await?
             .query_one(
                 "INSERT INTO jobs (kind, status, request, created, updated) VALUES ($1, 'queued', $2, $3, $3) RETURNING id",
                 &[&kind, &request.to_string(), &t],
@@ -369,8 +378,6 @@ impl Pg {
     /// One job.
     pub async fn job(&self, id: i64) -> Result<Option<JobDoc>, StoreError> {
         let row = self
-            .client()
-            .await?
             .query_opt(
                 &format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = $1"),
                 &[&id],
@@ -382,8 +389,6 @@ impl Pg {
     /// The progress job `id`'s worker published last.
     pub async fn job_progress(&self, id: i64) -> Result<Option<Value>, StoreError> {
         let row = self
-            .client()
-            .await?
             .query_opt("SELECT progress FROM jobs WHERE id = $1", &[&id])
             .await?;
         Ok(match row {
@@ -395,8 +400,6 @@ impl Pg {
     /// Every job, newest first (without results).
     pub async fn jobs(&self) -> Result<Vec<JobDoc>, StoreError> {
         let rows = self
-            .client()
-            .await?
             .query(
                 "SELECT id, kind, status, NULL::text AS result, error, created, updated, attempts, worker
                  FROM jobs ORDER BY id DESC",
@@ -483,8 +486,6 @@ impl Pg {
         let progress = progress.map(Value::to_string);
         let checkpoint = checkpoint.map(Value::to_string);
         let row = self
-            .client()
-            .await?
             .query_opt(
                 &format!(
                     "UPDATE jobs SET lease_until = {NOW_MS} + $3,
@@ -601,8 +602,6 @@ impl Pg {
     /// stopping): another worker takes it at once.
     pub async fn release(&self, id: i64, attempt: i64) -> Result<bool, StoreError> {
         let n = self
-            .client()
-            .await?
             .execute(
                 "UPDATE jobs SET status = 'queued', lease_until = NULL, updated = $3
                  WHERE id = $1 AND attempts = $2 AND status = 'running'",
@@ -615,8 +614,6 @@ impl Pg {
     /// Jobs waiting for a worker.
     pub async fn queued(&self) -> Result<i64, StoreError> {
         Ok(self
-            .client()
-            .await?
             .query_one("SELECT count(*) FROM jobs WHERE status = 'queued'", &[])
             .await?
             .try_get(0)?)
