@@ -45,7 +45,16 @@ impl Ran {
         }
     }
 
-    fn ended(status: JobStatus, result: Option<Value>, error: Option<Value>) -> Ran {
+    /// How work that answered `out` (a result, or an error body) ended:
+    /// `cancelled` (keeping a partial result) when a client asked, else
+    /// `done` or `failed`.
+    fn ended(cancelled: bool, out: Result<Option<Value>, Value>) -> Ran {
+        let (status, result, error) = match out {
+            Ok(result) if cancelled => (JobStatus::Cancelled, result, Some(cancelled_body())),
+            Err(_) if cancelled => (JobStatus::Cancelled, None, Some(cancelled_body())),
+            Ok(result) => (JobStatus::Done, result, None),
+            Err(error) => (JobStatus::Failed, None, Some(error)),
+        };
         Ran {
             end: JobEnd {
                 status,
@@ -89,20 +98,12 @@ pub async fn execute(
             };
             let c = ctl.clone();
             let out = tokio::task::spawn_blocking(move || solve::solve_plan(job, Some(c))).await;
-            let cancelled = ctl.cancelled();
             match out {
-                Ok(Ok(answer)) => {
-                    let doc = serde_json::to_value(answer).unwrap_or(Value::Null);
-                    if cancelled {
-                        Ran::ended(JobStatus::Cancelled, Some(doc), Some(cancelled_body()))
-                    } else {
-                        Ran::ended(JobStatus::Done, Some(doc), None)
-                    }
-                }
-                Ok(Err(_)) if cancelled => {
-                    Ran::ended(JobStatus::Cancelled, None, Some(cancelled_body()))
-                }
-                Ok(Err(body)) => Ran::failed(serde_json::to_value(body).unwrap_or(Value::Null)),
+                Ok(out) => Ran::ended(
+                    ctl.cancelled(),
+                    out.map(|answer| Some(serde_json::to_value(answer).unwrap_or(Value::Null)))
+                        .map_err(|body| serde_json::to_value(body).unwrap_or(Value::Null)),
+                ),
                 Err(e) => thread(e),
             }
         }
@@ -120,18 +121,9 @@ pub async fn execute(
                 job_api::run_training(job, &c, checkpoint.as_ref())
             })
             .await;
-            let cancelled = ctl.cancelled();
             match out {
+                // The result comes with the policy, once its id is known.
                 Ok(Ok((policy, result))) => Ran {
-                    end: JobEnd {
-                        status: if cancelled {
-                            JobStatus::Cancelled
-                        } else {
-                            JobStatus::Done
-                        },
-                        result: None,
-                        error: cancelled.then(cancelled_body),
-                    },
                     policy: Some((
                         policy,
                         Box::new(move |id| {
@@ -140,11 +132,12 @@ pub async fn execute(
                             serde_json::to_value(result).unwrap_or(Value::Null)
                         }),
                     )),
+                    ..Ran::ended(ctl.cancelled(), Ok(None))
                 },
-                Ok(Err(_)) if cancelled => {
-                    Ran::ended(JobStatus::Cancelled, None, Some(cancelled_body()))
-                }
-                Ok(Err(e)) => Ran::failed(ErrorBody::new("training failed", e).value()),
+                Ok(Err(e)) => Ran::ended(
+                    ctl.cancelled(),
+                    Err(ErrorBody::new("training failed", e).value()),
+                ),
                 Err(e) => thread(e),
             }
         }
@@ -152,7 +145,7 @@ pub async fn execute(
             // One (row, shape) of `brickplan eval --database`.
             let request = request.clone();
             match tokio::task::spawn_blocking(move || crate::eval::run_job(&request)).await {
-                Ok(Ok(answer)) => Ran::ended(JobStatus::Done, Some(answer), None),
+                Ok(Ok(answer)) => Ran::ended(false, Ok(Some(answer))),
                 Ok(Err(e)) => Ran::failed(ErrorBody::new("evaluation failed", e).value()),
                 Err(e) => thread(e),
             }
@@ -272,10 +265,9 @@ async fn run_claim(
     tracing::info!("job {id} ({}), attempt {attempt}", claim.kind);
     let ctl = JobCtl::new(true);
     ctl.view.send_modify(|v| v.status = JobStatus::Running);
-    let lost = Arc::new(AtomicBool::new(false));
     let beat = {
-        let (db, ctl, lost) = (db.clone(), ctl.clone(), lost.clone());
-        tokio::spawn(async move { renew_until_done(&db, id, attempt, lease, &ctl, &lost).await })
+        let (db, ctl) = (db.clone(), ctl.clone());
+        tokio::spawn(async move { renew_until_done(&db, id, attempt, lease, &ctl).await })
     };
     let work = execute(
         library,
@@ -298,12 +290,8 @@ async fn run_claim(
         }
     };
     beat.abort();
-    if lost.load(Ordering::Relaxed) {
-        tracing::warn!(
-            "job {id}: another worker took it (this one's lease ran out); its end here is dropped"
-        );
-        return;
-    }
+    // A job this worker lost (its lease ran out, another took it) is not
+    // ours to end: the fenced finish stores nothing and says so.
     let status = ran.end.status;
     for i in 0..5u32 {
         match pg
@@ -316,7 +304,7 @@ async fn run_claim(
             }
             Ok(false) => {
                 tracing::warn!(
-                    "job {id}: another worker took it before its end was stored; dropped"
+                    "job {id}: another worker took it (this one's lease ran out); its end here is dropped"
                 );
                 return;
             }
@@ -339,15 +327,8 @@ async fn wait_for(flag: &AtomicBool) {
 
 /// Renews attempt `attempt`'s lease on job `id` every [`TICK`] with the
 /// job's progress and latest checkpoint; stops the job when a client
-/// cancels it, or when the lease is lost (`lost` set).
-async fn renew_until_done(
-    db: &Db,
-    id: i64,
-    attempt: i64,
-    lease: Duration,
-    ctl: &JobCtl,
-    lost: &AtomicBool,
-) {
+/// cancels it, or when the lease is lost.
+async fn renew_until_done(db: &Db, id: i64, attempt: i64, lease: Duration, ctl: &JobCtl) {
     let Db::Postgres(pg) = db else { return };
     loop {
         tokio::time::sleep(TICK).await;
@@ -367,7 +348,6 @@ async fn renew_until_done(
                 }
             }
             Ok(Lease::Lost) => {
-                lost.store(true, Ordering::Relaxed);
                 ctl.cancel.store(true, Ordering::Relaxed);
                 return;
             }

@@ -2,7 +2,7 @@
 //! Server-Sent Events.
 
 use super::*;
-use crate::server::db::NewPolicy;
+use crate::server::db::{Db, NewPolicy};
 
 /// The resource's routes (under `/api/v1`).
 pub fn router() -> Router<Arc<AppState>> {
@@ -150,7 +150,7 @@ pub(super) async fn submit(
     kind: &str,
     request: Value,
 ) -> Result<Response, ApiError> {
-    if let crate::server::db::Db::Postgres(pg) = &s.db {
+    if let Db::Postgres(pg) = &s.db {
         if pg.queued().await? >= QUEUE_MAX {
             return Err(ApiError::busy(QUEUE_MAX as usize));
         }
@@ -168,7 +168,14 @@ pub(super) async fn submit(
         let out = state
             .pool
             .run_async(ticket, async move {
-                let attempt = st.db.start_job(id, LOCAL_WORKER).await?;
+                // Running once a place in the pool is free (its attempt
+                // fences its end).
+                let Db::Sqlite(lite) = &st.db else {
+                    return Err(ApiError::internal(
+                        "the server's own pool runs jobs of the SQLite store only",
+                    ));
+                };
+                let attempt = lite.start_job(id, LOCAL_WORKER)?;
                 c.view.send_modify(|v| v.status = JobStatus::Running);
                 let ran =
                     crate::server::work::execute(&st.library, &st.db, &kind, &request, &c, None)
@@ -326,8 +333,8 @@ pub async fn cancel_job(
     let ended = |status: JobStatus| {
         ApiError::conflict("the job has ended", json!({ "id": id, "status": status }))
     };
-    if s.db.queued() {
-        return match s.db.cancel_job(id).await? {
+    if let Db::Postgres(pg) = &s.db {
+        return match pg.cancel_job(id).await? {
             CancelOutcome::Cancelled | CancelOutcome::Requested => {
                 Ok((StatusCode::ACCEPTED, Json(job_doc(&s, id).await?)).into_response())
             }

@@ -111,9 +111,6 @@ pub enum StoreError {
     /// A stored value that does not read back.
     #[error("{0}")]
     Damaged(String),
-    /// What only the PostgreSQL store does.
-    #[error("{0} needs the PostgreSQL store (--database postgres://…)")]
-    NeedsPostgres(&'static str),
 }
 
 /// Now as RFC 3339 UTC, to the millisecond.
@@ -379,16 +376,6 @@ impl Db {
         }
     }
 
-    /// Marks job `id` running for `worker`; returns the attempt's number.
-    /// (The server's own pool, on the SQLite store; workers on PostgreSQL
-    /// take jobs with [`Pg::claim`].)
-    pub async fn start_job(&self, id: i64, worker: &str) -> Result<i64, StoreError> {
-        match self {
-            Db::Sqlite(d) => Ok(d.start_job(id, worker)?),
-            Db::Postgres(_) => Err(StoreError::NeedsPostgres("nothing")),
-        }
-    }
-
     /// Stores how attempt `attempt` of job `id` ended, with the policy a
     /// training job made (in one transaction: both or neither; `result_of`
     /// makes the result from the new policy's id). `false`: the attempt
@@ -403,14 +390,6 @@ impl Db {
         match self {
             Db::Sqlite(d) => Ok(d.finish_job(id, attempt, end, policy)?),
             Db::Postgres(p) => p.finish_job(id, attempt, end, policy).await,
-        }
-    }
-
-    /// Asks for job `id` to be cancelled.
-    pub async fn cancel_job(&self, id: i64) -> Result<CancelOutcome, StoreError> {
-        match self {
-            Db::Sqlite(_) => Err(StoreError::NeedsPostgres("a queued cancel")),
-            Db::Postgres(p) => p.cancel_job(id).await,
         }
     }
 }
