@@ -7,7 +7,9 @@ use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::{BuildState, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::plan::read_plan;
 use brickplan_shared::format::{parse, shape::read_shape};
-use brickplan_shared::mask::{valid_actions, Mask};
+use brickplan_shared::mask::{
+    cheap_actions, cheap_actions_or_dead_end, sealed_region, valid_actions, Mask,
+};
 use brickplan_shared::stability::Analyzer;
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -36,6 +38,19 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("mask_enumeration");
     g.bench_function(format!("lamp_100_voxels_half_built_{n}_valid"), |b| {
         b.iter(|| valid_actions(&mut state, Mask::Full, &analyzer))
+    });
+    // What MCTS and the dead-end lookahead run per step: the cheap stage
+    // with the dead-end rules, beside the cheap stage alone.
+    let stage = Mask::Full.cheap_stage();
+    assert!(cheap_actions_or_dead_end(&state, stage).is_ok());
+    g.bench_function("lamp_half_built_cheap_stage", |b| {
+        b.iter(|| cheap_actions(&state, stage))
+    });
+    g.bench_function("lamp_half_built_cheap_stage_or_dead_end", |b| {
+        b.iter(|| cheap_actions_or_dead_end(&state, stage))
+    });
+    g.bench_function("lamp_half_built_sealed_region", |b| {
+        b.iter(|| sealed_region(&state))
     });
     g.finish();
 }

@@ -538,14 +538,103 @@ pub fn unfillable_voxel(state: &BuildState, mask: Mask, permanent: &[Placement])
         .find(|&c| !state.built.contains(c) && !covered.contains(c))
 }
 
+/// A voxel of an open region that can never be finished, for presets with
+/// O; `None` when every region can still be. A region is a set of open target
+/// voxels linked face to face. Whatever order fills it, its last brick lies
+/// in it, and by then every target cell above and below that brick is taken
+/// (the region's own cells are filled, and an open cell next to the region
+/// would be in it, so a target cell next to it is built already), while a
+/// cell outside the target stays empty for good. So that last brick can be
+/// pressed only if the layer above its footprint lies wholly outside the
+/// target (or above the workspace), or, off the plate, the layer below does.
+/// A region with no such placement of a kind in stock is sealed: a column of
+/// a leg left open under a built seat, a gap between two built bricks. This
+/// sees dead ends [`unfillable_voxel`] does not, where each voxel alone can
+/// still be filled but not all of them.
+pub fn sealed_region(state: &BuildState) -> Option<Cell> {
+    const NONE: u32 = u32::MAX;
+    let dims = state.target.dims();
+    let target = &state.target.voxels;
+    let open = |c: Cell| target.contains(c) && !state.built.contains(c);
+    // The regions: a flood fill over the open cells.
+    let mut region = vec![NONE; dims.volume()];
+    let mut firsts: Vec<Cell> = Vec::new();
+    let mut stack = Vec::new();
+    let cells: Vec<Cell> = target.iter().filter(|&c| open(c)).collect();
+    for &c in &cells {
+        if region[dims.index(c)] != NONE {
+            continue;
+        }
+        let id = firsts.len() as u32;
+        firsts.push(c);
+        region[dims.index(c)] = id;
+        stack.push(c);
+        while let Some([x, y, z]) = stack.pop() {
+            let near = [
+                x.checked_sub(1).map(|x| [x, y, z]),
+                Some([x + 1, y, z]),
+                y.checked_sub(1).map(|y| [x, y, z]),
+                Some([x, y + 1, z]),
+                z.checked_sub(1).map(|z| [x, y, z]),
+                Some([x, y, z + 1]),
+            ];
+            for n in near.into_iter().flatten() {
+                if open(n) && region[dims.index(n)] == NONE {
+                    region[dims.index(n)] = id;
+                    stack.push(n);
+                }
+            }
+        }
+    }
+    // Whether a cell can be a last brick's from above (nothing of the target
+    // over it) or from below (nothing under it, and not on the plate).
+    let up = |[x, y, z]: Cell| !target.contains([x, y, z + 1]);
+    let down = |[x, y, z]: Cell| z > 0 && !target.contains([x, y, z - 1]);
+    let mut finishable = vec![false; firsts.len()];
+    let mut left = firsts.len();
+    for (_, _, (dx, dy)) in stocked_orientations(state) {
+        // Top down: a region's top cells are the likeliest to finish it.
+        for &c in cells.iter().rev() {
+            let r = region[dims.index(c)] as usize;
+            if finishable[r] || c[0] + dx > dims.x || c[1] + dy > dims.y {
+                continue;
+            }
+            let (mut inside, mut above, mut below) = (true, true, true);
+            for i in 0..dx {
+                for j in 0..dy {
+                    let f = [c[0] + i, c[1] + j, c[2]];
+                    inside &= open(f);
+                    above &= up(f);
+                    below &= down(f);
+                }
+            }
+            if inside && (above || below) {
+                finishable[r] = true;
+                left -= 1;
+                if left == 0 {
+                    return None;
+                }
+            }
+        }
+    }
+    finishable.iter().position(|&f| !f).map(|r| firsts[r])
+}
+
 /// The actions that pass the cheap constraints of `stage` ([`check_cheap`];
 /// planners pass a preset's [`Mask::cheap_stage`]), in flat-index order, or,
 /// where the build can no longer be completed, the voxel that no step can
-/// fill ([`unfillable_voxel`]). One pass over the placements serves both.
+/// fill ([`unfillable_voxel`]) or, with O, a voxel of a region that can never
+/// be finished ([`sealed_region`]). One pass over the placements serves the
+/// actions and the first.
 pub fn cheap_actions_or_dead_end(state: &BuildState, stage: Mask) -> Result<Vec<Placement>, Cell> {
     let mut actions = cheap_actions(state, stage.permanent_stage());
     if let Some(c) = unfillable_voxel(state, stage, &actions) {
         return Err(c);
+    }
+    if stage.operable() {
+        if let Some(c) = sealed_region(state) {
+            return Err(c);
+        }
     }
     // Of the cheap constraints, only the heuristic preset's path to the
     // plate is not permanent.
@@ -789,6 +878,136 @@ mod tests {
         let open = cheap_actions_or_dead_end(&s, Mask::Intuitive).unwrap();
         assert_eq!(open, cheap_actions(&s, Mask::Intuitive));
         assert_eq!(open.len(), 1);
+    }
+
+    #[test]
+    fn a_leg_left_open_under_a_built_seat_is_sealed() {
+        // Two 1×1 legs two layers high under a 1×4 seat: with the first leg
+        // built, the seat stands on it, and each cell of the second leg can
+        // still take a brick (pressed from above, or from below under the
+        // seat) but not both: the last one is shut in between the plate, the
+        // other and the seat.
+        let lib = Library::standard();
+        let (k11, k14) = (lib.index_of(10).unwrap(), lib.index_of(5).unwrap());
+        let d = Dims::new(4, 1, 3).unwrap();
+        let cells = [[0, 0, 0], [0, 0, 1], [3, 0, 0], [3, 0, 1]]
+            .into_iter()
+            .chain((0..4).map(|x| [x, 0, 2]))
+            .collect::<Vec<_>>();
+        let shape = Shape::new("stool", d, &cells).unwrap();
+        let mut s = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 10);
+        s.apply(Placement::new(&lib, k11, 0, 0, 0, 0));
+        s.apply(Placement::new(&lib, k11, 0, 0, 1, 0));
+        assert_eq!(sealed_region(&s), None);
+        assert!(cheap_actions_or_dead_end(&s, Mask::Full).is_ok());
+        s.apply(Placement::new(&lib, k14, 0, 0, 2, 1));
+        assert_eq!(
+            unfillable_voxel(&s, Mask::Operable, &cheap_actions(&s, Mask::Operable)),
+            None
+        );
+        assert_eq!(sealed_region(&s), Some([3, 0, 0]));
+        for m in [Mask::Operable, Mask::Heuristic, Mask::Full, Mask::Robot] {
+            assert_eq!(cheap_actions_or_dead_end(&s, m), Err([3, 0, 0]), "{m}");
+        }
+        // Without O nothing is sealed (a brick slides in from the side).
+        assert!(cheap_actions_or_dead_end(&s, Mask::Intuitive).is_ok());
+        // Built leg first, the seat last: nothing is sealed on the way.
+        s.undo();
+        s.apply(Placement::new(&lib, k11, 3, 0, 0, 0));
+        s.apply(Placement::new(&lib, k11, 3, 0, 1, 0));
+        assert_eq!(sealed_region(&s), None);
+    }
+
+    /// Whether T, C, I and O can still finish `s` (every order, memoised by
+    /// the built cells, which are all a state of these constraints is with
+    /// an unlimited stock).
+    fn finishable(
+        s: &mut BuildState,
+        memo: &mut std::collections::HashMap<Vec<Cell>, bool>,
+    ) -> bool {
+        if s.done() {
+            return true;
+        }
+        let key: Vec<Cell> = s.built.iter().collect();
+        if let Some(&f) = memo.get(&key) {
+            return f;
+        }
+        let mut f = false;
+        for p in cheap_actions(s, Mask::Operable) {
+            s.apply(p);
+            f = finishable(s, memo);
+            s.undo();
+            if f {
+                break;
+            }
+        }
+        memo.insert(key, f);
+        f
+    }
+
+    /// Counts of the states [`visit`] saw.
+    #[derive(Default)]
+    struct Seen {
+        states: std::collections::HashSet<Vec<Cell>>,
+        sealed: usize,
+        dead: usize,
+    }
+
+    /// Every state T, C, I and O reach from `s`, each checked: one called
+    /// sealed has no way to the finished target.
+    fn visit(
+        s: &mut BuildState,
+        memo: &mut std::collections::HashMap<Vec<Cell>, bool>,
+        seen: &mut Seen,
+    ) {
+        if !seen.states.insert(s.built.iter().collect()) {
+            return;
+        }
+        let f = finishable(s, memo);
+        seen.dead += usize::from(!f);
+        if let Some(c) = sealed_region(s) {
+            seen.sealed += 1;
+            let built = s.assembly.placements();
+            assert!(
+                !f,
+                "{}: sealed at {c:?} after {built:?}, yet it can be finished",
+                s.target.name
+            );
+            return;
+        }
+        for p in cheap_actions(s, Mask::Operable) {
+            s.apply(p);
+            visit(s, memo, seen);
+            s.undo();
+        }
+    }
+
+    #[test]
+    fn a_sealed_region_is_never_finished_and_sealed_ones_are_found() {
+        // Random small targets, every state T, C, I and O reach from the
+        // empty build: none called sealed can be finished (the rule is
+        // sound), and the rule does see dead ends.
+        let lib = Library::standard();
+        let d = Dims::new(3, 2, 3).unwrap();
+        let mut rng = crate::rng::Rng::new(11);
+        let mut seen = Seen::default();
+        let mut states = 0;
+        for t in 0..60 {
+            let cells: Vec<Cell> = (0..d.volume())
+                .map(|i| d.cell(i))
+                .filter(|_| rng.unit() < 0.55)
+                .collect();
+            if cells.is_empty() {
+                continue;
+            }
+            let shape = Shape::new(format!("t{t}"), d, &cells).unwrap();
+            let mut s = BuildState::new(lib.clone(), shape, Inventory::unlimited(&lib), 64);
+            seen.states.clear();
+            visit(&mut s, &mut std::collections::HashMap::new(), &mut seen);
+            states += seen.states.len();
+        }
+        assert!(states > 1000, "{states} states");
+        assert!(seen.sealed > 0, "none sealed of {} dead ends", seen.dead);
     }
 
     #[test]
