@@ -3,8 +3,9 @@
 #   search + full (ours, training-free),
 #   MCTS + each of the paper's four masks, at a stated budget,
 #   RL per shape: the paper network trained on each shape under each mask,
-#   and vanilla RL (no mask); and RL + full deployed with a one-step
-#   lookahead for voxels shut in (ours, beyond the paper),
+#   and vanilla RL (no mask); and RL + full with the dead-end lookahead
+#   (ours, beyond the paper: training and deployment also mask out every
+#   action after which the target can no longer be completed),
 #   the generalist (ours, beyond the paper): one policy for any shape, a warm
 #   start imitating the search planner on 200 generated shapes (seed 4242,
 #   none in an evaluation set), then PPO with the full mask,
@@ -70,8 +71,8 @@ echo "== MCTS + each mask: $mcts_said"
 echo "== RL per shape + each mask, and vanilla RL: $rl_steps steps or $rl_seconds s of training per shape"
 "$bin" eval "${sets[@]}" --planner rl --mask all,none --train-steps "$rl_steps" \
     --train-seconds "$rl_seconds" --out "$out/rl" >/dev/null
-echo "== RL per shape + full mask, deployed with a one-step lookahead for voxels shut in (ours)"
-"$bin" eval "${sets[@]}" --planner rl --mask full --deploy-lookahead --train-steps "$rl_steps" \
+echo "== RL per shape + full mask and the dead-end lookahead, in training and deployment (ours)"
+"$bin" eval "${sets[@]}" --planner rl --mask full --lookahead --train-steps "$rl_steps" \
     --train-seconds "$rl_seconds" --out "$out/rl_lookahead" >/dev/null
 if [ -n "${GENERALIST:-}" ]; then
     echo "== the generalist: $GENERALIST"
@@ -95,8 +96,10 @@ tries=$(grep -o '"deploy_tries": *[0-9]*' "$out/rl/report.json" | grep -o '[0-9]
     echo "- MCTS: $mcts_said."
     echo "- RL: the paper network trained on each shape (over its bounding box) for at most $rl_steps"
     echo "  steps or $rl_seconds s, stopping once it builds the shape; deployed by maximum likelihood,"
-    echo "  then by up to $tries rollouts sampled from the policy. rl_lookahead (ours): the same, deployed"
-    echo "  (and early-stopped) passing by any action after which a voxel can no longer be filled."
+    echo "  then by up to $tries rollouts sampled from the policy. rl_lookahead (ours): the same, with"
+    echo "  every action after which the target can no longer be completed (a voxel no brick can"
+    echo "  cover, or a region whose last brick could not be pressed) masked out in training and"
+    echo "  deployment alike."
     echo "- The generalist: ${GENERALIST:-trained here, warm start + $generalist_steps PPO steps}."
     echo
     echo "The seed paper reports RL + full mask (trained per shape) at 100 % on every set, and MCTS"

@@ -363,11 +363,13 @@ struct EvalArgs {
     /// most likely one fails (0: maximum likelihood only)
     #[arg(long, default_value_t = brickplan_shared::learn::rollout::DEPLOY_TRIES)]
     deploy_tries: u32,
-    /// `rl` and `--policy` rows: deployment also passes by an action after
-    /// which some voxel can no longer be filled (a one-step lookahead beyond
-    /// the paper's mask, which judges each step alone)
-    #[arg(long)]
-    deploy_lookahead: bool,
+    /// `rl` rows (training and deployment) and `--policy` rows (deployment):
+    /// also mask out every action after which some voxel can no longer be
+    /// filled, a voxel no brick can cover or a region whose last brick could
+    /// not be pressed (the dead-end lookahead, beyond the paper's mask, which
+    /// judges each step alone)
+    #[arg(long, alias = "deploy-lookahead")]
+    lookahead: bool,
     /// `rl`: extra reward for the step that completes the shape (default 0,
     /// the paper's reward).
     #[arg(long, value_name = "REWARD")]
@@ -1349,7 +1351,7 @@ fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
             steps: train_steps,
             seconds: a.train_seconds,
             deploy_tries: a.deploy_tries,
-            deploy_lookahead: a.deploy_lookahead,
+            lookahead: a.lookahead,
             completion_bonus: completion_bonus(
                 a.completion_bonus,
                 crate::train::NetworkKind::Paper,

@@ -140,9 +140,10 @@ pub struct RlSettings {
     /// Sampled rollouts deployment tries after the most likely one fails
     /// (policy rows too; 0: maximum likelihood only).
     pub deploy_tries: u32,
-    /// Deployment passes by actions that shut a voxel in (policy rows too;
-    /// beyond the paper: `PolicyPlanner::lookahead`).
-    pub deploy_lookahead: bool,
+    /// The dead-end lookahead (beyond the paper): `rl` rows train and deploy,
+    /// policy rows deploy, passing by every action after which some voxel
+    /// can no longer be filled (`TrainSettings::lookahead`).
+    pub lookahead: bool,
     /// Extra reward for completing the shape (0: the paper's reward).
     pub completion_bonus: f32,
 }
@@ -317,7 +318,7 @@ fn run_one(
         Row::Policy(p) => (
             Box::new(PolicyPlanner {
                 tries: cfg.rl_settings.deploy_tries,
-                lookahead: cfg.rl_settings.deploy_lookahead,
+                lookahead: cfg.rl_settings.lookahead,
                 ..PolicyPlanner::new(p.policy.clone(), p.mask)
             }),
             p.mask.unwrap_or(Mask::Full),
@@ -328,7 +329,7 @@ fn run_one(
             (
                 Box::new(PolicyPlanner {
                     tries: cfg.rl_settings.deploy_tries,
-                    lookahead: cfg.rl_settings.deploy_lookahead,
+                    lookahead: cfg.rl_settings.lookahead,
                     ..PolicyPlanner::new(net, mask)
                 }),
                 mask.unwrap_or(Mask::Full),
@@ -389,7 +390,7 @@ fn train_on(cfg: &EvalConfig, state: &BuildState, mask: Option<Mask>) -> (Policy
     let settings = TrainSettings {
         threads: 1,
         deploy_tries: cfg.rl_settings.deploy_tries,
-        deploy_lookahead: cfg.rl_settings.deploy_lookahead,
+        lookahead: cfg.rl_settings.lookahead,
         completion_bonus: cfg.rl_settings.completion_bonus,
         ..TrainSettings::new(NetworkKind::Paper, mask, cfg.rl_settings.steps, cfg.seed)
     };
@@ -522,7 +523,7 @@ pub fn report_json(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult])
         "config": { "time_limit_s": cfg.time_limit.map_or(json!("per shape"), |t| json!(t.as_secs_f64())), "jobs": cfg.jobs, "seed": cfg.seed,
                     "mcts_iterations": cfg.iterations,
                     "mcts_step_seconds": cfg.step_seconds.map(|s| s.as_secs_f64()),
-                    "rl_train_steps": cfg.rl_settings.steps, "rl_train_seconds": cfg.rl_settings.seconds, "deploy_tries": cfg.rl_settings.deploy_tries, "deploy_lookahead": cfg.rl_settings.deploy_lookahead, "rl_completion_bonus": cfg.rl_settings.completion_bonus,
+                    "rl_train_steps": cfg.rl_settings.steps, "rl_train_seconds": cfg.rl_settings.seconds, "deploy_tries": cfg.rl_settings.deploy_tries, "lookahead": cfg.rl_settings.lookahead, "rl_completion_bonus": cfg.rl_settings.completion_bonus,
                     "max_steps": cfg.max_steps.map_or(json!("per shape"), |n| json!(n)),
                     "success": "the plan passes the full mask (T, C, I, O, S) at every step and completes the target" },
         "sets": set_docs,
@@ -576,9 +577,10 @@ pub fn report_md(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult]) -
             cfg.rl_settings.steps,
             cfg.rl_settings.seconds,
             cfg.rl_settings.deploy_tries,
-            if cfg.rl_settings.deploy_lookahead {
-                ", passing by any action that shuts a voxel in (a one-step lookahead, beyond the \
-                 paper)"
+            if cfg.rl_settings.lookahead {
+                "; in training and deployment alike, every action after which some voxel can no \
+                 longer be filled is masked out too (the dead-end lookahead, beyond the paper: \
+                 a voxel no brick can cover, or a region whose last brick could not be pressed)"
             } else {
                 ""
             }

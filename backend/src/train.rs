@@ -105,9 +105,11 @@ pub struct TrainSettings {
     /// Sampled rollouts of the deployment that decides the early stop (as
     /// the policy planner that will deploy it has: `PolicyPlanner::tries`).
     pub deploy_tries: u32,
-    /// Whether that deployment looks one step ahead for voxels shut in
-    /// (`PolicyPlanner::lookahead`).
-    pub deploy_lookahead: bool,
+    /// The dead-end lookahead (beyond the paper): training's draws and that
+    /// deployment also mask out every action after which some voxel can no
+    /// longer be filled (`Env::lookahead`, `PolicyPlanner::lookahead`), so the
+    /// policy learns in the MDP it is deployed in.
+    pub lookahead: bool,
 }
 
 impl TrainSettings {
@@ -132,7 +134,7 @@ impl TrainSettings {
             completion_bonus: network.default_completion_bonus(),
             warm_start_epochs: 0,
             deploy_tries: DEPLOY_TRIES,
-            deploy_lookahead: false,
+            lookahead: false,
         }
     }
 
@@ -369,6 +371,7 @@ pub fn train_from(
                 mix(s.seed ^ (0xE0 + i as u64)),
             );
             e.completion_bonus = s.completion_bonus;
+            e.lookahead = s.lookahead;
             e
         })
         .collect();
@@ -443,7 +446,7 @@ pub fn train_from(
             };
             built = probes
                 .iter()
-                .filter(|p| deploy_tries(&net, p, s.mask, tries, s.deploy_lookahead).is_ok())
+                .filter(|p| deploy_tries(&net, p, s.mask, tries, s.lookahead).is_ok())
                 .count() as u32;
             builds = built as usize == probes.len();
         }
@@ -538,7 +541,7 @@ mod tests {
             completion_bonus: 0.0,
             warm_start_epochs: 0,
             deploy_tries: DEPLOY_TRIES,
-            deploy_lookahead: false,
+            lookahead: false,
         }
     }
 

@@ -512,9 +512,9 @@ fn eval_trains_the_paper_network_per_shape() {
         )),
         "{md_file}"
     );
-    assert_eq!(report["config"]["deploy_lookahead"], false);
-    // Deployment with the one-step lookahead (beyond the paper), stated in
-    // both reports.
+    assert_eq!(report["config"]["lookahead"], false);
+    // Training and deployment with the dead-end lookahead (beyond the
+    // paper), stated in both reports.
     let ahead = out_dir("eval-rl-lookahead-out");
     let (md, report) = eval_ok(
         &[
@@ -523,14 +523,14 @@ fn eval_trains_the_paper_network_per_shape() {
             "rl",
             "--train-steps",
             "20480",
-            "--deploy-lookahead",
+            "--lookahead",
         ],
         &ahead,
     );
     assert!(md.contains("| rl + full | 100.0 (100.0) |"), "{md}");
-    assert_eq!(report["config"]["deploy_lookahead"], true);
+    assert_eq!(report["config"]["lookahead"], true);
     let md_file = std::fs::read_to_string(ahead.join("report.md")).unwrap();
-    assert!(md_file.contains("shuts a voxel in"), "{md_file}");
+    assert!(md_file.contains("the dead-end lookahead"), "{md_file}");
     // Vanilla RL is a mask of the rl rows only.
     assert_bad_input(
         &run(&[

@@ -138,6 +138,13 @@ pub struct Env {
     /// dead end one brick short of the end costs little; a bonus makes
     /// finishing worth learning across many shapes.
     pub completion_bonus: f32,
+    /// The dead-end lookahead (beyond the paper; [`deploy_tries`]): a drawn
+    /// action after which the target can no longer be completed is masked
+    /// out and the draw repeats, as S's lazy check does. A policy deployed
+    /// with the lookahead learns in the MDP it is deployed in; trained
+    /// without it, it learns to walk into the dead ends the lookahead then
+    /// forbids, and fails a few voxels from the end.
+    pub lookahead: bool,
 }
 
 impl Env {
@@ -173,6 +180,7 @@ impl Env {
             returns: Vec::new(),
             completed: 0,
             completion_bonus: 0.0,
+            lookahead: false,
         };
         e.refresh();
         e
@@ -219,8 +227,9 @@ impl Env {
         self.refresh();
     }
 
-    /// Draws an action from the masked distribution; lazily, S checks the
-    /// draw and a rejected action is masked out before drawing again.
+    /// Draws an action from the masked distribution; lazily, S (and the
+    /// lookahead) check the draw and a rejected action is masked out before
+    /// drawing again.
     /// The candidate's position, the action id and its log-probability;
     /// `None` when nothing is left.
     fn draw(&mut self, logits: &[f32], rng: &mut Rng) -> Option<(usize, u32, f32)> {
@@ -230,16 +239,18 @@ impl Env {
             }
             let (a, logp) = sample(logits, &self.valid, rng.unit());
             let k = self.valid.iter().position(|&v| v == a)?;
-            let lazy = self.mode == MaskMode::Lazy && self.mask.is_some_and(Mask::runs_stability);
-            if !lazy {
+            let Some(m) = self.mask else {
+                return Some((k, a, logp));
+            };
+            let lazy = self.mode == MaskMode::Lazy && m.runs_stability();
+            if !lazy && !self.lookahead {
                 return Some((k, a, logp));
             }
-            let m = self.mask.unwrap_or(Mask::Full);
             let p = self.cands[k];
-            let passes = {
+            let passes = (!lazy || {
                 let mut memo = lock(&self.memo);
                 passes_expensive(&mut self.state, m, &p, &mut memo, &self.analyzer)
-            };
+            }) && !(self.lookahead && dead_after(&mut self.state, m, p));
             if passes {
                 return Some((k, a, logp));
             }
@@ -421,10 +432,14 @@ pub fn deploy<N: Network>(
 /// that builds the target, or the most likely one's failure. S results are
 /// shared by the tries.
 ///
-/// With `lookahead` (beyond the paper, whose mask judges a step alone), a
-/// rollout also passes by an action after which some voxel can no longer be
-/// filled ([`mask::unfillable_voxel`]): the dead ends that end most of the
-/// per-shape policies' failed rollouts a few voxels from the end.
+/// With `lookahead` (the dead-end lookahead, beyond the paper, whose mask
+/// judges a step alone), a rollout also passes by an action after which the
+/// target can no longer be completed: a voxel no step can fill
+/// ([`mask::unfillable_voxel`]) or a region whose last brick could not be
+/// pressed ([`mask::sealed_region`]). Both rules are sound (they never pass
+/// by an action from which the target could still be built), so the
+/// lookahead is an action mask in the paper's sense; a policy deployed with
+/// it should be trained with it ([`Env::lookahead`]).
 pub fn deploy_tries<N: Network>(
     net: &N,
     start: &BuildState,
@@ -461,8 +476,10 @@ pub fn deploy_tries<N: Network>(
     Err(stuck)
 }
 
-/// Whether placing `p` leaves a voxel that no step under `mask` can fill.
-fn shuts_in(state: &mut BuildState, mask: Mask, p: Placement) -> bool {
+/// Whether placing `p` leads to a dead end the lookahead sees: a voxel that
+/// no step under `mask` can fill, or a sealed region
+/// ([`mask::cheap_actions_or_dead_end`]).
+fn dead_after(state: &mut BuildState, mask: Mask, p: Placement) -> bool {
     state.apply(p);
     let dead = mask::cheap_actions_or_dead_end(state, mask).is_err();
     state.undo();
@@ -471,7 +488,7 @@ fn shuts_in(state: &mut BuildState, mask: Mask, p: Placement) -> bool {
 
 /// One rollout of `net` from `start`: each step the most likely action the
 /// mask allows (`rng` `None`), or one drawn from the masked distribution;
-/// with `lookahead`, none that shuts a voxel in ([`deploy_tries`]).
+/// with `lookahead`, none that leads to a dead end ([`deploy_tries`]).
 fn follow<N: Network>(
     net: &N,
     start: &BuildState,
@@ -538,7 +555,7 @@ fn follow<N: Network>(
             match mask {
                 Some(m)
                     if !passes_expensive(&mut state, m, &p, cache, analyzer)
-                        || lookahead && shuts_in(&mut state, m, p) =>
+                        || lookahead && dead_after(&mut state, m, p) =>
                 {
                     valid.remove(k);
                     cands.remove(k);
@@ -802,6 +819,37 @@ mod tests {
             }
         }
         assert!(rescued > 0, "no sampled try built the cube");
+    }
+
+    /// Training with the lookahead: an untrained policy on a stool (two
+    /// legs two layers high under a four-stud seat) never takes the seat
+    /// before both legs stand, which seals the second leg in; without it,
+    /// some of its episodes do and end short of the target.
+    #[test]
+    fn training_with_the_lookahead_never_walks_into_a_sealed_leg() {
+        let lib = Library::standard();
+        let d = Dims::new(4, 1, 3).unwrap();
+        let cells = [[0, 0, 0], [0, 0, 1], [3, 0, 0], [3, 0, 1]]
+            .into_iter()
+            .chain((0..4).map(|x| [x, 0, 2]))
+            .collect::<Vec<_>>();
+        let shape = Shape::new("stool", d, &cells).unwrap();
+        let start = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 20);
+        let net = PaperNet::new(d, Placement::action_count(&lib, d), 5);
+        let episodes = |lookahead: bool| {
+            let mut e = Env::new(start.clone(), Some(Mask::Full));
+            e.lookahead = lookahead;
+            e.collect(&net, 600, &mut Rng::new(3));
+            (e.returns.len(), e.completed)
+        };
+        let (with, completed) = episodes(true);
+        assert!(with > 20, "{with} episodes");
+        assert_eq!(completed as usize, with, "every episode builds the stool");
+        let (without, completed) = episodes(false);
+        assert!(
+            (completed as usize) < without,
+            "{completed} of {without} episodes built it without the lookahead"
+        );
     }
 
     /// With the lookahead, deployment never shuts a cell in: untrained

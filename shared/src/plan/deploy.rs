@@ -25,8 +25,8 @@ pub struct PolicyPlanner {
     /// Sampled rollouts after the most likely one fails (0: maximum
     /// likelihood only).
     pub tries: u32,
-    /// Pass by actions that shut a voxel in (beyond the paper; see
-    /// [`deploy_tries`]).
+    /// Pass by actions after which the target can no longer be completed
+    /// (the dead-end lookahead, beyond the paper; see [`deploy_tries`]).
     pub lookahead: bool,
 }
 
