@@ -827,15 +827,9 @@ mod tests {
     /// some of its episodes do and end short of the target.
     #[test]
     fn training_with_the_lookahead_never_walks_into_a_sealed_leg() {
-        let lib = Library::standard();
-        let d = Dims::new(4, 1, 3).unwrap();
-        let cells = [[0, 0, 0], [0, 0, 1], [3, 0, 0], [3, 0, 1]]
-            .into_iter()
-            .chain((0..4).map(|x| [x, 0, 2]))
-            .collect::<Vec<_>>();
-        let shape = Shape::new("stool", d, &cells).unwrap();
-        let start = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 20);
-        let net = PaperNet::new(d, Placement::action_count(&lib, d), 5);
+        let start = mask::stool();
+        let (lib, d) = (&start.library, start.target.dims());
+        let net = PaperNet::new(d, Placement::action_count(lib, d), 5);
         let episodes = |lookahead: bool| {
             let mut e = Env::new(start.clone(), Some(Mask::Full));
             e.lookahead = lookahead;

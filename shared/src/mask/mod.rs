@@ -810,6 +810,22 @@ impl ScoreBoard {
     }
 }
 
+/// A stool in a 4×1×3 workspace, nothing built: two 1×1 legs two layers
+/// high under a four-stud seat (the tests of the dead-end rules).
+#[cfg(test)]
+pub(crate) fn stool() -> BuildState {
+    use crate::brick::{Inventory, Library};
+    use crate::grid::{Dims, Shape};
+    let lib = Library::standard();
+    let d = Dims::new(4, 1, 3).expect("a small workspace");
+    let cells = [[0, 0, 0], [0, 0, 1], [3, 0, 0], [3, 0, 1]]
+        .into_iter()
+        .chain((0..4).map(|x| [x, 0, 2]))
+        .collect::<Vec<_>>();
+    let shape = Shape::new("stool", d, &cells).expect("cells inside the workspace");
+    BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 20)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -887,15 +903,9 @@ mod tests {
         // still take a brick (pressed from above, or from below under the
         // seat) but not both: the last one is shut in between the plate, the
         // other and the seat.
-        let lib = Library::standard();
+        let mut s = stool();
+        let lib = s.library.clone();
         let (k11, k14) = (lib.index_of(10).unwrap(), lib.index_of(5).unwrap());
-        let d = Dims::new(4, 1, 3).unwrap();
-        let cells = [[0, 0, 0], [0, 0, 1], [3, 0, 0], [3, 0, 1]]
-            .into_iter()
-            .chain((0..4).map(|x| [x, 0, 2]))
-            .collect::<Vec<_>>();
-        let shape = Shape::new("stool", d, &cells).unwrap();
-        let mut s = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 10);
         s.apply(Placement::new(&lib, k11, 0, 0, 0, 0));
         s.apply(Placement::new(&lib, k11, 0, 0, 1, 0));
         assert_eq!(sealed_region(&s), None);
