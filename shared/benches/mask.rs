@@ -1,7 +1,9 @@
 //! Criterion benchmark of the full mask: enumerating every valid action of
 //! one step (T, C, I, O on every candidate, S on the survivors) on the
 //! 100-voxel `lamp` of the stablelego benchmark set, half built along its
-//! witness plan (the paper: about 0.2 s per step).
+//! witness plan (the paper: about 0.2 s per step); and, on the same state,
+//! the cheap stage alone, with the dead-end rules MCTS and the lookahead run
+//! per step, and `sealed_region` alone.
 
 use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::{BuildState, DEFAULT_MAX_STEPS};

@@ -592,23 +592,22 @@ pub fn sealed_region(state: &BuildState) -> Option<Cell> {
     let down = |[x, y, z]: Cell| z > 0 && !target.contains([x, y, z - 1]);
     let mut finishable = vec![false; firsts.len()];
     let mut left = firsts.len();
-    for (_, _, (dx, dy)) in stocked_orientations(state) {
+    for (kind, ori, (dx, dy)) in stocked_orientations(state) {
         // Top down: a region's top cells are the likeliest to finish it.
         for &c in cells.iter().rev() {
             let r = region[dims.index(c)] as usize;
             if finishable[r] || c[0] + dx > dims.x || c[1] + dy > dims.y {
                 continue;
             }
-            let (mut inside, mut above, mut below) = (true, true, true);
-            for i in 0..dx {
-                for j in 0..dy {
-                    let f = [c[0] + i, c[1] + j, c[2]];
-                    inside &= open(f);
-                    above &= up(f);
-                    below &= down(f);
-                }
-            }
-            if inside && (above || below) {
+            let p = Placement {
+                kind,
+                x: c[0],
+                y: c[1],
+                z: c[2],
+                ori,
+            };
+            let f = p.footprint(&state.library);
+            if f.cells().all(open) && (f.cells().all(up) || f.cells().all(down)) {
                 finishable[r] = true;
                 left -= 1;
                 if left == 0 {
