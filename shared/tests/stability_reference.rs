@@ -3,9 +3,32 @@
 use brickplan_shared::brick::Library;
 use brickplan_shared::format::library::read_library;
 use brickplan_shared::format::parse;
+use brickplan_shared::format::plan::Plan;
 use brickplan_shared::format::plan::{read_plan, structure_assembly};
-use brickplan_shared::stability::Analyzer;
+use brickplan_shared::rng::Rng;
+use brickplan_shared::stability::{Analyzer, ForceModel};
 use serde_json::Value;
+
+/// The orders a structure is analysed in: as listed, reversed, shuffled.
+fn orders(rng: &mut Rng, n: usize) -> [(&'static str, Vec<usize>); 3] {
+    let mut shuffled: Vec<usize> = (0..n).collect();
+    rng.shuffle(&mut shuffled);
+    [
+        ("as listed", (0..n).collect()),
+        ("reversed", (0..n).rev().collect()),
+        ("shuffled", shuffled),
+    ]
+}
+
+/// `plan`'s bricks in `order` (`order[i]` is the step listed `i`-th).
+fn relisted(plan: &Plan, order: &[usize]) -> Plan {
+    let mut p = plan.clone();
+    p.steps = order.iter().map(|&i| plan.steps[i]).collect();
+    if !plan.colours.is_empty() {
+        p.colours = order.iter().map(|&i| plan.colours[i]).collect();
+    }
+    p
+}
 
 fn asset(path: &str) -> Value {
     let full = format!("{}/../assets/{path}", env!("CARGO_MANIFEST_DIR"));
@@ -59,39 +82,46 @@ fn conformance_suite_scores_in_range_and_verdicts_agree() {
     let analyzer = Analyzer::new();
     let mut failures = Vec::new();
     let mut worst: f64 = 0.0;
+    let mut rng = Rng::new(32);
     for case in cases {
-        let name = case["name"].as_str().unwrap();
         let plan = read_plan(case, &lib).unwrap();
-        let asm = structure_assembly(&plan, &lib).unwrap();
-        let a = analyzer.analyse(&asm);
-        assert!(a.converged, "{name}: not converged");
-        let verdict = case["verdict"].as_str().unwrap();
-        // brickplan's ties rule: stable when some optimal distribution passes.
-        // The suite's one "depends on the optimum" case (random_101) has two
-        // bricks whose ranges reach 0 one at a time, but no optimum, nor any
-        // distribution within 0.1% of the optimum, balances both at once: the
-        // ties rule's second LP keeps a torque residual of about 1e-4 N·m. It
-        // collapses under every optimum.
-        let want_pass = verdict == "stable";
-        if a.passes() != want_pass {
-            failures.push(format!(
-                "{name}: verdict {verdict}, got passes={} (max {:.6})",
-                a.passes(),
-                a.max_score()
-            ));
-        }
-        for (i, r) in case["score_range_over_optima"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .enumerate()
-        {
-            let (lo, hi) = (r[0].as_f64().unwrap(), r[1].as_f64().unwrap());
-            let s = a.scores[i];
-            let off = (lo - s).max(s - hi).max(0.0);
-            worst = worst.max(off);
-            if off > 1e-4 {
-                failures.push(format!("{name} brick {i}: {s:.6} outside [{lo}, {hi}]"));
+        // The listing order must not matter: the suite's own order (grown
+        // bottom-up), reversed (top-down) and shuffled.
+        for (order_name, order) in orders(&mut rng, plan.steps.len()) {
+            let name = format!("{} ({order_name})", case["name"].as_str().unwrap());
+            let asm = structure_assembly(&relisted(&plan, &order), &lib).unwrap();
+            let a = analyzer.analyse(&asm);
+            assert!(a.converged, "{name}: not converged");
+            let verdict = case["verdict"].as_str().unwrap();
+            // brickplan's ties rule: stable when some optimal distribution passes.
+            // The suite's one "depends on the optimum" case (random_101) has two
+            // bricks whose ranges reach 0 one at a time, but no optimum, nor any
+            // distribution within 0.1% of the optimum, balances both at once: the
+            // ties rule's second LP keeps a torque residual of about 1e-4 N·m. It
+            // collapses under every optimum.
+            let want_pass = verdict == "stable";
+            if a.passes() != want_pass {
+                failures.push(format!(
+                    "{name}: verdict {verdict}, got passes={} (max {:.6})",
+                    a.passes(),
+                    a.max_score()
+                ));
+            }
+            for (i, r) in case["score_range_over_optima"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .enumerate()
+            {
+                let (lo, hi) = (r[0].as_f64().unwrap(), r[1].as_f64().unwrap());
+                // Brick i of the suite is listed at `at` in this order.
+                let at = order.iter().position(|&b| b == i).unwrap();
+                let s = a.scores[at];
+                let off = (lo - s).max(s - hi).max(0.0);
+                worst = worst.max(off);
+                if off > 1e-4 {
+                    failures.push(format!("{name} brick {i}: {s:.6} outside [{lo}, {hi}]"));
+                }
             }
         }
     }
@@ -176,19 +206,22 @@ fn cantilever_suite_verdicts_agree() {
     assert_eq!(cases.len(), 400);
     let analyzer = Analyzer::new();
     let mut failures = Vec::new();
+    let mut rng = Rng::new(400);
     for case in cases {
-        let name = case["name"].as_str().unwrap();
         let plan = read_plan(case, &lib).unwrap();
-        let asm = structure_assembly(&plan, &lib).unwrap();
-        let a = analyzer.analyse(&asm);
-        let want_pass = case["verdict"].as_str().unwrap() == "stable";
-        if a.passes() != want_pass {
-            failures.push(format!(
-                "{name}: want {}, got max {:.6} ties {}",
-                case["verdict"],
-                a.max_score(),
-                a.ties_broken
-            ));
+        for (order_name, order) in orders(&mut rng, plan.steps.len()) {
+            let name = format!("{} ({order_name})", case["name"].as_str().unwrap());
+            let asm = structure_assembly(&relisted(&plan, &order), &lib).unwrap();
+            let a = analyzer.analyse(&asm);
+            let want_pass = case["verdict"].as_str().unwrap() == "stable";
+            if a.passes() != want_pass {
+                failures.push(format!(
+                    "{name}: want {}, got max {:.6} ties {}",
+                    case["verdict"],
+                    a.max_score(),
+                    a.ties_broken
+                ));
+            }
         }
     }
     assert!(
@@ -229,4 +262,39 @@ fn a_costlier_balanced_distribution_is_not_a_tie() {
         }
         other => panic!("expected a torque residual, got {other:?}"),
     }
+}
+
+/// The top ten layers of a public LDraw pyramid (204 bricks), listed
+/// bottom-up and top-down: the physical start of a cold analysis is built
+/// from every brick's own supports whichever brick of a connection is listed
+/// first, so both orders start from the same basis (before, the top-down
+/// listing began from residuals and took 176,914 pivots where bottom-up took
+/// none). Pivots, not time, are compared: they are deterministic.
+#[test]
+fn a_structure_listed_top_down_costs_what_it_costs_bottom_up() {
+    let lib = Library::standard();
+    let mut pivots = Vec::new();
+    let mut scores = Vec::new();
+    for file in ["top8_fwd", "top8_rev"] {
+        let plan = read_plan(&asset(&format!("reference/orders/{file}.plan.json")), &lib).unwrap();
+        assert_eq!(plan.steps.len(), 204);
+        let asm = structure_assembly(&plan, &lib).unwrap();
+        let mut m = ForceModel::new(Analyzer::new().constants, false);
+        for b in 0..asm.len() {
+            m.push(b);
+        }
+        let a = m.analyse_all(&asm);
+        assert!(a.converged && a.passes(), "{file}: max {}", a.max_score());
+        let mut by_place: Vec<_> = plan.steps.iter().zip(&a.scores).collect();
+        by_place.sort_by_key(|(p, _)| **p);
+        scores.push(by_place.iter().map(|(_, &s)| s).collect::<Vec<f64>>());
+        pivots.push(m.pivots());
+    }
+    assert_eq!(scores[0], scores[1]);
+    assert!(
+        pivots[1] <= 3 * pivots[0] + 50,
+        "top-down {} pivots, bottom-up {}",
+        pivots[1],
+        pivots[0]
+    );
 }

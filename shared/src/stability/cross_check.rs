@@ -56,6 +56,25 @@ pub(crate) fn random_structure(lib: &Library, rng: &mut Rng, n: usize) -> Assemb
     asm
 }
 
+/// Two other listing orders of `n` bricks: reversed (top-down for a
+/// structure grown bottom-up) and shuffled.
+pub(crate) fn orders(rng: &mut Rng, n: usize) -> [(&'static str, Vec<usize>); 2] {
+    let mut shuffled: Vec<usize> = (0..n).collect();
+    rng.shuffle(&mut shuffled);
+    [("reversed", (0..n).rev().collect()), ("shuffled", shuffled)]
+}
+
+/// The bricks of `asm` listed in `order` (`order[i]` is the brick that
+/// comes `i`-th).
+pub(crate) fn relisted(lib: &Library, asm: &Assembly, order: &[usize]) -> Assembly {
+    let mut out = Assembly::new(asm.dims());
+    for &b in order {
+        out.place(lib, asm.bricks()[b].placement)
+            .expect("the same bricks fit in any order");
+    }
+    out
+}
+
 #[test]
 fn random_structures_agree_with_second_solutions() {
     let lib = Library::standard();
@@ -70,6 +89,7 @@ fn random_structures_agree_with_second_solutions() {
     // request: a measurement for the record, not a property to hold.
     let previous = std::env::var_os("BRICKPLAN_CROSS_CHECK_PREVIOUS").is_some();
     let (mut collapsing, mut score_differences, mut before) = (0, 0, 0);
+    let mut order_score_differences = 0;
     let mut failures = Vec::new();
     for case in 0..count {
         let n = 3 + rng.below(58);
@@ -93,6 +113,40 @@ fn random_structures_agree_with_second_solutions() {
                 cold,
                 "case {case}: Analyzer::analyse is the cold path"
             );
+        }
+        // The same structure listed top-down (reversed) and shuffled: the
+        // same verdict and the same optimum, whatever the order.
+        for (name, order) in orders(&mut rng, asm.len()) {
+            let other = relisted(&lib, &asm, &order);
+            let a = analyzer.analyse(&other);
+            let mut m = ForceModel::new(k, false);
+            for b in 0..other.len() {
+                m.push(b);
+            }
+            m.analyse_all(&other);
+            if a.passes() != cold.passes() || a.converged != cold.converged {
+                failures.push(format!(
+                    "case {case} ({} bricks) {name}: passes={} (max {:.6}), in placement order passes={} (max {:.6})",
+                    asm.len(),
+                    a.passes(),
+                    a.max_score(),
+                    cold.passes(),
+                    cold.max_score()
+                ));
+            }
+            let (oc, oo) = (cold_model.objective(), m.objective());
+            if (oc - oo).abs() > 1e-9 * (1.0 + oc.abs()) {
+                failures.push(format!(
+                    "case {case} {name}: objective {oo:.12}, in placement order {oc:.12}"
+                ));
+            }
+            if order
+                .iter()
+                .enumerate()
+                .any(|(i, &b)| (a.scores[i] - cold.scores[b]).abs() > 1e-6)
+            {
+                order_score_differences += 1;
+            }
         }
         if !(cold.converged && inc.converged) {
             failures.push(format!("case {case}: did not converge"));
@@ -145,6 +199,10 @@ fn random_structures_agree_with_second_solutions() {
         "cross-check: {count} structures, {collapsing} collapse; cold vs incremental: {} verdict \
          differences, scores differ (ties: another optimal vertex) in {score_differences}",
         failures.iter().filter(|f| f.contains("passes")).count()
+    );
+    eprintln!(
+        "cross-check: reversed and shuffled orders whose scores differ (ties): {order_score_differences} of {}",
+        2 * count
     );
     if previous {
         eprintln!("cross-check: verdicts of the previous analysis that differ: {before}");

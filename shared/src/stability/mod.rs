@@ -65,6 +65,9 @@ pub enum Failure {
     },
     /// The solver did not reach an optimum for this brick's component.
     NotConverged,
+    /// The analysis was cut short by its [`Interrupt`] (a time limit or a
+    /// cancel) before it reached an optimum: no verdict.
+    TimeLimit,
 }
 
 impl std::fmt::Display for Failure {
@@ -77,6 +80,7 @@ impl std::fmt::Display for Failure {
                 write!(f, "drag {drag_n:.4} N at the knob capacity")
             }
             Failure::NotConverged => write!(f, "the solver did not converge"),
+            Failure::TimeLimit => write!(f, "the analysis was cut short by the time limit"),
         }
     }
 }
@@ -144,6 +148,55 @@ impl Analysis {
     pub fn passes(&self) -> bool {
         self.converged && self.max_score() <= TIE_THRESHOLD
     }
+
+    /// Whether the analysis was cut short by its interrupt (no verdict: it
+    /// neither passes nor may be remembered as failing).
+    pub fn interrupted(&self) -> bool {
+        self.failures
+            .iter()
+            .any(|f| matches!(f, Some(Failure::TimeLimit)))
+    }
+}
+
+/// What an analysis asks, every few simplex pivots, to know whether it must
+/// stop: a time limit or a cancel reaches inside a long LP this way (see
+/// [`crate::plan::Budget::interrupt`]). The default never interrupts. The
+/// shared crate has no clock: the edge that owns the deadline supplies the
+/// test.
+#[derive(Clone, Default)]
+pub struct Interrupt(Option<std::sync::Arc<dyn Fn() -> bool + Send + Sync>>);
+
+impl Interrupt {
+    /// Never interrupts.
+    pub fn never() -> Self {
+        Interrupt(None)
+    }
+
+    /// Interrupts once `stop` answers true (it is asked every few pivots, so
+    /// it must be cheap: a clock read, an atomic flag).
+    pub fn when(stop: impl Fn() -> bool + Send + Sync + 'static) -> Self {
+        Interrupt(Some(std::sync::Arc::new(stop)))
+    }
+
+    /// Whether the analysis must stop now.
+    pub fn now(&self) -> bool {
+        self.0.as_ref().is_some_and(|f| f())
+    }
+
+    /// Whether this interrupt can ever stop anything.
+    pub fn is_never(&self) -> bool {
+        self.0.is_none()
+    }
+}
+
+impl std::fmt::Debug for Interrupt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.is_some() {
+            "Interrupt(when)"
+        } else {
+            "Interrupt(never)"
+        })
+    }
 }
 
 /// Runs the analysis with a set of physical constants.
@@ -151,6 +204,9 @@ impl Analysis {
 pub struct Analyzer {
     /// The model's constants.
     pub constants: Constants,
+    /// Asked inside the simplex: an analysis it stops answers
+    /// [`Failure::TimeLimit`] for the bricks it did not finish.
+    pub interrupt: Interrupt,
 }
 
 impl Analyzer {
@@ -159,10 +215,19 @@ impl Analyzer {
         Analyzer::default()
     }
 
+    /// The same analyzer, interrupted by `interrupt` (a planner's budget).
+    pub fn interrupted_by(&self, interrupt: Interrupt) -> Self {
+        Analyzer {
+            constants: self.constants,
+            interrupt,
+        }
+    }
+
     /// Analyses every brick of `asm` (a cold solve: the bricks are added to
     /// a fresh model and the LP is optimised once).
     pub fn analyse(&self, asm: &Assembly) -> Analysis {
         let mut m = ForceModel::new(self.constants, false);
+        m.set_interrupt(self.interrupt.clone());
         for b in 0..asm.len() {
             m.push(b);
         }
@@ -190,6 +255,7 @@ impl Analyzer {
             };
         }
         let mut m = ForceModel::new(self.constants, false);
+        m.set_interrupt(self.interrupt.clone());
         for &b in &comp {
             m.push(b);
         }

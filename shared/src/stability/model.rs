@@ -28,7 +28,7 @@
 
 use super::lu::NONE;
 use super::simplex::{Mark, Simplex, Status};
-use super::{Analysis, Failure, CAPACITY_TOLERANCE, RESIDUAL_TOLERANCE, TIE_THRESHOLD};
+use super::{Analysis, Failure, Interrupt, CAPACITY_TOLERANCE, RESIDUAL_TOLERANCE, TIE_THRESHOLD};
 use crate::assembly::Assembly;
 
 /// The physical constants of the model (StableLego's configuration).
@@ -130,8 +130,6 @@ struct BrickLp {
     z: u32,
     /// Its weight, in units of `T`.
     weight: f64,
-    /// Its bottom contact points and the knob presses of one stud (for the crash).
-    support: Support,
     /// Rows and columns added when it was materialised.
     rows: (u32, u32),
     cols: (u32, u32),
@@ -167,6 +165,34 @@ pub struct ForceModel {
     spec: bool,
     /// Optimisations run (materialisations, re-solves and the ties rule's phases).
     pub lp_solves: u64,
+    /// During a cold start only: per local brick, the contact points under
+    /// it and the knob presses of one of its own studs, whichever of the two
+    /// bricks of a connection was listed first (the whole structure's crash
+    /// must not depend on the listing order).
+    bottoms: Option<Vec<Support>>,
+    /// Asked inside the simplex.
+    interrupt: Interrupt,
+}
+
+/// How an optimisation ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Settled {
+    Optimal,
+    /// No optimum (numerical trouble, even from the all-residual basis).
+    NotConverged,
+    /// The interrupt stopped it.
+    Interrupted,
+}
+
+impl Settled {
+    /// Both ended well, or the worse of the two (an interrupt first).
+    fn and(self, other: Settled) -> Settled {
+        match (self, other) {
+            (Settled::Interrupted, _) | (_, Settled::Interrupted) => Settled::Interrupted,
+            (Settled::NotConverged, _) | (_, Settled::NotConverged) => Settled::NotConverged,
+            _ => Settled::Optimal,
+        }
+    }
 }
 
 impl ForceModel {
@@ -185,6 +211,8 @@ impl ForceModel {
             optimal: true,
             spec: false,
             lp_solves: 0,
+            bottoms: None,
+            interrupt: Interrupt::never(),
         }
     }
 
@@ -280,7 +308,7 @@ impl ForceModel {
 
     /// Materialises every pending brick, re-optimising after each (so every
     /// pop lands on an optimum), or with `each = false` once at the end.
-    fn settle(&mut self, asm: &Assembly, each: bool) -> bool {
+    fn settle(&mut self, asm: &Assembly, each: bool) -> Settled {
         let mut pending = std::mem::take(&mut self.pending);
         if self.spec {
             // The kept brick comes back when the first push is that brick
@@ -297,27 +325,32 @@ impl ForceModel {
                 self.discard_spec();
             }
         }
-        let mut ok = true;
+        let mut ok = Settled::Optimal;
         if !each && self.bricks.is_empty() && !pending.is_empty() {
             // A cold start: every brick at once, then one physical basis.
+            self.bottoms = Some(Vec::with_capacity(pending.len()));
             for &b in &pending {
                 self.materialize(asm, b as usize, false);
             }
             self.global_crash();
+            self.bottoms = None;
             self.optimal = false;
         }
         for &b in &pending {
             if self.local_of.get(b as usize).is_some_and(|&l| l != NONE) {
                 continue;
             }
-            if each && !self.optimal {
-                ok &= self.optimize();
+            // Once interrupted, the rest is only added (each brick's undo
+            // mark then records a model that is not optimal, so a pop
+            // back to it re-optimises).
+            if each && !self.optimal && ok != Settled::Interrupted {
+                ok = ok.and(self.optimize());
             }
             self.materialize(asm, b as usize, true);
             self.optimal = false;
         }
-        if !self.optimal {
-            ok &= self.optimize();
+        if !self.optimal && ok != Settled::Interrupted {
+            ok = ok.and(self.optimize());
         }
         if !self.undoable {
             self.lp.forget();
@@ -325,24 +358,40 @@ impl ForceModel {
         ok
     }
 
+    /// Asked inside the simplex from now on (see [`crate::stability::Interrupt`]):
+    /// an optimisation it stops leaves the model not optimal, and the next
+    /// analysis goes on from where it stopped.
+    pub fn set_interrupt(&mut self, interrupt: Interrupt) {
+        self.interrupt = interrupt;
+    }
+
     /// Re-optimises; on numerical trouble or too many pivots, solves again
-    /// from the all-residual basis. False when that fails too.
-    fn optimize(&mut self) -> bool {
+    /// from the all-residual basis ([`Settled::NotConverged`] when that fails
+    /// too). An interrupt stops it wherever it is.
+    fn optimize(&mut self) -> Settled {
         self.lp_solves += 1;
+        if self.interrupt.now() {
+            self.optimal = false;
+            return Settled::Interrupted;
+        }
         let limit = PIVOTS_PER_ROW * self.lp.n_rows() + 1000;
         let mut status = Status::Optimal;
         if self.lp.primal_infeasible() {
-            status = self.lp.dual_optimize(limit);
+            status = self.lp.dual_optimize(limit, &self.interrupt);
         }
         if status == Status::Optimal {
-            status = self.lp.optimize(limit);
+            status = self.lp.optimize(limit, &self.interrupt);
         }
-        if status != Status::Optimal {
+        if status != Status::Optimal && status != Status::Interrupted {
             self.lp.reset_to_units();
-            status = self.lp.optimize(limit);
+            status = self.lp.optimize(limit, &self.interrupt);
         }
         self.optimal = status == Status::Optimal;
-        self.optimal
+        match status {
+            Status::Optimal => Settled::Optimal,
+            Status::Interrupted => Settled::Interrupted,
+            _ => Settled::NotConverged,
+        }
     }
 
     /// Adds brick `b`'s rows and columns to the LP.
@@ -381,7 +430,6 @@ impl ForceModel {
             on_base: f.z == 0,
             z: f.z,
             weight,
-            support: Support::default(),
             rows: (r0, r0),
             cols: (c0, c0),
             extended: Vec::new(),
@@ -389,6 +437,9 @@ impl ForceModel {
             optimal_before: self.optimal,
             placement: pb.placement,
         });
+        if let Some(bottoms) = self.bottoms.as_mut() {
+            bottoms.push(Support::default());
+        }
 
         // Knob connections: studs of b on the plate or on bricks below, and
         // studs of bricks above on b.
@@ -448,7 +499,6 @@ impl ForceModel {
         if crash {
             self.crash(local, weight, &support);
         }
-        self.bricks[local as usize].support = support;
     }
 
     /// The physical start for a whole structure: loads distributed top-down,
@@ -463,6 +513,7 @@ impl ForceModel {
         // Per brick: the downward point loads from the bricks resting on it.
         let mut loads: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); self.bricks.len()];
         let mut basis = self.lp.basis().to_vec();
+        let bottoms = self.bottoms.take().unwrap_or_default();
         for &l in &order {
             let br = &self.bricks[l as usize];
             let (cx, cy) = br.centre;
@@ -476,8 +527,9 @@ impl ForceModel {
             let row0 = br.row0;
             // Top-down, a brick's own load is known before the bricks below
             // it are reached, but not what it hangs from: bottom points only.
+            let bottom = &bottoms[l as usize];
             let carried = if total.abs() > 1e-12 {
-                br.support.crash((mx / total, my / total), total, true)
+                bottom.crash((mx / total, my / total), total, true)
             } else {
                 None
             };
@@ -486,7 +538,7 @@ impl ForceModel {
                 basis[(row0 + FY) as usize] = c.presses.1;
                 for k in 0..3 {
                     basis[(row0 + FZ) as usize + k] = c.cols[k];
-                    let p = br.support.points[c.points[k]];
+                    let p = bottom.points[c.points[k]];
                     if p.other != NONE {
                         loads[p.other as usize].push((p.x, p.y, c.force[k]));
                     }
@@ -605,6 +657,19 @@ impl ForceModel {
             f_col.push((row as u32, 1.0));
             let fc = self.lp.add_col(sc.drag, 0.0, f64::INFINITY, &f_col) as u32;
             self.bricks[upper as usize].drags.push(fc);
+            let bottom = ContactPoint {
+                x: px,
+                y: py,
+                up: nc,
+                down: fc,
+                drag_is_up: false,
+                drag_row: row as u32,
+                owner: upper,
+                other: lower.unwrap_or(NONE),
+            };
+            if let Some(b) = self.bottoms.as_mut() {
+                b[upper as usize].points.push(bottom);
+            }
             if let Some((s, from_below)) = support.as_mut() {
                 s.points.push(if *from_below {
                     // The new brick is the lower one: the drag pulls it up.
@@ -619,16 +684,7 @@ impl ForceModel {
                         other: upper,
                     }
                 } else {
-                    ContactPoint {
-                        x: px,
-                        y: py,
-                        up: nc,
-                        down: fc,
-                        drag_is_up: false,
-                        drag_row: row as u32,
-                        owner: upper,
-                        other: lower.unwrap_or(NONE),
-                    }
+                    bottom
                 });
             }
         }
@@ -650,6 +706,9 @@ impl ForceModel {
             .add_col(0.0, f64::NEG_INFINITY, f64::INFINITY, &py_col) as u32;
         if let Some((s, _)) = support {
             s.presses.get_or_insert((pxc, pyc));
+        }
+        if let Some(b) = self.bottoms.as_mut() {
+            b[upper as usize].presses.get_or_insert((pxc, pyc));
         }
     }
 
@@ -817,6 +876,10 @@ fn best_triangle(points: &[(f64, f64)], cop: (f64, f64)) -> Option<([usize; 3], 
 /// A brick's score and why it fails, from the LP's values.
 type Scored = (f64, Option<Failure>);
 
+/// The interrupt stopped an optimisation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Cut;
+
 impl ForceModel {
     /// Materialises what is pending, optimises, and analyses the component
     /// of assembly brick `b` (which must be pushed).
@@ -853,26 +916,32 @@ impl ForceModel {
     }
 
     /// Appends the analysis of one component (local indices) to `out`.
-    fn analyse_into(&mut self, comp: &[u32], ok: bool, out: &mut Analysis) {
-        let asm_of = |l: u32| self.bricks[l as usize].asm as usize;
-        if !ok {
+    fn analyse_into(&mut self, comp: &[u32], ok: Settled, out: &mut Analysis) {
+        let unsolved = |m: &Self, out: &mut Analysis, why: Failure| {
             out.converged = false;
             for &l in comp {
-                out.bricks.push(asm_of(l));
+                out.bricks.push(m.bricks[l as usize].asm as usize);
                 out.scores.push(1.0);
-                out.failures.push(Some(Failure::NotConverged));
+                out.failures.push(Some(why));
             }
-            return;
+        };
+        match ok {
+            Settled::Optimal => {}
+            Settled::NotConverged => return unsolved(self, out, Failure::NotConverged),
+            Settled::Interrupted => return unsolved(self, out, Failure::TimeLimit),
         }
         let mut scored = self.scores(comp);
         let worst = |s: &[Scored]| s.iter().map(|s| s.0).fold(0.0, f64::max);
         let on_plate = comp.iter().any(|&l| self.bricks[l as usize].on_base);
         if worst(&scored) > TIE_THRESHOLD && on_plate {
-            if let Some(tied) = self.ties(comp) {
-                if worst(&tied) <= TIE_THRESHOLD {
+            match self.ties(comp) {
+                Ok(Some(tied)) if worst(&tied) <= TIE_THRESHOLD => {
                     scored = tied;
                     out.ties_broken = true;
                 }
+                Ok(_) => {}
+                // No verdict: the optimum fails, but a tie might pass.
+                Err(Cut) => return unsolved(self, out, Failure::TimeLimit),
             }
         }
         for (&l, (s, f)) in comp.iter().zip(scored) {
@@ -958,7 +1027,7 @@ impl ForceModel {
     /// reduced cost is positive at the optimum held at its bound
     /// (complementary slackness with the optimal duals), so no tolerance on
     /// the objective is involved.
-    fn ties(&mut self, comp: &[u32]) -> Option<Vec<Scored>> {
+    fn ties(&mut self, comp: &[u32]) -> Result<Option<Vec<Scored>>, Cut> {
         let mark = self.lp.mark();
         let mut rows: Vec<u32> = Vec::new();
         let mut cols: Vec<u32> = Vec::new();
@@ -993,15 +1062,17 @@ impl ForceModel {
                     self.lp.set_cost(j as usize, 1.0);
                 }
                 self.lp.reprice(&rows, &cols);
-                if !self.optimize() {
-                    break 'phases None;
+                match self.optimize() {
+                    Settled::Optimal => {}
+                    Settled::NotConverged => break 'phases Ok(None),
+                    Settled::Interrupted => break 'phases Err(Cut),
                 }
                 let scored = self.scores(comp);
                 if scored
                     .iter()
                     .any(|s| matches!(s.1, Some(Failure::Unbalanced { .. })))
                 {
-                    break 'phases None;
+                    break 'phases Ok(None);
                 }
                 for &j in &residual_cols {
                     self.lp.set_cost(j as usize, 0.0);
@@ -1026,10 +1097,11 @@ impl ForceModel {
                 cols.push(slack);
             }
             self.lp.reprice(&rows, &cols);
-            if !self.optimize() {
-                break 'phases None;
+            match self.optimize() {
+                Settled::Optimal => Ok(Some(self.scores(comp))),
+                Settled::NotConverged => Ok(None),
+                Settled::Interrupted => Err(Cut),
             }
-            Some(self.scores(comp))
         };
         self.lp.undo(mark);
         self.optimal = true;
@@ -1059,6 +1131,7 @@ mod tests {
     use crate::brick::Library;
     use crate::grid::Dims;
     use crate::placement::Placement;
+    use crate::stability::Analyzer;
 
     fn stack(lib: &Library, spec: &[(u32, u32, u32, u32, u8)]) -> Assembly {
         let mut asm = Assembly::new(Dims::new(16, 16, 8).unwrap());
@@ -1101,5 +1174,55 @@ mod tests {
                 "brick {b}: {dx} {dy} {dd}"
             );
         }
+    }
+    #[test]
+    fn an_interrupted_analysis_gives_no_verdict_and_the_model_recovers() {
+        let lib = Library::standard();
+        // A cantilever that fails, then bricks that hold it down.
+        let asm = stack(
+            &lib,
+            &[
+                (2, 2, 2, 0, 0),
+                (5, 3, 2, 1, 0),
+                (2, 2, 2, 2, 1),
+                (10, 6, 2, 2, 0),
+                (2, 4, 2, 3, 0),
+            ],
+        );
+        let cold = |n: usize| {
+            let mut part = asm.clone();
+            while part.len() > n {
+                part.pop();
+            }
+            Analyzer::new().analyse(&part)
+        };
+        let mut m = ForceModel::new(Constants::default(), true);
+        for b in 0..asm.len() {
+            m.push(b);
+            // Every other step is cut short first, then asked again.
+            if b % 2 == 1 {
+                m.set_interrupt(Interrupt::when(|| true));
+                let cut = m.analyse_around(&asm, b);
+                assert!(cut.interrupted(), "brick {b}: {cut:?}");
+                assert!(!cut.passes());
+                m.set_interrupt(Interrupt::never());
+            }
+            let a = m.analyse_around(&asm, b);
+            let c = cold(b + 1);
+            assert!(!a.interrupted());
+            assert_eq!(a.passes(), c.passes(), "brick {b}");
+            assert!(
+                (a.max_score() - c.max_score()).abs() < 1e-6,
+                "brick {b}: {} vs cold {}",
+                a.max_score(),
+                c.max_score()
+            );
+        }
+        // A cold analysis cut short names the time limit for its bricks.
+        let cut = Analyzer::new()
+            .interrupted_by(Interrupt::when(|| true))
+            .analyse(&asm);
+        assert!(cut.interrupted() && !cut.passes(), "{cut:?}");
+        assert_eq!(cut.failure_of(0), Some(Failure::TimeLimit));
     }
 }

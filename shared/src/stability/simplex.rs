@@ -18,6 +18,7 @@
 //! and columns added since).
 
 use super::lu::{Factor, FactorMark, SparseVec, MAX_BLOCK, NONE};
+use super::Interrupt;
 
 /// A column's (row, value) entries: most columns of the force model have at
 /// most six (a knob press acts on Fz, τx and τy of two bricks), so they live
@@ -46,7 +47,15 @@ pub(crate) enum Status {
     IterationLimit,
     /// The factorisation failed or the LP looked unbounded (numerical trouble).
     Numerical,
+    /// The interrupt asked to stop (the basis is left as it was, feasible
+    /// for the phase that ran).
+    Interrupted,
 }
+
+/// Pivots between two questions to the interrupt (a few hundred
+/// microseconds on the largest LPs, so a time limit holds to well within a
+/// second, while a clock read per pivot would cost more than small pivots).
+const INTERRUPT_EVERY: usize = 16;
 
 #[derive(Debug, Clone, Copy)]
 enum Op {
@@ -1136,8 +1145,9 @@ impl Simplex {
     // ----- the simplex -----
 
     /// Runs primal simplex pivots from the current (feasible) basis until no
-    /// column improves the objective, or `max_iter` pivots.
-    pub fn optimize(&mut self, max_iter: usize) -> Status {
+    /// column improves the objective, or `max_iter` pivots, or until `stop`
+    /// (asked every [`INTERRUPT_EVERY`] pivots) says so.
+    pub fn optimize(&mut self, max_iter: usize, stop: &Interrupt) -> Status {
         if self.needs_refactor && !self.refactor() {
             return Status::Numerical;
         }
@@ -1147,7 +1157,10 @@ impl Simplex {
         let mut degenerate = 0usize;
         let mut bland = false;
         let mut trouble = 0usize;
-        for _ in 0..max_iter {
+        for it in 0..max_iter {
+            if it % INTERRUPT_EVERY == INTERRUPT_EVERY - 1 && stop.now() {
+                return Status::Interrupted;
+            }
             let Some((q, dir)) = self.choose_entering(bland) else {
                 return Status::Optimal;
             };
@@ -1447,13 +1460,16 @@ impl Simplex {
     }
 
     /// Dual simplex pivots from a dual feasible basis until every basic value
-    /// is within its bounds, or `max_iter` pivots.
-    pub fn dual_optimize(&mut self, max_iter: usize) -> Status {
+    /// is within its bounds, or `max_iter` pivots, or until `stop` says so.
+    pub fn dual_optimize(&mut self, max_iter: usize, stop: &Interrupt) -> Status {
         if self.needs_refactor && !self.refactor() {
             return Status::Numerical;
         }
         let mut trouble = 0;
-        for _ in 0..max_iter {
+        for it in 0..max_iter {
+            if it % INTERRUPT_EVERY == INTERRUPT_EVERY - 1 && stop.now() {
+                return Status::Interrupted;
+            }
             // Leaving: the largest violation.
             let mut best: Option<(usize, f64)> = None;
             let mut k = 0;
