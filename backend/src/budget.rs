@@ -4,6 +4,7 @@
 use std::time::{Duration, Instant};
 
 use brickplan_shared::plan::Budget;
+use brickplan_shared::stability::Interrupt;
 
 /// A deadline, optionally ticking a progress spinner: the best partial
 /// build's voxels and steps, the search nodes, the time.
@@ -88,5 +89,10 @@ impl Budget for Clock {
 
     fn decision_spent(&mut self) -> bool {
         self.step.is_some_and(|(_, end)| Instant::now() >= end)
+    }
+
+    fn interrupt(&self) -> Interrupt {
+        let deadline = self.deadline;
+        Interrupt::when(move || Instant::now() >= deadline)
     }
 }

@@ -16,7 +16,7 @@ use brickplan_shared::placement::Placement;
 use brickplan_shared::plan::explain::why_no_plan;
 use brickplan_shared::plan::search::SearchPlanner;
 use brickplan_shared::plan::{Budget, Planner};
-use brickplan_shared::stability::Analyzer;
+use brickplan_shared::stability::{Analyzer, Interrupt};
 use serde_json::Value;
 
 /// The request body: a [`PlanRequest`], as `POST /api/v1/plan` takes it.
@@ -50,14 +50,11 @@ pub struct Planned {
 }
 
 /// Plans `request` (see [`request`]) with the search planner; `now` reads a
-/// clock in seconds (the page's), `progress` hears (covered, target) as the
+/// clock in seconds (the page's: a plain function, so that the stability
+/// analysis can ask it inside its simplex too), `progress` hears (covered, target) as the
 /// best partial build grows. Returns the answer text: a plan document, or
 /// an [`ErrorBody`] as the server writes it.
-pub fn plan(
-    request: &str,
-    now: &dyn Fn() -> f64,
-    progress: &mut dyn FnMut(usize, usize),
-) -> String {
+pub fn plan(request: &str, now: fn() -> f64, progress: &mut dyn FnMut(usize, usize)) -> String {
     let text = match plan_inner(request, now, progress) {
         Ok(doc) => serde_json::to_string(&doc),
         Err((error, detail)) => serde_json::to_string(&ErrorBody::new(error, detail)),
@@ -66,7 +63,7 @@ pub fn plan(
 }
 
 struct Clock<'a> {
-    now: &'a dyn Fn() -> f64,
+    now: fn() -> f64,
     deadline: f64,
     progress: &'a mut dyn FnMut(usize, usize),
 }
@@ -79,11 +76,16 @@ impl Budget for Clock<'_> {
     fn progress(&mut self, covered: usize, target: usize, _steps: usize) {
         (self.progress)(covered, target);
     }
+
+    fn interrupt(&self) -> Interrupt {
+        let (now, deadline) = (self.now, self.deadline);
+        Interrupt::when(move || now() >= deadline)
+    }
 }
 
 fn plan_inner(
     request: &str,
-    now: &dyn Fn() -> f64,
+    now: fn() -> f64,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<PlanDoc, (String, String)> {
     let bad = |e: brickplan_shared::Error| ("invalid request".to_string(), e.to_string());
@@ -167,12 +169,13 @@ mod tests {
     use brickplan_shared::grid::Dims;
     use serde_json::json;
 
-    fn counter() -> impl Fn() -> f64 {
-        let t = std::cell::Cell::new(0.0);
-        move || {
+    /// A fake clock: 1 ms a reading, per test thread.
+    fn counter() -> f64 {
+        thread_local!(static T: std::cell::Cell<f64> = const { std::cell::Cell::new(0.0) });
+        T.with(|t| {
             t.set(t.get() + 1e-3);
             t.get()
-        }
+        })
     }
 
     #[test]
@@ -182,7 +185,7 @@ mod tests {
         let shape = Shape::new("pillar", d, &[[0, 0, 0], [1, 0, 0], [0, 0, 1], [1, 0, 1]]).unwrap();
         let req = request(&shape, Mask::Full, Some(&Inventory::paper(&lib)), &lib, 5.0);
         let mut heard = Vec::new();
-        let answer = plan(&req, &counter(), &mut |c, t| heard.push((c, t)));
+        let answer = plan(&req, counter, &mut |c, t| heard.push((c, t)));
         let planned = read_answer(&answer, &lib).unwrap();
         assert_eq!(planned.steps.len(), 2, "{answer}");
         assert_eq!(planned.step_scores.len(), 2);
@@ -202,13 +205,13 @@ mod tests {
     #[test]
     fn bad_requests_and_impossible_shapes_answer_with_a_reason() {
         let lib = Library::standard();
-        let e = read_answer(&plan("{", &counter(), &mut |_, _| {}), &lib).unwrap_err();
+        let e = read_answer(&plan("{", counter, &mut |_, _| {}), &lib).unwrap_err();
         assert!(e.starts_with("invalid request"), "{e}");
         // A wrong field is named by its path.
         let e = read_answer(
             &plan(
                 r#"{"shape": {"size": [2,2,2], "voxels": [[0,0,0]]}, "max_steps": "ten"}"#,
-                &counter(),
+                counter,
                 &mut |_, _| {},
             ),
             &lib,
@@ -221,7 +224,7 @@ mod tests {
         let e = read_answer(
             &plan(
                 r#"{"shape": {"size": [2,2,2], "voxels": [[0,0,9]]}}"#,
-                &counter(),
+                counter,
                 &mut |_, _| {},
             ),
             &lib,
@@ -231,7 +234,7 @@ mod tests {
         let e = read_answer(
             &plan(
                 r#"{"shape": {"size": [2,2,2], "voxels": [[0,0,0]]}, "mask": "nope"}"#,
-                &counter(),
+                counter,
                 &mut |_, _| {},
             ),
             &lib,
@@ -242,7 +245,7 @@ mod tests {
         let d = Dims::new(1, 1, 3).unwrap();
         let shape = Shape::new("float", d, &[[0, 0, 2]]).unwrap();
         let req = request(&shape, Mask::Full, Some(&Inventory::paper(&lib)), &lib, 5.0);
-        let e = read_answer(&plan(&req, &counter(), &mut |_, _| {}), &lib).unwrap_err();
+        let e = read_answer(&plan(&req, counter, &mut |_, _| {}), &lib).unwrap_err();
         assert!(e.starts_with("no plan"), "{e}");
         assert!(e.contains("[0, 0, 2]"), "names the voxel: {e}");
     }

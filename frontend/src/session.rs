@@ -13,7 +13,7 @@ use brickplan_shared::format::vox::read_vox;
 use brickplan_shared::grid::{Dims, Shape};
 use brickplan_shared::mask::Mask;
 use brickplan_shared::plan::{Budget, NodeBudget};
-use brickplan_shared::stability::Analyzer;
+use brickplan_shared::stability::{Analyzer, Interrupt};
 
 use crate::request::{self, read_answer};
 use crate::sculpt::{Design, MAX_WORKSPACE};
@@ -93,6 +93,11 @@ struct Deadline {
 impl Budget for Deadline {
     fn exhausted(&mut self) -> bool {
         (self.now)() >= self.until_ms
+    }
+
+    fn interrupt(&self) -> Interrupt {
+        let (now, until_ms) = (self.now, self.until_ms);
+        Interrupt::when(move || now() >= until_ms)
     }
 }
 
@@ -604,12 +609,13 @@ pub fn default_dims() -> Dims {
 mod tests {
     use super::*;
 
-    fn clock() -> impl Fn() -> f64 {
-        let t = std::cell::Cell::new(0.0);
-        move || {
+    /// A fake clock: 0.1 ms a reading, per test thread.
+    fn clock() -> f64 {
+        thread_local!(static T: std::cell::Cell<f64> = const { std::cell::Cell::new(0.0) });
+        T.with(|t| {
             t.set(t.get() + 1e-4);
             t.get()
-        }
+        })
     }
 
     #[test]
@@ -706,7 +712,7 @@ mod tests {
         assert_eq!(s.default_planner(), Planner::Page);
         let req = s.start_planning(Planner::Page).unwrap();
         assert!(matches!(s.status, Status::Planning { .. }));
-        let answer = request::plan(&req, &clock(), &mut |_, _| {});
+        let answer = request::plan(&req, clock, &mut |_, _| {});
         s.finish_planning(&answer);
         let Status::Planned { steps } = s.status else {
             panic!("{:?}", s.status)
@@ -734,7 +740,7 @@ mod tests {
         let mut s = Session::new();
         s.open_example(1);
         let req = s.start_planning(Planner::Page).unwrap();
-        s.finish_planning(&request::plan(&req, &clock(), &mut |_, _| {}));
+        s.finish_planning(&request::plan(&req, clock, &mut |_, _| {}));
         let steps = s.stepper.as_ref().unwrap().len();
         let (_, plain) = s.export("ldraw").unwrap();
         assert!(!plain.contains("\n1 15 "), "nothing is white yet");
@@ -772,7 +778,7 @@ mod tests {
         s.open_example(1);
         let arch = s.design.shape().unwrap();
         let req = s.start_planning(Planner::Page).unwrap();
-        s.finish_planning(&request::plan(&req, &clock(), &mut |_, _| {}));
+        s.finish_planning(&request::plan(&req, clock, &mut |_, _| {}));
         let steps = s.stepper.as_ref().unwrap().len();
         s.open_example(0);
         assert!(s.stepper.is_none());
@@ -805,7 +811,7 @@ mod tests {
         let mut s = Session::new();
         s.open_example(1);
         let req = s.start_planning(Planner::Page).unwrap();
-        s.finish_planning(&request::plan(&req, &clock(), &mut |_, _| {}));
+        s.finish_planning(&request::plan(&req, clock, &mut |_, _| {}));
         let steps = s.stepper.as_ref().unwrap().steps.clone();
         s.start_planning(Planner::Server).unwrap();
         assert!(s.stepper.is_some(), "shown while planning again");
@@ -844,7 +850,7 @@ mod tests {
         assert!(s.start_planning(Planner::Page).is_err(), "empty design");
         s.design.add([0, 0, 3]);
         let req = s.start_planning(Planner::Page).unwrap();
-        s.finish_planning(&request::plan(&req, &clock(), &mut |_, _| {}));
+        s.finish_planning(&request::plan(&req, clock, &mut |_, _| {}));
         let Status::Failed(why) = &s.status else {
             panic!("{:?}", s.status)
         };

@@ -278,13 +278,18 @@ impl Drop for WorkerPlan {
     }
 }
 
+/// Seconds since the worker started, by its own clock (a plain function: the
+/// planner's stability analysis asks it inside its simplex).
+fn worker_now_s() -> f64 {
+    let scope: web_sys::DedicatedWorkerGlobalScope = js_sys::global().unchecked_into();
+    scope.performance().map_or(0.0, |p| p.now()) / 1e3
+}
+
 /// The worker's entry: plans `request` and posts progress and the answer
 /// back to the page (`worker.js` calls it).
 #[wasm_bindgen]
 pub fn plan_in_worker(request: String) {
     let scope: web_sys::DedicatedWorkerGlobalScope = js_sys::global().unchecked_into();
-    let clock = scope.performance();
-    let now = move || clock.as_ref().map_or(0.0, |p| p.now()) / 1e3;
     let post = |v: &JsValue| {
         let _ = scope.post_message(v);
     };
@@ -298,7 +303,7 @@ pub fn plan_in_worker(request: String) {
             post(&o);
         }
     };
-    let answer = crate::request::plan(&request, &now, &mut progress);
+    let answer = crate::request::plan(&request, worker_now_s, &mut progress);
     let o = js_sys::Object::new();
     let _ = js_sys::Reflect::set(&o, &"answer".into(), &answer.into());
     post(&o);

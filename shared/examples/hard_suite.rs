@@ -30,6 +30,11 @@ impl Budget for Deadline {
     fn exhausted(&mut self) -> bool {
         Instant::now() >= self.0
     }
+
+    fn interrupt(&self) -> brickplan_shared::stability::Interrupt {
+        let deadline = self.0;
+        brickplan_shared::stability::Interrupt::when(move || Instant::now() >= deadline)
+    }
 }
 
 fn main() {

@@ -120,6 +120,7 @@ pub fn replay(
     analyzer: &Analyzer,
     budget: &mut dyn Budget,
 ) -> Replay {
+    let analyzer = &analyzer.interrupted_by(budget.interrupt());
     let mut state = start_state(model, library);
     let mut faults: Vec<StepFault> = Vec::new();
     let mut failed = vec![false; model.plan.steps.len()];
@@ -134,6 +135,13 @@ pub fn replay(
         // plate, so a floating brick is named as such), then S and U.
         let verdict = check_cheap(&state, p, mask.cheap_stage())
             .and_then(|()| check_costly(&mut state, p, mask, analyzer, None));
+        if verdict.as_ref().is_err_and(Rejection::cut_short) {
+            // No verdict for this brick: the replay got this far.
+            return Replay {
+                faults,
+                replayed: i,
+            };
+        }
         match verdict {
             Ok(_) => {
                 state.apply(*p);
@@ -243,7 +251,7 @@ pub fn propose(
     budget: &mut dyn Budget,
 ) -> Result<Proposal, ReorderError> {
     let start = start_state(model, library);
-    finished_model(&start, &model.plan.steps, mask, analyzer)?;
+    finished_model(&start, &model.plan.steps, mask, analyzer, budget)?;
     let order = reorder(&start, &model.plan.steps, mask, analyzer, budget)?;
     let steps: Vec<_> = order.iter().map(|&i| model.plan.steps[i]).collect();
     let check = check_plan(start, &steps, mask, analyzer);
@@ -300,6 +308,7 @@ fn finished_model(
     bricks: &[crate::placement::Placement],
     mask: Mask,
     analyzer: &Analyzer,
+    budget: &mut dyn Budget,
 ) -> Result<(), ReorderError> {
     if !mask.needs_path_to_plate() {
         return Ok(());
@@ -312,7 +321,13 @@ fn finished_model(
         return Err(ReorderError::Floating { brick });
     }
     if mask.runs_stability() {
-        let a = analyzer.analyse(&state.assembly);
+        // One cold analysis of the whole model, under the budget.
+        let a = analyzer
+            .interrupted_by(budget.interrupt())
+            .analyse(&state.assembly);
+        if a.interrupted() {
+            return Err(ReorderError::TimeLimit { best: 0, nodes: 0 });
+        }
         if !a.passes() {
             let (brick, score) = a.weakest().unwrap_or((0, 1.0));
             return Err(ReorderError::Unstable { brick, score });

@@ -180,6 +180,7 @@ impl BuildState {
             self.forces = Some(Box::new(m));
         }
         let f = self.forces.as_mut().expect("made above");
+        f.set_interrupt(analyzer.interrupt.clone());
         f.analyse_around(&self.assembly, b)
     }
 }

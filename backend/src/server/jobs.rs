@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 
 use brickplan_shared::format::doc::{CurvePointDoc, JobEvent, JobProgress, JobStatus};
 use brickplan_shared::plan::Budget;
+use brickplan_shared::stability::Interrupt;
 use serde_json::Value;
 use tokio::sync::{watch, OwnedSemaphorePermit, Semaphore};
 
@@ -283,6 +284,16 @@ impl Budget for SolveBudget {
                 v.steps = steps;
             });
         }
+    }
+
+    fn interrupt(&self) -> Interrupt {
+        let deadline = self.deadline;
+        let job = self.job.clone();
+        Interrupt::when(move || {
+            job.as_ref()
+                .is_some_and(|j| j.cancel.load(Ordering::Relaxed))
+                || Instant::now() >= deadline
+        })
     }
 }
 

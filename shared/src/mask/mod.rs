@@ -314,6 +314,20 @@ impl Rejection {
             Rejection::Robot { .. } => Constraint::Robot,
         }
     }
+
+    /// Whether this is no verdict at all: the time limit cut a stability
+    /// analysis (S, or U's press) short (see [`crate::stability::Interrupt`]).
+    pub fn cut_short(&self) -> bool {
+        matches!(
+            self,
+            Rejection::Stability {
+                failure: Some(crate::stability::Failure::TimeLimit),
+                ..
+            } | Rejection::Robot {
+                fault: robot::RobotFault::TimeLimit
+            }
+        )
+    }
 }
 
 impl fmt::Display for Rejection {

@@ -47,6 +47,8 @@ pub enum RobotFault {
         /// The weakest real brick's score under the press.
         score: f64,
     },
+    /// The time limit cut an analysis of the press short: no verdict.
+    TimeLimit,
 }
 
 impl fmt::Display for RobotFault {
@@ -58,6 +60,9 @@ impl fmt::Display for RobotFault {
                 "the press from the {} breaks the structure (weakest brick scores {score:.4}) and no support position holds it",
                 grasp.name()
             ),
+            RobotFault::TimeLimit => {
+                write!(f, "the time limit cut the analysis of the press short")
+            }
         }
     }
 }
@@ -134,15 +139,16 @@ impl Scratch {
 
     /// Adds the virtual bricks (placement, mass), analyses `p`'s component,
     /// takes them back, and returns the largest score of a real brick (1 when
-    /// a virtual brick does not fit or the solver fails).
+    /// a virtual brick does not fit or the solver fails; `None` when the
+    /// analyzer's interrupt cut the analysis short).
     fn worst_real_score(
         &mut self,
         library: &Library,
         virtuals: &[(Placement, f64)],
         analyzer: &Analyzer,
-    ) -> f64 {
+    ) -> Option<f64> {
         let Some(new) = self.new else {
-            return 1.0;
+            return Some(1.0);
         };
         let real = self.asm.len();
         let mut fits = true;
@@ -157,18 +163,22 @@ impl Scratch {
         }
         let worst = if fits {
             let a = analyzer.analyse_component(&self.asm, component_of(&self.asm, new));
-            if a.converged {
-                a.bricks
-                    .iter()
-                    .zip(&a.scores)
-                    .filter(|(&b, _)| b < real)
-                    .map(|(_, &s)| s)
-                    .fold(0.0, f64::max)
+            if a.interrupted() {
+                None
+            } else if a.converged {
+                Some(
+                    a.bricks
+                        .iter()
+                        .zip(&a.scores)
+                        .filter(|(&b, _)| b < real)
+                        .map(|(_, &s)| s)
+                        .fold(0.0, f64::max),
+                )
             } else {
-                1.0
+                Some(1.0)
             }
         } else {
-            1.0
+            Some(1.0)
         };
         while self.asm.len() > real {
             self.asm.pop();
@@ -203,7 +213,12 @@ pub fn check(
             z: press_z as u32,
             ..*p
         };
-        let score = scratch.worst_real_score(&state.library, &[(press, kg)], analyzer);
+        let cut = || Rejection::Robot {
+            fault: RobotFault::TimeLimit,
+        };
+        let score = scratch
+            .worst_real_score(&state.library, &[(press, kg)], analyzer)
+            .ok_or_else(cut)?;
         if score <= TIE_THRESHOLD {
             return Ok(Manipulation {
                 grasp,
@@ -214,8 +229,9 @@ pub fn check(
             first_break = Some(RobotFault::Breaks { grasp, score });
         }
         for s in support_candidates(state, p, grasp, gripper) {
-            let score =
-                scratch.worst_real_score(&state.library, &[(press, kg), (s, -kg)], analyzer);
+            let score = scratch
+                .worst_real_score(&state.library, &[(press, kg), (s, -kg)], analyzer)
+                .ok_or_else(cut)?;
             if score <= TIE_THRESHOLD {
                 return Ok(Manipulation {
                     grasp,

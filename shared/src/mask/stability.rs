@@ -137,6 +137,11 @@ impl StabilityCache {
         } else {
             self.misses += 1;
             let a = state.analyse_around(new, analyzer);
+            if a.interrupted() {
+                // No verdict to remember.
+                state.undo();
+                return verdict(a, new);
+            }
             let scores = keyed
                 .iter()
                 .map(|&(_, b)| {
@@ -200,5 +205,27 @@ mod tests {
             }
         }
         assert_eq!((cache.hits, cache.misses), (2, 2));
+    }
+    #[test]
+    fn an_analysis_cut_short_is_not_remembered() {
+        let lib = Library::standard();
+        let d = Dims::new(6, 2, 3).unwrap();
+        let cells: Vec<_> = (0..6)
+            .flat_map(|x| (0..2).flat_map(move |y| (0..3).map(move |z| [x, y, z])))
+            .collect();
+        let shape = Shape::new("s", d, &cells).unwrap();
+        let mut state = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 60);
+        let k11 = lib.index_of(10).unwrap();
+        state.apply(Placement::new(&lib, k11, 0, 0, 0, 0));
+        let good = Placement::new(&lib, k11, 0, 0, 1, 0);
+        let mut cache = StabilityCache::new();
+        let stopped = Analyzer::new().interrupted_by(crate::stability::Interrupt::when(|| true));
+        let cut = cache.check(&mut state, &good, &stopped).unwrap_err();
+        assert!(cut.cut_short(), "{cut:?}");
+        // Asked again without the limit: analysed (a miss), and it passes.
+        assert!(cache.check(&mut state, &good, &Analyzer::new()).is_ok());
+        assert_eq!((cache.hits, cache.misses), (0, 2));
+        assert!(cache.check(&mut state, &good, &Analyzer::new()).is_ok());
+        assert_eq!((cache.hits, cache.misses), (1, 2));
     }
 }

@@ -114,10 +114,13 @@ impl Planner for MctsPlanner {
         budget: &mut dyn Budget,
     ) -> Result<PlanOutcome, PlanError> {
         let mut state = start;
+        // The tree's analyses stop with the budget; the replay of a plan
+        // found runs to its end.
+        let analyzer = self.analyzer.interrupted_by(budget.interrupt());
         let mut tree = Tree {
             nodes: vec![Node::new(None)],
             mask: self.mask,
-            analyzer: &self.analyzer,
+            analyzer: &analyzer,
             rng: Rng::new(self.seed),
             lookahead: self.max_lookahead,
             exploration: self.exploration,

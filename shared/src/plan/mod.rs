@@ -15,6 +15,7 @@ use std::fmt;
 use crate::env::BuildState;
 use crate::grid::Cell;
 use crate::placement::Placement;
+use crate::stability::Interrupt;
 
 /// Decides when a search must stop.
 pub trait Budget {
@@ -38,6 +39,14 @@ pub trait Budget {
     /// shares.
     fn decision_spent(&mut self) -> bool {
         false
+    }
+
+    /// The same limit as a test the stability analysis asks inside its
+    /// simplex (every few pivots), so that one long LP cannot overrun it: it
+    /// answers true once [`Budget::exhausted`] would. None by default (a
+    /// budget of nodes counts no pivots).
+    fn interrupt(&self) -> Interrupt {
+        Interrupt::never()
     }
 }
 

@@ -89,6 +89,8 @@ pub fn reorder(
     budget: &mut dyn Budget,
 ) -> Result<Vec<usize>, ReorderError> {
     let n = bricks.len();
+    // Each node tries every brick left: the analyses stop with the budget.
+    let analyzer = &analyzer.interrupted_by(budget.interrupt());
     let mut state = start.clone();
     let mut left: BTreeSet<usize> = (0..n).collect();
     let mut order: Vec<usize> = Vec::with_capacity(n);

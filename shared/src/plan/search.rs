@@ -131,10 +131,13 @@ impl Planner for SearchPlanner {
         // optimal force distributions make a brick's score depend on the
         // path the simplex took, never the verdict.
         let replay = self.mask.runs_stability().then(|| start.clone());
+        // The search's analyses stop with the budget; the replay of a plan
+        // found runs to its end.
+        let analyzer = self.analyzer.interrupted_by(budget.interrupt());
         let mut s = Search {
             state: start,
             mask: self.mask,
-            analyzer: &self.analyzer,
+            analyzer: &analyzer,
             prior: self.prior.as_deref(),
             budget,
             seed: self.seed,
