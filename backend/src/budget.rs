@@ -3,8 +3,16 @@
 
 use std::time::{Duration, Instant};
 
+use brickplan_shared::limits;
 use brickplan_shared::plan::Budget;
-use brickplan_shared::stability::Interrupt;
+use brickplan_shared::stability::{Analyzer, Interrupt};
+
+/// `analyzer`, interrupted [`limits::EXPLAIN_SECONDS`] from now: what a
+/// planner that gave up may spend explaining why.
+pub fn explaining(analyzer: &Analyzer) -> Analyzer {
+    let c = Clock::new(Duration::from_secs_f64(limits::EXPLAIN_SECONDS), None);
+    analyzer.interrupted_by(c.interrupt())
+}
 
 /// A deadline, optionally ticking a progress spinner: the best partial
 /// build's voxels and steps, the search nodes, the time.

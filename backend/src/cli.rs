@@ -18,7 +18,7 @@ use brickplan_shared::plan::PlannerKind;
 use brickplan_shared::stability::Analyzer;
 use clap::{Args, Parser, Subcommand};
 
-use crate::budget::Clock;
+use crate::budget::{explaining, Clock};
 use crate::eval::{self as evaluation, EvalConfig};
 use crate::io::{self, InputError};
 use crate::ops;
@@ -601,7 +601,12 @@ fn plan(a: PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, Ve
             if let Some(b) = clock.bar() {
                 b.set_message("explaining");
             }
-            let why = why_no_plan(&no.start, &no.error, a.common.mask, &Analyzer::new());
+            let why = why_no_plan(
+                &no.start,
+                &no.error,
+                a.common.mask,
+                &explaining(&Analyzer::new()),
+            );
             if let Some(b) = clock.bar() {
                 b.finish_and_clear();
             }

@@ -33,7 +33,7 @@ use serde_json::{json, Value};
 
 use brickplan_shared::limits;
 
-use crate::budget::Clock;
+use crate::budget::{explaining, Clock};
 use crate::io::{self, InputError};
 
 /// A benchmark set: a folder of shape files.
@@ -351,7 +351,7 @@ fn run_one(
     let ms = started.elapsed().as_secs_f64() * 1e3;
     let (status, steps, step_scores, manipulations) = match outcome {
         Err(e) => (
-            Status::NoPlan(why_no_plan(&state, &e, mask, analyzer)),
+            Status::NoPlan(why_no_plan(&state, &e, mask, &explaining(analyzer))),
             Vec::new(),
             Vec::new(),
             Vec::new(),

@@ -1321,3 +1321,42 @@ fn audit_exits_0_for_a_valid_order_and_1_with_a_proposal_that_checks() {
     );
     assert_bad_input(&run(&["audit", "/nonexistent.ldr"]), "cannot read");
 }
+
+/// Runs `args` and returns how it ended and the seconds it took.
+fn timed(args: &[&str]) -> (Output, f64) {
+    let t = std::time::Instant::now();
+    let o = run(args);
+    (o, t.elapsed().as_secs_f64())
+}
+
+#[test]
+fn every_verb_keeps_its_time_limit_on_slow_inputs() {
+    // A timed check with a generous margin (the limit plus 3 s, where the
+    // answer comes at the limit plus about 0.5 s), not a speed claim: these
+    // inputs overran their limits by seconds to minutes when the budget was
+    // asked only between bricks and the explanation ran unbounded.
+    let margin = 3.0;
+    // The 253-brick tower: every check re-solves a tall column.
+    let tower = assets().join("benchmarks/large/tower.json");
+    let (o, secs) = timed(&["plan", tower.to_str().unwrap(), "--time-limit", "1"]);
+    exits(&o, 1);
+    assert!(stderr(&o).contains("time limit"), "{}", stderr(&o));
+    assert!(secs < 1.0 + margin, "plan took {secs:.2} s");
+    // A pyramid listed top-down: its proposal's every node tries every
+    // brick left.
+    let (o, secs) = timed(&[
+        "audit",
+        &ldraw("pyramid-top-down.ldr"),
+        "--time-limit",
+        "1",
+        "--json",
+    ]);
+    exits(&o, 1);
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(doc["valid"], false, "{doc}");
+    assert!(
+        doc["no_proposal"].as_str().unwrap().contains("time limit"),
+        "{doc}"
+    );
+    assert!(secs < 1.0 + margin, "audit took {secs:.2} s");
+}

@@ -83,6 +83,13 @@ impl Budget for Clock<'_> {
     }
 }
 
+/// The analyzer a failed plan explains itself with: interrupted
+/// [`brickplan_shared::limits::EXPLAIN_SECONDS`] from now.
+fn explaining(now: fn() -> f64) -> Analyzer {
+    let until = now() + brickplan_shared::limits::EXPLAIN_SECONDS;
+    Analyzer::new().interrupted_by(Interrupt::when(move || now() >= until))
+}
+
 fn plan_inner(
     request: &str,
     now: fn() -> f64,
@@ -131,7 +138,7 @@ fn plan_inner(
         )),
         Err(e) => Err((
             "no plan".to_string(),
-            why_no_plan(&state, &e, mask, &Analyzer::new()),
+            why_no_plan(&state, &e, mask, &explaining(now)),
         )),
     }
 }

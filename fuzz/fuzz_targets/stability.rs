@@ -2,9 +2,11 @@
 //! bricks (kind, position, orientation) in a 6×6×6 workspace, one at a
 //! time; after each, the build state's warm model and a cold analysis of
 //! the new brick's component give every brick a score in [0, 1] and the
-//! same verdict.
+//! same verdict; and the finished structure, listed reversed and in an
+//! order the bytes pick, gets the same verdict as listed.
 #![no_main]
 use brickplan_shared::brick::{Inventory, Library};
+use brickplan_shared::assembly::Assembly;
 use brickplan_shared::env::BuildState;
 use brickplan_shared::grid::{Dims, Shape};
 use brickplan_shared::placement::Placement;
@@ -58,6 +60,32 @@ fuzz_target!(|data: &[u8]| {
             "brick {b}: warm {:?} cold {:?} ({placed:?})",
             warm.scores,
             cold.scores
+        );
+    }
+    // The same bricks in other listing orders: reversed, and rotated by an
+    // amount the bytes choose with every other brick swapped.
+    let asm = &state.assembly;
+    let n = asm.len();
+    let as_listed = analyzer.analyse(asm);
+    let turn = usize::from(data[0]) % n;
+    let mut picked: Vec<usize> = (0..n).map(|i| (i + turn) % n).collect();
+    for pair in picked.chunks_exact_mut(2) {
+        pair.swap(0, 1);
+    }
+    for order in [(0..n).rev().collect::<Vec<_>>(), picked] {
+        let mut other = Assembly::new(asm.dims());
+        for &b in &order {
+            let Ok(_) = other.place(&library, asm.bricks()[b].placement) else {
+                panic!("the same bricks fit in any order: {order:?}");
+            };
+        }
+        let a = analyzer.analyse(&other);
+        assert_eq!(
+            (a.converged, a.passes()),
+            (as_listed.converged, as_listed.passes()),
+            "order {order:?}: {:?} vs as listed {:?} ({placed:?})",
+            a.scores,
+            as_listed.scores
         );
     }
 });

@@ -4,6 +4,11 @@
 //! large set's witness plans (the solid block and the castle).
 //!
 //! - `cold`: one analysis from nothing (a fresh model, every brick, one solve);
+//! - `cold, reversed` and `cold, shuffled`: the same structure listed the
+//!   other way round (top-down for a plan built bottom-up) and in a seeded
+//!   random order: the cold analysis must not depend on the listing (a
+//!   structure from a file or a request comes in any order). The 204-brick
+//!   pyramid top of `assets/reference/orders` is the case that found it.
 //! - `recheck`: the mask's case, the model of every brick but the last
 //!   already optimal, then the last brick added and its component analysed
 //!   (the warm-started path every planner and `check` take);
@@ -17,6 +22,7 @@ use brickplan_shared::brick::Library;
 use brickplan_shared::format::library::read_library;
 use brickplan_shared::format::parse;
 use brickplan_shared::format::plan::{read_plan, structure_assembly};
+use brickplan_shared::rng::Rng;
 use brickplan_shared::stability::{Analyzer, ForceModel};
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 
@@ -27,9 +33,7 @@ fn read(path: &str) -> serde_json::Value {
 
 /// A StableLego dataset object as its own library describes it.
 fn object(n: u32) -> Assembly {
-    let lib = read_library(&read("reference/stablelego_lego_library.json"))
-        .unwrap()
-        .library;
+    let lib = object_library();
     let plan = read_plan(
         &read(&format!("reference/stablelego_object_{n}.layout.json")),
         &lib,
@@ -56,6 +60,29 @@ fn witness(name: &str, bricks: usize) -> Assembly {
     structure_assembly(&plan, &lib).unwrap()
 }
 
+/// The pyramid top of `assets/reference/orders` (204 2×4 bricks, bottom-up).
+fn pyramid_top() -> Assembly {
+    let lib = Library::standard();
+    let plan = read_plan(&read("reference/orders/top8_fwd.plan.json"), &lib).unwrap();
+    structure_assembly(&plan, &lib).unwrap()
+}
+
+/// The bricks of `asm` (placed from `lib`) listed in `order`.
+fn relisted(lib: &Library, asm: &Assembly, order: &[usize]) -> Assembly {
+    let mut out = Assembly::new(asm.dims());
+    for &b in order {
+        out.place(lib, asm.bricks()[b].placement).unwrap();
+    }
+    out
+}
+
+/// StableLego's library (the dataset objects' bricks).
+fn object_library() -> Library {
+    read_library(&read("reference/stablelego_lego_library.json"))
+        .unwrap()
+        .library
+}
+
 /// An undoable model of the assembly's first `n` bricks, optimal.
 fn model_of(asm: &Assembly, n: usize) -> ForceModel {
     let mut m = ForceModel::new(Analyzer::new().constants, true);
@@ -70,6 +97,7 @@ fn model_of(asm: &Assembly, n: usize) -> ForceModel {
 
 fn bench(c: &mut Criterion) {
     let analyzer = Analyzer::new();
+    orders(c, &analyzer);
     let cases = [
         ("object_3".to_string(), object(3)),
         ("object_4".to_string(), object(4)),
@@ -128,6 +156,34 @@ fn bench(c: &mut Criterion) {
                 )
             })
         });
+        g.finish();
+    }
+}
+
+/// The cold analysis of one structure in three listing orders.
+fn orders(c: &mut Criterion, analyzer: &Analyzer) {
+    let standard = Library::standard();
+    let cases = [
+        ("object_3", object_library(), object(3)),
+        ("pyramid top", standard.clone(), pyramid_top()),
+        ("block[..200]", standard, prefix("block", 200)),
+    ];
+    for (name, lib, asm) in &cases {
+        let n = asm.len();
+        let mut shuffled: Vec<usize> = (0..n).collect();
+        Rng::new(7).shuffle(&mut shuffled);
+        let reversed: Vec<usize> = (0..n).rev().collect();
+        let listings = [
+            ("as listed", asm.clone()),
+            ("reversed", relisted(lib, asm, &reversed)),
+            ("shuffled", relisted(lib, asm, &shuffled)),
+        ];
+        let mut g = c.benchmark_group(format!("{name} ({n} bricks), cold"));
+        for (order, a) in &listings {
+            g.bench_function(*order, |b| {
+                b.iter(|| analyzer.analyse(std::hint::black_box(a)))
+            });
+        }
         g.finish();
     }
 }

@@ -27,6 +27,11 @@ pub const STRUCTURE_BRICKS_MAX: usize = 8192;
 /// times over is refused before it costs unbounded time.
 pub const LDRAW_LINES_MAX: usize = 1_000_000;
 
+/// Seconds a planner that gave up may spend explaining why
+/// ([`crate::plan::explain::why_no_plan`]): its analyses are interrupted
+/// then, so an answer comes within its time limit and this.
+pub const EXPLAIN_SECONDS: f64 = 0.5;
+
 /// A lower bound on the steps that cover `cells` voxels with `inventory`:
 /// the largest bricks first, as if every stud could be used. `usize::MAX`
 /// when the inventory holds fewer studs than that.

@@ -101,6 +101,8 @@ pub fn blocker(
             };
             match r {
                 Ok(()) => continue 'voxels,
+                // The analyzer's time ran out: nothing more is known.
+                Err(r) if r.cut_short() => break 'voxels,
                 Err(r) => rejections.push((p, r)),
             }
         }
@@ -126,7 +128,9 @@ pub const EXPLAIN_CHECKS: usize = 200;
 /// The planner's error in words, followed for a time limit (or a stuck
 /// policy) by the voxel its deepest partial build is stuck at for good, when
 /// there is one (`start` is the state the planner began from; the partial
-/// build is replayed on a copy).
+/// build is replayed on a copy). The edge gives `analyzer` an interrupt
+/// [`crate::limits::EXPLAIN_SECONDS`] away, so the explanation cannot
+/// outlast the planner by more.
 pub fn why_no_plan(start: &BuildState, err: &PlanError, mask: Mask, analyzer: &Analyzer) -> String {
     let best_partial = match err {
         PlanError::TimeLimit { best_partial, .. } => best_partial,

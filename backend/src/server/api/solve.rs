@@ -2,6 +2,7 @@
 
 use super::jobs::submit;
 use super::*;
+use crate::budget::explaining;
 
 /// The resource's routes (under `/api/v1`).
 pub fn router() -> Router<Arc<AppState>> {
@@ -163,7 +164,7 @@ fn no_plan(e: &PlanError, start: &BuildState, mask: Mask) -> NoPlanBody {
         error: "no plan".into(),
         detail: NoPlanDetail {
             kind,
-            reason: why_no_plan(start, e, mask, &Analyzer::new()),
+            reason: why_no_plan(start, e, mask, &explaining(&Analyzer::new())),
             best_covered,
             target,
             limits,
