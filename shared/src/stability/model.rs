@@ -26,6 +26,8 @@
 //! The LP decomposes into the connected components of the contact graph (the
 //! plate is not a node); an analysis reads the component of one brick.
 
+use std::collections::HashSet;
+
 use super::lu::NONE;
 use super::simplex::{Mark, Simplex, Status};
 use super::{Analysis, Failure, Interrupt, CAPACITY_TOLERANCE, RESIDUAL_TOLERANCE, TIE_THRESHOLD};
@@ -165,11 +167,11 @@ pub struct ForceModel {
     spec: bool,
     /// Optimisations run (materialisations, re-solves and the ties rule's phases).
     pub lp_solves: u64,
-    /// During a cold start only: per local brick, the contact points under
-    /// it and the knob presses of one of its own studs, whichever of the two
-    /// bricks of a connection was listed first (the whole structure's crash
-    /// must not depend on the listing order).
-    bottoms: Option<Vec<Support>>,
+    /// During a cold start only: per local brick, every contact point
+    /// (under it and on top of it) and the knob presses of each of its
+    /// studs, whichever of the two bricks of a connection was listed first
+    /// (the whole structure's crash must not depend on the listing order).
+    cold: Option<Vec<ColdSupport>>,
     /// Asked inside the simplex.
     interrupt: Interrupt,
 }
@@ -211,7 +213,7 @@ impl ForceModel {
             optimal: true,
             spec: false,
             lp_solves: 0,
-            bottoms: None,
+            cold: None,
             interrupt: Interrupt::never(),
         }
     }
@@ -328,12 +330,12 @@ impl ForceModel {
         let mut ok = Settled::Optimal;
         if !each && self.bricks.is_empty() && !pending.is_empty() {
             // A cold start: every brick at once, then one physical basis.
-            self.bottoms = Some(Vec::with_capacity(pending.len()));
+            self.cold = Some(Vec::with_capacity(pending.len()));
             for &b in &pending {
                 self.materialize(asm, b as usize, false);
             }
             self.global_crash();
-            self.bottoms = None;
+            self.cold = None;
             self.optimal = false;
         }
         for &b in &pending {
@@ -437,8 +439,8 @@ impl ForceModel {
             optimal_before: self.optimal,
             placement: pb.placement,
         });
-        if let Some(bottoms) = self.bottoms.as_mut() {
-            bottoms.push(Support::default());
+        if let Some(cold) = self.cold.as_mut() {
+            cold.push(ColdSupport::default());
         }
 
         // Knob connections: studs of b on the plate or on bricks below, and
@@ -501,19 +503,152 @@ impl ForceModel {
         }
     }
 
-    /// The physical start for a whole structure: loads distributed top-down,
-    /// each brick's weight and what rests on it carried by a triangle of its
-    /// supports around their centre of pressure (as [`ForceModel::crash`]
-    /// does for one brick), and the resulting basis installed and factorised
-    /// once. A brick no triangle carries keeps its load in its residuals
-    /// (the simplex then finds the drags that hold it).
+    /// The physical start for a whole structure: every brick's weight and
+    /// what loads it carried by a triangle of its contacts around their
+    /// centre of pressure (as [`ForceModel::crash`] does for one brick), and
+    /// the resulting basis installed and factorised once. A brick that rests
+    /// on something is carried by the contacts under it; one that rests on
+    /// nothing hangs from the contacts on top of it, and nothing rests on a
+    /// brick that hangs while it can rest on something else. The bricks are
+    /// taken in the order the load flows (a brick before those that carry
+    /// it; the highest first among those ready), so each brick's load is
+    /// known when it is reached, whatever the listing order. A brick no
+    /// triangle carries keeps its load in its residuals (the simplex then
+    /// finds the drags that hold it).
     fn global_crash(&mut self) {
-        let mut order: Vec<u32> = (0..self.bricks.len() as u32).collect();
-        order.sort_by_key(|&l| std::cmp::Reverse(self.bricks[l as usize].z));
-        // Per brick: the downward point loads from the bricks resting on it.
-        let mut loads: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); self.bricks.len()];
-        let mut basis = self.lp.basis().to_vec();
-        let bottoms = self.bottoms.take().unwrap_or_default();
+        let n = self.bricks.len();
+        let cold = self.cold.take().unwrap_or_default();
+        // A brick rests on something when a chain of bricks, each on the
+        // one below, leads from it down to the plate; every other brick
+        // hangs (from the bricks on top of it).
+        let mut hangs = vec![true; n];
+        let mut found: Vec<u32> = Vec::new();
+        for (l, c) in cold.iter().enumerate() {
+            if c.points.iter().any(|p| !p.drag_is_up && p.other == NONE) {
+                hangs[l] = false;
+                found.push(l as u32);
+            }
+        }
+        while let Some(g) = found.pop() {
+            for p in &cold[g as usize].points {
+                if p.drag_is_up && hangs[p.other as usize] {
+                    hangs[p.other as usize] = false;
+                    found.push(p.other);
+                }
+            }
+        }
+        // Every other brick: its distance (in contacts, up or down) from the
+        // resting ones.
+        let mut reach = vec![u32::MAX; n];
+        let mut queue = std::collections::VecDeque::new();
+        for l in 0..n {
+            if !hangs[l] {
+                reach[l] = 0;
+                queue.push_back(l as u32);
+            }
+        }
+        while let Some(g) = queue.pop_front() {
+            for p in &cold[g as usize].points {
+                if p.other != NONE && reach[p.other as usize] == u32::MAX {
+                    reach[p.other as usize] = reach[g as usize] + 1;
+                    queue.push_back(p.other);
+                }
+            }
+        }
+        // Whether brick `l` may pass load to `other` (`NONE`: the plate):
+        // a resting brick to the plate or to resting bricks under it, any
+        // other brick to bricks nearer the resting ones. Loads then flow
+        // down among resting bricks and towards them from the others, so
+        // they never come round to where they started.
+        let carried_by = |l: usize, p: &ContactPoint| {
+            if hangs[l] {
+                p.other != NONE && reach[p.other as usize] < reach[l]
+            } else {
+                !p.drag_is_up && (p.other == NONE || !hangs[p.other as usize])
+            }
+        };
+        let carriers: Vec<Support> = cold
+            .iter()
+            .enumerate()
+            .map(|(l, c)| Support {
+                points: c
+                    .points
+                    .iter()
+                    .filter(|p| carried_by(l, p))
+                    .copied()
+                    .collect(),
+                presses: None,
+            })
+            .collect();
+        // Presses: one stud's, joining the brick to one that carries it (or
+        // the plate). The columns of two studs that join the same two
+        // bricks are parallel; a pair is picked only by the brick further
+        // from the plate along the load's flow, so never twice.
+        let presses: Vec<Option<(u32, u32)>> = cold
+            .iter()
+            .enumerate()
+            .map(|(l, c)| {
+                let l = l as u32;
+                c.presses
+                    .iter()
+                    .find(|&&(_, _, (upper, lower))| {
+                        let other = if upper == l { lower } else { upper };
+                        if hangs[l as usize] {
+                            other != NONE && reach[other as usize] < reach[l as usize]
+                        } else {
+                            upper == l && (lower == NONE || !hangs[lower as usize])
+                        }
+                    })
+                    .map(|&(x, y, _)| (x, y))
+            })
+            .collect();
+        // Load order: a brick once every brick it carries is done.
+        let mut waiting = vec![0usize; n];
+        let mut next: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for (l, sup) in carriers.iter().enumerate() {
+            for p in &sup.points {
+                if p.other != NONE && !next[l].contains(&p.other) {
+                    next[l].push(p.other);
+                    waiting[p.other as usize] += 1;
+                }
+            }
+        }
+        let key = |l: u32| (self.bricks[l as usize].z, std::cmp::Reverse(l));
+        let mut ready: std::collections::BinaryHeap<_> = (0..n as u32)
+            .filter(|&l| waiting[l as usize] == 0)
+            .map(|l| (key(l), l))
+            .collect();
+        let mut done = vec![false; n];
+        let mut order = Vec::with_capacity(n);
+        while order.len() < n {
+            let l = match ready.pop() {
+                Some((_, l)) if !done[l as usize] => l,
+                Some(_) => continue,
+                // A cycle (bricks that only hang from each other): the
+                // highest brick left goes first.
+                None => (0..n as u32)
+                    .filter(|&l| !done[l as usize])
+                    .max_by_key(|&l| key(l))
+                    .expect("a brick is left"),
+            };
+            done[l as usize] = true;
+            order.push(l);
+            for &o in &next[l as usize] {
+                let w = &mut waiting[o as usize];
+                *w = w.saturating_sub(1);
+                if *w == 0 && !done[o as usize] {
+                    ready.push((key(o), o));
+                }
+            }
+        }
+        // Per brick: the downward point loads from the bricks it carries.
+        let mut loads: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); n];
+        let units = self.lp.basis().to_vec();
+        let mut basis = units.clone();
+        let mut used: HashSet<u32> = HashSet::new();
+        // Per brick whose max-drag column the crash makes basic: its row and
+        // the drag that put it there (the largest wins).
+        let mut max_at: Vec<Option<(u32, f64)>> = vec![None; n];
         for &l in &order {
             let br = &self.bricks[l as usize];
             let (cx, cy) = br.centre;
@@ -525,26 +660,41 @@ impl ForceModel {
                 my += py * f;
             }
             let row0 = br.row0;
-            // Top-down, a brick's own load is known before the bricks below
-            // it are reached, but not what it hangs from: bottom points only.
-            let bottom = &bottoms[l as usize];
+            let sup = Support {
+                presses: presses[l as usize],
+                ..carriers[l as usize].clone()
+            };
             let carried = if total.abs() > 1e-12 {
-                bottom.crash((mx / total, my / total), total, true)
+                sup.crash((mx / total, my / total), total, false)
             } else {
                 None
             };
+            // A column another brick's crash made basic (a contact both
+            // bricks lean on) cannot be basic twice.
+            let carried = carried.filter(|c| c.cols.iter().all(|j| !used.contains(j)));
             if let Some(c) = carried {
+                used.extend(c.cols);
                 basis[(row0 + FX) as usize] = c.presses.0;
                 basis[(row0 + FY) as usize] = c.presses.1;
                 for k in 0..3 {
                     basis[(row0 + FZ) as usize + k] = c.cols[k];
-                    let p = bottom.points[c.points[k]];
+                    let p = sup.points[c.points[k]];
                     if p.other != NONE {
                         loads[p.other as usize].push((p.x, p.y, c.force[k]));
                     }
                 }
-                for &(_, r) in &c.drag_rows {
-                    basis[r as usize] = br.max_col;
+                for (owner, row, drag) in c.drags {
+                    let o = owner as usize;
+                    match max_at[o] {
+                        Some((_, d)) if d >= drag => {}
+                        before => {
+                            if let Some((r, _)) = before {
+                                basis[r as usize] = units[r as usize];
+                            }
+                            basis[row as usize] = self.bricks[o].max_col;
+                            max_at[o] = Some((row, drag));
+                        }
+                    }
                 }
             } else {
                 // Residuals carry the load: the sign of each balance's
@@ -585,7 +735,7 @@ impl ForceModel {
         // A brick whose drags the crash uses needs its max-drag column basic
         // (at its largest drag's row); one that has it basic already keeps
         // it, and the dual simplex repairs the drag rows if need be.
-        for &(owner, row) in &c.drag_rows {
+        for &(owner, row, _) in &c.drags {
             let m = self.bricks[owner as usize].max_col;
             if !self.lp.is_basic(m as usize) {
                 entering.push(m);
@@ -667,22 +817,16 @@ impl ForceModel {
                 owner: upper,
                 other: lower.unwrap_or(NONE),
             };
-            if let Some(b) = self.bottoms.as_mut() {
-                b[upper as usize].points.push(bottom);
+            if let Some(cold) = self.cold.as_mut() {
+                cold[upper as usize].points.push(bottom);
+                if let Some(lo) = lower {
+                    cold[lo as usize].points.push(bottom.seen_from_below());
+                }
             }
             if let Some((s, from_below)) = support.as_mut() {
                 s.points.push(if *from_below {
                     // The new brick is the lower one: the drag pulls it up.
-                    ContactPoint {
-                        x: px,
-                        y: py,
-                        up: fc,
-                        down: nc,
-                        drag_is_up: true,
-                        drag_row: row as u32,
-                        owner: upper,
-                        other: upper,
-                    }
+                    bottom.seen_from_below()
                 } else {
                     bottom
                 });
@@ -707,8 +851,12 @@ impl ForceModel {
         if let Some((s, _)) = support {
             s.presses.get_or_insert((pxc, pyc));
         }
-        if let Some(b) = self.bottoms.as_mut() {
-            b[upper as usize].presses.get_or_insert((pxc, pyc));
+        if let Some(cold) = self.cold.as_mut() {
+            let pair = (upper, lower.unwrap_or(NONE));
+            cold[upper as usize].presses.push((pxc, pyc, pair));
+            if let Some(lo) = lower {
+                cold[lo as usize].presses.push((pxc, pyc, pair));
+            }
         }
     }
 
@@ -747,6 +895,30 @@ struct ContactPoint {
     other: u32,
 }
 
+impl ContactPoint {
+    /// The same contact as a point on top of the lower brick (whose drag
+    /// pulls it up), for a point made as one under the upper brick.
+    fn seen_from_below(&self) -> ContactPoint {
+        ContactPoint {
+            up: self.down,
+            down: self.up,
+            drag_is_up: true,
+            other: self.owner,
+            ..*self
+        }
+    }
+}
+
+/// A brick's contact points and the knob presses of every stud it shares
+/// with the plate or another brick, for the whole structure's crash.
+#[derive(Debug, Clone, Default)]
+struct ColdSupport {
+    points: Vec<ContactPoint>,
+    /// The x and y press columns of a stud and the bricks it joins (upper,
+    /// lower or `NONE` for the plate).
+    presses: Vec<(u32, u32, (u32, u32))>,
+}
+
 /// A new brick's contact points and the knob presses of one of its studs,
 /// for the crash.
 #[derive(Debug, Clone, Default)]
@@ -765,9 +937,9 @@ struct Crash {
     cols: [u32; 3],
     /// Upward force on the brick per point.
     force: [f64; 3],
-    /// Per brick whose drags the crash uses: that brick and its largest
-    /// drag's row.
-    drag_rows: Vec<(u32, u32)>,
+    /// Per brick whose drags the crash uses: that brick, its largest drag's
+    /// row and that drag.
+    drags: Vec<(u32, u32, f64)>,
 }
 
 impl Support {
@@ -820,7 +992,7 @@ impl Support {
             points: tri,
             cols,
             force,
-            drag_rows: drags.iter().map(|d| (d.0, d.1)).collect(),
+            drags,
         })
     }
 }

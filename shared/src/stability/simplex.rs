@@ -876,6 +876,14 @@ impl Simplex {
             *p = NONE;
         }
         for (p, &c) in cols.iter().enumerate() {
+            // A column named twice is basic once: the later position gets
+            // its row's own unit column instead.
+            let c = if self.pos_of[c as usize] == NONE {
+                c
+            } else {
+                self.unit[p][0]
+            };
+            debug_assert_eq!(self.pos_of[c as usize], NONE, "unit column placed twice");
             self.basis[p] = c;
             self.pos_of[c as usize] = p as u32;
         }
@@ -891,10 +899,13 @@ impl Simplex {
             }
         }
         self.needs_refactor = true;
-        if !self.refactor() {
+        // A singular basis is repaired with unit columns (and may then be
+        // infeasible): the bookkeeping below is needed either way.
+        let repaired_feasible = self.refactor();
+        if self.needs_refactor {
             return false;
         }
-        let feasible = self.recompute();
+        let feasible = self.recompute() && repaired_feasible;
         self.infeasible.clear();
         self.in_infeasible.clear();
         self.in_infeasible.resize(self.rows.len(), false);
@@ -1684,4 +1695,62 @@ enum Step {
     Moved,
     Degenerate,
     Trouble,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Optimises as the force model does: the dual simplex while the basis
+    /// is infeasible, then the primal.
+    fn solve(lp: &mut Simplex) -> Status {
+        let never = Interrupt::never();
+        if lp.primal_infeasible() {
+            let s = lp.dual_optimize(100, &never);
+            if s != Status::Optimal {
+                return s;
+            }
+        }
+        lp.optimize(100, &never)
+    }
+
+    #[test]
+    fn a_singular_installed_basis_is_repaired_and_still_solved_exactly() {
+        // x1 + 2 x2 + u0 − d0 = 1 and x1 + 2 x2 + u1 − d1 = −1: the two
+        // structural columns are parallel, so a basis of both is singular;
+        // either repair (a unit column in place of one) is infeasible.
+        let mut lp = Simplex::new();
+        let (r0, _) = lp.add_row(1.0, 10.0, true, &[]);
+        let (r1, _) = lp.add_row(-1.0, 10.0, true, &[]);
+        let (r0, r1) = (r0 as u32, r1 as u32);
+        let x1 = lp.add_col(0.0, 0.0, f64::INFINITY, &[(r0, 1.0), (r1, 1.0)]) as u32;
+        let x2 = lp.add_col(0.0, 0.0, f64::INFINITY, &[(r0, 2.0), (r1, 2.0)]) as u32;
+        assert!(
+            !lp.install_basis(&[x1, x2]),
+            "the repaired basis is infeasible"
+        );
+        assert_eq!(solve(&mut lp), Status::Optimal);
+        assert!(lp.infeasibility() < 1e-12, "{}", lp.infeasibility());
+        assert!(lp.worst_reduced_cost() > -1e-12);
+        // Every optimum moves 1 up in one row and 1 down in the other.
+        assert!((lp.objective() - 20.0).abs() < 1e-12, "{}", lp.objective());
+        // A column named twice is basic once.
+        let mut twice = Simplex::new();
+        let (r0, _) = twice.add_row(1.0, 10.0, true, &[]);
+        let (r1, _) = twice.add_row(1.0, 10.0, true, &[]);
+        let x = twice.add_col(
+            1.0,
+            0.0,
+            f64::INFINITY,
+            &[(r0 as u32, 1.0), (r1 as u32, 1.0)],
+        ) as u32;
+        twice.install_basis(&[x, x]);
+        assert_eq!(solve(&mut twice), Status::Optimal);
+        assert!(twice.infeasibility() < 1e-12);
+        assert!(
+            (twice.objective() - 1.0).abs() < 1e-12,
+            "{}",
+            twice.objective()
+        );
+    }
 }
