@@ -6,7 +6,7 @@
 //! basis).
 
 use super::reference;
-use super::{Analyzer, Constants, ForceModel};
+use super::{Analyzer, Constants, ForceModel, Interrupt};
 use crate::assembly::Assembly;
 use crate::brick::Library;
 use crate::grid::Dims;
@@ -229,7 +229,7 @@ fn push_and_pop_walks_agree_with_cold_analyses() {
     let k = Constants::default();
     let analyzer = Analyzer::new();
     let mut rng = Rng::new(7);
-    let mut checked = 0;
+    let (mut checked, mut interrupted) = (0, 0);
     for walk in 0..30 {
         // The bricks a walk may use, in an order that places each on
         // something (a random structure's own order).
@@ -260,6 +260,26 @@ fn push_and_pop_walks_agree_with_cold_analyses() {
                 continue;
             }
             let b = asm.len() - 1;
+            if rng.below(5) == 0 {
+                // A time limit somewhere inside the simplex: no verdict, and
+                // the walk goes on from wherever it stopped (sometimes with
+                // a pop first, in the next step).
+                let asks = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+                let limit = rng.below(4);
+                let counter = asks.clone();
+                model.set_interrupt(Interrupt::when(move || {
+                    counter.fetch_add(1, std::sync::atomic::Ordering::Relaxed) >= limit
+                }));
+                let cut = model.analyse_around(&asm, b);
+                model.set_interrupt(Interrupt::never());
+                if cut.interrupted() {
+                    interrupted += 1;
+                    assert!(!cut.passes(), "walk {walk}: a cut analysis passes");
+                    if rng.below(2) == 0 {
+                        continue;
+                    }
+                }
+            }
             let warm = model.analyse_around(&asm, b);
             let cold = analyzer.analyse_around(&asm, b);
             assert_eq!(warm.bricks, cold.bricks, "walk {walk}: components");
@@ -279,5 +299,6 @@ fn push_and_pop_walks_agree_with_cold_analyses() {
             "walk {walk}: certificate {px:.2e} {dd:.2e}"
         );
     }
-    assert!(checked > 2500);
+    assert!(checked > 2000, "{checked} checked");
+    assert!(interrupted > 100, "{interrupted} interrupted");
 }

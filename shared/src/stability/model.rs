@@ -141,6 +141,9 @@ struct BrickLp {
     mark: Mark,
     /// Whether the LP was at an optimum then.
     optimal_before: bool,
+    /// The costs shifted and not yet put back when it was added (an undo
+    /// brings the LP back to that state, shifted costs included).
+    shifted_before: Vec<(u32, f64)>,
     /// Where it is (to recognise it when it is pushed again).
     placement: crate::placement::Placement,
 }
@@ -174,6 +177,9 @@ pub struct ForceModel {
     cold: Option<Vec<ColdSupport>>,
     /// Asked inside the simplex.
     interrupt: Interrupt,
+    /// Costs a crash shifted (see [`Simplex::shift_costs`]), put back after
+    /// the next dual simplex phase.
+    shifted: Vec<(u32, f64)>,
 }
 
 /// How an optimisation ended.
@@ -214,6 +220,7 @@ impl ForceModel {
             spec: false,
             lp_solves: 0,
             cold: None,
+            shifted: Vec::new(),
             interrupt: Interrupt::never(),
         }
     }
@@ -306,6 +313,7 @@ impl ForceModel {
         }
         self.local_of[brick.asm as usize] = NONE;
         self.optimal = brick.optimal_before;
+        self.shifted = brick.shifted_before;
     }
 
     /// Materialises every pending brick, re-optimising after each (so every
@@ -381,6 +389,9 @@ impl ForceModel {
         if self.lp.primal_infeasible() {
             status = self.lp.dual_optimize(limit, &self.interrupt);
         }
+        // A crash's shifted costs go back.
+        let shifted = std::mem::take(&mut self.shifted);
+        self.lp.restore_costs(&shifted);
         if status == Status::Optimal {
             status = self.lp.optimize(limit, &self.interrupt);
         }
@@ -437,6 +448,7 @@ impl ForceModel {
             extended: Vec::new(),
             mark,
             optimal_before: self.optimal,
+            shifted_before: self.shifted.clone(),
             placement: pb.placement,
         });
         if let Some(cold) = self.cold.as_mut() {
@@ -743,11 +755,19 @@ impl ForceModel {
             }
         }
         // The load path may end up outside its bounds (a support pulled
-        // negative): the dual simplex repairs that, as long as the crash
-        // keeps every reduced cost of the right sign.
-        let mark = self.lp.mark();
-        if self.lp.block_pivot(&entering, &positions, false) && self.lp.dual_infeasible() {
-            self.lp.undo(mark);
+        // negative): the dual simplex repairs that.
+        let made = self.lp.block_pivot(&entering, &positions, false);
+        // Neither side feasible (on a tall column the new weight pulls
+        // supports far below negative): the costs that make it dual
+        // infeasible are shifted, so the dual simplex repairs the load path
+        // from this near-optimal start, and put back before the primal
+        // simplex finishes. Undone, the crash would leave the new weight to
+        // its residuals, whose cost the primal simplex takes hundreds of
+        // pivots to spread down the column. Primal feasible, the primal
+        // simplex goes on from it.
+        if made && self.lp.dual_infeasible() && self.lp.primal_infeasible() {
+            let shifted = self.lp.shift_costs();
+            self.shifted.extend(shifted);
         }
     }
 

@@ -324,6 +324,71 @@ impl Simplex {
         self.cost[j] = c;
     }
 
+    /// Cost shifting: gives every nonbasic column whose reduced cost has the
+    /// wrong sign a cost that makes it 0 (journaled), so the basis is dual
+    /// feasible for the shifted costs and the dual simplex can repair a
+    /// primal infeasible start that is dual infeasible too. Returns the
+    /// original costs for [`Simplex::restore_costs`].
+    pub fn shift_costs(&mut self) -> Vec<(u32, f64)> {
+        if !self.cand_complete {
+            self.rescan();
+        }
+        let mut shifted = Vec::new();
+        for k in 0..self.cand.len() {
+            let j = self.cand[k] as usize;
+            if self.attractive(j).is_some() {
+                shifted.push((j as u32, self.cost[j]));
+                self.set_cost(j, self.cost[j] - self.d[j]);
+                self.set_d(j, 0.0);
+            }
+        }
+        shifted
+    }
+
+    /// Puts back the costs [`Simplex::shift_costs`] changed, with the duals
+    /// and reduced costs they change (every dual when one of the columns
+    /// has become basic).
+    pub fn restore_costs(&mut self, shifted: &[(u32, f64)]) {
+        if shifted.is_empty() {
+            return;
+        }
+        let mut basic = false;
+        for &(j, c) in shifted {
+            let j = j as usize;
+            let change = c - self.cost[j];
+            self.set_cost(j, c);
+            if self.is_basic(j) {
+                basic = true;
+            } else {
+                self.set_d(j, self.d[j] + change);
+                self.touch(j);
+            }
+        }
+        if !basic {
+            return;
+        }
+        if self.needs_refactor && !self.refactor() {
+            return;
+        }
+        let m = self.rows.len();
+        for p in 0..m {
+            let b = self.basis[p] as usize;
+            self.w_pos.set(p, self.cost[b]);
+        }
+        let mut e = std::mem::take(&mut self.w_pos);
+        let mut z = std::mem::take(&mut self.rho);
+        self.factor.btran(&mut e, &mut z);
+        for i in 0..m {
+            if z.val[i] != self.y[i] {
+                self.set_y(i, z.val[i]);
+            }
+        }
+        z.clear();
+        self.w_pos = e;
+        self.rho = z;
+        self.price_all();
+    }
+
     /// Moves nonbasic column `j` by `delta`; the basic values follow.
     fn shift_nonbasic(&mut self, j: usize, delta: f64) {
         self.load_col(j);
