@@ -172,6 +172,11 @@ struct InstructionsArgs {
     /// Brick library (brickplan's or StableLego's form).
     #[arg(long, value_name = "LIB.json")]
     library: Option<PathBuf>,
+    /// Seconds the grouping of bricks into steps may take (each step's
+    /// every order is checked); once spent, every brick left is a step of
+    /// its own (checked in the plan's order). Default: no limit.
+    #[arg(long, value_name = "SECONDS")]
+    time_limit: Option<f64>,
 }
 
 #[derive(Debug, Args)]
@@ -906,7 +911,7 @@ fn export(a: ExportArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
                 .into());
             }
             let doc = io::read_json(&a.plan)?;
-            ops::ldraw_instruction_steps(&doc, &library, None, size)
+            ops::ldraw_instruction_steps(&doc, &library, None, size, None)
                 .map_err(|e| InputError(format!("{}: {e}", a.plan.display())))?
         }
         None => {
@@ -924,17 +929,31 @@ fn export(a: ExportArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
 
 fn instructions(a: InstructionsArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let (library, _) = io::library(a.library.as_deref())?;
+    let time_limit = a.time_limit.map(io::time_limit).transpose()?;
     let doc = io::read_json(&a.plan)?;
     let options = ops::BookletOptions {
         format: a.format.clone(),
         size: a.bricks_per_step,
         paper: a.page,
         palette: a.colours,
+        time_limit,
     };
-    let (booklet, steps) = ops::instructions(&doc, &library, None, &options)
+    let made = ops::instructions(&doc, &library, None, &options)
         .map_err(|e| InputError(format!("{}: {e}", a.plan.display())))?;
-    io::write_bytes(&a.output, &booklet)?;
-    writeln!(out, "{steps} steps written to {}", a.output.display())?;
+    io::write_bytes(&a.output, &made.bytes)?;
+    writeln!(
+        out,
+        "{} steps written to {}",
+        made.steps,
+        a.output.display()
+    )?;
+    if let Some(i) = made.cut_at {
+        writeln!(
+            out,
+            "the time limit ran out while grouping: from brick {} on, one brick a step (--time-limit raises it)",
+            i + 1
+        )?;
+    }
     Ok(0)
 }
 

@@ -297,6 +297,7 @@ pub fn instruction_steps(
     library: &Library,
     target: Option<Shape>,
     size: brickplan_shared::instructions::StepSize,
+    time_limit: Option<std::time::Duration>,
 ) -> Result<InstructionSteps, String> {
     let mut plan =
         brickplan_shared::format::plan::read_plan(doc, library).map_err(|e| e.to_string())?;
@@ -333,17 +334,28 @@ pub fn instruction_steps(
         plan.shape.clone()
     };
     let start = BuildState::new(library.clone(), target, inventory, plan.steps.len());
-    let steps = brickplan_shared::instructions::group_steps(
+    let mut unlimited = brickplan_shared::plan::NodeBudget(u64::MAX);
+    let mut clock;
+    let budget: &mut dyn brickplan_shared::plan::Budget = match time_limit {
+        Some(limit) => {
+            clock = crate::budget::Clock::new(limit, None);
+            &mut clock
+        }
+        None => &mut unlimited,
+    };
+    let grouping = brickplan_shared::instructions::group_steps_within(
         &start,
         &plan.steps,
         mask,
         size,
         &Analyzer::new(),
+        budget,
     )
     .map_err(|e| e.to_string())?;
     Ok(InstructionSteps {
         plan,
-        steps,
+        steps: grouping.steps,
+        cut_at: grouping.cut_at,
         mask,
         title,
     })
@@ -355,6 +367,9 @@ pub struct InstructionSteps {
     pub plan: Plan,
     /// Its steps: runs of the plan.
     pub steps: Vec<std::ops::Range<usize>>,
+    /// Where the time limit cut the grouping short: from this brick on,
+    /// one brick a step.
+    pub cut_at: Option<usize>,
     /// The mask each step was checked with.
     pub mask: Mask,
     /// The model's name.
@@ -373,6 +388,19 @@ pub struct BookletOptions {
     pub paper: brickplan_shared::instructions::booklet::Paper,
     /// The colours the pictures draw bricks in.
     pub palette: brickplan_shared::instructions::picture::Palette,
+    /// How long the grouping into steps may take (then one brick a step).
+    pub time_limit: Option<std::time::Duration>,
+}
+
+/// A booklet ([`instructions`]).
+pub struct Booklet {
+    /// The file's bytes.
+    pub bytes: Vec<u8>,
+    /// Its steps.
+    pub steps: usize,
+    /// Where the time limit cut the grouping short (see
+    /// [`InstructionSteps::cut_at`]).
+    pub cut_at: Option<usize>,
 }
 
 /// The instruction booklet of a plan document ([`instruction_steps`]) as
@@ -382,7 +410,7 @@ pub fn instructions(
     library: &Library,
     target: Option<Shape>,
     options: &BookletOptions,
-) -> Result<(Vec<u8>, usize), String> {
+) -> Result<Booklet, String> {
     use brickplan_shared::instructions::{booklet, pdf};
     let format = options.format.as_str();
     if !INSTRUCTION_FORMATS.contains(&format) {
@@ -391,7 +419,7 @@ pub fn instructions(
             INSTRUCTION_FORMATS.join(", ")
         ));
     }
-    let s = instruction_steps(doc, library, target, options.size)?;
+    let s = instruction_steps(doc, library, target, options.size, options.time_limit)?;
     let b = booklet::Booklet {
         title: &s.title,
         library,
@@ -406,7 +434,11 @@ pub fn instructions(
         "pdf" => pdf::pdf(&b),
         _ => booklet::html(&b).into_bytes(),
     };
-    Ok((bytes, s.steps.len()))
+    Ok(Booklet {
+        bytes,
+        steps: s.steps.len(),
+        cut_at: s.cut_at,
+    })
 }
 
 /// A plan document as LDraw with one `0 STEP` per instruction step
@@ -416,8 +448,9 @@ pub fn ldraw_instruction_steps(
     library: &Library,
     target: Option<Shape>,
     size: brickplan_shared::instructions::StepSize,
+    time_limit: Option<std::time::Duration>,
 ) -> Result<String, String> {
-    let s = instruction_steps(doc, library, target, size)?;
+    let s = instruction_steps(doc, library, target, size, time_limit)?;
     Ok(brickplan_shared::format::export::ldraw_steps(
         &s.plan,
         library,

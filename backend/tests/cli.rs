@@ -1359,4 +1359,38 @@ fn every_verb_keeps_its_time_limit_on_slow_inputs() {
         "{doc}"
     );
     assert!(secs < 1.0 + margin, "audit took {secs:.2} s");
+    // The tower's booklet: grouping its steps checks thousands of orders of
+    // a tall column. Past the limit every brick left is a step of its own,
+    // each still checked in the plan's order (one warm walk, seconds).
+    let plan = assets().join("benchmarks/large/tower.plan.json");
+    let out = std::env::temp_dir().join(format!("brickplan-tower-{}.html", std::process::id()));
+    let (o, secs) = timed(&[
+        "instructions",
+        plan.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--time-limit",
+        "1",
+    ]);
+    exits(&o, 0);
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(said.contains("time limit ran out while grouping"), "{said}");
+    let html = std::fs::read_to_string(&out).unwrap();
+    assert!(html.contains("<html"), "a booklet");
+    let _ = std::fs::remove_file(&out);
+    // The plan's own order is checked and every step drawn after the
+    // limit, as for a booklet of one brick a step (about 9 s on the
+    // project's machine); without the limit it takes over 150 s.
+    assert!(secs < 40.0, "instructions took {secs:.2} s");
+    assert_bad_input(
+        &run(&[
+            "instructions",
+            plan.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--time-limit",
+            "0",
+        ]),
+        "--time-limit",
+    );
 }

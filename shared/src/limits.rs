@@ -32,6 +32,12 @@ pub const LDRAW_LINES_MAX: usize = 1_000_000;
 /// then, so an answer comes within its time limit and this.
 pub const EXPLAIN_SECONDS: f64 = 0.5;
 
+/// Seconds the API's building instructions may spend grouping a stored
+/// plan's bricks into steps (each step checked in every order); past
+/// them, every brick left is a step of its own
+/// ([`crate::instructions::group_steps_within`]).
+pub const INSTRUCTIONS_SECONDS: f64 = 30.0;
+
 /// A lower bound on the steps that cover `cells` voxels with `inventory`:
 /// the largest bricks first, as if every stud could be used. `usize::MAX`
 /// when the inventory holds fewer studs than that.

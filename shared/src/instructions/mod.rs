@@ -28,6 +28,7 @@ use crate::env::BuildState;
 use crate::mask::stability::StabilityCache;
 use crate::mask::{self, Mask};
 use crate::placement::Placement;
+use crate::plan::Budget;
 use crate::stability::Analyzer;
 
 /// Bricks per instruction step (`--bricks-per-step`; the default
@@ -97,6 +98,38 @@ pub fn group_steps(
     size: StepSize,
     analyzer: &Analyzer,
 ) -> Result<Vec<Range<usize>>, GroupError> {
+    let grouping = group_steps_within(start, plan, mask, size, analyzer, &mut Unlimited)?;
+    Ok(grouping.steps)
+}
+
+/// Instruction steps, and where a time limit cut their grouping short.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grouping {
+    /// The steps: runs of the plan.
+    pub steps: Vec<Range<usize>>,
+    /// The plan index from which every step holds one brick because the
+    /// budget ran out (a one-brick step has one order, the plan's, which is
+    /// checked all the same); `None` when the grouping finished.
+    pub cut_at: Option<usize>,
+}
+
+/// [`group_steps`] within `budget`: once it is spent (asked before each
+/// brick joins a step, and inside the analyses of the orders), every brick
+/// left becomes a step of its own, checked in the plan's order only, so a
+/// booklet always comes, at most one check of the plan's order after the
+/// limit.
+pub fn group_steps_within(
+    start: &BuildState,
+    plan: &[Placement],
+    mask: Mask,
+    size: StepSize,
+    analyzer: &Analyzer,
+    budget: &mut dyn Budget,
+) -> Result<Grouping, GroupError> {
+    // The orders' analyses stop with the budget; the plan's own order is
+    // checked to the end.
+    let orders = analyzer.interrupted_by(budget.interrupt());
+    let mut cut_at = None;
     let mut state = start.clone();
     let mut memo = memo();
     let mirror = Mirror::of(&state, plan);
@@ -112,7 +145,11 @@ pub fn group_steps(
             });
         }
         let mut end = i + 1;
-        while end < plan.len() && end - i < size.max {
+        while cut_at.is_none() && end < plan.len() && end - i < size.max {
+            if budget.exhausted() {
+                cut_at = Some(end);
+                break;
+            }
             let n = end - i;
             if n >= size.min && plan[end].z != plan[end - 1].z {
                 break;
@@ -124,7 +161,11 @@ pub fn group_steps(
                 break;
             }
             // The orders without the new brick were checked already.
-            if !orders_with_last_safe(&mut state, &plan[i..=end], mask, analyzer, &mut memo) {
+            if !orders_with_last_safe(&mut state, &plan[i..=end], mask, &orders, &mut memo) {
+                if budget.exhausted() {
+                    // Cut short, not unsafe: the step ends all the same.
+                    cut_at = Some(end);
+                }
                 break;
             }
             end += 1;
@@ -135,7 +176,16 @@ pub fn group_steps(
         steps.push(i..end);
         i = end;
     }
-    Ok(steps)
+    Ok(Grouping { steps, cut_at })
+}
+
+/// The budget of a grouping that may take as long as it takes.
+struct Unlimited;
+
+impl Budget for Unlimited {
+    fn exhausted(&mut self) -> bool {
+        false
+    }
 }
 
 /// Whether brick `i` of `placed` is pressed on from below when it is
@@ -387,6 +437,49 @@ mod tests {
         let size = StepSize { min: 1, max: 2 };
         let steps = group_steps(&start, &plan, Mask::Full, size, &analyzer).unwrap();
         assert_eq!(steps, vec![0..2, 2..3, 3..4]);
+    }
+
+    #[test]
+    fn a_grouping_out_of_time_gives_the_rest_one_brick_a_step() {
+        let lib = Library::standard();
+        let b24 = kind(&lib, 2);
+        // Two layers of three 2x4s: two steps of three when time allows.
+        let plan: Vec<Placement> = (0..6)
+            .map(|i| Placement::new(&lib, b24, 4 * (i % 3), 0, i / 3, 1))
+            .collect();
+        let start = state_for(&plan, &lib, Dims::new(12, 2, 2).unwrap());
+        let analyzer = Analyzer::new();
+        let size = StepSize { min: 3, max: 7 };
+        let whole = group_steps(&start, &plan, Mask::Full, size, &analyzer).unwrap();
+        assert_eq!(whole, vec![0..3, 3..6]);
+        let within = |nodes: u64| {
+            let mut budget = crate::plan::NodeBudget(nodes);
+            group_steps_within(&start, &plan, Mask::Full, size, &analyzer, &mut budget).unwrap()
+        };
+        assert_eq!(
+            within(u64::MAX),
+            Grouping {
+                steps: whole.clone(),
+                cut_at: None
+            }
+        );
+        // Spent at once: every brick a step of its own.
+        let g = within(0);
+        assert_eq!(g.cut_at, Some(1));
+        assert_eq!(g.steps, (0..6).map(|i| i..i + 1).collect::<Vec<_>>());
+        // Spent in the second layer: the first step as before, the rest
+        // from the cut one brick each.
+        for nodes in 1..5 {
+            let g = within(nodes);
+            let cut = g.cut_at.expect("the budget runs out");
+            assert!(
+                g.steps.iter().all(|r| r.end <= cut || r.len() == 1),
+                "{g:?}"
+            );
+            let covered: Vec<usize> = g.steps.iter().flat_map(|r| r.clone()).collect();
+            assert_eq!(covered, (0..6).collect::<Vec<_>>(), "{g:?}");
+            assert_eq!(g.steps[0], 0..3.min(cut), "{nodes}: {g:?}");
+        }
     }
 
     #[test]

@@ -252,7 +252,13 @@ pub async fn export_design_plan(
             let ticket = s.pool.admit()?;
             s.pool
                 .run(ticket, move || {
-                    ops::ldraw_instruction_steps(&doc, &library, target, size)
+                    ops::ldraw_instruction_steps(
+                        &doc,
+                        &library,
+                        target,
+                        size,
+                        Some(grouping_limit()),
+                    )
                 })
                 .await?
                 .map_err(|e| ApiError::invalid("plan", format!("plan: {e}")))?
@@ -299,7 +305,9 @@ pub struct InstructionsQuery {
 
 /// A stored plan's building instructions: steps of a few bricks, each safe
 /// in any order a person may place them under the plan's mask, with a
-/// picture of the build after each, as one HTML file.
+/// picture of the build after each, as one HTML file. The grouping takes at
+/// most `limits::INSTRUCTIONS_SECONDS` (30 s); past them every brick left
+/// is a step of its own.
 #[utoipa::path(get, path = "/api/v1/designs/{id}/plans/{pid}/instructions",
     params(("id" = i64, Path, description = "Design id"), ("pid" = i64, Path, description = "Plan id"),
            ("format" = Option<String>, Query, description = "html (default) or pdf"),
@@ -348,7 +356,7 @@ pub async fn design_plan_instructions(
     let library = s.library.clone();
     let ticket = s.pool.admit()?;
     let (media, ext) = ops::instruction_media(&format);
-    let (booklet, _) = s
+    let booklet = s
         .pool
         .run(ticket, move || {
             let options = ops::BookletOptions {
@@ -356,11 +364,13 @@ pub async fn design_plan_instructions(
                 size,
                 paper,
                 palette,
+                time_limit: Some(grouping_limit()),
             };
             ops::instructions(&doc, &library, target, &options)
         })
         .await?
-        .map_err(|e| ApiError::invalid("plan", format!("plan: {e}")))?;
+        .map_err(|e| ApiError::invalid("plan", format!("plan: {e}")))?
+        .bytes;
     Ok((
         [
             (header::CONTENT_TYPE, media.to_string()),
@@ -372,4 +382,9 @@ pub async fn design_plan_instructions(
         booklet,
     )
         .into_response())
+}
+
+/// How long grouping a stored plan into instruction steps may take.
+fn grouping_limit() -> std::time::Duration {
+    std::time::Duration::from_secs_f64(brickplan_shared::limits::INSTRUCTIONS_SECONDS)
 }
