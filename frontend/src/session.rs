@@ -80,6 +80,10 @@ pub enum Status {
 /// proposal's search; the page waits for it).
 pub const AUDIT_SECONDS: f64 = 5.0;
 
+/// Seconds the page may spend grouping a plan into instruction steps (on
+/// its own thread); past them, one brick a step.
+pub const GROUP_SECONDS: f64 = 5.0;
+
 /// Without a clock (tests), the units of work an audit may take: bricks
 /// replayed and search nodes (each places a brick or takes one back).
 pub const AUDIT_NODES: u64 = 20_000;
@@ -185,6 +189,18 @@ impl Default for Session {
 }
 
 impl Session {
+    /// A budget of `seconds` by the page's clock, or without one (tests)
+    /// no limit.
+    pub fn deadline(&self, seconds: f64) -> Box<dyn Budget> {
+        match self.clock {
+            Some(now) => Box::new(Deadline {
+                now,
+                until_ms: now() + seconds * 1e3,
+            }),
+            None => Box::new(NodeBudget(u64::MAX)),
+        }
+    }
+
     /// Loads the embedded shapes and opens the first.
     pub fn new() -> Self {
         let library = Library::standard();

@@ -13,9 +13,10 @@ use brickplan_shared::format::plan::{paint_steps, Plan};
 use brickplan_shared::grid::{Cell, Shape, VoxelSet};
 use brickplan_shared::instructions::booklet::{self, Booklet, Paper};
 use brickplan_shared::instructions::picture::Palette;
-use brickplan_shared::instructions::{group_steps, pdf, StepSize};
+use brickplan_shared::instructions::{group_steps_within, pdf, StepSize};
 use brickplan_shared::mask::{self, Mask, ScoreBoard};
 use brickplan_shared::placement::Placement;
+use brickplan_shared::plan::Budget;
 use brickplan_shared::stability::Analyzer;
 
 /// A plan being stepped through.
@@ -41,6 +42,9 @@ pub struct Stepper {
     /// The plan's instruction steps, once grouped, and the size they were
     /// grouped with.
     grouped: Option<(StepSize, Vec<Range<usize>>)>,
+    /// Where a time limit cut that grouping short (one brick a step from
+    /// this brick on).
+    cut_at: Option<usize>,
 }
 
 /// What "Why not here?" found for one placement.
@@ -73,18 +77,21 @@ impl Stepper {
             stress: BTreeMap::new(),
             replay: None,
             grouped: None,
+            cut_at: None,
         }
     }
 
     /// Groups the plan into instruction steps of `size` bricks, each safe
-    /// in any order under the plan's mask (`instructions::group_steps`);
-    /// kept until another size is asked for.
+    /// in any order under the plan's mask, within `budget` (past it, one
+    /// brick a step: `instructions::group_steps_within`); kept until
+    /// another size is asked for. Also where the budget cut the grouping.
     pub fn group(
         &mut self,
         library: &Library,
         size: StepSize,
         analyzer: &Analyzer,
-    ) -> Result<&[Range<usize>], String> {
+        budget: &mut dyn Budget,
+    ) -> Result<(&[Range<usize>], Option<usize>), String> {
         if self.grouped.as_ref().is_none_or(|g| g.0 != size) {
             let start = BuildState::new(
                 library.clone(),
@@ -92,11 +99,12 @@ impl Stepper {
                 self.inventory.clone(),
                 self.steps.len().max(1),
             );
-            let steps = group_steps(&start, &self.steps, self.mask, size, analyzer)
+            let g = group_steps_within(&start, &self.steps, self.mask, size, analyzer, budget)
                 .map_err(|e| e.to_string())?;
-            self.grouped = Some((size, steps));
+            self.cut_at = g.cut_at;
+            self.grouped = Some((size, g.steps));
         }
-        Ok(self.instruction_steps().unwrap_or(&[]))
+        Ok((self.instruction_steps().unwrap_or(&[]), self.cut_at))
     }
 
     /// The instruction steps, once grouped.
@@ -412,7 +420,9 @@ mod tests {
             "not grouped yet"
         );
         let size = StepSize { min: 1, max: 3 };
-        let steps = s.group(&lib, size, &an).unwrap().to_vec();
+        let (steps, cut) = s.group(&lib, size, &an, &mut NodeBudget(u64::MAX)).unwrap();
+        assert_eq!(cut, None);
+        let steps = steps.to_vec();
         assert!(steps.len() < s.len(), "{steps:?}");
         assert!(steps.iter().all(|r| (1..=3).contains(&r.len())));
         assert_eq!(steps.last().unwrap().end, s.len());

@@ -418,12 +418,20 @@ impl App {
     /// the one the build is in; reports their number in `#status`.
     pub(super) fn group_instructions(&mut self) {
         let lib = self.session.library.clone();
+        let mut budget = self.session.deadline(crate::session::GROUP_SECONDS);
         let Some(st) = self.session.stepper.as_mut() else {
             return;
         };
         let at = st.step;
-        match st.group(&lib, self.view.step_size, &self.analyzer) {
-            Ok(steps) => {
+        match st.group(&lib, self.view.step_size, &self.analyzer, budget.as_mut()) {
+            Ok((steps, cut_at)) => {
+                if let Some(i) = cut_at {
+                    self.notice = Some(format!(
+                        "grouping took over {} s: from brick {} on, one brick a step",
+                        crate::session::GROUP_SECONDS,
+                        i + 1
+                    ));
+                }
                 let (count, k) = (steps.len(), steps.iter().take_while(|r| r.end < at).count());
                 st.go_instruction(k + 1);
                 let highlighted = st.highlighted(true);
