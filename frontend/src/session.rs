@@ -190,14 +190,14 @@ impl Default for Session {
 
 impl Session {
     /// A budget of `seconds` by the page's clock, or without one (tests)
-    /// no limit.
-    pub fn deadline(&self, seconds: f64) -> Box<dyn Budget> {
+    /// of `nodes` units of work.
+    pub fn deadline(&self, seconds: f64, nodes: u64) -> Box<dyn Budget> {
         match self.clock {
             Some(now) => Box::new(Deadline {
                 now,
                 until_ms: now() + seconds * 1e3,
             }),
-            None => Box::new(NodeBudget(u64::MAX)),
+            None => Box::new(NodeBudget(nodes)),
         }
     }
 
@@ -361,19 +361,14 @@ impl Session {
 
     /// Audits `model`'s order under the session's mask and shows it.
     fn audit_model(&mut self, model: Model) {
-        let mut nodes = NodeBudget(AUDIT_NODES);
-        let mut deadline;
-        let budget: &mut dyn Budget = match self.clock {
-            Some(now) => {
-                deadline = Deadline {
-                    now,
-                    until_ms: now() + AUDIT_SECONDS * 1e3,
-                };
-                &mut deadline
-            }
-            None => &mut nodes,
-        };
-        let audit = audit::audit(&model, &self.library, self.mask, &Analyzer::new(), budget);
+        let mut budget = self.deadline(AUDIT_SECONDS, AUDIT_NODES);
+        let audit = audit::audit(
+            &model,
+            &self.library,
+            self.mask,
+            &Analyzer::new(),
+            budget.as_mut(),
+        );
         self.model = Some(ModelAudit {
             model,
             audit,

@@ -6,7 +6,6 @@
 //! order the bytes pick, gets the same verdict as listed.
 #![no_main]
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::assembly::Assembly;
 use brickplan_shared::env::BuildState;
 use brickplan_shared::grid::{Dims, Shape};
 use brickplan_shared::placement::Placement;
@@ -73,13 +72,7 @@ fuzz_target!(|data: &[u8]| {
         pair.swap(0, 1);
     }
     for order in [(0..n).rev().collect::<Vec<_>>(), picked] {
-        let mut other = Assembly::new(asm.dims());
-        for &b in &order {
-            let Ok(_) = other.place(&library, asm.bricks()[b].placement) else {
-                panic!("the same bricks fit in any order: {order:?}");
-            };
-        }
-        let a = analyzer.analyse(&other);
+        let a = analyzer.analyse(&asm.relisted(&order));
         assert_eq!(
             (a.converged, a.passes()),
             (as_listed.converged, as_listed.passes()),

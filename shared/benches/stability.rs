@@ -33,7 +33,9 @@ fn read(path: &str) -> serde_json::Value {
 
 /// A StableLego dataset object as its own library describes it.
 fn object(n: u32) -> Assembly {
-    let lib = object_library();
+    let lib = read_library(&read("reference/stablelego_lego_library.json"))
+        .unwrap()
+        .library;
     let plan = read_plan(
         &read(&format!("reference/stablelego_object_{n}.layout.json")),
         &lib,
@@ -65,22 +67,6 @@ fn pyramid_top() -> Assembly {
     let lib = Library::standard();
     let plan = read_plan(&read("reference/orders/top8_fwd.plan.json"), &lib).unwrap();
     structure_assembly(&plan, &lib).unwrap()
-}
-
-/// The bricks of `asm` (placed from `lib`) listed in `order`.
-fn relisted(lib: &Library, asm: &Assembly, order: &[usize]) -> Assembly {
-    let mut out = Assembly::new(asm.dims());
-    for &b in order {
-        out.place(lib, asm.bricks()[b].placement).unwrap();
-    }
-    out
-}
-
-/// StableLego's library (the dataset objects' bricks).
-fn object_library() -> Library {
-    read_library(&read("reference/stablelego_lego_library.json"))
-        .unwrap()
-        .library
 }
 
 /// An undoable model of the assembly's first `n` bricks, optimal.
@@ -162,21 +148,20 @@ fn bench(c: &mut Criterion) {
 
 /// The cold analysis of one structure in three listing orders.
 fn orders(c: &mut Criterion, analyzer: &Analyzer) {
-    let standard = Library::standard();
     let cases = [
-        ("object_3", object_library(), object(3)),
-        ("pyramid top", standard.clone(), pyramid_top()),
-        ("block[..200]", standard, prefix("block", 200)),
+        ("object_3", object(3)),
+        ("pyramid top", pyramid_top()),
+        ("block[..200]", prefix("block", 200)),
     ];
-    for (name, lib, asm) in &cases {
+    for (name, asm) in &cases {
         let n = asm.len();
         let mut shuffled: Vec<usize> = (0..n).collect();
         Rng::new(7).shuffle(&mut shuffled);
         let reversed: Vec<usize> = (0..n).rev().collect();
         let listings = [
             ("as listed", asm.clone()),
-            ("reversed", relisted(lib, asm, &reversed)),
-            ("shuffled", relisted(lib, asm, &shuffled)),
+            ("reversed", asm.relisted(&reversed)),
+            ("shuffled", asm.relisted(&shuffled)),
         ];
         let mut g = c.benchmark_group(format!("{name} ({n} bricks), cold"));
         for (order, a) in &listings {

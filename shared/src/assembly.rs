@@ -153,6 +153,23 @@ impl Assembly {
         out
     }
 
+    /// The same bricks (masses included) listed in `order`: `order[i]` is
+    /// the brick that comes `i`-th. `order` must hold every index once
+    /// (panics on one out of range).
+    pub fn relisted(&self, order: &[usize]) -> Assembly {
+        debug_assert_eq!(order.len(), self.bricks.len());
+        let mut out = Assembly::new(self.dims);
+        for &b in order {
+            let brick = self.bricks[b];
+            for c in brick.footprint.cells() {
+                let i = out.dims.index(c);
+                out.occ[i] = out.bricks.len() as u32;
+            }
+            out.bricks.push(brick);
+        }
+        out
+    }
+
     /// Removes the last brick placed.
     pub fn pop(&mut self) -> Option<PlacedBrick> {
         let b = self.bricks.pop()?;

@@ -418,7 +418,9 @@ impl App {
     /// the one the build is in; reports their number in `#status`.
     pub(super) fn group_instructions(&mut self) {
         let lib = self.session.library.clone();
-        let mut budget = self.session.deadline(crate::session::GROUP_SECONDS);
+        let mut budget = self
+            .session
+            .deadline(crate::session::GROUP_SECONDS, u64::MAX);
         let Some(st) = self.session.stepper.as_mut() else {
             return;
         };

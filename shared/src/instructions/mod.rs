@@ -28,7 +28,7 @@ use crate::env::BuildState;
 use crate::mask::stability::StabilityCache;
 use crate::mask::{self, Mask};
 use crate::placement::Placement;
-use crate::plan::Budget;
+use crate::plan::{Budget, NodeBudget};
 use crate::stability::Analyzer;
 
 /// Bricks per instruction step (`--bricks-per-step`; the default
@@ -98,7 +98,8 @@ pub fn group_steps(
     size: StepSize,
     analyzer: &Analyzer,
 ) -> Result<Vec<Range<usize>>, GroupError> {
-    let grouping = group_steps_within(start, plan, mask, size, analyzer, &mut Unlimited)?;
+    let grouping =
+        group_steps_within(start, plan, mask, size, analyzer, &mut NodeBudget(u64::MAX))?;
     Ok(grouping.steps)
 }
 
@@ -177,15 +178,6 @@ pub fn group_steps_within(
         i = end;
     }
     Ok(Grouping { steps, cut_at })
-}
-
-/// The budget of a grouping that may take as long as it takes.
-struct Unlimited;
-
-impl Budget for Unlimited {
-    fn exhausted(&mut self) -> bool {
-        false
-    }
 }
 
 /// Whether brick `i` of `placed` is pressed on from below when it is

@@ -175,8 +175,9 @@ mod tests {
     use crate::brick::{Inventory, Library};
     use crate::grid::{Dims, Shape};
 
-    #[test]
-    fn cached_checks_agree_with_fresh_ones() {
+    /// A 6×2×3 block to build with a 1x1 on the plate at its corner; the
+    /// library and the 1x1's kind.
+    fn a_1x1_on_the_plate() -> (Library, BuildState, usize) {
         let lib = Library::standard();
         let d = Dims::new(6, 2, 3).unwrap();
         let cells: Vec<_> = (0..6)
@@ -184,10 +185,16 @@ mod tests {
             .collect();
         let shape = Shape::new("s", d, &cells).unwrap();
         let mut state = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 60);
-        let an = Analyzer::new();
-        let k14 = lib.index_of(5).unwrap();
         let k11 = lib.index_of(10).unwrap();
         state.apply(Placement::new(&lib, k11, 0, 0, 0, 0));
+        (lib, state, k11)
+    }
+
+    #[test]
+    fn cached_checks_agree_with_fresh_ones() {
+        let (lib, mut state, k11) = a_1x1_on_the_plate();
+        let an = Analyzer::new();
+        let k14 = lib.index_of(5).unwrap();
         let mut cache = StabilityCache::new();
         // A cantilever that fails and a stacked brick that passes, each twice.
         let bad = Placement::new(&lib, k14, 0, 0, 1, 1);
@@ -206,17 +213,10 @@ mod tests {
         }
         assert_eq!((cache.hits, cache.misses), (2, 2));
     }
+
     #[test]
     fn an_analysis_cut_short_is_not_remembered() {
-        let lib = Library::standard();
-        let d = Dims::new(6, 2, 3).unwrap();
-        let cells: Vec<_> = (0..6)
-            .flat_map(|x| (0..2).flat_map(move |y| (0..3).map(move |z| [x, y, z])))
-            .collect();
-        let shape = Shape::new("s", d, &cells).unwrap();
-        let mut state = BuildState::new(lib.clone(), shape, Inventory::paper(&lib), 60);
-        let k11 = lib.index_of(10).unwrap();
-        state.apply(Placement::new(&lib, k11, 0, 0, 0, 0));
+        let (lib, mut state, k11) = a_1x1_on_the_plate();
         let good = Placement::new(&lib, k11, 0, 0, 1, 0);
         let mut cache = StabilityCache::new();
         let stopped = Analyzer::new().interrupted_by(crate::stability::Interrupt::when(|| true));

@@ -64,17 +64,6 @@ pub(crate) fn orders(rng: &mut Rng, n: usize) -> [(&'static str, Vec<usize>); 2]
     [("reversed", (0..n).rev().collect()), ("shuffled", shuffled)]
 }
 
-/// The bricks of `asm` listed in `order` (`order[i]` is the brick that
-/// comes `i`-th).
-pub(crate) fn relisted(lib: &Library, asm: &Assembly, order: &[usize]) -> Assembly {
-    let mut out = Assembly::new(asm.dims());
-    for &b in order {
-        out.place(lib, asm.bricks()[b].placement)
-            .expect("the same bricks fit in any order");
-    }
-    out
-}
-
 #[test]
 fn random_structures_agree_with_second_solutions() {
     let lib = Library::standard();
@@ -117,13 +106,12 @@ fn random_structures_agree_with_second_solutions() {
         // The same structure listed top-down (reversed) and shuffled: the
         // same verdict and the same optimum, whatever the order.
         for (name, order) in orders(&mut rng, asm.len()) {
-            let other = relisted(&lib, &asm, &order);
-            let a = analyzer.analyse(&other);
+            let other = asm.relisted(&order);
             let mut m = ForceModel::new(k, false);
             for b in 0..other.len() {
                 m.push(b);
             }
-            m.analyse_all(&other);
+            let a = m.analyse_all(&other);
             if a.passes() != cold.passes() || a.converged != cold.converged {
                 failures.push(format!(
                     "case {case} ({} bricks) {name}: passes={} (max {:.6}), in placement order passes={} (max {:.6})",

@@ -579,6 +579,10 @@ impl ForceModel {
                 !p.drag_is_up && (p.other == NONE || !hangs[p.other as usize])
             }
         };
+        // Presses: one stud's, joining the brick to one that carries it (or
+        // the plate). The columns of two studs that join the same two
+        // bricks are parallel; a pair is picked only by the brick further
+        // from the plate along the load's flow, so never twice.
         let carriers: Vec<Support> = cold
             .iter()
             .enumerate()
@@ -589,29 +593,18 @@ impl ForceModel {
                     .filter(|p| carried_by(l, p))
                     .copied()
                     .collect(),
-                presses: None,
-            })
-            .collect();
-        // Presses: one stud's, joining the brick to one that carries it (or
-        // the plate). The columns of two studs that join the same two
-        // bricks are parallel; a pair is picked only by the brick further
-        // from the plate along the load's flow, so never twice.
-        let presses: Vec<Option<(u32, u32)>> = cold
-            .iter()
-            .enumerate()
-            .map(|(l, c)| {
-                let l = l as u32;
-                c.presses
+                presses: c
+                    .presses
                     .iter()
                     .find(|&&(_, _, (upper, lower))| {
-                        let other = if upper == l { lower } else { upper };
-                        if hangs[l as usize] {
-                            other != NONE && reach[other as usize] < reach[l as usize]
+                        let other = if upper == l as u32 { lower } else { upper };
+                        if hangs[l] {
+                            other != NONE && reach[other as usize] < reach[l]
                         } else {
-                            upper == l && (lower == NONE || !hangs[lower as usize])
+                            upper == l as u32 && (lower == NONE || !hangs[lower as usize])
                         }
                     })
-                    .map(|&(x, y, _)| (x, y))
+                    .map(|&(x, y, _)| (x, y)),
             })
             .collect();
         // Load order: a brick once every brick it carries is done.
@@ -630,29 +623,19 @@ impl ForceModel {
             .filter(|&l| waiting[l as usize] == 0)
             .map(|l| (key(l), l))
             .collect();
-        let mut done = vec![false; n];
+        // Carriers lie lower (among resting bricks) or nearer the resting
+        // ones, so the flow has no cycle and every brick is reached.
         let mut order = Vec::with_capacity(n);
-        while order.len() < n {
-            let l = match ready.pop() {
-                Some((_, l)) if !done[l as usize] => l,
-                Some(_) => continue,
-                // A cycle (bricks that only hang from each other): the
-                // highest brick left goes first.
-                None => (0..n as u32)
-                    .filter(|&l| !done[l as usize])
-                    .max_by_key(|&l| key(l))
-                    .expect("a brick is left"),
-            };
-            done[l as usize] = true;
+        while let Some((_, l)) = ready.pop() {
             order.push(l);
             for &o in &next[l as usize] {
-                let w = &mut waiting[o as usize];
-                *w = w.saturating_sub(1);
-                if *w == 0 && !done[o as usize] {
+                waiting[o as usize] -= 1;
+                if waiting[o as usize] == 0 {
                     ready.push((key(o), o));
                 }
             }
         }
+        debug_assert_eq!(order.len(), n, "the load flows without a cycle");
         // Per brick: the downward point loads from the bricks it carries.
         let mut loads: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); n];
         let units = self.lp.basis().to_vec();
@@ -672,12 +655,9 @@ impl ForceModel {
                 my += py * f;
             }
             let row0 = br.row0;
-            let sup = Support {
-                presses: presses[l as usize],
-                ..carriers[l as usize].clone()
-            };
+            let sup = &carriers[l as usize];
             let carried = if total.abs() > 1e-12 {
-                sup.crash((mx / total, my / total), total, false)
+                sup.crash((mx / total, my / total), total)
             } else {
                 None
             };
@@ -738,7 +718,7 @@ impl ForceModel {
         if weight <= 0.0 {
             return;
         }
-        let Some(c) = support.crash(br.centre, weight, false) else {
+        let Some(c) = support.crash(br.centre, weight) else {
             return;
         };
         let row0 = br.row0;
@@ -966,26 +946,15 @@ impl Support {
     /// The crash of a brick carrying a vertical load `total` at `cop`
     /// (studs): two presses, and at three contact points the column that
     /// gives the force the point must carry (a support or a pull), with the
-    /// largest drag's row per brick whose drags it uses. With `bottom_only`,
-    /// only the points under the brick. `None` without three points or for
-    /// a load that is a pure couple.
-    fn crash(&self, cop: (f64, f64), total: f64, bottom_only: bool) -> Option<Crash> {
+    /// largest drag's row per brick whose drags it uses. `None` without
+    /// three points or for a load that is a pure couple.
+    fn crash(&self, cop: (f64, f64), total: f64) -> Option<Crash> {
         let (px, py) = self.presses?;
-        if total == 0.0 {
+        if total == 0.0 || self.points.len() < 3 {
             return None;
         }
-        let idx: Vec<usize> = (0..self.points.len())
-            .filter(|&i| !bottom_only || !self.points[i].drag_is_up)
-            .collect();
-        if idx.len() < 3 {
-            return None;
-        }
-        let xy: Vec<(f64, f64)> = idx
-            .iter()
-            .map(|&i| (self.points[i].x, self.points[i].y))
-            .collect();
+        let xy: Vec<(f64, f64)> = self.points.iter().map(|p| (p.x, p.y)).collect();
         let (tri, w) = best_triangle(&xy, cop)?;
-        let tri = [idx[tri[0]], idx[tri[1]], idx[tri[2]]];
         let mut cols = [0u32; 3];
         let mut force = [0.0; 3];
         let mut drags: Vec<(u32, u32, f64)> = Vec::new();
@@ -1367,6 +1336,7 @@ mod tests {
             );
         }
     }
+
     #[test]
     fn an_interrupted_analysis_gives_no_verdict_and_the_model_recovers() {
         let lib = Library::standard();

@@ -364,29 +364,10 @@ impl Simplex {
                 self.touch(j);
             }
         }
-        if !basic {
+        if !basic || (self.needs_refactor && !self.refactor()) {
             return;
         }
-        if self.needs_refactor && !self.refactor() {
-            return;
-        }
-        let m = self.rows.len();
-        for p in 0..m {
-            let b = self.basis[p] as usize;
-            self.w_pos.set(p, self.cost[b]);
-        }
-        let mut e = std::mem::take(&mut self.w_pos);
-        let mut z = std::mem::take(&mut self.rho);
-        self.factor.btran(&mut e, &mut z);
-        for i in 0..m {
-            if z.val[i] != self.y[i] {
-                self.set_y(i, z.val[i]);
-            }
-        }
-        z.clear();
-        self.w_pos = e;
-        self.rho = z;
-        self.price_all();
+        self.reprice_all();
     }
 
     /// Moves nonbasic column `j` by `delta`; the basic values follow.
@@ -801,6 +782,13 @@ impl Simplex {
         if !self.refactor() {
             return false;
         }
+        self.reprice_all();
+        true
+    }
+
+    /// The duals from the basic columns' costs (`y = B⁻ᵀ c_B`, from the
+    /// current factor) and every reduced cost from them.
+    fn reprice_all(&mut self) {
         let m = self.rows.len();
         for p in 0..m {
             let b = self.basis[p] as usize;
@@ -819,10 +807,7 @@ impl Simplex {
         z.clear();
         self.w_pos = e;
         self.rho = z;
-        let complete = self.cand_complete;
         self.price_all();
-        self.cand_complete = complete || self.cand_complete;
-        true
     }
 
     /// Recomputes the basic values from the nonbasic ones, the duals and the
