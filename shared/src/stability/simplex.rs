@@ -8,9 +8,11 @@
 //! and block triangular (see [`super::lu`]), and the all-unit basis is a
 //! feasible start for any LP ([`Simplex::reset_to_units`], the cold start).
 //!
-//! Pricing is Dantzig's over a list of candidate columns that is kept up to
-//! date as reduced costs change, so a warm start only looks at the columns a
-//! change touched; the ratio test is Harris's two-pass test; a run of
+//! Pricing is Devex's (Forrest and Goldfarb's approximate steepest edge,
+//! its reference framework the nonbasic set at the start of each
+//! optimisation) over a list of candidate columns that is kept up to date as
+//! reduced costs change, so a warm start only looks at the columns a change
+//! touched; the ratio test is Harris's two-pass test; a run of
 //! degenerate pivots switches to Bland's rule until the objective moves.
 //!
 //! Every change to the solution, the basis, a bound or a cost is journaled,
@@ -37,6 +39,9 @@ const PIVOT_TOL: f64 = 1e-9;
 const LOCAL_DUAL_ZERO: f64 = 1e-12;
 /// Etas before a refactorisation.
 const REFACTOR_ETAS: usize = 100;
+/// A Devex weight past this starts a fresh reference framework (the
+/// weights only approximate steepest edge while they stay moderate).
+const DEVEX_RESET: f64 = 1e4;
 /// Degenerate pivots in a row before Bland's rule takes over.
 const STALL: usize = 200;
 
@@ -121,6 +126,12 @@ pub(crate) struct Simplex {
     /// Positions whose basic value may be outside its bounds.
     infeasible: Vec<u32>,
     in_infeasible: Vec<bool>,
+    /// Devex reference weights of the primal pricing, per column, valid
+    /// when its `devex_stamp` is the current `devex_epoch` (else 1: every
+    /// optimisation starts a fresh reference framework, its nonbasic set).
+    devex: Vec<f64>,
+    devex_stamp: Vec<u32>,
+    devex_epoch: u32,
     /// Pivots made.
     pub pivots: u64,
 
@@ -414,6 +425,8 @@ impl Simplex {
         self.stamp_x.push(u32::MAX);
         self.stamp_d.push(u32::MAX);
         self.pos_of.push(NONE);
+        self.devex.push(1.0);
+        self.devex_stamp.push(0);
         self.grow_cols();
         j
     }
@@ -606,6 +619,8 @@ impl Simplex {
         self.next_segment();
         self.stamp_x.truncate(mark.cols);
         self.stamp_d.truncate(mark.cols);
+        self.devex.truncate(mark.cols);
+        self.devex_stamp.truncate(mark.cols);
         self.stamp_y.truncate(mark.rows);
         self.cols.truncate(mark.cols);
         self.cost.truncate(mark.cols);
@@ -680,8 +695,8 @@ impl Simplex {
         self.cand_complete = true;
     }
 
-    /// The entering column: the largest `|d|` (Dantzig), or with `bland` the
-    /// smallest index.
+    /// The entering column: the largest `d²/w` (Devex, `w` the column's
+    /// reference weight), or with `bland` the smallest index.
     fn choose_entering(&mut self, bland: bool) -> Option<(usize, f64)> {
         let mut best: Option<(usize, f64, f64)> = None;
         let mut k = 0;
@@ -693,7 +708,7 @@ impl Simplex {
                     self.cand.swap_remove(k);
                 }
                 Some(dir) => {
-                    let score = self.d[j].abs();
+                    let score = self.d[j] * self.d[j] / self.devex_weight(j);
                     let better = match best {
                         None => true,
                         Some((bj, _, bs)) => {
@@ -712,6 +727,57 @@ impl Simplex {
             }
         }
         best.map(|b| (b.0, b.1))
+    }
+
+    /// Column `j`'s Devex weight in the current reference framework.
+    #[inline]
+    fn devex_weight(&self, j: usize) -> f64 {
+        if self.devex_stamp[j] == self.devex_epoch {
+            self.devex[j]
+        } else {
+            1.0
+        }
+    }
+
+    #[inline]
+    fn set_devex(&mut self, j: usize, w: f64) {
+        self.devex[j] = w;
+        self.devex_stamp[j] = self.devex_epoch;
+    }
+
+    /// A fresh Devex reference framework: every weight back to 1.
+    fn reset_devex(&mut self) {
+        self.devex_epoch = self.devex_epoch.wrapping_add(1);
+        if self.devex_epoch == 0 {
+            self.devex_stamp.fill(u32::MAX);
+            self.devex_epoch = 1;
+        }
+    }
+
+    /// Devex's update after the pivot on `alpha_rq` (column `q` entering,
+    /// `leaving` leaving; `prow` holds the pivot row): every nonbasic
+    /// column's weight grows to its share of the entering one's, and the
+    /// leaving column gets the entering one's through the pivot.
+    fn update_devex(&mut self, q: usize, leaving: usize, alpha_rq: f64) {
+        let wq = self.devex_weight(q);
+        let mut largest = 0.0f64;
+        for k in 0..self.prow.idx.len() {
+            let j = self.prow.idx[k] as usize;
+            if j == q || self.pos_of[j] != NONE {
+                continue;
+            }
+            let ratio = self.prow.val[j] / alpha_rq;
+            let w = ratio * ratio * wq;
+            if w > self.devex_weight(j) {
+                self.set_devex(j, w);
+                largest = largest.max(w);
+            }
+        }
+        let wl = (wq / (alpha_rq * alpha_rq)).max(1.0);
+        self.set_devex(leaving, wl);
+        if largest.max(wl) > DEVEX_RESET {
+            self.reset_devex();
+        }
     }
 
     // ----- linear algebra -----
@@ -1215,6 +1281,7 @@ impl Simplex {
         if !self.cand_complete {
             self.rescan();
         }
+        self.reset_devex();
         let mut degenerate = 0usize;
         let mut bland = false;
         let mut trouble = 0usize;
@@ -1344,6 +1411,7 @@ impl Simplex {
         self.pivot_row(r);
         let theta_d = self.d[q] / alpha_r;
         let alpha_rq = self.prow.val[q];
+        self.update_devex(q, leaving, alpha_r);
         let ok = self.apply_pivot(q, r, dir * theta, to, theta_d, alpha_rq);
         if !ok {
             Step::Trouble
