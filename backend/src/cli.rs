@@ -174,7 +174,8 @@ struct InstructionsArgs {
     library: Option<PathBuf>,
     /// Seconds the grouping of bricks into steps may take (each step's
     /// every order is checked); once spent, every brick left is a step of
-    /// its own (checked in the plan's order). Default: no limit.
+    /// its own, checked by the mask's cheap rules only (no stability
+    /// analysis; the cover says from which brick). Default: no limit.
     #[arg(long, value_name = "SECONDS")]
     time_limit: Option<f64>,
 }
@@ -950,7 +951,7 @@ fn instructions(a: InstructionsArgs, out: &mut dyn Write) -> Result<i32, VerbErr
     if let Some(i) = made.cut_at {
         writeln!(
             out,
-            "the time limit ran out while grouping: from brick {} on, one brick a step (--time-limit raises it)",
+            "the time limit ran out while grouping: from brick {} on, one brick a step, not analysed (--time-limit raises it)",
             i + 1
         )?;
     }

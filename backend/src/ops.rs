@@ -427,6 +427,7 @@ pub fn instructions(
         colours: &s.plan.colours,
         steps: &s.steps,
         mask: s.mask,
+        cut_at: s.cut_at,
         paper: options.paper,
         palette: options.palette,
     };

@@ -1361,7 +1361,8 @@ fn every_verb_keeps_its_time_limit_on_slow_inputs() {
     assert!(secs < 1.0 + margin, "audit took {secs:.2} s");
     // The tower's booklet: grouping its steps checks thousands of orders of
     // a tall column. Past the limit every brick left is a step of its own,
-    // each still checked in the plan's order (one warm walk, seconds).
+    // checked by the cheap rules only (a walk of analyses would take
+    // seconds), and the cover says from which brick.
     let plan = assets().join("benchmarks/large/tower.plan.json");
     let out = std::env::temp_dir().join(format!("brickplan-tower-{}.html", std::process::id()));
     let (o, secs) = timed(&[
@@ -1377,11 +1378,15 @@ fn every_verb_keeps_its_time_limit_on_slow_inputs() {
     assert!(said.contains("time limit ran out while grouping"), "{said}");
     let html = std::fs::read_to_string(&out).unwrap();
     assert!(html.contains("<html"), "a booklet");
+    assert!(
+        html.contains("the time limit ran out, so from brick"),
+        "the cover says where the checks stopped"
+    );
     let _ = std::fs::remove_file(&out);
-    // The plan's own order is checked and every step drawn after the
-    // limit, as for a booklet of one brick a step (about 9 s on the
-    // project's machine); without the limit it takes over 150 s.
-    assert!(secs < 40.0, "instructions took {secs:.2} s");
+    // Every step is drawn after the limit (about 3.3 s in all on the
+    // project's machine, 2 s of it the 207 pictures); without the limit it
+    // takes over 150 s.
+    assert!(secs < 20.0, "instructions took {secs:.2} s");
     assert_bad_input(
         &run(&[
             "instructions",

@@ -200,6 +200,7 @@ impl Stepper {
             colours: &colours,
             steps,
             mask: self.mask,
+            cut_at: self.cut_at,
             paper,
             palette,
         };

@@ -61,6 +61,7 @@ fn main() {
             colours: &plan.colours,
             steps: &steps,
             mask: Mask::Full,
+            cut_at: None,
             paper: Paper::A4,
             palette: Palette::Kind,
         };

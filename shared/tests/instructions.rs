@@ -201,6 +201,7 @@ fn the_pdf_booklet_has_the_html_pages_and_every_step_number() {
             colours: &plan.colours,
             steps: &steps,
             mask: Mask::Full,
+            cut_at: None,
             paper,
             palette,
         };

@@ -429,7 +429,7 @@ impl App {
             Ok((steps, cut_at)) => {
                 if let Some(i) = cut_at {
                     self.notice = Some(format!(
-                        "grouping took over {} s: from brick {} on, one brick a step",
+                        "grouping took over {} s: from brick {} on, one brick a step, not analysed",
                         crate::session::GROUP_SECONDS,
                         i + 1
                     ));

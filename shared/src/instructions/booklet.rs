@@ -65,6 +65,10 @@ pub struct Booklet<'a> {
     pub steps: &'a [Range<usize>],
     /// The mask every step was checked with.
     pub mask: Mask,
+    /// Where a time limit cut the grouping short ([`super::Grouping::cut_at`]):
+    /// from this brick on, one brick a step, checked by the mask's cheap
+    /// rules only.
+    pub cut_at: Option<usize>,
     /// Paper size.
     pub paper: Paper,
     /// The colours the pictures draw bricks in.
@@ -117,15 +121,28 @@ fn image(pic: &super::picture::Picture, width: u32, alt: &str) -> String {
     )
 }
 
-/// What the cover says the steps were checked with.
-pub fn checked_with(mask: Mask) -> String {
-    if mask.runs_stability() {
-        format!(
+/// What the cover says the steps were checked with (and, when a time limit
+/// cut the grouping short at `cut_at`, from which brick on they were not).
+pub fn checked_with(mask: Mask, cut_at: Option<usize>) -> String {
+    match (mask.runs_stability(), cut_at) {
+        (true, None) => format!(
             "Every step checked by the StableLego stability analysis (the {} mask)",
             mask.name()
-        )
-    } else {
-        format!("Every step checked with the {} mask", mask.name())
+        ),
+        (true, Some(i)) => format!(
+            "Bricks 1 to {i} checked by the StableLego stability analysis (the {} mask); \
+             the time limit ran out, so from brick {} on each brick is a step of its own, \
+             not analysed",
+            mask.name(),
+            i + 1
+        ),
+        (false, None) => format!("Every step checked with the {} mask", mask.name()),
+        (false, Some(i)) => format!(
+            "Every step checked with the {} mask; the time limit ran out, so from brick {} on \
+             each brick is a step of its own",
+            mask.name(),
+            i + 1
+        ),
     }
 }
 
@@ -299,7 +316,7 @@ td, th {{ padding: 1mm 3mm; border-bottom: 1px solid #ddd; text-align: left; }}
 "#,
                     image(&b.cover_picture(), 640, "the finished model"),
                     b.facts(),
-                    escape(&checked_with(b.mask))
+                    escape(&checked_with(b.mask, b.cut_at))
                 );
             }
             Page::Steps(range) => {
@@ -384,6 +401,7 @@ mod tests {
             colours: &[],
             steps: &steps,
             mask: Mask::Full,
+            cut_at: None,
             paper: Paper::Letter,
             palette: Palette::Kind,
         });
@@ -424,6 +442,7 @@ mod tests {
             colours: &colours,
             steps: &steps,
             mask: Mask::Full,
+            cut_at: None,
             paper: Paper::A4,
             palette: Palette::Kind,
         };
@@ -463,6 +482,7 @@ mod tests {
             colours: &[],
             steps: &steps,
             mask: Mask::Full,
+            cut_at: None,
             paper: Paper::A4,
             palette: Palette::Kind,
         };

@@ -108,17 +108,19 @@ pub fn group_steps(
 pub struct Grouping {
     /// The steps: runs of the plan.
     pub steps: Vec<Range<usize>>,
-    /// The plan index from which every step holds one brick because the
-    /// budget ran out (a one-brick step has one order, the plan's, which is
-    /// checked all the same); `None` when the grouping finished.
+    /// The plan index from which every step holds one brick, checked by
+    /// the mask's cheap rules only (no stability analysis), because the
+    /// budget ran out; `None` when the grouping finished (and every step
+    /// was checked in full).
     pub cut_at: Option<usize>,
 }
 
 /// [`group_steps`] within `budget`: once it is spent (asked before each
 /// brick joins a step, and inside the analyses of the orders), every brick
-/// left becomes a step of its own, checked in the plan's order only, so a
-/// booklet always comes, at most one check of the plan's order after the
-/// limit.
+/// left becomes a step of its own, checked by the cheap rules only (the
+/// plan's own order would cost an analysis a brick: on a tall model,
+/// seconds past the limit), so a booklet comes at once and says where its
+/// checks stopped ([`Grouping::cut_at`]).
 pub fn group_steps_within(
     start: &BuildState,
     plan: &[Placement],
@@ -128,7 +130,7 @@ pub fn group_steps_within(
     budget: &mut dyn Budget,
 ) -> Result<Grouping, GroupError> {
     // The orders' analyses stop with the budget; the plan's own order is
-    // checked to the end.
+    // checked up to where the budget ran out.
     let orders = analyzer.interrupted_by(budget.interrupt());
     let mut cut_at = None;
     let mut state = start.clone();
@@ -137,8 +139,14 @@ pub fn group_steps_within(
     let mut steps = Vec::new();
     let mut i = 0;
     while i < plan.len() {
-        // The plan's own order must pass: the step's first brick.
-        if let Err(r) = check(&mut state, &plan[i], mask, analyzer, &mut memo) {
+        // The plan's own order must pass: the step's first brick (past the
+        // cut, the cheap rules only).
+        let checked = if cut_at.is_some() {
+            mask::check_cheap(&state, &plan[i], mask)
+        } else {
+            check(&mut state, &plan[i], mask, analyzer, &mut memo)
+        };
+        if let Err(r) = checked {
             return Err(GroupError::PlanFails {
                 step: i,
                 mask,
@@ -539,6 +547,36 @@ mod tests {
             "{steps:?}"
         );
         assert_eq!(steps.iter().map(|s| s.len()).sum::<usize>(), 3);
+    }
+
+    #[test]
+    fn past_the_time_limit_only_the_cheap_rules_are_checked() {
+        let lib = Library::standard();
+        let b24 = kind(&lib, 2);
+        // A brick on the plate, then one floating at layer 1 beside it
+        // (only the stability analysis refuses it), then a collision.
+        let plan = vec![
+            Placement::new(&lib, b24, 0, 0, 0, 1),
+            Placement::new(&lib, b24, 4, 0, 1, 1),
+        ];
+        let start = state_for(&plan, &lib, Dims::new(8, 2, 2).unwrap());
+        let analyzer = Analyzer::new();
+        let size = StepSize::DEFAULT;
+        let e = group_steps(&start, &plan, Mask::Full, size, &analyzer).unwrap_err();
+        assert!(matches!(e, GroupError::PlanFails { step: 1, .. }), "{e}");
+        // Out of time at once: the floating brick is its own step, unchecked
+        // by the analysis, and the grouping says where its checks stopped.
+        let mut spent = crate::plan::NodeBudget(0);
+        let g = group_steps_within(&start, &plan, Mask::Full, size, &analyzer, &mut spent).unwrap();
+        assert_eq!(g.cut_at, Some(1));
+        assert_eq!(g.steps, vec![0..1, 1..2]);
+        // The cheap rules still hold past the cut: the same brick twice
+        // collides.
+        let twice = vec![plan[0], plan[1], plan[1]];
+        let mut spent = crate::plan::NodeBudget(0);
+        let e = group_steps_within(&start, &twice, Mask::Full, size, &analyzer, &mut spent)
+            .unwrap_err();
+        assert!(matches!(e, GroupError::PlanFails { step: 2, .. }), "{e}");
     }
 
     #[test]

@@ -346,7 +346,10 @@ impl Writer {
         picture(c, &pic, x, y + 90.0, w, h - 140.0);
         let mid = Align::Centre(x + w / 2.0);
         text(c, &b.facts(), false, 13.0, mid, y + 60.0);
-        text(c, &checked_with(b.mask), false, 12.0, mid, y + 38.0);
+        // One line per clause (a cut grouping's note is two).
+        for (k, line) in checked_with(b.mask, b.cut_at).split("; ").enumerate() {
+            text(c, line, false, 12.0, mid, y + 38.0 - 14.0 * k as f64);
+        }
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -622,6 +625,7 @@ mod tests {
             colours: &[],
             steps: &steps,
             mask: Mask::Full,
+            cut_at: None,
             paper: Paper::Letter,
             palette: super::super::picture::Palette::Kind,
         };

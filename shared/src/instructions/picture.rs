@@ -560,7 +560,7 @@ impl Raster {
             let mut enc = png::Encoder::new(&mut out, self.width, self.height);
             enc.set_color(png::ColorType::Rgb);
             enc.set_depth(png::BitDepth::Eight);
-            enc.set_compression(png::Compression::Best);
+            enc.set_compression(png::Compression::Default);
             if let Ok(mut w) = enc.write_header() {
                 let _ = w.write_image_data(&self.rgb);
             }
