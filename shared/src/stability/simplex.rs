@@ -12,7 +12,8 @@
 //! its reference framework the nonbasic set at the start of each
 //! optimisation) over a list of candidate columns that is kept up to date as
 //! reduced costs change, so a warm start only looks at the columns a change
-//! touched; the ratio test is Harris's two-pass test; a run of
+//! touched; the dual simplex picks its leaving row by the dual Devex
+//! weights in the same way; the ratio test is Harris's two-pass test; a run of
 //! degenerate pivots switches to Bland's rule until the objective moves.
 //!
 //! Every change to the solution, the basis, a bound or a cost is journaled,
@@ -132,6 +133,12 @@ pub(crate) struct Simplex {
     devex: Vec<f64>,
     devex_stamp: Vec<u32>,
     devex_epoch: u32,
+    /// The dual simplex's Devex weights, per basis position, valid when
+    /// its stamp is the current epoch (else 1: each dual optimisation
+    /// starts a fresh framework).
+    dual_devex: Vec<f64>,
+    dual_devex_stamp: Vec<u32>,
+    dual_devex_epoch: u32,
     /// Pivots made.
     pub pivots: u64,
 
@@ -777,6 +784,61 @@ impl Simplex {
         self.set_devex(leaving, wl);
         if largest.max(wl) > DEVEX_RESET {
             self.reset_devex();
+        }
+    }
+
+    /// Basis position `p`'s dual Devex weight in the current framework.
+    #[inline]
+    fn dual_weight(&self, p: usize) -> f64 {
+        if self.dual_devex_stamp.get(p) == Some(&self.dual_devex_epoch) {
+            self.dual_devex[p]
+        } else {
+            1.0
+        }
+    }
+
+    fn set_dual_weight(&mut self, p: usize, w: f64) {
+        if self.dual_devex.len() <= p {
+            self.dual_devex.resize(p + 1, 1.0);
+            self.dual_devex_stamp.resize(p + 1, u32::MAX);
+        }
+        self.dual_devex[p] = w;
+        self.dual_devex_stamp[p] = self.dual_devex_epoch;
+    }
+
+    /// A fresh dual Devex framework: every position's weight back to 1.
+    fn reset_dual_devex(&mut self) {
+        self.dual_devex_epoch = self.dual_devex_epoch.wrapping_add(1);
+        if self.dual_devex_epoch == u32::MAX {
+            self.dual_devex_stamp.fill(u32::MAX);
+            self.dual_devex_epoch = 0;
+        }
+    }
+
+    /// The dual Devex update before the dual pivot at position `r` on
+    /// `alpha_r` (`alpha` holds the entering column through the basis):
+    /// every other position's weight grows to its share of the leaving
+    /// one's, and position `r` (the entering column's now) gets it
+    /// through the pivot.
+    fn update_dual_devex(&mut self, r: usize, alpha_r: f64) {
+        let wr = self.dual_weight(r);
+        let mut largest = 0.0f64;
+        for k in 0..self.alpha.idx.len() {
+            let p = self.alpha.idx[k] as usize;
+            if p == r {
+                continue;
+            }
+            let ratio = self.alpha.val[p] / alpha_r;
+            let w = ratio * ratio * wr;
+            if w > self.dual_weight(p) {
+                self.set_dual_weight(p, w);
+                largest = largest.max(w);
+            }
+        }
+        let wn = (wr / (alpha_r * alpha_r)).max(1.0);
+        self.set_dual_weight(r, wn);
+        if largest.max(wn) > DEVEX_RESET {
+            self.reset_dual_devex();
         }
     }
 
@@ -1595,12 +1657,13 @@ impl Simplex {
             return Status::Numerical;
         }
         let mut trouble = 0;
+        self.reset_dual_devex();
         for it in 0..max_iter {
             if it % INTERRUPT_EVERY == INTERRUPT_EVERY - 1 && stop.now() {
                 return Status::Interrupted;
             }
-            // Leaving: the largest violation.
-            let mut best: Option<(usize, f64)> = None;
+            // Leaving: the largest violation² over its Devex weight.
+            let mut best: Option<(usize, f64, f64)> = None;
             let mut k = 0;
             while k < self.infeasible.len() {
                 let p = self.infeasible[k] as usize;
@@ -1616,12 +1679,13 @@ impl Simplex {
                     self.infeasible.swap_remove(k);
                     continue;
                 }
-                if best.is_none_or(|b| v.abs() > b.1.abs()) {
-                    best = Some((p, v));
+                let score = v * v / self.dual_weight(p);
+                if best.is_none_or(|b| score > b.2) {
+                    best = Some((p, v, score));
                 }
                 k += 1;
             }
-            let Some((r, viol)) = best else {
+            let Some((r, viol, _)) = best else {
                 return Status::Optimal;
             };
             let leaving = self.basis[r] as usize;
@@ -1643,6 +1707,7 @@ impl Simplex {
                 let alpha_r = self.alpha.val[r];
                 if alpha_r.abs() >= PIVOT_TOL {
                     let delta = (self.x[leaving] - to) / alpha_r;
+                    self.update_dual_devex(r, alpha_r);
                     if !self.apply_pivot(q, r, delta, to, 0.0, alpha_rq) {
                         trouble += 1;
                         if trouble > 3 || !self.refactor() || !self.recompute() {
@@ -1710,6 +1775,7 @@ impl Simplex {
             let _ = t;
             let alpha_rq = self.prow.val[q];
             let theta_d = self.d[q] / alpha_rq;
+            self.update_dual_devex(r, alpha_r);
             if !self.apply_pivot(q, r, delta, to, theta_d, alpha_rq) {
                 trouble += 1;
                 if trouble > 3 || !self.refactor() || !self.recompute() {
