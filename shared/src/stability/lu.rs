@@ -148,6 +148,13 @@ pub(crate) struct FactorMark {
     updates: usize,
 }
 
+impl FactorMark {
+    /// The factorisation the mark was taken in.
+    pub fn epoch(&self) -> u64 {
+        self.epoch
+    }
+}
+
 /// Compressed lists: entries of list `k` are `idx/val[start[k]..start[k+1]]`.
 #[derive(Debug, Clone, Default)]
 struct Lists {
@@ -574,6 +581,11 @@ impl Factor {
     /// Etas since the last factorisation.
     pub fn etas(&self) -> usize {
         self.etas
+    }
+
+    /// The factorisation this factor comes from.
+    pub fn epoch(&self) -> u64 {
+        self.epoch
     }
 
     /// Where the factor stands now.

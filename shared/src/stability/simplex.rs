@@ -43,6 +43,8 @@ const REFACTOR_ETAS: usize = 100;
 /// A Devex weight past this starts a fresh reference framework (the
 /// weights only approximate steepest edge while they stay moderate).
 const DEVEX_RESET: f64 = 1e4;
+/// Replaced factors kept for undo (see `Simplex::saved`).
+const SAVED_FACTORS: usize = 2;
 /// Degenerate pivots in a row before Bland's rule takes over.
 const STALL: usize = 200;
 
@@ -101,6 +103,12 @@ pub(crate) struct Simplex {
     y: Vec<f64>,
     d: Vec<f64>,
     factor: Factor,
+    /// Factors a refactorisation replaced while they were valid, oldest
+    /// first (at most [`SAVED_FACTORS`]): an undo to a mark of one of their
+    /// epochs takes it back instead of factorising the restored basis again
+    /// (a search's speculative pushes refactorise every hundred pivots, and
+    /// each pop back across that would otherwise refactorise too).
+    saved: Vec<Factor>,
     epoch: u64,
     needs_refactor: bool,
     cand: Vec<u32>,
@@ -562,8 +570,14 @@ impl Simplex {
 
     // ----- marks -----
 
-    /// The current point, to undo to.
+    /// The current point, to undo to. A factor an undo left stale is
+    /// refactorised first (whatever comes next needs it), so the mark
+    /// records the fresh one: a mark of the stale factor could never be
+    /// truncated back to, and every undo to it would refactorise again.
     pub fn mark(&mut self) -> Mark {
+        if self.needs_refactor {
+            self.refactor();
+        }
         self.next_segment();
         Mark {
             journal: self.journal.len(),
@@ -648,9 +662,24 @@ impl Simplex {
         self.alpha.resize(mark.rows);
         self.rho.resize(mark.rows);
         // Updates since the mark come off the factor; after a
-        // refactorisation the restored basis is factorised again (lazily).
+        // refactorisation, off the factor it replaced when that is kept,
+        // else the restored basis is factorised again (lazily).
         if self.needs_refactor || !self.factor.truncate(mark.factor) {
             self.needs_refactor = true;
+            if let Some(k) = self
+                .saved
+                .iter()
+                .rposition(|f| f.epoch() == mark.factor.epoch())
+            {
+                // Those saved after it belong to undone states. One with
+                // many updates would make every branch tried from here
+                // refactorise again on its way up: the restored basis is
+                // factorised afresh instead, once for all of them.
+                self.saved.truncate(k + 1);
+                self.factor = self.saved.pop().expect("position found");
+                self.needs_refactor =
+                    !self.factor.truncate(mark.factor) || self.factor.etas() >= REFACTOR_ETAS / 2;
+            }
         }
         self.cand_complete = mark.optimal;
         debug_assert!(self.basis.iter().all(|&b| b != NONE));
@@ -659,6 +688,7 @@ impl Simplex {
     /// Drops the journal (nothing before this point can be undone any more).
     pub fn forget(&mut self) {
         self.journal.clear();
+        self.saved.clear();
         self.next_segment();
     }
 
@@ -876,7 +906,15 @@ impl Simplex {
             };
             match result {
                 Ok(f) => {
-                    self.factor = f;
+                    let old = std::mem::replace(&mut self.factor, f);
+                    // Only a factor of the current state can serve an undo
+                    // back into its epoch (and a one-off model never undoes).
+                    if self.journaling && !self.needs_refactor {
+                        if self.saved.len() == SAVED_FACTORS {
+                            self.saved.remove(0);
+                        }
+                        self.saved.push(old);
+                    }
                     self.needs_refactor = false;
                     return !repaired || self.recompute();
                 }
@@ -1896,6 +1934,76 @@ mod tests {
             }
         }
         lp.optimize(100, &never)
+    }
+
+    /// Two balance rows with residual pairs and two structural columns,
+    /// solved.
+    fn small_lp() -> (Simplex, u32) {
+        let mut lp = Simplex::new();
+        let (r0, _) = lp.add_row(1.0, 10.0, true, &[]);
+        let (r1, _) = lp.add_row(2.0, 10.0, true, &[]);
+        let (r0, r1) = (r0 as u32, r1 as u32);
+        let x = lp.add_col(1.0, 0.0, f64::INFINITY, &[(r0, 1.0), (r1, 1.0)]) as u32;
+        lp.add_col(1.0, 0.0, f64::INFINITY, &[(r0, 1.0), (r1, 2.0)]);
+        assert_eq!(solve(&mut lp), Status::Optimal);
+        (lp, x)
+    }
+
+    /// A row on `x` added and solved (a change to undo).
+    fn grow(lp: &mut Simplex, x: u32) {
+        lp.add_row(3.0, 10.0, true, &[(x, 1.0)]);
+        assert_eq!(solve(lp), Status::Optimal);
+    }
+
+    fn exact(lp: &mut Simplex) {
+        let (dx, dy, dd) = lp.drift();
+        assert!(dx < 1e-12 && dy < 1e-9 && dd < 1e-9, "{dx} {dy} {dd}");
+    }
+
+    #[test]
+    fn an_undo_across_a_refactorisation_takes_the_replaced_factor_back() {
+        let (mut lp, x) = small_lp();
+        let mark = lp.mark();
+        let objective = lp.objective();
+        grow(&mut lp, x);
+        // The periodic refactorisation after the mark.
+        assert!(lp.refactor());
+        let refactors = lp.refactors;
+        lp.undo(mark);
+        assert!(!lp.needs_refactor, "the replaced factor is back");
+        exact(&mut lp);
+        assert_eq!(lp.refactors, refactors, "no factorisation");
+        assert!((lp.objective() - objective).abs() < 1e-12);
+        // And the restored factor serves the next change.
+        grow(&mut lp, x);
+        exact(&mut lp);
+        assert_eq!(lp.refactors, refactors);
+    }
+
+    #[test]
+    fn a_mark_after_a_stale_undo_records_a_fresh_factor() {
+        let (mut lp, x) = small_lp();
+        let mark = lp.mark();
+        grow(&mut lp, x);
+        // Two refactorisations: the factor of the mark's epoch is gone.
+        assert!(lp.refactor());
+        lp.saved.clear();
+        assert!(lp.refactor());
+        lp.undo(mark);
+        assert!(lp.needs_refactor, "no factor of the mark's epoch is kept");
+        // The next mark factorises the restored basis first, so an undo
+        // back to it needs no factorisation (a mark of the stale factor
+        // would need one at every undo).
+        let again = lp.mark();
+        assert!(!lp.needs_refactor);
+        let refactors = lp.refactors;
+        for _ in 0..3 {
+            grow(&mut lp, x);
+            lp.undo(again);
+            assert!(!lp.needs_refactor);
+        }
+        exact(&mut lp);
+        assert_eq!(lp.refactors, refactors);
     }
 
     #[test]
