@@ -29,7 +29,17 @@ pub struct Assembly {
     dims: Dims,
     bricks: Vec<PlacedBrick>,
     occ: Vec<u32>,
+    /// Per brick: the bricks it touches (above, below or beside), kept as
+    /// bricks come and go, so the contact graph's floods (a component, a
+    /// memo key) read lists instead of probing the grid around every brick.
+    /// A brick's later neighbours come after its earlier ones, in placement
+    /// order, so a pop takes the popped brick off the end of each list.
+    contacts: Vec<Contacts>,
 }
+
+/// One brick's neighbours in the contact graph (inline up to a dozen: no
+/// allocation per brick, so cloning an assembly stays a copy).
+type Contacts = smallvec::SmallVec<[u32; 12]>;
 
 /// Which brick (if any) a placement would overlap.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -52,6 +62,7 @@ impl Assembly {
             dims,
             bricks: Vec::new(),
             occ: vec![EMPTY; dims.volume()],
+            contacts: Vec::new(),
         }
     }
 
@@ -115,17 +126,75 @@ impl Assembly {
         }
         let kind = library.kind(p.kind);
         let index = self.bricks.len();
-        for c in footprint.cells() {
-            let i = self.dims.index(c);
-            self.occ[i] = index as u32;
-        }
-        self.bricks.push(PlacedBrick {
+        self.push_brick(PlacedBrick {
             placement: p,
             footprint,
             mass_kg: kind.mass_kg,
             four_point: kind.four_point(),
         });
         Ok(index)
+    }
+
+    /// Adds a brick whose footprint is free: the grid and the contact lists.
+    fn push_brick(&mut self, brick: PlacedBrick) {
+        let index = self.bricks.len() as u32;
+        for c in brick.footprint.cells() {
+            let i = self.dims.index(c);
+            self.occ[i] = index;
+        }
+        self.bricks.push(brick);
+        let mut mine = Contacts::new();
+        self.probe_contacts(index as usize, &mut mine);
+        for &o in &mine {
+            self.contacts[o as usize].push(index);
+        }
+        self.contacts.push(mine);
+    }
+
+    /// The bricks touching brick `b`, read from the grid around it (each
+    /// once, ascending).
+    fn probe_contacts(&self, b: usize, out: &mut Contacts) {
+        out.clear();
+        let f = self.bricks[b].footprint;
+        let z = f.z;
+        let mut at = |c: Cell| {
+            if let Some(o) = self.occupant(c) {
+                let o = o as u32;
+                // Runs of one neighbour's cells come one after another.
+                if o as usize != b && out.last() != Some(&o) {
+                    out.push(o);
+                }
+            }
+        };
+        // Above and below every cell; beside only the cells on the edge
+        // (the others' side neighbours are the brick itself).
+        for layer in [z.checked_sub(1), Some(z + 1)].into_iter().flatten() {
+            for x in f.x0..f.x1 {
+                for y in f.y0..f.y1 {
+                    at([x, y, layer]);
+                }
+            }
+        }
+        for y in f.y0..f.y1 {
+            if f.x0 > 0 {
+                at([f.x0 - 1, y, z]);
+            }
+            at([f.x1, y, z]);
+        }
+        for x in f.x0..f.x1 {
+            if f.y0 > 0 {
+                at([x, f.y0 - 1, z]);
+            }
+            at([x, f.y1, z]);
+        }
+        out.sort_unstable();
+        out.dedup();
+    }
+
+    /// The bricks brick `b` touches (above, below or beside it): those
+    /// placed before it in ascending order, then those placed after.
+    pub fn contacts(&self, b: usize) -> &[u32] {
+        &self.contacts[b]
     }
 
     /// Sets the mass of brick `b` (kg; negative for a virtual brick that
@@ -160,12 +229,7 @@ impl Assembly {
         debug_assert_eq!(order.len(), self.bricks.len());
         let mut out = Assembly::new(self.dims);
         for &b in order {
-            let brick = self.bricks[b];
-            for c in brick.footprint.cells() {
-                let i = out.dims.index(c);
-                out.occ[i] = out.bricks.len() as u32;
-            }
-            out.bricks.push(brick);
+            out.push_brick(self.bricks[b]);
         }
         out
     }
@@ -176,6 +240,14 @@ impl Assembly {
         for c in b.footprint.cells() {
             let i = self.dims.index(c);
             self.occ[i] = EMPTY;
+        }
+        let gone = self.bricks.len() as u32;
+        if let Some(mine) = self.contacts.pop() {
+            for &o in &mine {
+                let theirs = &mut self.contacts[o as usize];
+                debug_assert_eq!(theirs.last(), Some(&gone));
+                theirs.pop();
+            }
         }
         Some(b)
     }
@@ -234,6 +306,51 @@ impl Assembly {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_contact_lists_follow_places_pops_and_relistings() {
+        let lib = Library::standard();
+        let mut rng = crate::rng::Rng::new(5);
+        let d = Dims::new(8, 8, 4).unwrap();
+        let mut a = Assembly::new(d);
+        let kinds: Vec<usize> = [2, 3, 5, 10]
+            .iter()
+            .map(|&id| lib.index_of(id).unwrap())
+            .collect();
+        // The lists against the grid probed afresh, both ways round.
+        let agrees = |a: &Assembly| {
+            for b in 0..a.len() {
+                let mut fresh = Contacts::new();
+                a.probe_contacts(b, &mut fresh);
+                let mut listed: Vec<u32> = a.contacts(b).to_vec();
+                listed.sort_unstable();
+                assert_eq!(listed, fresh.to_vec(), "brick {b}");
+                for &o in a.contacts(b) {
+                    assert!(a.contacts(o as usize).contains(&(b as u32)));
+                }
+            }
+        };
+        for round in 0..200 {
+            if round % 3 == 2 && !a.is_empty() {
+                a.pop();
+            } else {
+                let k = kinds[rng.below(kinds.len())];
+                let p = Placement::new(
+                    &lib,
+                    k,
+                    rng.below(8) as u32,
+                    rng.below(8) as u32,
+                    rng.below(4) as u32,
+                    rng.below(2) as u8,
+                );
+                let _ = a.place(&lib, p);
+            }
+            agrees(&a);
+        }
+        assert!(a.len() > 5, "{} bricks", a.len());
+        let reversed: Vec<usize> = (0..a.len()).rev().collect();
+        agrees(&a.relisted(&reversed));
+    }
 
     #[test]
     fn place_collide_pop() {

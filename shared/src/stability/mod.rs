@@ -266,22 +266,7 @@ impl Analyzer {
 /// Neighbours of brick `b` in the contact graph: bricks above, below and beside.
 pub(crate) fn contact_neighbours(asm: &Assembly, b: usize, out: &mut Vec<usize>) {
     out.clear();
-    let f = asm.bricks()[b].footprint;
-    for c in f.cells() {
-        if c[2] > 0 {
-            out.extend(asm.occupant([c[0], c[1], c[2] - 1]));
-        }
-        out.extend(asm.occupant([c[0], c[1], c[2] + 1]));
-        if c[0] > 0 {
-            out.extend(asm.occupant([c[0] - 1, c[1], c[2]]));
-        }
-        if c[1] > 0 {
-            out.extend(asm.occupant([c[0], c[1] - 1, c[2]]));
-        }
-        out.extend(asm.occupant([c[0] + 1, c[1], c[2]]));
-        out.extend(asm.occupant([c[0], c[1] + 1, c[2]]));
-    }
-    out.retain(|&o| o != b);
+    out.extend(asm.contacts(b).iter().map(|&o| o as usize));
 }
 
 fn flood(asm: &Assembly, start: usize, seen: &mut [bool]) -> Vec<usize> {
