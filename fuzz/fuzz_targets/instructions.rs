@@ -72,6 +72,7 @@ fuzz_target!(|data: &[u8]| {
         colours: &colours,
         steps: &steps,
         mask,
+        cut_at: None,
         paper: Paper::A4,
         palette,
     };
