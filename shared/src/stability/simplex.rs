@@ -86,6 +86,87 @@ pub(crate) struct Mark {
     optimal: bool,
 }
 
+/// Devex reference weights (Forrest and Goldfarb) over columns, for the
+/// primal pricing, or over basis positions, for the dual: weight `i` counts
+/// while its stamp is the current epoch, else it is 1, so a fresh framework
+/// is one epoch step, not a pass over every weight.
+#[derive(Debug, Clone, Default)]
+struct Devex {
+    w: Vec<f64>,
+    stamp: Vec<u32>,
+    epoch: u32,
+}
+
+impl Devex {
+    #[inline]
+    fn weight(&self, i: usize) -> f64 {
+        if self.stamp.get(i) == Some(&self.epoch) {
+            self.w[i]
+        } else {
+            1.0
+        }
+    }
+
+    fn set(&mut self, i: usize, w: f64) {
+        if self.w.len() <= i {
+            self.w.resize(i + 1, 1.0);
+            self.stamp.resize(i + 1, u32::MAX);
+        }
+        self.w[i] = w;
+        self.stamp[i] = self.epoch;
+    }
+
+    /// A fresh framework: every weight back to 1.
+    fn reset(&mut self) {
+        self.epoch = self.epoch.wrapping_add(1);
+        if self.epoch == u32::MAX {
+            self.stamp.fill(u32::MAX);
+            self.epoch = 0;
+        }
+    }
+
+    fn truncate(&mut self, n: usize) {
+        self.w.truncate(n);
+        self.stamp.truncate(n);
+    }
+
+    /// The update after a pivot on `pivot` whose row (primal: over columns)
+    /// or column (dual: over positions) is `idx`/`val`: every entry `i`
+    /// but `from` and those `skip` names grows to its share of `from`'s
+    /// weight, and `to` gets `from`'s through the pivot. Primal: `from` the
+    /// entering column, `to` the leaving one, basic columns skipped; dual:
+    /// both the pivot's position.
+    fn update(
+        &mut self,
+        idx: &[u32],
+        val: &[f64],
+        skip: impl Fn(usize) -> bool,
+        from: usize,
+        to: usize,
+        pivot: f64,
+    ) {
+        let wf = self.weight(from);
+        let mut largest = 0.0f64;
+        for &i in idx {
+            let i = i as usize;
+            if i == from || skip(i) {
+                continue;
+            }
+            let ratio = val[i] / pivot;
+            let w = ratio * ratio * wf;
+            if w > self.weight(i) {
+                self.set(i, w);
+                largest = largest.max(w);
+            }
+        }
+        let wt = (wf / (pivot * pivot)).max(1.0);
+        self.set(to, wt);
+        if largest.max(wt) > DEVEX_RESET {
+            self.reset();
+        }
+    }
+}
+
 /// The LP and its simplex state.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Simplex {
@@ -135,18 +216,12 @@ pub(crate) struct Simplex {
     /// Positions whose basic value may be outside its bounds.
     infeasible: Vec<u32>,
     in_infeasible: Vec<bool>,
-    /// Devex reference weights of the primal pricing, per column, valid
-    /// when its `devex_stamp` is the current `devex_epoch` (else 1: every
-    /// optimisation starts a fresh reference framework, its nonbasic set).
-    devex: Vec<f64>,
-    devex_stamp: Vec<u32>,
-    devex_epoch: u32,
-    /// The dual simplex's Devex weights, per basis position, valid when
-    /// its stamp is the current epoch (else 1: each dual optimisation
-    /// starts a fresh framework).
-    dual_devex: Vec<f64>,
-    dual_devex_stamp: Vec<u32>,
-    dual_devex_epoch: u32,
+    /// Devex reference weights of the primal pricing, per column (every
+    /// optimisation starts a fresh framework, its nonbasic set).
+    devex: Devex,
+    /// The dual simplex's, per basis position (a fresh framework each dual
+    /// optimisation).
+    dual_devex: Devex,
     /// Pivots made.
     pub pivots: u64,
 
@@ -440,8 +515,6 @@ impl Simplex {
         self.stamp_x.push(u32::MAX);
         self.stamp_d.push(u32::MAX);
         self.pos_of.push(NONE);
-        self.devex.push(1.0);
-        self.devex_stamp.push(0);
         self.grow_cols();
         j
     }
@@ -641,7 +714,7 @@ impl Simplex {
         self.stamp_x.truncate(mark.cols);
         self.stamp_d.truncate(mark.cols);
         self.devex.truncate(mark.cols);
-        self.devex_stamp.truncate(mark.cols);
+        self.dual_devex.truncate(mark.rows);
         self.stamp_y.truncate(mark.rows);
         self.cols.truncate(mark.cols);
         self.cost.truncate(mark.cols);
@@ -745,7 +818,7 @@ impl Simplex {
                     self.cand.swap_remove(k);
                 }
                 Some(dir) => {
-                    let score = self.d[j] * self.d[j] / self.devex_weight(j);
+                    let score = self.d[j] * self.d[j] / self.devex.weight(j);
                     let better = match best {
                         None => true,
                         Some((bj, _, bs)) => {
@@ -766,110 +839,11 @@ impl Simplex {
         best.map(|b| (b.0, b.1))
     }
 
-    /// Column `j`'s Devex weight in the current reference framework.
-    #[inline]
-    fn devex_weight(&self, j: usize) -> f64 {
-        if self.devex_stamp[j] == self.devex_epoch {
-            self.devex[j]
-        } else {
-            1.0
-        }
-    }
-
-    #[inline]
-    fn set_devex(&mut self, j: usize, w: f64) {
-        self.devex[j] = w;
-        self.devex_stamp[j] = self.devex_epoch;
-    }
-
-    /// A fresh Devex reference framework: every weight back to 1.
-    fn reset_devex(&mut self) {
-        self.devex_epoch = self.devex_epoch.wrapping_add(1);
-        if self.devex_epoch == 0 {
-            self.devex_stamp.fill(u32::MAX);
-            self.devex_epoch = 1;
-        }
-    }
-
-    /// Devex's update after the pivot on `alpha_rq` (column `q` entering,
-    /// `leaving` leaving; `prow` holds the pivot row): every nonbasic
-    /// column's weight grows to its share of the entering one's, and the
-    /// leaving column gets the entering one's through the pivot.
-    fn update_devex(&mut self, q: usize, leaving: usize, alpha_rq: f64) {
-        let wq = self.devex_weight(q);
-        let mut largest = 0.0f64;
-        for k in 0..self.prow.idx.len() {
-            let j = self.prow.idx[k] as usize;
-            if j == q || self.pos_of[j] != NONE {
-                continue;
-            }
-            let ratio = self.prow.val[j] / alpha_rq;
-            let w = ratio * ratio * wq;
-            if w > self.devex_weight(j) {
-                self.set_devex(j, w);
-                largest = largest.max(w);
-            }
-        }
-        let wl = (wq / (alpha_rq * alpha_rq)).max(1.0);
-        self.set_devex(leaving, wl);
-        if largest.max(wl) > DEVEX_RESET {
-            self.reset_devex();
-        }
-    }
-
-    /// Basis position `p`'s dual Devex weight in the current framework.
-    #[inline]
-    fn dual_weight(&self, p: usize) -> f64 {
-        if self.dual_devex_stamp.get(p) == Some(&self.dual_devex_epoch) {
-            self.dual_devex[p]
-        } else {
-            1.0
-        }
-    }
-
-    fn set_dual_weight(&mut self, p: usize, w: f64) {
-        if self.dual_devex.len() <= p {
-            self.dual_devex.resize(p + 1, 1.0);
-            self.dual_devex_stamp.resize(p + 1, u32::MAX);
-        }
-        self.dual_devex[p] = w;
-        self.dual_devex_stamp[p] = self.dual_devex_epoch;
-    }
-
-    /// A fresh dual Devex framework: every position's weight back to 1.
-    fn reset_dual_devex(&mut self) {
-        self.dual_devex_epoch = self.dual_devex_epoch.wrapping_add(1);
-        if self.dual_devex_epoch == u32::MAX {
-            self.dual_devex_stamp.fill(u32::MAX);
-            self.dual_devex_epoch = 0;
-        }
-    }
-
     /// The dual Devex update before the dual pivot at position `r` on
-    /// `alpha_r` (`alpha` holds the entering column through the basis):
-    /// every other position's weight grows to its share of the leaving
-    /// one's, and position `r` (the entering column's now) gets it
-    /// through the pivot.
-    fn update_dual_devex(&mut self, r: usize, alpha_r: f64) {
-        let wr = self.dual_weight(r);
-        let mut largest = 0.0f64;
-        for k in 0..self.alpha.idx.len() {
-            let p = self.alpha.idx[k] as usize;
-            if p == r {
-                continue;
-            }
-            let ratio = self.alpha.val[p] / alpha_r;
-            let w = ratio * ratio * wr;
-            if w > self.dual_weight(p) {
-                self.set_dual_weight(p, w);
-                largest = largest.max(w);
-            }
-        }
-        let wn = (wr / (alpha_r * alpha_r)).max(1.0);
-        self.set_dual_weight(r, wn);
-        if largest.max(wn) > DEVEX_RESET {
-            self.reset_dual_devex();
-        }
+    /// `alpha_r` (`alpha` holds the entering column through the basis).
+    fn dual_pivot_devex(&mut self, r: usize, alpha_r: f64) {
+        let (idx, val) = (&self.alpha.idx, &self.alpha.val);
+        self.dual_devex.update(idx, val, |_| false, r, r, alpha_r);
     }
 
     // ----- linear algebra -----
@@ -1381,7 +1355,7 @@ impl Simplex {
         if !self.cand_complete {
             self.rescan();
         }
-        self.reset_devex();
+        self.devex.reset();
         let mut degenerate = 0usize;
         let mut bland = false;
         let mut trouble = 0usize;
@@ -1511,7 +1485,15 @@ impl Simplex {
         self.pivot_row(r);
         let theta_d = self.d[q] / alpha_r;
         let alpha_rq = self.prow.val[q];
-        self.update_devex(q, leaving, alpha_r);
+        let basic = &self.pos_of;
+        self.devex.update(
+            &self.prow.idx,
+            &self.prow.val,
+            |j| basic[j] != NONE,
+            q,
+            leaving,
+            alpha_r,
+        );
         let ok = self.apply_pivot(q, r, dir * theta, to, theta_d, alpha_rq);
         if !ok {
             Step::Trouble
@@ -1695,7 +1677,7 @@ impl Simplex {
             return Status::Numerical;
         }
         let mut trouble = 0;
-        self.reset_dual_devex();
+        self.dual_devex.reset();
         for it in 0..max_iter {
             if it % INTERRUPT_EVERY == INTERRUPT_EVERY - 1 && stop.now() {
                 return Status::Interrupted;
@@ -1717,7 +1699,7 @@ impl Simplex {
                     self.infeasible.swap_remove(k);
                     continue;
                 }
-                let score = v * v / self.dual_weight(p);
+                let score = v * v / self.dual_devex.weight(p);
                 if best.is_none_or(|b| score > b.2) {
                     best = Some((p, v, score));
                 }
@@ -1745,7 +1727,7 @@ impl Simplex {
                 let alpha_r = self.alpha.val[r];
                 if alpha_r.abs() >= PIVOT_TOL {
                     let delta = (self.x[leaving] - to) / alpha_r;
-                    self.update_dual_devex(r, alpha_r);
+                    self.dual_pivot_devex(r, alpha_r);
                     if !self.apply_pivot(q, r, delta, to, 0.0, alpha_rq) {
                         trouble += 1;
                         if trouble > 3 || !self.refactor() || !self.recompute() {
@@ -1813,7 +1795,7 @@ impl Simplex {
             let _ = t;
             let alpha_rq = self.prow.val[q];
             let theta_d = self.d[q] / alpha_rq;
-            self.update_dual_devex(r, alpha_r);
+            self.dual_pivot_devex(r, alpha_r);
             if !self.apply_pivot(q, r, delta, to, theta_d, alpha_rq) {
                 trouble += 1;
                 if trouble > 3 || !self.refactor() || !self.recompute() {
