@@ -191,8 +191,9 @@ impl Assembly {
         out.dedup();
     }
 
-    /// The bricks brick `b` touches (above, below or beside it): those
-    /// placed before it in ascending order, then those placed after.
+    /// The bricks brick `b` touches (above, below or beside it), in
+    /// ascending order (those placed before it, then those placed after, in
+    /// placement order).
     pub fn contacts(&self, b: usize) -> &[u32] {
         &self.contacts[b]
     }
@@ -262,14 +263,15 @@ impl Assembly {
         self.layer_neighbours(b, 1)
     }
 
-    fn layer_neighbours(&self, b: usize, dz: i32) -> Vec<usize> {
-        let mut out: Vec<usize> = match self.bricks[b].footprint.shifted(dz) {
-            Some(f) => f.cells().filter_map(|c| self.occupant(c)).collect(),
-            None => Vec::new(),
-        };
-        out.sort_unstable();
-        out.dedup();
-        out
+    /// The contacts of brick `b` one layer up (`dz = 1`) or down (ascending,
+    /// as the contact list is).
+    fn layer_neighbours(&self, b: usize, dz: i64) -> Vec<usize> {
+        let z = i64::from(self.bricks[b].footprint.z) + dz;
+        self.contacts[b]
+            .iter()
+            .map(|&o| o as usize)
+            .filter(|&o| i64::from(self.bricks[o].footprint.z) == z)
+            .collect()
     }
 
     /// Whether brick `b` sits on the base plate.

@@ -263,20 +263,13 @@ impl Analyzer {
     }
 }
 
-/// Neighbours of brick `b` in the contact graph: bricks above, below and beside.
-pub(crate) fn contact_neighbours(asm: &Assembly, b: usize, out: &mut Vec<usize>) {
-    out.clear();
-    out.extend(asm.contacts(b).iter().map(|&o| o as usize));
-}
-
 fn flood(asm: &Assembly, start: usize, seen: &mut [bool]) -> Vec<usize> {
     let mut comp = vec![start];
     seen[start] = true;
     let mut stack = vec![start];
-    let mut nb = Vec::new();
     while let Some(b) = stack.pop() {
-        contact_neighbours(asm, b, &mut nb);
-        for &o in &nb {
+        for &o in asm.contacts(b) {
+            let o = o as usize;
             if !seen[o] {
                 seen[o] = true;
                 comp.push(o);
@@ -317,10 +310,9 @@ pub fn small_component_of(asm: &Assembly, b: usize, limit: usize) -> Option<Vec<
     let mut comp = vec![b];
     let mut seen: Vec<bool> = Vec::new();
     let mut stack = vec![b];
-    let mut nb = Vec::new();
     while let Some(c) = stack.pop() {
-        contact_neighbours(asm, c, &mut nb);
-        for &o in &nb {
+        for &o in asm.contacts(c) {
+            let o = o as usize;
             let known = if seen.is_empty() {
                 comp.contains(&o)
             } else {

@@ -1118,11 +1118,9 @@ impl ForceModel {
         let mut comp = vec![l];
         seen[l as usize] = true;
         let mut stack = vec![l];
-        let mut nb = Vec::new();
         while let Some(c) = stack.pop() {
-            super::contact_neighbours(asm, self.bricks[c as usize].asm as usize, &mut nb);
-            for &o in &nb {
-                let Some(&lo) = self.local_of.get(o) else {
+            for &o in asm.contacts(self.bricks[c as usize].asm as usize) {
+                let Some(&lo) = self.local_of.get(o as usize) else {
                     continue;
                 };
                 if lo != NONE && !seen[lo as usize] {
