@@ -1383,10 +1383,11 @@ fn every_verb_keeps_its_time_limit_on_slow_inputs() {
         "the cover says where the checks stopped"
     );
     let _ = std::fs::remove_file(&out);
-    // Every step is drawn after the limit (about 3.3 s in all on the
-    // project's machine, 2 s of it the 207 pictures); without the limit it
-    // takes over 150 s.
-    assert!(secs < 20.0, "instructions took {secs:.2} s");
+    // Every step is drawn after the limit: about 1.7 s in all on the
+    // project's machine, 0.6 s of it the 207 pictures (without the limit it
+    // takes over 120 s). Twice the margin: the pictures share the test
+    // machine's two cores with the other tests.
+    assert!(secs < 1.0 + 2.0 * margin, "instructions took {secs:.2} s");
     assert_bad_input(
         &run(&[
             "instructions",

@@ -6,6 +6,10 @@
 //! ```text
 //! cargo bench -p brickplan-shared --bench instructions [-- NAME…]
 //! ```
+//!
+//! `-- pictures [NAME…]` times the step pictures alone: every brick its own
+//! step, each drawn as the booklet draws it (`draw_step`, rastered 360
+//! pixels wide, PNG-encoded), with no grouping before them.
 
 use std::time::Instant;
 
@@ -26,6 +30,10 @@ fn main() {
         .filter(|a| !a.starts_with('-'))
         .collect();
     let lib = Library::standard();
+    if asked.iter().any(|a| a == "pictures") {
+        pictures(root, &asked, &lib);
+        return;
+    }
     println!(
         "{:<12} {:>6} {:>6} {:>9} {:>8} {:>8} {:>8} {:>8}",
         "plan", "bricks", "steps", "group s", "HTML s", "HTML MB", "PDF s", "PDF MB"
@@ -77,6 +85,39 @@ fn main() {
             steps.len(),
             text.len() as f64 / 1e6,
             bytes.len() as f64 / 1e6
+        );
+    }
+}
+
+/// Every brick of each plan a step, its picture drawn, rastered and encoded.
+fn pictures(root: &str, asked: &[String], lib: &Library) {
+    use brickplan_shared::instructions::picture::draw_step;
+    println!(
+        "{:<12} {:>6} {:>9} {:>9} {:>9} {:>8}",
+        "plan", "bricks", "draw s", "raster s", "PNG s", "PNG MB"
+    );
+    for name in ["pyramid", "house", "tower", "block"] {
+        if asked.len() > 1 && !asked.iter().any(|a| a == name) {
+            continue;
+        }
+        let text = std::fs::read_to_string(format!("{root}{name}.plan.json")).unwrap();
+        let plan = read_plan(&parse(&text).unwrap(), lib).unwrap();
+        let (mut draw, mut raster, mut png, mut bytes) = (0.0, 0.0, 0.0, 0usize);
+        for i in 0..plan.steps.len() {
+            let t = Instant::now();
+            let pic = draw_step(&plan.steps[..=i], &[i], lib, Palette::Kind.into());
+            draw += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let img = pic.raster(360);
+            raster += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            bytes += img.png().len();
+            png += t.elapsed().as_secs_f64();
+        }
+        println!(
+            "{name:<12} {:>6} {draw:>9.3} {raster:>9.3} {png:>9.3} {:>8.2}",
+            plan.steps.len(),
+            bytes as f64 / 1e6
         );
     }
 }

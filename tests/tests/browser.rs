@@ -273,7 +273,7 @@ impl Drop for Browser {
 fn picture_stats(png_bytes: &[u8]) -> (usize, f64) {
     let decoder = png::Decoder::new(std::io::Cursor::new(png_bytes));
     let mut reader = decoder.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size()];
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
     let info = reader.next_frame(&mut buf).unwrap();
     let (w, h) = (info.width as usize, info.height as usize);
     let channels = info.color_type.samples();
@@ -417,7 +417,7 @@ fn the_page_plans_an_example_and_draws_it() {
     let lime_pixels = |png: &[u8]| {
         let decoder = png::Decoder::new(std::io::Cursor::new(png));
         let mut reader = decoder.read_info().unwrap();
-        let mut buf = vec![0; reader.output_buffer_size()];
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         let info = reader.next_frame(&mut buf).unwrap();
         let n = info.color_type.samples();
         buf.chunks(n)

@@ -18,6 +18,7 @@ use std::fmt::Write as _;
 use crate::brick::{BrickKind, Library, Rgb};
 use crate::colour::brick_colour;
 use crate::placement::Placement;
+use smallvec::SmallVec;
 
 /// A layer's height in studs (a brick is 9.6 mm tall, a stud pitch 8 mm).
 const LAYER: f64 = 1.2;
@@ -560,7 +561,10 @@ impl Raster {
             let mut enc = png::Encoder::new(&mut out, self.width, self.height);
             enc.set_color(png::ColorType::Rgb);
             enc.set_depth(png::BitDepth::Eight);
-            enc.set_compression(png::Compression::Default);
+            enc.set_deflate_compression(png::DeflateCompression::Level(PNG_LEVEL));
+            // Of the row filters, Sub gives the smallest files on the
+            // pictures (flat faces, a pixel much like the one before it).
+            enc.set_filter(png::Filter::Sub);
             if let Ok(mut w) = enc.write_header() {
                 let _ = w.write_image_data(&self.rgb);
             }
@@ -569,8 +573,38 @@ impl Raster {
     }
 }
 
-/// Supersampling per axis.
-const SUPER: usize = 3;
+/// The pictures' zlib level: 1, the fastest of miniz's matching levels.
+/// Against the default 6 on the tower's 253 step pictures (`cargo bench
+/// --bench instructions -- pictures`) it encodes in a quarter of the time
+/// for files 44 % larger; the booklet's pictures come after its grouping, so
+/// their time is past any time limit given.
+const PNG_LEVEL: u8 = 1;
+
+/// Supersampling per axis: 2 × 2 samples a pixel (3 × 3 drew a pixel's
+/// edges in 10 shades instead of 5, for 2.25 times the samples to fill and
+/// average, and 20 % larger PNGs at [`PNG_LEVEL`]).
+const SUPER: usize = 2;
+
+/// The first pixel whose centre (`k + 0.5`) is at or past `v`, at least 0:
+/// `ceil(v - 0.5)` without a call to `ceil` (not inlined without SSE4.1).
+fn first_centre(v: f64) -> usize {
+    let t = v - 0.5;
+    if t <= 0.0 {
+        return 0;
+    }
+    let k = t as usize;
+    k + usize::from((k as f64) < t)
+}
+
+/// The first pixel whose centre is past `v`, at least 0: `floor(v - 0.5) + 1`.
+fn first_centre_past(v: f64) -> usize {
+    let t = v - 0.5;
+    if t < 0.0 {
+        0
+    } else {
+        t as usize + 1
+    }
+}
 
 /// A white canvas drawn at `SUPER`× and averaged down.
 struct Canvas<P = Rgb> {
@@ -606,32 +640,41 @@ impl<P: Copy> Canvas<P> {
         if pts.len() < 3 {
             return;
         }
+        // The edges that are not level, each over the rows `[lo, hi)` of its
+        // ends' heights: its lower end and its run per unit of height.
+        let mut edges: SmallVec<[[f64; 4]; 8]> = SmallVec::new();
         let (mut y0, mut y1) = (f64::MAX, f64::MIN);
-        for p in pts {
-            y0 = y0.min(p[1]);
-            y1 = y1.max(p[1]);
+        for (k, &a) in pts.iter().enumerate() {
+            let b = pts[if k + 1 == pts.len() { 0 } else { k + 1 }];
+            y0 = y0.min(a[1]);
+            y1 = y1.max(a[1]);
+            if a[1] != b[1] {
+                let (lo, hi) = if a[1] < b[1] { (a, b) } else { (b, a) };
+                edges.push([lo[1], hi[1], lo[0], (hi[0] - lo[0]) / (hi[1] - lo[1])]);
+            }
         }
-        let rows = (y0 - 0.5).ceil().max(0.0) as usize
-            ..((y1 - 0.5).floor() + 1.0).clamp(0.0, self.h as f64) as usize;
-        for row in rows {
+        for row in first_centre(y0)..first_centre_past(y1).min(self.h) {
             let y = row as f64 + 0.5;
             let (mut lo, mut hi) = (f64::MAX, f64::MIN);
-            for k in 0..pts.len() {
-                let (a, b) = (pts[k], pts[(k + 1) % pts.len()]);
-                if (a[1] <= y && y < b[1]) || (b[1] <= y && y < a[1]) {
-                    let x = a[0] + (y - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
+            for e in &edges {
+                if e[0] <= y && y < e[1] {
+                    let x = e[2] + (y - e[0]) * e[3];
                     lo = lo.min(x);
                     hi = hi.max(x);
                 }
             }
-            if lo > hi {
-                continue;
-            }
-            let from = (lo - 0.5).ceil().max(0.0) as usize;
-            let to = ((hi - 0.5).floor() + 1.0).clamp(0.0, self.w as f64) as usize;
-            for col in from..to {
-                self.px[row * self.w + col] = c;
-            }
+            self.span(row, lo, hi, c);
+        }
+    }
+
+    /// Fills the pixels of `row` whose centres lie in `[lo, hi]`.
+    fn span(&mut self, row: usize, lo: f64, hi: f64, c: P) {
+        if lo > hi {
+            return;
+        }
+        let (from, to) = (first_centre(lo), first_centre_past(hi).min(self.w));
+        if from < to {
+            self.px[row * self.w + from..row * self.w + to].fill(c);
         }
     }
 
@@ -651,15 +694,17 @@ impl<P: Copy> Canvas<P> {
         );
     }
 
+    /// Fills the ellipse of `centre` and radii `r` (canvas pixels), pixel
+    /// centres inside.
     fn ellipse(&mut self, centre: [f64; 2], r: [f64; 2], c: P) {
-        let n = 24;
-        let pts: Vec<[f64; 2]> = (0..n)
-            .map(|k| {
-                let t = k as f64 / n as f64 * std::f64::consts::TAU;
-                [centre[0] + r[0] * t.cos(), centre[1] + r[1] * t.sin()]
-            })
-            .collect();
-        self.fill_convex(&pts, c);
+        if r[0] <= 0.0 || r[1] <= 0.0 {
+            return;
+        }
+        for row in first_centre(centre[1] - r[1])..first_centre_past(centre[1] + r[1]).min(self.h) {
+            let t = (row as f64 + 0.5 - centre[1]) / r[1];
+            let half = r[0] * (1.0 - t * t).max(0.0).sqrt();
+            self.span(row, centre[0] - half, centre[0] + half, c);
+        }
     }
 }
 
@@ -675,46 +720,56 @@ impl Picture {
         let out_w = ((w * scale).ceil() as u32).max(1);
         let out_h = ((h * scale).ceil() as u32).max(1);
         let (cw, ch) = (out_w as usize * SUPER, out_h as usize * SUPER);
+        // Pixels as 0xRRGGBB: a span is filled a word at a time.
+        let pack = |c: Rgb| (c[0] as u32) << 16 | (c[1] as u32) << 8 | c[2] as u32;
         let mut canvas = Canvas::blank(
             cw,
             ch,
-            [255, 255, 255],
+            pack([255, 255, 255]),
             [x0 - m, y0 - m],
             scale * SUPER as f64,
         );
         for s in &self.shapes {
             match s {
                 Shape::Face(f) => {
-                    let pts: Vec<[f64; 2]> = f.points.iter().map(|p| canvas.at(*p)).collect();
-                    canvas.fill_convex(&pts, f.fill);
+                    let pts: SmallVec<[[f64; 2]; 4]> =
+                        f.points.iter().map(|p| canvas.at(*p)).collect();
+                    canvas.fill_convex(&pts, pack(f.fill));
                 }
                 Shape::Edge(e) => {
                     let (a, b) = (canvas.at(e.ends[0]), canvas.at(e.ends[1]));
                     let wpx = (e.width * canvas.scale).max(SUPER as f64 * 0.6);
-                    canvas.line(a, b, wpx, e.colour);
+                    canvas.line(a, b, wpx, pack(e.colour));
                 }
                 Shape::Stud(c, r, fill) => {
                     let c = canvas.at(*c);
                     let r = [r[0] * canvas.scale, r[1] * canvas.scale];
-                    canvas.ellipse(c, [r[0] + 1.0, r[1] + 1.0], shade(*fill, 0.8));
-                    canvas.ellipse(c, r, *fill);
+                    canvas.ellipse(c, [r[0] + 1.0, r[1] + 1.0], pack(shade(*fill, 0.8)));
+                    canvas.ellipse(c, r, pack(*fill));
                 }
             }
         }
-        let mut rgb = Vec::with_capacity(out_w as usize * out_h as usize * 3);
-        for y in 0..out_h as usize {
-            for x in 0..out_w as usize {
-                let mut sum = [0u32; 3];
-                for sy in 0..SUPER {
-                    for sx in 0..SUPER {
-                        let p = canvas.px[(y * SUPER + sy) * cw + x * SUPER + sx];
-                        for k in 0..3 {
-                            sum[k] += p[k] as u32;
-                        }
-                    }
+        // Each pixel the mean of its SUPER × SUPER samples, rounded: the
+        // samples are summed with their channels spread into 16-bit lanes
+        // of a u64 (no carry: at most 9 × 255 a lane).
+        let spread = |p: u32| {
+            let p = p as u64;
+            (p & 0xff) | (p & 0xff00) << 8 | (p & 0xff_0000) << 16
+        };
+        let (ow, oh) = (out_w as usize, out_h as usize);
+        let n = (SUPER * SUPER) as u64;
+        let mut rgb = Vec::with_capacity(ow * oh * 3);
+        let mut sum = vec![0u64; ow];
+        for y in 0..oh {
+            sum.fill(0);
+            for row in canvas.px[y * SUPER * cw..(y + 1) * SUPER * cw].chunks_exact(cw) {
+                for (acc, cell) in sum.iter_mut().zip(row.chunks_exact(SUPER)) {
+                    *acc += cell.iter().map(|&p| spread(p)).sum::<u64>();
                 }
-                let n = (SUPER * SUPER) as u32;
-                rgb.extend(sum.map(|v| ((v + n / 2) / n) as u8));
+            }
+            for &acc in &sum {
+                let lane = |k: u32| (((acc >> (16 * k)) & 0xffff) + n / 2) / n;
+                rgb.extend([lane(2) as u8, lane(1) as u8, lane(0) as u8]);
             }
         }
         Raster {
@@ -728,6 +783,52 @@ impl Picture {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The pixels of `c` set to `v`, as (column, row).
+    fn set(c: &Canvas<u8>, v: u8) -> Vec<(usize, usize)> {
+        (0..c.px.len())
+            .filter(|&i| c.px[i] == v)
+            .map(|i| (i % c.w, i / c.w))
+            .collect()
+    }
+
+    #[test]
+    fn a_polygon_fills_the_pixels_whose_centres_it_holds() {
+        let mut c = Canvas::blank(12, 10, 0u8, [0.0, 0.0], 1.0);
+        // Centres x + 0.5 in [2, 7], y + 0.5 in [3, 6).
+        c.fill_convex(&[[2.0, 3.0], [7.0, 3.0], [7.0, 6.0], [2.0, 6.0]], 1);
+        let want: Vec<(usize, usize)> = (3..6).flat_map(|y| (2..7).map(move |x| (x, y))).collect();
+        assert_eq!(set(&c, 1), want);
+        // A triangle: row 1 (centre 1.5) spans x in [0, 1.5], so columns 0
+        // and 1; row 2 spans [0, 2.5], columns 0 to 2.
+        let mut t = Canvas::blank(12, 10, 0u8, [0.0, 0.0], 1.0);
+        t.fill_convex(&[[0.0, 0.0], [0.0, 3.0], [3.0, 3.0]], 1);
+        assert_eq!(set(&t, 1), [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)]);
+        // Off the canvas on every side: clipped, no panic.
+        let mut o = Canvas::blank(4, 4, 0u8, [0.0, 0.0], 1.0);
+        o.fill_convex(&[[-5.0, -5.0], [9.0, -5.0], [9.0, 9.0], [-5.0, 9.0]], 1);
+        assert_eq!(set(&o, 1).len(), 16);
+        o.fill_convex(&[[-9.0, 1.0], [-5.0, 1.0], [-5.0, 3.0]], 2);
+        o.fill_convex(&[[f64::NAN, 1.0], [2.0, f64::NAN], [3.0, 3.0]], 2);
+        assert!(set(&o, 2).is_empty());
+    }
+
+    #[test]
+    fn an_ellipse_fills_its_area_symmetrically() {
+        let mut c = Canvas::blank(40, 30, 0u8, [0.0, 0.0], 1.0);
+        c.ellipse([20.0, 15.0], [12.0, 7.0], 1);
+        let px = set(&c, 1);
+        let area = std::f64::consts::PI * 12.0 * 7.0;
+        assert!((px.len() as f64 - area).abs() < 0.03 * area, "{}", px.len());
+        // Mirrored through the centre (pixel centres 19.5 ± k, 14.5 ± k).
+        for &(x, y) in &px {
+            assert!(px.contains(&(39 - x, y)) && px.contains(&(x, 29 - y)));
+        }
+        assert!(px.contains(&(8, 14)) && !px.contains(&(7, 14)));
+        // Zero radii fill nothing.
+        c.ellipse([5.0, 5.0], [0.0, 3.0], 2);
+        assert!(set(&c, 2).is_empty());
+    }
 
     #[test]
     fn new_bricks_are_drawn_in_their_colour_and_earlier_ones_washed_out() {
