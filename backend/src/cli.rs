@@ -77,7 +77,7 @@ struct TrainArgs {
     #[arg(long, default_value = "full")]
     mask: String,
     /// Environment steps at most.
-    #[arg(long, default_value_t = 200_000)]
+    #[arg(long, default_value_t = brickplan_shared::limits::TRAIN_STEPS_DEFAULT)]
     steps: u64,
     /// Seed of the initial weights and the sampling.
     #[arg(long, default_value_t = 0)]
@@ -360,7 +360,7 @@ struct EvalArgs {
     planner: Vec<EvalPlanner>,
     /// `rl`: environment steps of training per shape at most (training also
     /// stops once the policy builds the shape).
-    #[arg(long, default_value_t = 200_000)]
+    #[arg(long, default_value_t = brickplan_shared::limits::TRAIN_STEPS_DEFAULT)]
     train_steps: u64,
     /// `rl`: seconds of training per shape at most.
     #[arg(long, default_value_t = 120.0)]
@@ -1417,4 +1417,23 @@ fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
     let md = evaluation::write_outputs(&a.out, &sets, &cfg, &results)?;
     write!(out, "{md}")?;
     Ok(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn training_takes_the_one_default_of_steps() {
+        let cli = Cli::try_parse_from(["brickplan", "train", "s.json", "-o", "p.json"]).unwrap();
+        let Command::Train(a) = cli.command else {
+            panic!("a train command");
+        };
+        assert_eq!(a.steps, brickplan_shared::limits::TRAIN_STEPS_DEFAULT);
+        let cli = Cli::try_parse_from(["brickplan", "eval", "sets", "--out", "o"]).unwrap();
+        let Command::Eval(a) = cli.command else {
+            panic!("an eval command");
+        };
+        assert_eq!(a.train_steps, brickplan_shared::limits::TRAIN_STEPS_DEFAULT);
+    }
 }

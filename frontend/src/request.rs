@@ -4,18 +4,19 @@
 //! from the page and one from `POST /api/v1/plan` look the same to the app.
 
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::env::BuildState;
 use brickplan_shared::format::doc::{decode, ErrorBody, PlanDoc, PlanRequest};
 use brickplan_shared::format::library::{read_inventory, write_inventory};
 use brickplan_shared::format::parse;
 use brickplan_shared::format::plan::{read_plan, write_outcome};
-use brickplan_shared::format::shape::{read_shape, write_shape};
+use brickplan_shared::format::shape::write_shape;
 use brickplan_shared::grid::Shape;
+use brickplan_shared::limits::ASYNC_LIMIT_S;
 use brickplan_shared::mask::Mask;
 use brickplan_shared::placement::Placement;
 use brickplan_shared::plan::explain::why_no_plan;
-use brickplan_shared::plan::search::SearchPlanner;
-use brickplan_shared::plan::{Budget, Planner};
+use brickplan_shared::plan::Budget;
+use brickplan_shared::service::plan::{plan_spec, PlannerChoice};
+use brickplan_shared::service::Invalid;
 use brickplan_shared::stability::{Analyzer, Interrupt};
 use serde_json::Value;
 
@@ -57,7 +58,7 @@ pub struct Planned {
 pub fn plan(request: &str, now: fn() -> f64, progress: &mut dyn FnMut(usize, usize)) -> String {
     let text = match plan_inner(request, now, progress) {
         Ok(doc) => serde_json::to_string(&doc),
-        Err((error, detail)) => serde_json::to_string(&ErrorBody::new(error, detail)),
+        Err(e) => serde_json::to_string(&e),
     };
     text.unwrap_or_default()
 }
@@ -94,50 +95,40 @@ fn plan_inner(
     request: &str,
     now: fn() -> f64,
     progress: &mut dyn FnMut(usize, usize),
-) -> Result<PlanDoc, (String, String)> {
-    let bad = |e: brickplan_shared::Error| ("invalid request".to_string(), e.to_string());
+) -> Result<PlanDoc, ErrorBody> {
+    let bad = |e: brickplan_shared::Error| ErrorBody::new("invalid request", e.to_string());
     let library = Library::standard();
     let r: PlanRequest = decode(parse(request).map_err(bad)?).map_err(bad)?;
-    let shape = read_shape(&r.shape, &library)
-        .map_err(|e| ("invalid request".to_string(), e.under("shape").to_string()))?;
-    let mask: Mask = r
-        .mask
-        .as_deref()
-        .unwrap_or("full")
-        .parse()
-        .map_err(|e: String| ("invalid request".to_string(), e))?;
-    let inventory = match &r.inventory {
-        Some(i) => Some(read_inventory(i, &library).map_err(|e| {
-            (
-                "invalid request".to_string(),
-                e.under("inventory").to_string(),
-            )
-        })?),
-        None => None,
+    // The server's rules (limits, defaults, planners), as its handler
+    // checks them; the page runs in a worker, as the server's jobs do.
+    let spec = plan_spec(&r, &library, ASYNC_LIMIT_S)?;
+    let kind = match spec.planner {
+        PlannerChoice::Kind(k) => k,
+        PlannerChoice::Policy(_) => return Err(Invalid::field(
+            "planner",
+            "planner: \"policy\" deploys a policy stored on the server; plan on the server for it",
+        )
+        .into()),
     };
-    let max_steps = r.max_steps.map(|n| n.clamp(1, 10_000));
-    let limit = r.time_limit_s.unwrap_or(10.0).clamp(0.1, 600.0);
-    let (inventory, max_steps) =
-        brickplan_shared::limits::resolve(&shape, &library, inventory, max_steps);
-    let state = BuildState::new(library.clone(), shape, inventory, max_steps);
+    let (state, mask) = (spec.state, spec.mask);
     let started = now();
     let mut clock = Clock {
         now,
-        deadline: started + limit,
+        deadline: started + spec.time_limit_s,
         progress,
     };
-    let mut planner = SearchPlanner::new(mask, 0);
+    let mut planner = kind.build(mask, spec.seed, spec.iterations);
     match planner.plan(state.clone(), &mut clock) {
         Ok(o) => Ok(write_outcome(
             &state,
             &o,
             mask.name(),
-            "search",
-            0,
+            kind.name(),
+            spec.seed,
             (now() - started) * 1e3,
         )),
-        Err(e) => Err((
-            "no plan".to_string(),
+        Err(e) => Err(ErrorBody::new(
+            "no plan",
             why_no_plan(&state, &e, mask, &explaining(now)),
         )),
     }
@@ -210,6 +201,22 @@ mod tests {
     }
 
     #[test]
+    fn the_request_names_the_planner_and_its_seed() {
+        let pillar = r#""shape": {"size": [2,1,2], "voxels": [[0,0,0],[1,0,0],[0,0,1],[1,0,1]]}"#;
+        for (planner, seed) in [("mcts", 3), ("search", 11)] {
+            let req =
+                format!(r#"{{{pillar}, "planner": "{planner}", "seed": {seed}, "iterations": 4}}"#);
+            let answer = plan(&req, counter, &mut |_, _| {});
+            let doc: Value = serde_json::from_str(&answer).unwrap();
+            assert_eq!(doc["planner"], planner, "{answer}");
+            assert_eq!(doc["seed"], seed, "{answer}");
+            // A plan (MCTS may take more steps than the search's two).
+            let steps = doc["steps"].as_array().map_or(0, Vec::len);
+            assert!((2..=4).contains(&steps), "{answer}");
+        }
+    }
+
+    #[test]
     fn bad_requests_and_impossible_shapes_answer_with_a_reason() {
         let lib = Library::standard();
         let e = read_answer(&plan("{", counter, &mut |_, _| {}), &lib).unwrap_err();
@@ -237,7 +244,7 @@ mod tests {
             &lib,
         )
         .unwrap_err();
-        assert!(e.starts_with("invalid request: shape.voxels[0]"), "{e}");
+        assert!(e.starts_with("shape: shape.voxels[0]"), "{e}");
         let e = read_answer(
             &plan(
                 r#"{"shape": {"size": [2,2,2], "voxels": [[0,0,0]]}, "mask": "nope"}"#,
@@ -248,6 +255,47 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.contains("nope"), "{e}");
+        // The server's bounds, refused as the server refuses them (no
+        // silent clamping): `POST /api/v1/plan` answers the same lines.
+        let pillar = r#""shape": {"size": [2,1,1], "voxels": [[0,0,0],[1,0,0]]}"#;
+        for (extra, line) in [
+            (
+                r#""max_steps": 20000"#,
+                "max_steps: max_steps: expected 1..=10000",
+            ),
+            (
+                r#""max_steps": 0"#,
+                "max_steps: max_steps: expected 1..=10000",
+            ),
+            (
+                r#""iterations": 0"#,
+                "iterations: iterations: expected at least 1",
+            ),
+        ] {
+            let req = format!("{{{pillar}, {extra}}}");
+            let e = read_answer(&plan(&req, counter, &mut |_, _| {}), &lib).unwrap_err();
+            assert_eq!(e, line, "{req}");
+        }
+        let e = read_answer(
+            &plan(
+                &format!(r#"{{{pillar}, "time_limit_s": 601}}"#),
+                counter,
+                &mut |_, _| {},
+            ),
+            &lib,
+        )
+        .unwrap_err();
+        assert!(e.starts_with("time_limit_s out of range"), "{e}");
+        let e = read_answer(
+            &plan(
+                &format!(r#"{{{pillar}, "planner": "policy", "policy_id": 1}}"#),
+                counter,
+                &mut |_, _| {},
+            ),
+            &lib,
+        )
+        .unwrap_err();
+        assert!(e.contains("stored on the server"), "{e}");
         // A voxel floating above an empty layer can never be anchored.
         let d = Dims::new(1, 1, 3).unwrap();
         let shape = Shape::new("float", d, &[[0, 0, 2]]).unwrap();

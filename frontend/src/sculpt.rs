@@ -5,8 +5,8 @@
 use brickplan_shared::colour::Paint;
 use brickplan_shared::grid::{Cell, Dims, Shape, VoxelSet};
 
-/// Largest workspace side the editor offers (the server plans up to 64).
-pub const MAX_WORKSPACE: u32 = 64;
+/// Largest workspace side the editor offers: the largest the planners take.
+pub const MAX_WORKSPACE: u32 = brickplan_shared::limits::SOLVE_SIDE;
 
 /// Undo steps kept.
 const HISTORY: usize = 200;

@@ -36,6 +36,7 @@ pub mod placement;
 pub mod plan;
 pub mod rng;
 pub mod robot;
+pub mod service;
 pub mod stability;
 
 pub use error::{Error, Result};

@@ -17,6 +17,32 @@ use crate::grid::Shape;
 /// The paper's step limit.
 pub const PAPER_MAX_STEPS: usize = 60;
 
+/// Largest side of a workspace the solvers take (a plan, a mask, a check,
+/// a generated shape; the page's sculpting workspace too).
+pub const SOLVE_SIDE: u32 = 64;
+
+/// Largest step limit (`max_steps`) a plan request may ask for.
+pub const PLAN_STEPS_MAX: usize = 10_000;
+
+/// Seconds a plan may take when the request names no limit.
+pub const DEFAULT_LIMIT_S: f64 = 10.0;
+
+/// Longest synchronous solve (the server answers while the client waits),
+/// seconds.
+pub const SYNC_LIMIT_S: f64 = 60.0;
+
+/// Longest solve run as a job (the server's asynchronous plans, the page's
+/// planner in its worker), seconds.
+pub const ASYNC_LIMIT_S: f64 = 600.0;
+
+/// Environment steps a training run takes when none are named (`brickplan
+/// train`, `eval`'s per-shape training, `POST /api/v1/jobs`).
+pub const TRAIN_STEPS_DEFAULT: u64 = 200_000;
+
+/// Most environment steps a training job may ask for (`POST
+/// /api/v1/jobs`, the page's training form).
+pub const TRAIN_STEPS_MAX: u64 = 2_000_000;
+
 /// Most bricks one stability analysis takes (`brickplan stability`, and
 /// the API's lower `STEPS_MAX`): an easy 8,192-brick wall solves in about
 /// 4.4 s and 0.45 GB, and the cost grows faster than the count.

@@ -283,6 +283,18 @@ fn bad_input_gets_4xx_with_a_json_error() {
         &json!({ "shape": arch, "planner": "mcts", "iterations": 0 }),
     );
     assert_error(&e, st, 422);
+    // The step limit's bounds, in the words the page's planner uses too
+    // (both check requests through `service::plan`).
+    for n in [0, 20_000] {
+        let (st, e) = post(
+            &s,
+            "/api/v1/plan",
+            &json!({ "shape": arch, "max_steps": n }),
+        );
+        assert_error(&e, st, 422);
+        assert_eq!(e["error"], "max_steps", "{e}");
+        assert_eq!(e["detail"], "max_steps: expected 1..=10000", "{e}");
+    }
     let (st, e) = post(&s, "/api/v1/plan", &json!({ "shape": {} }));
     assert_error(&e, st, 422);
     assert!(

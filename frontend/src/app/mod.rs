@@ -640,7 +640,7 @@ impl eframe::App for App {
             );
         }
         if let Some(steps) = self.hooks.auto_train.take() {
-            self.train.steps = steps.clamp(256, 2_000_000);
+            self.train.steps = steps.clamp(1, brickplan_shared::limits::TRAIN_STEPS_MAX);
             self.start_training();
         }
         self.tick(ctx);

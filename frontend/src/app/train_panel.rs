@@ -64,7 +64,7 @@ impl App {
                 ui.label("steps");
                 ui.add(
                     egui::DragValue::new(&mut self.train.steps)
-                        .range(256..=2_000_000)
+                        .range(1..=brickplan_shared::limits::TRAIN_STEPS_MAX)
                         .speed(256),
                 );
                 egui::ComboBox::from_id_salt("network")

@@ -568,7 +568,7 @@ pub struct TrainRequest {
     /// The mask filtering the policy (default `full`), or `none` for vanilla RL.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mask: Option<String>,
-    /// Environment steps at most (default 100000).
+    /// Environment steps at most (default 200000, at most 2000000).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub steps: Option<u64>,
     /// Seed (default 0).

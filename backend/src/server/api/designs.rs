@@ -146,11 +146,10 @@ pub async fn create_design_plan(
     let shape = design
         .shape
         .ok_or_else(|| ApiError::internal("a design read without its shape"))?;
-    let target = solvable(
-        shape
-            .shape()
-            .map_err(|e| ApiError::internal(format!("stored design {id}: {e}")))?,
-    )?;
+    let target = shape
+        .shape()
+        .map_err(|e| ApiError::internal(format!("stored design {id}: {e}")))?;
+    solvable_dims(target.dims())?;
     let plan = plan_of(&r.plan, &s.library, "plan")?;
     let mask = mask_of(r.plan.get("mask").and_then(Value::as_str))?;
     let state = ops::start_state(s.library.clone(), target, None, Some(usize::MAX));

@@ -42,8 +42,8 @@ async fn published(s: &AppState, id: i64) -> Result<Option<JobView>, ApiError> {
 /// layers grow with it (32·X·Y inputs to its first dense layer, a logit per
 /// placement of the workspace).
 pub const TRAIN_CELLS: usize = 4096;
-/// Most environment steps a training job may ask for.
-pub const TRAIN_STEPS_MAX: u64 = 2_000_000;
+use brickplan_shared::limits::TRAIN_STEPS_DEFAULT;
+pub use brickplan_shared::limits::TRAIN_STEPS_MAX;
 
 /// Starts a training job: PPO with the action mask on one shape. Its events
 /// carry each update's reward-curve point; the result names the stored
@@ -102,7 +102,7 @@ pub(crate) fn train_job_of(r: &TrainRequest, library: &Library) -> Result<TrainJ
         Some(Mask::VANILLA) => None,
         m => Some(mask_of(m)?),
     };
-    let steps = r.steps.unwrap_or(100_000);
+    let steps = r.steps.unwrap_or(TRAIN_STEPS_DEFAULT);
     if !(1..=TRAIN_STEPS_MAX).contains(&steps) {
         return Err(ApiError::invalid(
             "steps",
@@ -493,4 +493,27 @@ fn sse_event(view: &JobView) -> Event {
     Event::default()
         .event(name)
         .data(serde_json::to_string(&data).unwrap_or_default())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_training_request_without_steps_gets_the_one_default() {
+        let lib = Library::standard();
+        let r: TrainRequest = serde_json::from_value(json!({ "kind": "train",
+            "shape": { "name": "pillar", "size": [2, 1, 2],
+                "voxels": [[0, 0, 0], [1, 0, 0], [0, 0, 1], [1, 0, 1]] } }))
+        .unwrap();
+        let job = train_job_of(&r, &lib).unwrap_or_else(|_| panic!("a valid request"));
+        assert_eq!(job.settings.max_steps, TRAIN_STEPS_DEFAULT);
+        // Stored with the default filled in, so a worker runs what was accepted.
+        assert_eq!(job.request["steps"], TRAIN_STEPS_DEFAULT);
+        let over = TrainRequest {
+            steps: Some(TRAIN_STEPS_MAX + 1),
+            ..r
+        };
+        assert!(train_job_of(&over, &lib).is_err());
+    }
 }

@@ -35,15 +35,18 @@ use brickplan_shared::format::doc::{
 pub use brickplan_shared::format::doc::{
     Design, DesignRequest, ErrorBody, PlanRequest, TrainRequest,
 };
-use brickplan_shared::format::library::{read_inventory, write_library};
+use brickplan_shared::format::library::write_library;
 use brickplan_shared::format::plan::{read_plan, write_step, Plan};
 use brickplan_shared::format::policy::read_policy;
-use brickplan_shared::format::shape::{read_shape, write_shape};
+use brickplan_shared::format::shape::write_shape;
 use brickplan_shared::grid::{Dims, Shape, MAX_SIDE};
 use brickplan_shared::mask::{self, Mask};
 use brickplan_shared::plan::deploy::PolicyPlanner;
 use brickplan_shared::plan::explain::{limits_hit, why_no_plan, LimitHit};
 use brickplan_shared::plan::{PlanError, PlannerKind};
+use brickplan_shared::service::plan::{
+    inventory_of, mask_of, shape_of, solvable_dims, time_limit_of,
+};
 use brickplan_shared::stability::Analyzer;
 use futures_util::stream::{self, Stream};
 use serde::{Deserialize, Serialize};
@@ -56,15 +59,9 @@ use super::jobs::{JobView, SolveBudget};
 use super::AppState;
 use crate::ops::{self, PlanSettings};
 
-/// Largest side of a grid the solver endpoints accept (`plan`, `mask`,
-/// `check`, `generate`).
-pub const SOLVE_SIDE: u32 = 64;
-/// Longest synchronous solve, seconds.
-pub const SYNC_LIMIT_S: f64 = 60.0;
-/// Longest asynchronous solve (a job), seconds.
-pub const ASYNC_LIMIT_S: f64 = 600.0;
-/// Default solve time, seconds.
-pub const DEFAULT_LIMIT_S: f64 = 10.0;
+pub use brickplan_shared::limits::{
+    ASYNC_LIMIT_S, DEFAULT_LIMIT_S, PLAN_STEPS_MAX, SOLVE_SIDE, SYNC_LIMIT_S,
+};
 /// Most shapes one `generate` call makes.
 pub const GENERATE_MAX: usize = 100;
 /// Most bricks a structure (`stability`) or a replayed plan (`check`,
@@ -72,8 +69,6 @@ pub const GENERATE_MAX: usize = 100;
 pub const STEPS_MAX: usize = 1024;
 /// Most target voxels `mask` enumerates actions for.
 pub const MASK_VOXELS_MAX: usize = 4096;
-/// Largest step limit (`max_steps`) of a plan request.
-pub const PLAN_STEPS_MAX: usize = 10_000;
 /// Largest number of bricks per generated shape (`generate`'s `max_steps`).
 pub const GENERATE_STEPS_MAX: usize = 60;
 /// Bricks per generated shape by default.
@@ -209,62 +204,14 @@ impl utoipa::Modify for CommonErrors {
     }
 }
 
-fn mask_of(name: Option<&str>) -> Result<Mask, ApiError> {
-    name.map_or(Ok(Mask::Full), |m| {
-        m.parse().map_err(|e: String| ApiError::invalid("mask", e))
-    })
-}
-
-fn shape_of(v: &Value, library: &Library, solve: bool) -> Result<Shape, ApiError> {
-    let shape = read_shape(v, library)
-        .map_err(|e| ApiError::invalid("shape", e.under("shape").to_string()))?;
-    if solve {
-        solvable(shape)
-    } else {
-        Ok(shape)
-    }
-}
-
-/// `shape`, if the solver endpoints take a workspace that large.
-fn solvable(shape: Shape) -> Result<Shape, ApiError> {
-    solvable_dims(shape.dims())?;
-    Ok(shape)
-}
-
-/// Whether the solver endpoints take a workspace of `d`.
-fn solvable_dims(d: Dims) -> Result<(), ApiError> {
-    if d.x > SOLVE_SIDE || d.y > SOLVE_SIDE || d.z > SOLVE_SIDE {
-        return Err(ApiError::invalid_with(
-            "shape too large to solve",
-            json!({ "size": [d.x, d.y, d.z], "limit": [SOLVE_SIDE, SOLVE_SIDE, SOLVE_SIDE] }),
-        ));
-    }
-    Ok(())
-}
-
 fn plan_of(v: &Value, library: &Library, field: &str) -> Result<Plan, ApiError> {
     read_plan(v, library)
         .map_err(|e| ApiError::invalid(field.to_string(), e.under(field).to_string()))
 }
 
-fn inventory_of(
-    v: Option<&Value>,
-    library: &Library,
-) -> Result<Option<brickplan_shared::brick::Inventory>, ApiError> {
-    v.map(|v| read_inventory(v, library))
-        .transpose()
-        .map_err(|e| ApiError::invalid("inventory", e.under("inventory").to_string()))
-}
-
+/// [`time_limit_of`] as a duration.
 fn time_limit(seconds: Option<f64>, max: f64) -> Result<Duration, ApiError> {
-    let s = seconds.unwrap_or(DEFAULT_LIMIT_S);
-    if !(s.is_finite() && s > 0.0 && s <= max) {
-        return Err(ApiError::invalid_with(
-            "time_limit_s out of range",
-            json!({ "time_limit_s": s, "min_exclusive": 0, "max": max }),
-        ));
-    }
-    Ok(Duration::from_secs_f64(s))
+    Ok(Duration::from_secs_f64(time_limit_of(seconds, max)?))
 }
 
 /// Every resource's routes, to be nested under `/api/v1`.

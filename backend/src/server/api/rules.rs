@@ -21,8 +21,7 @@ use brickplan_shared::mask::Mask;
 use brickplan_shared::plan::PlannerKind;
 use brickplan_shared::robot::RobotModel;
 
-/// The planner name that deploys a stored policy (`policy_id`).
-pub const POLICY_PLANNER: &str = "policy";
+pub use brickplan_shared::service::plan::POLICY_PLANNER;
 
 /// The OpenAPI document with the rules applied (brick ids from `library`,
 /// the server's).

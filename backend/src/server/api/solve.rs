@@ -3,6 +3,7 @@
 use super::jobs::submit;
 use super::*;
 use crate::budget::explaining;
+use brickplan_shared::service::plan::{plan_spec, PlannerChoice};
 
 /// The resource's routes (under `/api/v1`).
 pub fn router() -> Router<Arc<AppState>> {
@@ -36,17 +37,11 @@ pub(crate) struct PlanJob {
 /// vanilla-RL policy deploys unmasked).
 async fn stored_policy(
     db: &crate::server::db::Db,
-    id: Option<i64>,
+    id: i64,
     target: &Shape,
     library: &Library,
     mask: Mask,
 ) -> Result<PolicyPlanner, ApiError> {
-    let id = id.ok_or_else(|| {
-        ApiError::invalid(
-            "policy_id",
-            "policy_id: planner \"policy\" needs a stored policy's id (GET /api/v1/policies)",
-        )
-    })?;
     let doc = db
         .policy(id)
         .await?
@@ -57,60 +52,31 @@ async fn stored_policy(
         .map_err(|e| ApiError::invalid("policy_id", format!("policy_id: policy {id} was {e}")))
 }
 
-/// Checks a plan request; what to solve.
+/// Checks a plan request (the service's rules); what to solve, the stored
+/// policy looked up when it names one.
 pub(crate) async fn plan_job_of(
     r: &PlanRequest,
     library: &Library,
     db: &crate::server::db::Db,
     max_limit: f64,
 ) -> Result<PlanJob, ApiError> {
-    let target = shape_of(&r.shape, library, true)?;
-    let mask = mask_of(r.mask.as_deref())?;
-    let (planner, policy) = match r.planner.as_deref() {
-        None => (PlannerKind::Search, None),
-        Some(rules::POLICY_PLANNER) => (
+    let spec = plan_spec(r, library, max_limit)?;
+    let (planner, policy) = match spec.planner {
+        PlannerChoice::Kind(k) => (k, None),
+        PlannerChoice::Policy(id) => (
             PlannerKind::Search,
-            Some(stored_policy(db, r.policy_id, &target, library, mask).await?),
-        ),
-        Some(p) => (
-            p.parse()
-                .map_err(|e: String| ApiError::invalid("planner", e))?,
-            None,
+            Some(stored_policy(db, id, &spec.state.target, library, spec.mask).await?),
         ),
     };
-    let inventory = inventory_of(r.inventory.as_ref(), library)?;
-    if r.iterations == Some(0) {
-        return Err(ApiError::invalid(
-            "iterations",
-            "iterations: expected at least 1",
-        ));
-    }
-    if r.max_steps
-        .is_some_and(|n| !(1..=PLAN_STEPS_MAX).contains(&n))
-    {
-        return Err(ApiError::invalid(
-            "max_steps",
-            format!("max_steps: expected 1..={PLAN_STEPS_MAX}"),
-        ));
-    }
-    let mut state = ops::start_state(library.clone(), target, inventory, r.max_steps);
-    if let Some(model) = &r.robot {
-        model
-            .validate()
-            .map_err(|e| ApiError::invalid("robot", format!("robot.{e}")))?;
-        state.robot = model.clone();
-    }
     Ok(PlanJob {
-        state,
+        state: spec.state,
         settings: PlanSettings {
-            mask,
+            mask: spec.mask,
             planner,
-            seed: r.seed.unwrap_or(0),
-            iterations: r
-                .iterations
-                .unwrap_or(brickplan_shared::plan::mcts::DEFAULT_ITERATIONS),
+            seed: spec.seed,
+            iterations: spec.iterations,
         },
-        limit: time_limit(r.time_limit_s, max_limit)?,
+        limit: Duration::from_secs_f64(spec.time_limit_s),
         policy,
     })
 }
