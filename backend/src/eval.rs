@@ -910,6 +910,23 @@ pub fn run_job(request: &Value) -> Result<Value, String> {
     .map_err(|e| e.to_string())
 }
 
+/// Puts one eval job in the shared queue through its limit
+/// ([`crate::server::db::QUEUE_MAX`] waiting jobs), as the API's
+/// submissions go: while the queue is full, waits for the workers to take
+/// jobs from it.
+async fn enqueue_waiting(db: &crate::server::db::Db, request: &Value) -> Result<i64, String> {
+    loop {
+        match db
+            .enqueue("eval", request)
+            .await
+            .map_err(|e| e.to_string())?
+        {
+            Some(id) => return Ok(id),
+            None => tokio::time::sleep(std::time::Duration::from_millis(500)).await,
+        }
+    }
+}
+
 /// [`evaluate`] spread over the workers of the shared queue at `url`: one
 /// job per (row, shape), the results in the same order, each shape's result
 /// as [`evaluate`] makes it here (the same plans and table; the times are
@@ -937,10 +954,7 @@ pub fn evaluate_queued(
                 for (name, shape) in &set.shapes {
                     let job = EvalJob::new(cfg, row, &set.name, name, shape);
                     let request = serde_json::to_value(&job).map_err(|e| e.to_string())?;
-                    let id = db
-                        .create_job("eval", &request)
-                        .await
-                        .map_err(|e| e.to_string())?;
+                    let id = enqueue_waiting(&db, &request).await?;
                     pending.push((id, row, *r, set.name.clone(), name.clone(), shape));
                 }
             }

@@ -134,8 +134,7 @@ pub(crate) fn train_job_of(r: &TrainRequest, library: &Library) -> Result<TrainJ
     })
 }
 
-/// The most jobs the shared queue holds waiting before requests get 503.
-pub const QUEUE_MAX: i64 = 10_000;
+pub use crate::server::db::QUEUE_MAX;
 /// The worker name the embedded server's own pool records.
 pub const LOCAL_WORKER: &str = "server";
 
@@ -150,11 +149,11 @@ pub(super) async fn submit(
     kind: &str,
     request: Value,
 ) -> Result<Response, ApiError> {
-    if let Db::Postgres(pg) = &s.db {
-        if pg.queued().await? >= QUEUE_MAX {
-            return Err(ApiError::busy(QUEUE_MAX as usize));
-        }
-        let id = s.db.create_job(kind, &request).await?;
+    if s.db.queued() {
+        let id =
+            s.db.enqueue(kind, &request)
+                .await?
+                .ok_or(ApiError::busy(QUEUE_MAX as usize))?;
         return accepted(s, id).await;
     }
     let ticket = s.pool.admit()?;

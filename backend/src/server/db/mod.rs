@@ -227,6 +227,11 @@ pub enum CancelOutcome {
     Missing,
 }
 
+/// Most jobs that may wait in the shared queue (PostgreSQL): past it a
+/// submission answers 503 with Retry-After, and `eval --database` waits for
+/// room.
+pub const QUEUE_MAX: i64 = 10_000;
+
 /// The store.
 pub enum Db {
     /// The embedded SQLite file.
@@ -345,6 +350,17 @@ impl Db {
     }
 
     /// Records a new job as queued; returns its id.
+    /// Queues a job unless the shared queue (PostgreSQL) holds
+    /// [`QUEUE_MAX`] waiting jobs (`None`: full). The embedded store has no
+    /// shared queue: its server's pool admits jobs as they run.
+    pub async fn enqueue(&self, kind: &str, request: &Value) -> Result<Option<i64>, StoreError> {
+        match self {
+            Db::Sqlite(d) => Ok(Some(d.create_job(kind, request)?)),
+            Db::Postgres(p) => p.enqueue(kind, request, QUEUE_MAX).await,
+        }
+    }
+
+    /// Stores a job, queued.
     pub async fn create_job(&self, kind: &str, request: &Value) -> Result<i64, StoreError> {
         match self {
             Db::Sqlite(d) => Ok(d.create_job(kind, request)?),

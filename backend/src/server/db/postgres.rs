@@ -375,6 +375,28 @@ impl Pg {
             .try_get(0)?)
     }
 
+    /// Queues a job unless `limit` jobs wait already (`None`: the queue is
+    /// full). One statement, so that submitters racing for the last place
+    /// do not both see room and go past the limit by more than each other.
+    pub async fn enqueue(
+        &self,
+        kind: &str,
+        request: &Value,
+        limit: i64,
+    ) -> Result<Option<i64>, StoreError> {
+        let t = now();
+        Ok(self
+            .query_opt(
+                "INSERT INTO jobs (kind, status, request, created, updated) \
+                 SELECT $1, 'queued', $2, $3, $3 \
+                 WHERE (SELECT count(*) FROM jobs WHERE status = 'queued') < $4 RETURNING id",
+                &[&kind, &request.to_string(), &t, &limit],
+            )
+            .await?
+            .map(|r| r.try_get(0))
+            .transpose()?)
+    }
+
     /// One job.
     pub async fn job(&self, id: i64) -> Result<Option<JobDoc>, StoreError> {
         let row = self
@@ -673,6 +695,25 @@ mod tests {
             result: Some(json!({"ok": true})),
             error: None,
         }
+    }
+
+    #[tokio::test]
+    async fn a_full_queue_takes_no_more_jobs_until_one_is_claimed() {
+        let Some(pg) = fresh("enqueue").await else {
+            return;
+        };
+        let a = pg.enqueue("eval", &json!({"n": 1}), 2).await.unwrap();
+        let b = pg.enqueue("eval", &json!({"n": 2}), 2).await.unwrap();
+        assert!(a.is_some() && b.is_some() && a != b);
+        assert_eq!(pg.enqueue("eval", &json!({"n": 3}), 2).await.unwrap(), None);
+        assert_eq!(pg.queued().await.unwrap(), 2);
+        // A claimed job is no longer waiting: room for one more.
+        let short = Duration::from_millis(300);
+        pg.claim("w", short).await.unwrap().expect("a queued job");
+        let c = pg.enqueue("eval", &json!({"n": 3}), 2).await.unwrap();
+        let c = c.expect("room again");
+        let doc = pg.job(c).await.unwrap().expect("the job");
+        assert_eq!(doc.kind, "eval");
     }
 
     #[tokio::test]
