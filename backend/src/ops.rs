@@ -261,18 +261,10 @@ pub fn generate_one(
     Ok(GeneratedDoc { shape, plan: doc })
 }
 
-/// A plan exported as `ldraw`, `bricklink` or `csv` text.
+/// A plan exported in the format named `format` (`ldraw`, `bricklink` or
+/// `csv`: [`ExportFormat`]).
 pub fn export(plan: &Plan, library: &Library, format: &str) -> Result<String, String> {
-    use brickplan_shared::format::export;
-    match EXPORT_FORMATS.iter().position(|f| *f == format) {
-        Some(0) => Ok(export::ldraw(plan, library)),
-        Some(1) => Ok(export::bricklink_xml(plan, library)),
-        Some(2) => Ok(export::bom_csv(plan, library)),
-        _ => Err(format!(
-            "unknown export format {format:?} (expected {})",
-            EXPORT_FORMATS.join(", ")
-        )),
-    }
+    Ok(format.parse::<ExportFormat>()?.write(plan, library))
 }
 
 /// The booklet formats, by name (`brickplan instructions --format`, the
@@ -459,9 +451,10 @@ pub fn ldraw_instruction_steps(
     ))
 }
 
-/// The export formats, by name: LDraw build steps, a BrickLink wanted list,
-/// a CSV bill of materials ([`export`]; the first is the default).
-pub const EXPORT_FORMATS: [&str; 3] = ["ldraw", "bricklink", "csv"];
+/// The export formats, by name ([`ExportFormat::NAMES`]; the first is the
+/// default).
+pub const EXPORT_FORMATS: [&str; 3] = ExportFormat::NAMES;
+pub use brickplan_shared::format::export::ExportFormat;
 
 /// A start state; the inventory and step limit default to what suits the
 /// shape (`limits`: the paper's at the paper's scale).

@@ -5,7 +5,7 @@
 
 use brickplan_shared::audit::{self, Audit};
 use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::format::export::{bom_csv, bricklink_xml, ldraw};
+use brickplan_shared::format::export::ExportFormat;
 use brickplan_shared::format::ldraw::{self as ldraw_import, Model};
 use brickplan_shared::format::parse;
 use brickplan_shared::format::shape::{read_shape, write_shape};
@@ -569,22 +569,15 @@ impl Session {
         self.colour(cells, code)
     }
 
-    /// The shown plan exported: `ldraw` (with a step per brick), `csv` (bill
-    /// of materials) or `bricklink` (wanted-list XML), each brick in its
-    /// painted colour; the file name and text.
-    pub fn export(&self, format: &str) -> Result<(String, String), String> {
+    /// The shown plan exported in `format` (LDraw with a step per brick, a
+    /// bill of materials, a BrickLink wanted list), each brick in its painted
+    /// colour; the file name (the design's, with the format's extension)
+    /// and text.
+    pub fn export(&self, format: ExportFormat) -> Result<(String, String), String> {
         let st = self.stepper.as_ref().ok_or("plan the shape first")?;
         let plan = st.plan(&self.library);
-        let name = &st.shape.name;
-        match format {
-            "ldraw" => Ok((format!("{name}.ldr"), ldraw(&plan, &self.library))),
-            "csv" => Ok((format!("{name}.bom.csv"), bom_csv(&plan, &self.library))),
-            "bricklink" => Ok((
-                format!("{name}.bricklink.xml"),
-                bricklink_xml(&plan, &self.library),
-            )),
-            other => Err(format!("unknown export format {other}")),
-        }
+        let name = format!("{}.{}", st.shape.name, format.extension());
+        Ok((name, format.write(&plan, &self.library)))
     }
 }
 
@@ -731,16 +724,15 @@ mod tests {
         let st = s.stepper.as_mut().unwrap();
         assert_eq!(st.len(), steps);
         st.go(1);
-        let (name, ldr) = s.export("ldraw").unwrap();
+        let (name, ldr) = s.export(ExportFormat::Ldraw).unwrap();
         assert!(name.ends_with(".ldr"));
         assert_eq!(
             ldr.matches("0 STEP").count(),
             steps,
             "every brick is a step"
         );
-        let (_, csv) = s.export("csv").unwrap();
+        let (_, csv) = s.export(ExportFormat::Csv).unwrap();
         assert!(csv.lines().count() > 1);
-        assert!(s.export("pdf").is_err());
         // Editing the design forgets nothing by itself; opening another does.
         s.open_example(0);
         assert!(s.stepper.is_none() && s.status == Status::Idle);
@@ -753,7 +745,7 @@ mod tests {
         let req = s.start_planning(Planner::Page).unwrap();
         s.finish_planning(&request::plan(&req, clock, &mut |_, _| {}));
         let steps = s.stepper.as_ref().unwrap().len();
-        let (_, plain) = s.export("ldraw").unwrap();
+        let (_, plain) = s.export(ExportFormat::Ldraw).unwrap();
         assert!(!plain.contains("\n1 15 "), "nothing is white yet");
         // The first brick painted white (LDraw 15, BrickLink 1).
         assert!(s.colour_brick(0, Some(15)));
@@ -764,11 +756,11 @@ mod tests {
         assert_eq!(st.colour(&s.library, 0), Some(15));
         assert_eq!(st.colour(&s.library, 1), None);
         assert!(st.colours(&s.library)[1..].iter().all(Option::is_none));
-        let (_, ldr) = s.export("ldraw").unwrap();
+        let (_, ldr) = s.export(ExportFormat::Ldraw).unwrap();
         assert_eq!(ldr.matches("\n1 15 ").count(), 1, "{ldr}");
-        let (_, xml) = s.export("bricklink").unwrap();
+        let (_, xml) = s.export(ExportFormat::BrickLink).unwrap();
         assert!(xml.contains("<COLOR>1</COLOR>"), "{xml}");
-        let (_, csv) = s.export("csv").unwrap();
+        let (_, csv) = s.export(ExportFormat::Csv).unwrap();
         assert!(csv.contains(",White,1\n"), "{csv}");
         // The design's file keeps the paint.
         let json = s.shape_json().unwrap();
@@ -875,6 +867,6 @@ mod tests {
         );
         s.status = Status::Idle;
         assert_eq!(s.blocked_cell(), None);
-        assert!(s.export("ldraw").is_err());
+        assert!(s.export(ExportFormat::Ldraw).is_err());
     }
 }

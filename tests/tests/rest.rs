@@ -635,6 +635,23 @@ fn designs_survive_kill_9_and_running_jobs_are_marked_interrupted() {
         assert_eq!(st, 200);
         assert!(text.as_str().unwrap().contains("3003"), "{f}: {text}");
     }
+    // Each format's media type and file name, as the page saves it too
+    // (`ExportFormat`).
+    for f in brickplan_shared::format::export::ExportFormat::ALL {
+        let r = agent()
+            .get(format!(
+                "{}/api/v1/designs/{id}/plans/{pid}/export?format={f}",
+                s.url
+            ))
+            .call()
+            .unwrap();
+        assert_eq!(r.headers()["content-type"], f.media_type(), "{f}");
+        let file = r.headers()["content-disposition"].to_str().unwrap();
+        assert!(
+            file.ends_with(&format!(".{}\"", f.extension())),
+            "{f}: {file}"
+        );
+    }
     let (st, e) = get(
         &s,
         &format!("/api/v1/designs/{id}/plans/{pid}/export?format=pdf"),

@@ -246,16 +246,12 @@ impl App {
         }
         ui.separator();
         ui.horizontal(|ui| {
-            for (fmt, label, mime) in [
-                ("ldraw", "LDraw .ldr", "text/plain"),
-                ("csv", "BOM .csv", "text/csv"),
-                ("bricklink", "BrickLink XML", "application/xml"),
-            ] {
-                if ui.button(label).clicked() {
+            for fmt in brickplan_shared::format::export::ExportFormat::ALL {
+                if ui.button(fmt.label()).clicked() {
                     let r = self
                         .session
                         .export(fmt)
-                        .and_then(|(name, text)| web::download(&name, &text, mime));
+                        .and_then(|(name, text)| web::download(&name, &text, fmt.media_type()));
                     if let Err(e) = r {
                         self.notice = Some(e);
                     }

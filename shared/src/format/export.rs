@@ -18,6 +18,93 @@ use crate::colour::{brick_colour, LegoColour};
 use crate::format::ldraw::Frame;
 use crate::format::plan::Plan;
 
+/// An export format, with its name (`--format`, `?format=`), the page's
+/// button label, media type and file extension decided here for every edge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ExportFormat {
+    /// LDraw build steps, a step a placement ([`ldraw`]; the default).
+    #[default]
+    Ldraw,
+    /// A BrickLink wanted list ([`bricklink_xml`]).
+    BrickLink,
+    /// A CSV bill of materials ([`bom_csv`]).
+    Csv,
+}
+
+impl ExportFormat {
+    /// Every format, the default first.
+    pub const ALL: [ExportFormat; 3] = [
+        ExportFormat::Ldraw,
+        ExportFormat::BrickLink,
+        ExportFormat::Csv,
+    ];
+    /// Their names, in the same order.
+    pub const NAMES: [&'static str; 3] = ["ldraw", "bricklink", "csv"];
+
+    /// The format's name.
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+
+    /// What a button that saves it says.
+    pub fn label(self) -> &'static str {
+        match self {
+            ExportFormat::Ldraw => "LDraw .ldr",
+            ExportFormat::BrickLink => "BrickLink XML",
+            ExportFormat::Csv => "BOM .csv",
+        }
+    }
+
+    /// Its media type.
+    pub fn media_type(self) -> &'static str {
+        match self {
+            ExportFormat::Ldraw => "text/plain; charset=utf-8",
+            ExportFormat::BrickLink => "application/xml",
+            ExportFormat::Csv => "text/csv; charset=utf-8",
+        }
+    }
+
+    /// Its file name's ending (after the dot).
+    pub fn extension(self) -> &'static str {
+        match self {
+            ExportFormat::Ldraw => "ldr",
+            ExportFormat::BrickLink => "bricklink.xml",
+            ExportFormat::Csv => "bom.csv",
+        }
+    }
+
+    /// `plan` in this format.
+    pub fn write(self, plan: &Plan, library: &Library) -> String {
+        match self {
+            ExportFormat::Ldraw => ldraw(plan, library),
+            ExportFormat::BrickLink => bricklink_xml(plan, library),
+            ExportFormat::Csv => bom_csv(plan, library),
+        }
+    }
+}
+
+impl std::str::FromStr for ExportFormat {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|f| f.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown export format {s:?} (expected {})",
+                    Self::NAMES.join(", ")
+                )
+            })
+    }
+}
+
+impl std::fmt::Display for ExportFormat {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// The plan as an LDraw model with one step per placement.
 pub fn ldraw(plan: &Plan, library: &Library) -> String {
     ldraw_steps(plan, library, None)
@@ -172,6 +259,21 @@ pub fn bom_csv(plan: &Plan, library: &Library) -> String {
 mod tests {
     use super::*;
     use crate::format::ldraw::import;
+
+    #[test]
+    fn each_format_is_named_once_and_read_back_by_its_name() {
+        for f in ExportFormat::ALL {
+            assert_eq!(f.name().parse::<ExportFormat>(), Ok(f));
+            assert_eq!(f.to_string(), f.name());
+            assert!(!f.extension().starts_with('.') && !f.label().is_empty());
+        }
+        assert_eq!(ExportFormat::default(), ExportFormat::ALL[0]);
+        let e = "pdf".parse::<ExportFormat>().unwrap_err();
+        assert_eq!(
+            e,
+            "unknown export format \"pdf\" (expected ldraw, bricklink, csv)"
+        );
+    }
 
     /// The bricks of an LDraw text and its number of steps.
     fn read_ldraw(text: &str, lib: &Library) -> Result<(Vec<Placement>, usize), String> {

@@ -271,11 +271,10 @@ pub async fn export_design_plan(
             ops::export(&plan, &s.library, format).map_err(|e| ApiError::invalid("format", e))?
         }
     };
-    let (mime, ext) = match format {
-        "ldraw" => ("text/plain; charset=utf-8", "ldr"),
-        "bricklink" => ("application/xml", "xml"),
-        _ => ("text/csv", "csv"),
-    };
+    let kind: ops::ExportFormat = format
+        .parse()
+        .map_err(|e: String| ApiError::invalid("format", e))?;
+    let (mime, ext) = (kind.media_type(), kind.extension());
     let file = format!("attachment; filename=\"design{id}-plan{pid}.{ext}\"");
     Ok((
         [
