@@ -917,7 +917,7 @@ pub fn run_job(request: &Value) -> Result<Value, String> {
 async fn enqueue_waiting(db: &crate::server::db::Db, request: &Value) -> Result<i64, String> {
     loop {
         match db
-            .enqueue("eval", request)
+            .enqueue(brickplan_shared::format::doc::JobKind::Eval, request)
             .await
             .map_err(|e| e.to_string())?
         {

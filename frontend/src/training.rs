@@ -22,7 +22,7 @@ pub fn train_request(
     let shape: Value =
         serde_json::from_str(shape_json).map_err(|e| format!("the design as JSON: {e}"))?;
     let r = TrainRequest {
-        kind: "train".into(),
+        kind: brickplan_shared::format::doc::JobKind::Train,
         shape,
         mask: Some(Mask::name_or_vanilla(mask).to_string()),
         steps: Some(steps),

@@ -16,7 +16,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use brickplan_shared::brick::Library;
-use brickplan_shared::format::doc::{ErrorBody, JobStatus, PlanRequest, TrainRequest};
+use brickplan_shared::format::doc::{ErrorBody, JobKind, JobStatus, PlanRequest, TrainRequest};
 use serde_json::Value;
 
 use super::api::{jobs as job_api, solve, ASYNC_LIMIT_S};
@@ -75,7 +75,7 @@ impl Ran {
 pub async fn execute(
     library: &Library,
     db: &Db,
-    kind: &str,
+    kind: JobKind,
     request: &Value,
     ctl: &Arc<JobCtl>,
     checkpoint: Option<Value>,
@@ -87,7 +87,7 @@ pub async fn execute(
         Ran::failed(ErrorBody::new("internal error", format!("solver thread: {e}")).value())
     };
     match kind {
-        "plan" => {
+        JobKind::Plan => {
             let r: PlanRequest = match serde_json::from_value(request.clone()) {
                 Ok(r) => r,
                 Err(e) => return stored(e),
@@ -107,7 +107,7 @@ pub async fn execute(
                 Err(e) => thread(e),
             }
         }
-        "train" => {
+        JobKind::Train => {
             let r: TrainRequest = match serde_json::from_value(request.clone()) {
                 Ok(r) => r,
                 Err(e) => return stored(e),
@@ -141,7 +141,7 @@ pub async fn execute(
                 Err(e) => thread(e),
             }
         }
-        "eval" => {
+        JobKind::Eval => {
             // One (row, shape) of `brickplan eval --database`.
             let request = request.clone();
             match tokio::task::spawn_blocking(move || crate::eval::run_job(&request)).await {
@@ -150,13 +150,6 @@ pub async fn execute(
                 Err(e) => thread(e),
             }
         }
-        other => Ran::failed(
-            ErrorBody::new(
-                "invalid stored request",
-                format!("{other:?} is not a job kind"),
-            )
-            .value(),
-        ),
     }
 }
 
@@ -272,7 +265,7 @@ async fn run_claim(
     let work = execute(
         library,
         db,
-        &claim.kind,
+        claim.kind,
         &claim.request,
         &ctl,
         claim.checkpoint,

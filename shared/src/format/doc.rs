@@ -561,7 +561,7 @@ pub struct PlanRequest {
 #[cfg_attr(feature = "openapi", derive(ToSchema))]
 pub struct TrainRequest {
     /// `train` (plans run as jobs through `POST /plan?async=true`).
-    pub kind: String,
+    pub kind: JobKind,
     /// The shape to train on.
     #[cfg_attr(feature = "openapi", schema(value_type = ShapeDoc))]
     pub shape: Value,
@@ -666,15 +666,52 @@ impl JobStatus {
     }
 }
 
+/// What a job does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(ToSchema))]
+#[serde(rename_all = "lowercase")]
+pub enum JobKind {
+    /// A plan (`POST /api/v1/plan?async=true`).
+    Plan,
+    /// A training run (`POST /api/v1/jobs`).
+    Train,
+    /// One shape of one row of `brickplan eval --database`.
+    Eval,
+}
+
+impl JobKind {
+    /// Every kind.
+    pub const ALL: [JobKind; 3] = [JobKind::Plan, JobKind::Train, JobKind::Eval];
+
+    /// The wire name (and the stores' column).
+    pub fn name(self) -> &'static str {
+        match self {
+            JobKind::Plan => "plan",
+            JobKind::Train => "train",
+            JobKind::Eval => "eval",
+        }
+    }
+
+    /// The kind named `s`.
+    pub fn parse(s: &str) -> Option<JobKind> {
+        JobKind::ALL.into_iter().find(|k| k.name() == s)
+    }
+}
+
+impl std::fmt::Display for JobKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// A job: as stored, and while it runs, its progress.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "openapi", derive(ToSchema))]
 pub struct JobDoc {
     /// Id.
     pub id: i64,
-    /// `plan`, `train`, or `eval` (one shape of `brickplan eval
-    /// --database`).
-    pub kind: String,
+    /// What it does.
+    pub kind: JobKind,
     /// Where it is.
     pub status: JobStatus,
     /// The result (`done`; a cancelled job's partial result): a
@@ -1123,6 +1160,20 @@ mod tests {
     }
 
     #[test]
+    fn job_kind_names_round_trip() {
+        for k in JobKind::ALL {
+            assert_eq!(JobKind::parse(k.name()), Some(k));
+            assert_eq!(serde_json::to_value(k).unwrap(), json!(k.name()));
+            assert_eq!(
+                serde_json::from_value::<JobKind>(json!(k.name())).unwrap(),
+                k
+            );
+        }
+        assert_eq!(JobKind::parse("mcts"), None);
+        assert!(serde_json::from_value::<JobKind>(json!("Plan")).is_err());
+    }
+
+    #[test]
     fn an_unlimited_count_is_null_and_keys_are_ids() {
         let lib = Library::standard();
         let mut inv = Inventory::unlimited(&lib);
@@ -1319,7 +1370,7 @@ mod tests {
         );
         each_wrong_field_is_named(
             &TrainRequest {
-                kind: "train".into(),
+                kind: JobKind::Train,
                 shape: json!({}),
                 mask: Some("none".into()),
                 steps: Some(64),
@@ -1350,7 +1401,7 @@ mod tests {
         each_wrong_field_is_named(
             &JobDoc {
                 id: 1,
-                kind: "plan".into(),
+                kind: JobKind::Plan,
                 status: JobStatus::Running,
                 result: Some(json!({})),
                 error: Some(json!({})),

@@ -59,7 +59,7 @@ pub async fn create_job(
     JsonBody(r): JsonBody<TrainRequest>,
 ) -> Result<Response, ApiError> {
     let job = train_job_of(&r, &s.library)?;
-    submit(&s, "train", job.request).await
+    submit(&s, JobKind::Train, job.request).await
 }
 
 /// A validated training request: what to train, and the request as it is
@@ -75,7 +75,7 @@ pub(crate) struct TrainJob {
 
 /// Checks a training request and fills in its defaults.
 pub(crate) fn train_job_of(r: &TrainRequest, library: &Library) -> Result<TrainJob, ApiError> {
-    if r.kind != "train" {
+    if r.kind != JobKind::Train {
         return Err(ApiError::invalid(
             "kind",
             format!(
@@ -125,7 +125,7 @@ pub(crate) fn train_job_of(r: &TrainRequest, library: &Library) -> Result<TrainJ
         Some(Inventory::paper(library)),
         Some(DEFAULT_MAX_STEPS),
     );
-    let request = json!({ "kind": "train", "shape": r.shape, "mask": Mask::name_or_vanilla(mask),
+    let request = json!({ "kind": JobKind::Train, "shape": r.shape, "mask": Mask::name_or_vanilla(mask),
         "steps": steps, "seed": seed, "network": network.name() });
     Ok(TrainJob {
         start,
@@ -146,7 +146,7 @@ pub const LOCAL_WORKER: &str = "server";
 /// [`crate::server::db::Db::finish_job`] records how it ended.
 pub(super) async fn submit(
     s: &Arc<AppState>,
-    kind: &str,
+    kind: JobKind,
     request: Value,
 ) -> Result<Response, ApiError> {
     if s.db.queued() {
@@ -160,7 +160,6 @@ pub(super) async fn submit(
     let id = s.db.create_job(kind, &request).await?;
     let ctl = s.jobs.start(id);
     let state = s.clone();
-    let kind = kind.to_string();
     tokio::spawn(async move {
         let st = state.clone();
         let c = ctl.clone();
@@ -177,7 +176,7 @@ pub(super) async fn submit(
                 let attempt = lite.start_job(id, LOCAL_WORKER)?;
                 c.view.send_modify(|v| v.status = JobStatus::Running);
                 let ran =
-                    crate::server::work::execute(&st.library, &st.db, &kind, &request, &c, None)
+                    crate::server::work::execute(&st.library, &st.db, kind, &request, &c, None)
                         .await;
                 Ok::<_, ApiError>((attempt, ran))
             })

@@ -28,9 +28,9 @@ use axum::{Json, Router};
 use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::{BuildState, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::doc::{
-    CheckReport, GeneratedDoc, JobDoc, JobEvent, JobStatus, LibraryAnswer, LimitDoc, MaskAnswer,
-    NoPlanDetail, NoPlanKind, PlanAnswer, PlanStats, RejectedDoc, ShapeDoc, StabilityReport,
-    TrainResult,
+    CheckReport, GeneratedDoc, JobDoc, JobEvent, JobKind, JobStatus, LibraryAnswer, LimitDoc,
+    MaskAnswer, NoPlanDetail, NoPlanKind, PlanAnswer, PlanStats, RejectedDoc, ShapeDoc,
+    StabilityReport, TrainResult,
 };
 pub use brickplan_shared::format::doc::{
     Design, DesignRequest, ErrorBody, PlanRequest, TrainRequest,
@@ -361,6 +361,7 @@ mod tests {
         ("TrainRequest", "## Jobs"),
         ("JobDoc", "## Jobs"),
         ("JobStatus", "## Jobs"),
+        ("JobKind", "## Jobs"),
         ("JobProgress", "## Jobs"),
         ("JobEvent", "## Jobs"),
         ("TrainResult", "## Jobs"),

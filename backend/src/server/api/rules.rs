@@ -208,7 +208,11 @@ fn rules(library: &Library) -> Vec<(&'static str, &'static str, Value)> {
             }),
         ),
         ("ImportRequest", "name", name()),
-        ("TrainRequest", "kind", json!({ "enum": ["train"] })),
+        (
+            "TrainRequest",
+            "kind",
+            json!({ "enum": [brickplan_shared::format::doc::JobKind::Train.name()] }),
+        ),
         ("TrainRequest", "mask", json!({ "enum": mask_or_vanilla() })),
         ("TrainRequest", "network", json!({ "enum": networks })),
         ("TrainRequest", "steps", uint(1, Some(TRAIN_STEPS_MAX))),

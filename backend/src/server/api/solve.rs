@@ -195,7 +195,7 @@ pub async fn plan(
     if q.run_async {
         // Stored as posted: whoever runs the job reads and checks it again.
         let request = serde_json::to_value(&r).unwrap_or(Value::Null);
-        return submit(&s, "plan", request).await;
+        return submit(&s, JobKind::Plan, request).await;
     }
     let ticket = s.pool.admit()?;
     match s.pool.run(ticket, move || solve_plan(job, None)).await? {

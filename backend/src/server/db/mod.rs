@@ -17,7 +17,7 @@ pub mod sqlite;
 
 use std::path::Path;
 
-use brickplan_shared::format::doc::{Design, JobDoc, JobStatus, ShapeDoc};
+use brickplan_shared::format::doc::{Design, JobDoc, JobKind, JobStatus, ShapeDoc};
 use serde::Serialize;
 use serde_json::Value;
 use utoipa::ToSchema;
@@ -190,8 +190,8 @@ pub struct JobEnd {
 pub struct Claim {
     /// Id.
     pub id: i64,
-    /// `plan` or `train`.
-    pub kind: String,
+    /// What it does.
+    pub kind: JobKind,
     /// The request as the server accepted it.
     pub request: Value,
     /// This attempt's number: every later write of the job names it, and is
@@ -353,7 +353,7 @@ impl Db {
     /// Queues a job unless the shared queue (PostgreSQL) holds
     /// [`QUEUE_MAX`] waiting jobs (`None`: full). The embedded store has no
     /// shared queue: its server's pool admits jobs as they run.
-    pub async fn enqueue(&self, kind: &str, request: &Value) -> Result<Option<i64>, StoreError> {
+    pub async fn enqueue(&self, kind: JobKind, request: &Value) -> Result<Option<i64>, StoreError> {
         match self {
             Db::Sqlite(d) => Ok(Some(d.create_job(kind, request)?)),
             Db::Postgres(p) => p.enqueue(kind, request, QUEUE_MAX).await,
@@ -361,7 +361,7 @@ impl Db {
     }
 
     /// Stores a job, queued.
-    pub async fn create_job(&self, kind: &str, request: &Value) -> Result<i64, StoreError> {
+    pub async fn create_job(&self, kind: JobKind, request: &Value) -> Result<i64, StoreError> {
         match self {
             Db::Sqlite(d) => Ok(d.create_job(kind, request)?),
             Db::Postgres(p) => p.create_job(kind, request).await,

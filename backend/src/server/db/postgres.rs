@@ -13,7 +13,7 @@
 
 use std::time::Duration;
 
-use brickplan_shared::format::doc::{Design, ErrorBody, JobDoc, JobStatus, ShapeDoc};
+use brickplan_shared::format::doc::{Design, ErrorBody, JobDoc, JobKind, JobStatus, ShapeDoc};
 use deadpool_postgres::{Manager, ManagerConfig, Object, Pool, RecyclingMethod, Runtime};
 use serde_json::Value;
 use tokio_postgres::{NoTls, Row};
@@ -87,11 +87,19 @@ fn design_row(r: &Row, shape: bool) -> Result<Design, StoreError> {
     })
 }
 
+/// The row's `kind` column.
+fn job_kind(r: &Row) -> Result<JobKind, StoreError> {
+    let kind: String = r.try_get("kind")?;
+    JobKind::parse(&kind).ok_or_else(|| {
+        StoreError::Damaged(format!("damaged column kind: unknown job kind {kind:?}"))
+    })
+}
+
 fn job_row(r: &Row) -> Result<JobDoc, StoreError> {
     let status: String = r.try_get("status")?;
     Ok(JobDoc {
         id: r.try_get("id")?,
-        kind: r.try_get("kind")?,
+        kind: job_kind(r)?,
         status: JobStatus::parse(&status).ok_or_else(|| {
             StoreError::Damaged(format!(
                 "damaged column status: unknown job status {status:?}"
@@ -364,12 +372,12 @@ impl Pg {
     }
 
     /// Records a new job as queued; returns its id.
-    pub async fn create_job(&self, kind: &str, request: &Value) -> Result<i64, StoreError> {
+    pub async fn create_job(&self, kind: JobKind, request: &Value) -> Result<i64, StoreError> {
         let t = now();
         Ok(self
             .query_one(
                 "INSERT INTO jobs (kind, status, request, created, updated) VALUES ($1, 'queued', $2, $3, $3) RETURNING id",
-                &[&kind, &request.to_string(), &t],
+                &[&kind.name(), &request.to_string(), &t],
             )
             .await?
             .try_get(0)?)
@@ -380,7 +388,7 @@ impl Pg {
     /// do not both see room and go past the limit by more than each other.
     pub async fn enqueue(
         &self,
-        kind: &str,
+        kind: JobKind,
         request: &Value,
         limit: i64,
     ) -> Result<Option<i64>, StoreError> {
@@ -390,7 +398,7 @@ impl Pg {
                 "INSERT INTO jobs (kind, status, request, created, updated) \
                  SELECT $1, 'queued', $2, $3, $3 \
                  WHERE (SELECT count(*) FROM jobs WHERE status = 'queued') < $4 RETURNING id",
-                &[&kind, &request.to_string(), &t, &limit],
+                &[&kind.name(), &request.to_string(), &t, &limit],
             )
             .await?
             .map(|r| r.try_get(0))
@@ -471,7 +479,7 @@ impl Pg {
         let Some(r) = row else { return Ok(None) };
         let claim = Claim {
             id: r.try_get("id")?,
-            kind: r.try_get("kind")?,
+            kind: job_kind(&r)?,
             request: json_col(&r, "request")?,
             attempt: r.try_get("attempts")?,
             checkpoint: json_opt(&r, "checkpoint")?,
@@ -702,18 +710,32 @@ mod tests {
         let Some(pg) = fresh("enqueue").await else {
             return;
         };
-        let a = pg.enqueue("eval", &json!({"n": 1}), 2).await.unwrap();
-        let b = pg.enqueue("eval", &json!({"n": 2}), 2).await.unwrap();
+        let a = pg
+            .enqueue(JobKind::Eval, &json!({"n": 1}), 2)
+            .await
+            .unwrap();
+        let b = pg
+            .enqueue(JobKind::Eval, &json!({"n": 2}), 2)
+            .await
+            .unwrap();
         assert!(a.is_some() && b.is_some() && a != b);
-        assert_eq!(pg.enqueue("eval", &json!({"n": 3}), 2).await.unwrap(), None);
+        assert_eq!(
+            pg.enqueue(JobKind::Eval, &json!({"n": 3}), 2)
+                .await
+                .unwrap(),
+            None
+        );
         assert_eq!(pg.queued().await.unwrap(), 2);
         // A claimed job is no longer waiting: room for one more.
         let short = Duration::from_millis(300);
         pg.claim("w", short).await.unwrap().expect("a queued job");
-        let c = pg.enqueue("eval", &json!({"n": 3}), 2).await.unwrap();
+        let c = pg
+            .enqueue(JobKind::Eval, &json!({"n": 3}), 2)
+            .await
+            .unwrap();
         let c = c.expect("room again");
         let doc = pg.job(c).await.unwrap().expect("the job");
-        assert_eq!(doc.kind, "eval");
+        assert_eq!(doc.kind, JobKind::Eval);
     }
 
     #[tokio::test]
@@ -721,7 +743,10 @@ mod tests {
         let Some(pg) = fresh("lease").await else {
             return;
         };
-        let id = pg.create_job("plan", &json!({"n": 1})).await.unwrap();
+        let id = pg
+            .create_job(JobKind::Plan, &json!({"n": 1}))
+            .await
+            .unwrap();
         let short = Duration::from_millis(300);
         let a = pg.claim("a", short).await.unwrap().expect("the queued job");
         assert_eq!(
@@ -770,7 +795,7 @@ mod tests {
         let Some(pg) = fresh("cancel").await else {
             return;
         };
-        let queued = pg.create_job("plan", &json!({})).await.unwrap();
+        let queued = pg.create_job(JobKind::Plan, &json!({})).await.unwrap();
         assert_eq!(
             pg.cancel_job(queued).await.unwrap(),
             CancelOutcome::Cancelled
@@ -783,7 +808,7 @@ mod tests {
             pg.claim("a", LEASE_TEST).await.unwrap().is_none(),
             "nothing left to take"
         );
-        let running = pg.create_job("train", &json!({})).await.unwrap();
+        let running = pg.create_job(JobKind::Train, &json!({})).await.unwrap();
         let c = pg.claim("a", LEASE_TEST).await.unwrap().unwrap();
         assert_eq!(
             pg.cancel_job(running).await.unwrap(),
@@ -820,7 +845,7 @@ mod tests {
         let Some(pg) = fresh("poison").await else {
             return;
         };
-        let id = pg.create_job("plan", &json!({})).await.unwrap();
+        let id = pg.create_job(JobKind::Plan, &json!({})).await.unwrap();
         let short = Duration::from_millis(1);
         for attempt in 1..=MAX_ATTEMPTS {
             let c = pg.claim("w", short).await.unwrap().expect("taken again");
@@ -838,7 +863,7 @@ mod tests {
         let Some(pg) = fresh("policy").await else {
             return;
         };
-        let id = pg.create_job("train", &json!({})).await.unwrap();
+        let id = pg.create_job(JobKind::Train, &json!({})).await.unwrap();
         let c = pg.claim("a", LEASE_TEST).await.unwrap().unwrap();
         assert!(
             pg.renew(

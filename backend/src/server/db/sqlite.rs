@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::sync::Mutex;
 
-use brickplan_shared::format::doc::{Design, JobDoc, JobStatus, ShapeDoc};
+use brickplan_shared::format::doc::{Design, JobDoc, JobKind, JobStatus, ShapeDoc};
 use rusqlite::types::Type;
 use rusqlite::{params, Connection, OptionalExtension};
 use serde_json::Value;
@@ -317,12 +317,12 @@ impl Sqlite {
     }
 
     /// Records a new job as queued; returns its id.
-    pub fn create_job(&self, kind: &str, request: &Value) -> rusqlite::Result<i64> {
+    pub fn create_job(&self, kind: JobKind, request: &Value) -> rusqlite::Result<i64> {
         let t = now();
         self.with(|c| {
             c.execute(
                 "INSERT INTO jobs (kind, status, request, created, updated) VALUES (?1, 'queued', ?2, ?3, ?3)",
-                params![kind, request.to_string(), t],
+                params![kind.name(), request.to_string(), t],
             )?;
             Ok(c.last_insert_rowid())
         })
@@ -400,7 +400,11 @@ impl Sqlite {
     fn job_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<JobDoc> {
         Ok(JobDoc {
             id: r.get(0)?,
-            kind: r.get(1)?,
+            kind: {
+                let text: String = r.get(1)?;
+                JobKind::parse(&text)
+                    .ok_or_else(|| damaged(r, 1, format!("unknown job kind {text:?}")))?
+            },
             status: {
                 let text: String = r.get(2)?;
                 JobStatus::parse(&text)
@@ -503,7 +507,7 @@ mod tests {
         assert!(db.update_design(id, None, Some(&shape), None).unwrap());
         db.create_plan(id, &json!({"steps": []})).unwrap();
         assert!(!db.update_design(9999, Some("x"), None, None).unwrap());
-        let job = db.create_job("plan", &json!({})).unwrap();
+        let job = db.create_job(JobKind::Plan, &json!({})).unwrap();
         assert_eq!(db.start_job(job, "here").unwrap(), 1);
         drop(db);
         let db = Sqlite::open(&path).unwrap();
@@ -523,7 +527,7 @@ mod tests {
     #[test]
     fn a_job_ends_once_fenced_by_its_attempt_with_its_policy_or_not_at_all() {
         let (dir, _, db) = fresh("fence");
-        let job = db.create_job("train", &json!({})).unwrap();
+        let job = db.create_job(JobKind::Train, &json!({})).unwrap();
         let first = db.start_job(job, "a").unwrap();
         let second = db.start_job(job, "b").unwrap();
         assert_eq!((first, second), (1, 2));
@@ -609,7 +613,7 @@ mod tests {
         let (dir, _, db) = fresh("damage");
         let shape = one_voxel();
         let id = db.create_design("one", &shape, "").unwrap().unwrap().id;
-        let job = db.create_job("plan", &json!({})).unwrap();
+        let job = db.create_job(JobKind::Plan, &json!({})).unwrap();
         db.with(|c| {
             c.execute(
                 "UPDATE designs SET shape = '{\"name\": 3' WHERE id = ?1",
@@ -627,7 +631,7 @@ mod tests {
         );
         assert_eq!(db.designs().unwrap().len(), 1, "the list reads no shapes");
         // One unreadable row leaves the list, the others stay.
-        let other = db.create_job("plan", &json!({})).unwrap();
+        let other = db.create_job(JobKind::Plan, &json!({})).unwrap();
         let listed: Vec<i64> = db.jobs().unwrap().iter().map(|j| j.id).collect();
         assert_eq!(listed, vec![other]);
         db.create_plan(id, &json!({"steps": []})).unwrap();
