@@ -85,7 +85,7 @@ struct TrainArgs {
     /// The network: `paper` (the paper's convolutional network over the
     /// workspace: one shape's size) or `generalist` (scores each candidate
     /// from its features: any shape).
-    #[arg(long, default_value = "paper", value_parser = ["paper", "generalist"])]
+    #[arg(long, default_value = crate::train::NetworkKind::NAMES[0], value_parser = crate::train::NetworkKind::NAMES)]
     network: String,
     /// Environments stepped in parallel (in lockstep on one thread per core).
     #[arg(long, default_value_t = 16)]

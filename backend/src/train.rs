@@ -31,52 +31,7 @@ pub const PROBES: usize = 8;
 /// Updates between deployments on a set's probes.
 pub const PROBE_EVERY: u32 = 5;
 
-/// Which network to train.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum NetworkKind {
-    /// The paper's, for one workspace.
-    Paper,
-    /// The generalist, for any shape.
-    Generalist,
-}
-
-impl NetworkKind {
-    /// Every network.
-    pub const ALL: [NetworkKind; 2] = [NetworkKind::Paper, NetworkKind::Generalist];
-
-    /// Its name (`paper`, `generalist`).
-    pub fn name(self) -> &'static str {
-        match self {
-            NetworkKind::Paper => "paper",
-            NetworkKind::Generalist => "generalist",
-        }
-    }
-
-    /// By name (`paper`, `generalist`).
-    pub fn parse(name: &str) -> Option<NetworkKind> {
-        Self::ALL.into_iter().find(|n| n.name() == name)
-    }
-
-    /// The entropy coefficient it trains with unless told otherwise: the
-    /// paper's 0.1 for the paper network; 0.01 for the generalist, whose
-    /// candidates are scored by shared weights (0.1 kept its greedy choice
-    /// from improving in our runs).
-    pub fn default_entropy(self) -> f32 {
-        match self {
-            NetworkKind::Paper => PpoConfig::default().entropy,
-            NetworkKind::Generalist => 0.01,
-        }
-    }
-
-    /// The completion bonus it trains with unless told otherwise: none for
-    /// the paper network (the paper's reward), 1 for the generalist.
-    pub fn default_completion_bonus(self) -> f32 {
-        match self {
-            NetworkKind::Paper => 0.0,
-            NetworkKind::Generalist => 1.0,
-        }
-    }
-}
+pub use brickplan_shared::learn::network::NetworkKind;
 
 /// What to train.
 #[derive(Debug, Clone)]

@@ -10,7 +10,7 @@ use brickplan_shared::mask::Mask;
 use serde_json::Value;
 
 /// The networks a training job may ask for.
-pub const NETWORKS: [&str; 2] = ["paper", "generalist"];
+pub const NETWORKS: [&str; 2] = brickplan_shared::learn::network::NetworkKind::NAMES;
 
 /// The body of `POST /api/v1/jobs` that trains on `shape_json`.
 pub fn train_request(

@@ -21,7 +21,7 @@ use serde_json::{json, Value};
 use crate::error::{Error, Result};
 use crate::grid::Dims;
 use crate::learn::features::FEATURES;
-use crate::learn::network::{GeneralistNet, Network, Policy};
+use crate::learn::network::{GeneralistNet, Network, NetworkKind, Policy};
 use crate::learn::paper_net::PaperNet;
 use crate::mask::Mask;
 
@@ -125,8 +125,8 @@ pub fn read_policy(v: &Value) -> Result<(Policy, PolicyMeta)> {
     let params = field("params")?
         .as_array()
         .ok_or_else(|| Error::format("params", "a list expected"))?;
-    let mut policy = match field("network")?.as_str() {
-        Some("paper") => {
+    let mut policy = match field("network")?.as_str().and_then(NetworkKind::parse) {
+        Some(NetworkKind::Paper) => {
             let size = u32_list(field("size")?, "size")?;
             if size.len() != 3 {
                 return Err(Error::format("size", "three numbers expected"));
@@ -166,7 +166,7 @@ pub fn read_policy(v: &Value) -> Result<(Policy, PolicyMeta)> {
             }
             Policy::Paper(PaperNet::new(dims, actions, 0))
         }
-        Some("generalist") => {
+        Some(NetworkKind::Generalist) => {
             if field("features")?.as_u64() != Some(FEATURES as u64) {
                 return Err(Error::format(
                     "features",

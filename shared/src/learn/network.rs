@@ -261,11 +261,63 @@ pub enum PolicyActs {
 }
 
 impl Policy {
+    /// Which network it is.
+    pub fn kind(&self) -> NetworkKind {
+        match self {
+            Policy::Paper(_) => NetworkKind::Paper,
+            Policy::Generalist(_) => NetworkKind::Generalist,
+        }
+    }
+
     /// The network's name in policy files and on the command line.
     pub fn name(&self) -> &'static str {
+        self.kind().name()
+    }
+}
+
+/// Which network: the paper's or the generalist.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NetworkKind {
+    /// The paper's, for one workspace.
+    Paper,
+    /// The generalist, for any shape.
+    Generalist,
+}
+
+impl NetworkKind {
+    /// Every network.
+    pub const ALL: [NetworkKind; 2] = [NetworkKind::Paper, NetworkKind::Generalist];
+    /// Their names (policy files, `--network`, the API, the page), in the
+    /// same order.
+    pub const NAMES: [&'static str; 2] = ["paper", "generalist"];
+
+    /// Its name (`paper`, `generalist`).
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+
+    /// By name (`paper`, `generalist`).
+    pub fn parse(name: &str) -> Option<NetworkKind> {
+        Self::ALL.into_iter().find(|n| n.name() == name)
+    }
+
+    /// The entropy coefficient it trains with unless told otherwise: the
+    /// paper's 0.1 for the paper network; 0.01 for the generalist, whose
+    /// candidates are scored by shared weights (0.1 kept its greedy choice
+    /// from improving in our runs).
+    pub fn default_entropy(self) -> f32 {
         match self {
-            Policy::Paper(_) => "paper",
-            Policy::Generalist(_) => "generalist",
+            NetworkKind::Paper => super::ppo::PpoConfig::default().entropy,
+            NetworkKind::Generalist => 0.01,
+        }
+    }
+
+    /// The completion bonus it trains with unless told otherwise: none for
+    /// the paper network (the paper's reward), 1 for the generalist.
+    pub fn default_completion_bonus(self) -> f32 {
+        match self {
+            NetworkKind::Paper => 0.0,
+            NetworkKind::Generalist => 1.0,
         }
     }
 }
@@ -353,6 +405,15 @@ pub(crate) fn assert_gradients<N: Network>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn network_names_round_trip() {
+        for (k, name) in NetworkKind::ALL.into_iter().zip(NetworkKind::NAMES) {
+            assert_eq!(k.name(), name);
+            assert_eq!(NetworkKind::parse(name), Some(k));
+        }
+        assert_eq!(NetworkKind::parse("Paper"), None);
+    }
 
     #[test]
     fn the_generalist_backward_pass_matches_finite_differences() {
