@@ -12,6 +12,7 @@ pub mod conn;
 pub mod db;
 pub mod error;
 pub mod jobs;
+pub mod solves;
 pub mod work;
 
 use std::net::SocketAddr;

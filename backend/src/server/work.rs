@@ -19,9 +19,10 @@ use brickplan_shared::brick::Library;
 use brickplan_shared::format::doc::{ErrorBody, JobKind, JobStatus, PlanRequest, TrainRequest};
 use serde_json::Value;
 
-use super::api::{jobs as job_api, solve, ASYNC_LIMIT_S};
 use super::db::{cancelled_body, Claim, Db, JobEnd, Lease, NewPolicy, Pg, ResultOf};
 use super::jobs::JobCtl;
+use super::solves;
+use brickplan_shared::limits::ASYNC_LIMIT_S;
 
 /// How a job ended, ready to store: its end, and the policy a training job
 /// made (with the function that writes the result once its id is known).
@@ -92,12 +93,12 @@ pub async fn execute(
                 Ok(r) => r,
                 Err(e) => return stored(e),
             };
-            let job = match solve::plan_job_of(&r, library, db, ASYNC_LIMIT_S).await {
+            let job = match solves::plan_job_of(&r, library, db, ASYNC_LIMIT_S).await {
                 Ok(job) => job,
                 Err(e) => return Ran::failed(e.body().value()),
             };
             let c = ctl.clone();
-            let out = tokio::task::spawn_blocking(move || solve::solve_plan(job, Some(c))).await;
+            let out = tokio::task::spawn_blocking(move || solves::solve_plan(job, Some(c))).await;
             match out {
                 Ok(out) => Ran::ended(
                     ctl.cancelled(),
@@ -112,13 +113,13 @@ pub async fn execute(
                 Ok(r) => r,
                 Err(e) => return stored(e),
             };
-            let job = match job_api::train_job_of(&r, library) {
+            let job = match solves::train_job_of(&r, library) {
                 Ok(job) => job,
                 Err(e) => return Ran::failed(e.body().value()),
             };
             let c = ctl.clone();
             let out = tokio::task::spawn_blocking(move || {
-                job_api::run_training(job, &c, checkpoint.as_ref())
+                solves::run_training(job, &c, checkpoint.as_ref())
             })
             .await;
             match out {

@@ -2,7 +2,8 @@
 //! Server-Sent Events.
 
 use super::*;
-use crate::server::db::{Db, NewPolicy};
+use crate::server::db::Db;
+use crate::server::solves::train_job_of;
 
 /// The resource's routes (under `/api/v1`).
 pub fn router() -> Router<Arc<AppState>> {
@@ -38,13 +39,6 @@ async fn published(s: &AppState, id: i64) -> Result<Option<JobView>, ApiError> {
         .and_then(|v| serde_json::from_value::<JobView>(v).ok()))
 }
 
-/// Largest workspace a training job may ask for: the paper network's
-/// layers grow with it (32·X·Y inputs to its first dense layer, a logit per
-/// placement of the workspace).
-pub const TRAIN_CELLS: usize = 4096;
-use brickplan_shared::limits::TRAIN_STEPS_DEFAULT;
-pub use brickplan_shared::limits::TRAIN_STEPS_MAX;
-
 /// Starts a training job: PPO with the action mask on one shape. Its events
 /// carry each update's reward-curve point; the result names the stored
 /// policy (`GET /policies/{id}`) and holds the whole curve.
@@ -60,78 +54,6 @@ pub async fn create_job(
 ) -> Result<Response, ApiError> {
     let job = train_job_of(&r, &s.library)?;
     submit(&s, JobKind::Train, job.request).await
-}
-
-/// A validated training request: what to train, and the request as it is
-/// stored (every default filled in, so a worker runs what was accepted).
-pub(crate) struct TrainJob {
-    /// The start state.
-    pub start: BuildState,
-    /// The settings.
-    pub settings: crate::train::TrainSettings,
-    /// The stored request.
-    pub request: Value,
-}
-
-/// Checks a training request and fills in its defaults.
-pub(crate) fn train_job_of(r: &TrainRequest, library: &Library) -> Result<TrainJob, ApiError> {
-    if r.kind != JobKind::Train {
-        return Err(ApiError::invalid(
-            "kind",
-            format!(
-                "kind: {:?} is not a job kind here; `train` is (plans: POST /api/v1/plan?async=true)",
-                r.kind
-            ),
-        ));
-    }
-    let target = shape_of(&r.shape, library, true)?;
-    let d = target.dims();
-    if d.volume() > TRAIN_CELLS {
-        return Err(ApiError::invalid(
-            "shape",
-            format!(
-                "shape: a {}×{}×{} workspace has {} cells; training takes at most {TRAIN_CELLS}",
-                d.x,
-                d.y,
-                d.z,
-                d.volume()
-            ),
-        ));
-    }
-    let mask = match r.mask.as_deref() {
-        Some(Mask::VANILLA) => None,
-        m => Some(mask_of(m)?),
-    };
-    let steps = r.steps.unwrap_or(TRAIN_STEPS_DEFAULT);
-    if !(1..=TRAIN_STEPS_MAX).contains(&steps) {
-        return Err(ApiError::invalid(
-            "steps",
-            format!("steps: expected 1..={TRAIN_STEPS_MAX}"),
-        ));
-    }
-    let network = match r.network.as_deref() {
-        None => crate::train::NetworkKind::Paper,
-        Some(n) => crate::train::NetworkKind::parse(n).ok_or_else(|| {
-            ApiError::invalid(
-                "network",
-                format!("network: {n:?} is not a network; `paper` or `generalist`"),
-            )
-        })?,
-    };
-    let seed = r.seed.unwrap_or(0);
-    let start = ops::start_state(
-        library.clone(),
-        target,
-        Some(Inventory::paper(library)),
-        Some(DEFAULT_MAX_STEPS),
-    );
-    let request = json!({ "kind": JobKind::Train, "shape": r.shape, "mask": Mask::name_or_vanilla(mask),
-        "steps": steps, "seed": seed, "network": network.name() });
-    Ok(TrainJob {
-        start,
-        settings: crate::train::TrainSettings::new(network, mask, steps, seed),
-        request,
-    })
 }
 
 pub use crate::server::db::QUEUE_MAX;
@@ -224,84 +146,6 @@ pub(super) async fn accepted(s: &AppState, id: i64) -> Result<Response, ApiError
         Json(row),
     )
         .into_response())
-}
-
-/// Seconds between a training job's checkpoints (when it writes them).
-pub const CHECKPOINT_S: f64 = 5.0;
-
-/// Trains on the calling (blocking) thread, publishing each curve point
-/// (and, for a worker of the shared queue, a checkpoint every
-/// [`CHECKPOINT_S`]); resumes from `checkpoint` (a policy document an
-/// earlier attempt stored) when given. Returns the policy to store and the
-/// result without its id.
-pub(crate) fn run_training(
-    job: TrainJob,
-    ctl: &crate::server::jobs::JobCtl,
-    checkpoint: Option<&Value>,
-) -> Result<(NewPolicy, TrainResult), String> {
-    let TrainJob {
-        start, settings, ..
-    } = job;
-    let resume = match checkpoint {
-        None => None,
-        Some(doc) => {
-            let (net, meta) = read_policy(doc).map_err(|e| format!("the checkpoint: {e}"))?;
-            tracing::info!(
-                "resuming training from its checkpoint at {} steps",
-                meta.trained_steps
-            );
-            Some(crate::train::Resume {
-                net,
-                env_steps: meta.trained_steps,
-            })
-        }
-    };
-    let began = std::time::Instant::now();
-    let mut last_checkpoint = 0.0;
-    let trained = crate::train::train_from(
-        std::slice::from_ref(&start),
-        &settings,
-        resume,
-        &mut |p, net| {
-            let elapsed = began.elapsed().as_secs_f64();
-            ctl.view.send_modify(|v| {
-                v.elapsed_s = elapsed;
-                v.nodes = p.env_steps;
-                v.point = Some(p.doc());
-                v.curve.push(p.doc());
-            });
-            if ctl.checkpoints && elapsed - last_checkpoint >= CHECKPOINT_S {
-                last_checkpoint = elapsed;
-                let meta = settings.policy_meta(&start.target.name, &start.library, p.env_steps);
-                let doc = brickplan_shared::format::policy::write_policy(net, &meta);
-                *ctl.checkpoint.lock().unwrap_or_else(|e| e.into_inner()) = Some(doc);
-                ctl.view
-                    .send_modify(|v| v.checkpoint_steps = Some(p.env_steps));
-            }
-            !ctl.cancelled()
-        },
-    )
-    .map_err(|e| e.to_string())?;
-    let mut net = trained.net;
-    let mask = Mask::name_or_vanilla(settings.mask);
-    let meta = settings.policy_meta(&start.target.name, &start.library, trained.env_steps);
-    let doc = brickplan_shared::format::policy::write_policy(&mut net, &meta);
-    Ok((
-        NewPolicy {
-            shape: start.target.name.clone(),
-            mask: mask.to_string(),
-            trained_steps: trained.env_steps,
-            builds: trained.builds,
-            doc,
-        },
-        TrainResult {
-            policy_id: 0,
-            builds: trained.builds,
-            env_steps: trained.env_steps,
-            updates: trained.curve.len(),
-            curve: trained.curve.iter().map(|p| p.doc()).collect(),
-        },
-    ))
 }
 
 /// Every job, newest first (without results).
@@ -491,27 +335,4 @@ fn sse_event(view: &JobView) -> Event {
     Event::default()
         .event(name)
         .data(serde_json::to_string(&data).unwrap_or_default())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_training_request_without_steps_gets_the_one_default() {
-        let lib = Library::standard();
-        let r: TrainRequest = serde_json::from_value(json!({ "kind": "train",
-            "shape": { "name": "pillar", "size": [2, 1, 2],
-                "voxels": [[0, 0, 0], [1, 0, 0], [0, 0, 1], [1, 0, 1]] } }))
-        .unwrap();
-        let job = train_job_of(&r, &lib).unwrap_or_else(|_| panic!("a valid request"));
-        assert_eq!(job.settings.max_steps, TRAIN_STEPS_DEFAULT);
-        // Stored with the default filled in, so a worker runs what was accepted.
-        assert_eq!(job.request["steps"], TRAIN_STEPS_DEFAULT);
-        let over = TrainRequest {
-            steps: Some(TRAIN_STEPS_MAX + 1),
-            ..r
-        };
-        assert!(train_job_of(&over, &lib).is_err());
-    }
 }

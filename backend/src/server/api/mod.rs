@@ -25,25 +25,19 @@ use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
-use brickplan_shared::brick::{Inventory, Library};
-use brickplan_shared::env::{BuildState, DEFAULT_MAX_STEPS};
+use brickplan_shared::brick::Library;
 use brickplan_shared::format::doc::{
-    CheckReport, GeneratedDoc, JobDoc, JobEvent, JobKind, JobStatus, LibraryAnswer, LimitDoc,
-    MaskAnswer, NoPlanDetail, NoPlanKind, PlanAnswer, PlanStats, RejectedDoc, ShapeDoc,
-    StabilityReport, TrainResult,
+    CheckReport, GeneratedDoc, JobDoc, JobEvent, JobKind, JobStatus, LibraryAnswer, MaskAnswer,
+    PlanAnswer, RejectedDoc, ShapeDoc, StabilityReport, TrainResult,
 };
 pub use brickplan_shared::format::doc::{
     Design, DesignRequest, ErrorBody, PlanRequest, TrainRequest,
 };
 use brickplan_shared::format::library::write_library;
 use brickplan_shared::format::plan::{read_plan, write_step, Plan};
-use brickplan_shared::format::policy::read_policy;
 use brickplan_shared::format::shape::write_shape;
 use brickplan_shared::grid::{Dims, Shape, MAX_SIDE};
-use brickplan_shared::mask::{self, Mask};
-use brickplan_shared::plan::deploy::PolicyPlanner;
-use brickplan_shared::plan::explain::{limits_hit, why_no_plan, LimitHit};
-use brickplan_shared::plan::{PlanError, PlannerKind};
+use brickplan_shared::mask::{self};
 use brickplan_shared::service::plan::{
     inventory_of, mask_of, shape_of, solvable_dims, time_limit_of,
 };
@@ -57,7 +51,7 @@ use super::db::{PolicySummary, StoredPlan};
 use super::error::{ApiError, JsonBody};
 use super::jobs::{JobView, SolveBudget};
 use super::AppState;
-use crate::ops::{self, PlanSettings};
+use crate::ops::{self};
 
 pub use brickplan_shared::limits::{
     ASYNC_LIMIT_S, DEFAULT_LIMIT_S, PLAN_STEPS_MAX, SOLVE_SIDE, SYNC_LIMIT_S,

@@ -9,7 +9,6 @@
 
 use serde_json::{json, Map, Value};
 
-use super::jobs::TRAIN_STEPS_MAX;
 use super::{
     ASYNC_LIMIT_S, GENERATE_MAX, GENERATE_STEPS_MAX, NAME_MAX, PLAN_STEPS_MAX, SOLVE_SIDE,
     SYNC_LIMIT_S,
@@ -17,6 +16,7 @@ use super::{
 use crate::train::NetworkKind;
 use brickplan_shared::brick::Library;
 use brickplan_shared::grid::MAX_SIDE;
+use brickplan_shared::limits::TRAIN_STEPS_MAX;
 use brickplan_shared::mask::Mask;
 use brickplan_shared::plan::PlannerKind;
 use brickplan_shared::robot::RobotModel;
