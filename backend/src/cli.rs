@@ -1409,7 +1409,7 @@ fn eval(a: EvalArgs, out: &mut dyn Write) -> Result<i32, VerbError> {
         None => evaluation::evaluate(&sets, &cfg, &shown),
         Some(url) => {
             database_url(url, "--database")?;
-            evaluation::evaluate_queued(&sets, &cfg, url, &shown)
+            crate::server::eval_queue::evaluate_queued(&sets, &cfg, url, &shown)
                 .map_err(|e| InputError(format!("eval --database: {e}")))?
         }
     };

@@ -99,7 +99,7 @@ pub struct EvalPolicy {
 
 /// One row of the table.
 #[derive(Debug, Clone, Copy)]
-enum Row<'a> {
+pub(crate) enum Row<'a> {
     /// A planner under a mask.
     Plan(PlannerKind, Mask),
     /// A trained policy.
@@ -113,7 +113,7 @@ enum Row<'a> {
 pub const RL: &str = "rl";
 
 impl Row<'_> {
-    fn planner(&self) -> String {
+    pub(crate) fn planner(&self) -> String {
         match self {
             Row::Plan(p, _) => p.name().to_string(),
             Row::Policy(p) => p.name.clone(),
@@ -121,7 +121,7 @@ impl Row<'_> {
         }
     }
 
-    fn mask(&self) -> &'static str {
+    pub(crate) fn mask(&self) -> &'static str {
         match self {
             Row::Plan(_, m) => m.name(),
             Row::Policy(p) => Mask::name_or_vanilla(p.mask),
@@ -187,11 +187,11 @@ pub struct EvalConfig {
 
 impl EvalConfig {
     /// The inventory and step limit of `shape`.
-    fn limits(&self, shape: &Shape) -> (Inventory, usize) {
+    pub(crate) fn limits(&self, shape: &Shape) -> (Inventory, usize) {
         limits::resolve(shape, &self.library, self.inventory.clone(), self.max_steps)
     }
 
-    fn rows(&self) -> Vec<Row<'_>> {
+    pub(crate) fn rows(&self) -> Vec<Row<'_>> {
         let mut rows = Vec::new();
         for &p in &self.planners {
             for &m in &self.masks {
@@ -218,6 +218,37 @@ pub enum Status {
     FailsFullCheck(String),
     /// The planner returned no plan.
     NoPlan(String),
+}
+
+impl Status {
+    /// The status's name in reports and the queue's answers.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Status::Valid => "valid",
+            Status::FailsFullCheck(_) => "fails_full_check",
+            Status::NoPlan(_) => "no_plan",
+        }
+    }
+
+    /// Why it is not valid.
+    pub fn detail(&self) -> Option<&str> {
+        match self {
+            Status::Valid => None,
+            Status::FailsFullCheck(d) | Status::NoPlan(d) => Some(d),
+        }
+    }
+
+    /// The status named `name` with `detail` (none: empty); `None` for
+    /// another name.
+    pub fn of(name: &str, detail: Option<String>) -> Option<Status> {
+        let d = || detail.clone().unwrap_or_default();
+        match name {
+            "valid" => Some(Status::Valid),
+            "fails_full_check" => Some(Status::FailsFullCheck(d())),
+            "no_plan" => Some(Status::NoPlan(d())),
+            _ => None,
+        }
+    }
 }
 
 /// The result of one shape under one row.
@@ -508,11 +539,7 @@ pub fn report_json(sets: &[BenchSet], cfg: &EvalConfig, results: &[ShapeResult])
     let shapes: Vec<Value> = results
         .iter()
         .map(|r| {
-            let (status, detail) = match &r.status {
-                Status::Valid => ("valid", None),
-                Status::FailsFullCheck(d) => ("fails_full_check", Some(d.clone())),
-                Status::NoPlan(d) => ("no_plan", Some(d.clone())),
-            };
+            let (status, detail) = (r.status.name(), r.status.detail());
             json!({ "set": r.set, "shape": r.shape, "planner": r.planner, "mask": r.mask,
                     "c_v": r.complexity.voxels, "c_s": r.complexity.unsupported_share,
                     "status": status, "detail": detail, "steps": r.steps.len(), "ms": r.ms,
@@ -753,20 +780,26 @@ pub struct EvalJob {
 /// What a worker sends back for an [`EvalJob`]: the part of a
 /// [`ShapeResult`] the coordinator cannot recompute from the shape.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct EvalAnswer {
+pub(crate) struct EvalAnswer {
     /// `valid`, `fails_full_check` or `no_plan`.
-    status: String,
-    detail: Option<String>,
-    ms: f64,
-    steps: Vec<Placement>,
-    step_scores: Vec<Option<f64>>,
-    manipulations: Vec<Option<(brickplan_shared::robot::Grasp, Option<Placement>)>>,
-    trained_ms: Option<f64>,
+    pub(crate) status: String,
+    pub(crate) detail: Option<String>,
+    pub(crate) ms: f64,
+    pub(crate) steps: Vec<Placement>,
+    pub(crate) step_scores: Vec<Option<f64>>,
+    pub(crate) manipulations: Vec<Option<(brickplan_shared::robot::Grasp, Option<Placement>)>>,
+    pub(crate) trained_ms: Option<f64>,
 }
 
 impl EvalJob {
     /// Row `row` of `cfg` on shape `name` of set `set`.
-    fn new(cfg: &EvalConfig, row: usize, set: &str, name: &str, shape: &Shape) -> EvalJob {
+    pub(crate) fn new(
+        cfg: &EvalConfig,
+        row: usize,
+        set: &str,
+        name: &str,
+        shape: &Shape,
+    ) -> EvalJob {
         let ids: Vec<u32> = cfg.library.bricks.iter().map(|b| b.id).collect();
         EvalJob {
             planners: cfg.planners.iter().map(|p| p.name().to_string()).collect(),
@@ -889,14 +922,9 @@ pub fn run_job(request: &Value) -> Result<Value, String> {
         &job.name,
         &shape,
     );
-    let (status, detail) = match r.status {
-        Status::Valid => ("valid", None),
-        Status::FailsFullCheck(d) => ("fails_full_check", Some(d)),
-        Status::NoPlan(d) => ("no_plan", Some(d)),
-    };
     serde_json::to_value(EvalAnswer {
-        status: status.to_string(),
-        detail,
+        status: r.status.name().to_string(),
+        detail: r.status.detail().map(str::to_string),
         ms: r.ms,
         steps: r.steps,
         step_scores: r.step_scores,
@@ -908,115 +936,4 @@ pub fn run_job(request: &Value) -> Result<Value, String> {
         trained_ms: r.trained_ms,
     })
     .map_err(|e| e.to_string())
-}
-
-/// Puts one eval job in the shared queue through its limit
-/// ([`crate::server::db::QUEUE_MAX`] waiting jobs), as the API's
-/// submissions go: while the queue is full, waits for the workers to take
-/// jobs from it.
-async fn enqueue_waiting(db: &crate::server::db::Db, request: &Value) -> Result<i64, String> {
-    loop {
-        match db
-            .enqueue(brickplan_shared::format::doc::JobKind::Eval, request)
-            .await
-            .map_err(|e| e.to_string())?
-        {
-            Some(id) => return Ok(id),
-            None => tokio::time::sleep(std::time::Duration::from_millis(500)).await,
-        }
-    }
-}
-
-/// [`evaluate`] spread over the workers of the shared queue at `url`: one
-/// job per (row, shape), the results in the same order, each shape's result
-/// as [`evaluate`] makes it here (the same plans and table; the times are
-/// the workers').
-pub fn evaluate_queued(
-    sets: &[BenchSet],
-    cfg: &EvalConfig,
-    url: &str,
-    progress: &(dyn Fn(&ShapeResult) + Sync),
-) -> Result<Vec<ShapeResult>, String> {
-    use crate::server::db::Db;
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .map_err(|e| e.to_string())?;
-    rt.block_on(async {
-        let db = Db::connect(url)
-            .await
-            .map_err(|e| format!("{}: {e}", crate::server::redacted(url)))?;
-        let rows = cfg.rows();
-        let mut pending = Vec::new();
-        for (row, r) in rows.iter().enumerate() {
-            for set in sets {
-                for (name, shape) in &set.shapes {
-                    let job = EvalJob::new(cfg, row, &set.name, name, shape);
-                    let request = serde_json::to_value(&job).map_err(|e| e.to_string())?;
-                    let id = enqueue_waiting(&db, &request).await?;
-                    pending.push((id, row, *r, set.name.clone(), name.clone(), shape));
-                }
-            }
-        }
-        let mut results: Vec<Option<ShapeResult>> = vec![None; pending.len()];
-        let mut left = pending.len();
-        while left > 0 {
-            for (i, (id, row, r, set, name, shape)) in pending.iter().enumerate() {
-                if results[i].is_some() {
-                    continue;
-                }
-                let Some(doc) = db.job(*id).await.map_err(|e| e.to_string())? else {
-                    return Err(format!("eval job {id} vanished from the queue"));
-                };
-                if !doc.status.finished() {
-                    continue;
-                }
-                let answer: EvalAnswer = match (doc.status, doc.result) {
-                    (brickplan_shared::format::doc::JobStatus::Done, Some(v)) => {
-                        serde_json::from_value(v).map_err(|e| format!("eval job {id}: {e}"))?
-                    }
-                    (status, _) => {
-                        return Err(format!(
-                            "eval job {id} ({set}/{name}) {}: {}",
-                            status.name(),
-                            doc.error.unwrap_or(Value::Null)
-                        ))
-                    }
-                };
-                let (inventory, _) = cfg.limits(shape);
-                let status = match (answer.status.as_str(), answer.detail) {
-                    ("valid", _) => Status::Valid,
-                    ("fails_full_check", d) => Status::FailsFullCheck(d.unwrap_or_default()),
-                    (_, d) => Status::NoPlan(d.unwrap_or_default()),
-                };
-                let result = ShapeResult {
-                    set: set.clone(),
-                    shape: name.clone(),
-                    row: *row,
-                    planner: r.planner(),
-                    mask: r.mask(),
-                    complexity: complexity(shape),
-                    status,
-                    ms: answer.ms,
-                    steps: answer.steps,
-                    step_scores: answer.step_scores,
-                    manipulations: answer
-                        .manipulations
-                        .into_iter()
-                        .map(|m| m.map(|(grasp, support)| Manipulation { grasp, support }))
-                        .collect(),
-                    inventory,
-                    trained_ms: answer.trained_ms,
-                };
-                progress(&result);
-                results[i] = Some(result);
-                left -= 1;
-            }
-            if left > 0 {
-                tokio::time::sleep(Duration::from_millis(200)).await;
-            }
-        }
-        Ok(results.into_iter().flatten().collect())
-    })
 }

@@ -506,7 +506,7 @@ fn model_plan_doc(
     planner: &str,
     scores: &[Option<f64>],
 ) -> PlanDoc {
-    let inventory = Inventory::counting(library, &model.plan.steps);
+    let inventory = Inventory::counting(library, model.plan.steps.iter().map(|p| p.kind));
     write_plan(
         &PlanReport {
             plan,

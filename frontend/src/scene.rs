@@ -5,7 +5,8 @@
 //! ones ghosted, optionally coloured by stress, with studs.
 
 use brickplan_shared::brick::{Library, Rgb};
-use brickplan_shared::colour::{brick_colour, by_ldraw, Paint};
+use brickplan_shared::colour::{brick_colour, by_ldraw};
+use brickplan_shared::grid::Paint;
 use brickplan_shared::grid::{Dims, VoxelSet};
 use brickplan_shared::placement::Placement;
 

@@ -2,7 +2,7 @@
 //! or by painting one layer, coloured with LEGO colours, mirrored in x and y
 //! when asked, with undo and redo. Independent of the GUI (tested natively).
 
-use brickplan_shared::colour::Paint;
+use brickplan_shared::grid::Paint;
 use brickplan_shared::grid::{Cell, Dims, Shape, VoxelSet};
 
 /// Largest workspace side the editor offers: the largest the planners take.

@@ -397,7 +397,8 @@ impl Session {
             (Order::Author, _) => m.model.plan.steps.clone(),
         };
         m.showing = order;
-        let inventory = Inventory::counting(&self.library, &m.model.plan.steps);
+        let inventory =
+            Inventory::counting(&self.library, m.model.plan.steps.iter().map(|p| p.kind));
         let n = steps.len();
         let at = match order {
             Order::Author => m.audit.faults.first().map_or(n, |f| f.brick + 1),

@@ -96,7 +96,7 @@ pub fn start_state(model: &Model, library: &Library) -> BuildState {
     BuildState::new(
         library.clone(),
         model.shape.clone(),
-        Inventory::counting(library, &model.plan.steps),
+        Inventory::counting(library, model.plan.steps.iter().map(|p| p.kind)),
         model.plan.steps.len(),
     )
 }

@@ -243,12 +243,12 @@ impl Inventory {
         }
     }
 
-    /// Exactly the bricks of `placements`: one of a kind per placement of
-    /// it (an imported model's own stock).
-    pub fn counting(library: &Library, placements: &[crate::placement::Placement]) -> Self {
-        let mut counts = vec![0; library.len()];
-        for p in placements {
-            counts[p.kind] += 1;
+    /// Exactly the bricks of `kinds`: one of a kind per time it is named
+    /// (an imported model's own stock, from its placements' kinds).
+    pub fn counting(library: &Library, kinds: impl IntoIterator<Item = KindIx>) -> Self {
+        let mut counts = vec![0u32; library.len()];
+        for k in kinds {
+            counts[k] = counts[k].saturating_add(1);
         }
         Inventory { counts }
     }

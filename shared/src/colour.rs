@@ -6,11 +6,8 @@
 //! the exports name them from here, the pictures and the web app draw them
 //! from here.
 
-use std::collections::BTreeMap;
-
 use crate::brick::{BrickKind, Rgb};
 use crate::error::{Error, Result};
-use crate::grid::{Cell, VoxelSet};
 
 /// A LEGO catalogue colour.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -142,84 +139,6 @@ pub fn brick_colour(kind: &BrickKind, painted: Option<u32>) -> LegoColour {
         .unwrap_or_else(|| part_colour(kind))
 }
 
-/// Colours painted on a shape's voxels: cell → LDraw colour code (of the
-/// [`CATALOGUE`]). Colour does not change what can be built: the planner
-/// never reads it; plans, pictures and exports do.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct Paint {
-    cells: BTreeMap<Cell, u32>,
-}
-
-impl Paint {
-    /// No paint.
-    pub fn new() -> Paint {
-        Paint::default()
-    }
-
-    /// Whether nothing is painted.
-    pub fn is_empty(&self) -> bool {
-        self.cells.is_empty()
-    }
-
-    /// Cells painted.
-    pub fn len(&self) -> usize {
-        self.cells.len()
-    }
-
-    /// The colour painted on `cell`.
-    pub fn get(&self, cell: Cell) -> Option<u32> {
-        self.cells.get(&cell).copied()
-    }
-
-    /// Paints `cell` with `code` (`None`: wipes it). The caller checks the
-    /// code ([`require`]) and that `cell` is a voxel of the shape.
-    pub fn set(&mut self, cell: Cell, code: Option<u32>) {
-        match code {
-            Some(c) => {
-                self.cells.insert(cell, c);
-            }
-            None => {
-                self.cells.remove(&cell);
-            }
-        }
-    }
-
-    /// Painted cells and their codes, in cell order.
-    pub fn iter(&self) -> impl Iterator<Item = (Cell, u32)> + '_ {
-        self.cells.iter().map(|(c, k)| (*c, *k))
-    }
-
-    /// The painted cells grouped by colour, by code; cells in order.
-    pub fn groups(&self) -> BTreeMap<u32, Vec<Cell>> {
-        let mut g: BTreeMap<u32, Vec<Cell>> = BTreeMap::new();
-        for (cell, code) in self.iter() {
-            g.entry(code).or_default().push(cell);
-        }
-        g
-    }
-
-    /// Keeps only the paint on `voxels` (an erased voxel loses its colour).
-    pub fn keep_on(&mut self, voxels: &VoxelSet) {
-        self.cells.retain(|c, _| voxels.contains(*c));
-    }
-
-    /// The colour of a brick over `cells`: the colour painted on most of
-    /// them (ties: the colour of the first such cell in `cells`' order);
-    /// `None` when none is painted.
-    pub fn brick(&self, cells: impl IntoIterator<Item = Cell>) -> Option<u32> {
-        let mut votes: Vec<(u32, usize)> = Vec::new();
-        for code in cells.into_iter().filter_map(|c| self.get(c)) {
-            match votes.iter_mut().find(|v| v.0 == code) {
-                Some(v) => v.1 += 1,
-                None => votes.push((code, 1)),
-            }
-        }
-        // `max_by_key` keeps the last maximum; the first is wanted.
-        let most = votes.iter().map(|v| v.1).max()?;
-        votes.iter().find(|v| v.1 == most).map(|v| v.0)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -266,29 +185,5 @@ mod tests {
         assert_eq!(nearest([250, 250, 250]).name, "White");
         assert_eq!(nearest([200, 20, 20]).name, "Red");
         assert_eq!(nearest([25, 40, 50]).name, "Black");
-    }
-
-    #[test]
-    fn a_brick_takes_the_colour_painted_on_most_of_its_cells() {
-        let mut p = Paint::new();
-        assert_eq!(p.brick([[0, 0, 0], [1, 0, 0]]), None);
-        p.set([1, 0, 0], Some(4));
-        assert_eq!(p.brick([[0, 0, 0], [1, 0, 0]]), Some(4));
-        p.set([2, 0, 0], Some(1));
-        p.set([3, 0, 0], Some(1));
-        assert_eq!(
-            p.brick([[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0]]),
-            Some(1)
-        );
-        // A tie: the first painted cell's colour.
-        assert_eq!(p.brick([[1, 0, 0], [2, 0, 0]]), Some(4));
-        assert_eq!(p.brick([[2, 0, 0], [1, 0, 0]]), Some(1));
-        p.set([2, 0, 0], None);
-        assert_eq!(p.get([2, 0, 0]), None);
-        assert_eq!(p.groups().get(&1), Some(&vec![[3, 0, 0]]));
-        let mut voxels = VoxelSet::new(crate::grid::Dims::new(4, 1, 1).unwrap());
-        voxels.insert([3, 0, 0]);
-        p.keep_on(&voxels);
-        assert_eq!(p.len(), 1);
     }
 }

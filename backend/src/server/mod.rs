@@ -11,6 +11,7 @@ pub mod api;
 pub mod conn;
 pub mod db;
 pub mod error;
+pub mod eval_queue;
 pub mod jobs;
 pub mod solves;
 pub mod work;

@@ -95,7 +95,7 @@ pub struct PaintDoc {
 
 impl PaintDoc {
     /// `paint` as documents: one per colour, by code.
-    pub fn of(paint: &crate::colour::Paint) -> Vec<PaintDoc> {
+    pub fn of(paint: &crate::grid::Paint) -> Vec<PaintDoc> {
         paint
             .groups()
             .into_iter()

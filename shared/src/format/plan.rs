@@ -37,7 +37,7 @@ impl Plan {
     }
 
     /// A plan of `target` whose bricks take the colours painted on their
-    /// voxels ([`crate::colour::Paint::brick`]).
+    /// voxels ([`crate::grid::Paint::brick`]).
     pub fn painted(target: &crate::grid::Shape, steps: Vec<Placement>, library: &Library) -> Plan {
         let colours = paint_steps(&target.paint, &steps, library);
         Plan {
@@ -50,7 +50,7 @@ impl Plan {
     /// The steps take the colours of `paint` (a design's, painted after the
     /// plan was made) where anything is painted; an unpainted `paint`
     /// leaves the plan's own colours.
-    pub fn repaint(&mut self, paint: &crate::colour::Paint, library: &Library) {
+    pub fn repaint(&mut self, paint: &crate::grid::Paint, library: &Library) {
         if !paint.is_empty() {
             self.colours = paint_steps(paint, &self.steps, library);
         }
@@ -65,7 +65,7 @@ impl Plan {
 /// Each step's colour from the paint on its voxels (empty when nothing is
 /// painted).
 pub fn paint_steps(
-    paint: &crate::colour::Paint,
+    paint: &crate::grid::Paint,
     steps: &[Placement],
     library: &Library,
 ) -> Vec<Option<u32>> {

@@ -129,15 +129,6 @@ pub struct GeneralistActs {
     offsets: Vec<usize>,
 }
 
-impl crate::plan::Prior for GeneralistNet {
-    /// The network's logits over the candidates.
-    fn scores(&self, state: &BuildState, cands: &[Placement]) -> Vec<f32> {
-        let mut obs = Vec::new();
-        self.observe(state, cands, &mut obs);
-        self.forward(&[&obs]).logits
-    }
-}
-
 impl GeneralistNet {
     /// A freshly initialised network.
     pub fn new(seed: u64) -> Self {
@@ -275,6 +266,9 @@ impl Policy {
     }
 }
 
+/// The paper's entropy coefficient (PPO's default, [`super::ppo::PpoConfig`]).
+pub const PAPER_ENTROPY: f32 = 0.1;
+
 /// Which network: the paper's or the generalist.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NetworkKind {
@@ -307,7 +301,7 @@ impl NetworkKind {
     /// from improving in our runs).
     pub fn default_entropy(self) -> f32 {
         match self {
-            NetworkKind::Paper => super::ppo::PpoConfig::default().entropy,
+            NetworkKind::Paper => PAPER_ENTROPY,
             NetworkKind::Generalist => 0.01,
         }
     }

@@ -47,7 +47,7 @@ impl Default for PpoConfig {
             steps_per_update: 256,
             batch: 32,
             epochs: 4,
-            entropy: 0.1,
+            entropy: super::network::PAPER_ENTROPY,
             lambda: 0.95,
             gamma: 0.95,
             clip: 0.5,

@@ -4,13 +4,23 @@
 //! network trained on a target's box ([`crate::learn::crop`]) deploys on the
 //! target moved into a box of its size, and its plan is moved back.
 
-use super::{Budget, PlanError, PlanOutcome, Planner};
+use super::{Budget, PlanError, PlanOutcome, Planner, Prior};
 use crate::env::BuildState;
 use crate::learn::crop::Crop;
-use crate::learn::network::Policy;
+use crate::learn::network::{GeneralistNet, Network, Policy};
 use crate::learn::rollout::{deploy_tries, DEPLOY_TRIES};
 use crate::mask::{check_plan, Mask};
 use crate::stability::Analyzer;
+
+/// A trained generalist ranks the search planner's candidates by its
+/// logits (the planner knows only [`Prior`]).
+impl Prior for GeneralistNet {
+    fn scores(&self, state: &BuildState, cands: &[crate::placement::Placement]) -> Vec<f32> {
+        let mut obs = Vec::new();
+        self.observe(state, cands, &mut obs);
+        self.forward(&[&obs]).logits
+    }
+}
 
 /// Plans by following a trained network's most likely valid action, then
 /// (while that fails) rollouts drawn from its masked distribution.

@@ -198,7 +198,7 @@ mod tests {
         BuildState::new(
             lib.clone(),
             Shape::new("t", dims, &cells).unwrap(),
-            Inventory::counting(lib, bricks),
+            Inventory::counting(lib, bricks.iter().map(|p| p.kind)),
             bricks.len(),
         )
     }
