@@ -1400,3 +1400,80 @@ fn every_verb_keeps_its_time_limit_on_slow_inputs() {
         "--time-limit",
     );
 }
+
+/// The options a help text lists (`--name`, from its option lines).
+fn options_of(help: &str) -> Vec<String> {
+    help.lines()
+        .filter_map(|l| {
+            let l = l.trim_start();
+            let l = l.strip_prefix("-o, ").unwrap_or(l);
+            let l = l.split_once(", ").map_or(l, |(short, rest)| {
+                if short.len() == 2 && short.starts_with('-') {
+                    rest
+                } else {
+                    l
+                }
+            });
+            let name: String = l
+                .strip_prefix("--")?
+                .chars()
+                .take_while(|c| c.is_ascii_alphanumeric() || *c == '-')
+                .collect();
+            (name != "help" && name != "version" && !name.is_empty()).then_some(name)
+        })
+        .collect()
+}
+
+#[test]
+fn the_readme_lists_every_verb_and_option() {
+    let readme = std::fs::read_to_string(assets().join("../README.md")).unwrap();
+    let block = readme
+        .split("## The command-line tool")
+        .nth(1)
+        .and_then(|s| s.split("```sh").nth(1))
+        .and_then(|s| s.split("```").next())
+        .expect("the README's command-line block");
+    // Each verb's lines: from `brickplan VERB` to the next verb.
+    let mut lines: std::collections::BTreeMap<String, String> = Default::default();
+    let mut current = None;
+    for l in block.lines() {
+        if let Some(v) = l.strip_prefix("brickplan ") {
+            current = v.split_whitespace().next().map(str::to_string);
+        }
+        if let Some(v) = &current {
+            lines.entry(v.clone()).or_default().push_str(l);
+        }
+    }
+    let help = String::from_utf8_lossy(&run(&["--help"]).stdout).to_string();
+    let verbs: Vec<&str> = help
+        .split("Commands:")
+        .nth(1)
+        .and_then(|s| s.split("Options:").next())
+        .unwrap_or("")
+        .lines()
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|v| *v != "help")
+        .collect();
+    assert!(verbs.len() >= 12, "{help}");
+    let mut missing = Vec::new();
+    for v in verbs {
+        let Some(text) = lines.get(v) else {
+            missing.push(format!("the verb {v}"));
+            continue;
+        };
+        let o = run(&[v, "--help"]);
+        for opt in options_of(&String::from_utf8_lossy(&o.stdout)) {
+            // `-o` stands for `--output`.
+            let shown =
+                text.contains(&format!("--{opt}")) || (opt == "output" && text.contains("-o "));
+            if !shown {
+                missing.push(format!("{v} --{opt}"));
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "README.md misses: {}",
+        missing.join(", ")
+    );
+}
