@@ -104,6 +104,13 @@ struct TrainArgs {
     /// Keep training after deployment first builds the shape.
     #[arg(long)]
     no_early_stop: bool,
+    /// Train and deploy with the dead-end lookahead (beyond the paper's
+    /// mask, which judges each step alone): every action after which some
+    /// voxel can no longer be filled, or a region's last brick pressed, is
+    /// masked out too. Recorded in the policy file, so `plan --planner
+    /// policy` and `eval --policy` deploy with it.
+    #[arg(long)]
+    lookahead: bool,
     /// Extra reward for the step that completes a shape (default 0 for the
     /// paper network, as in the paper; 1 for the generalist, so that avoiding
     /// a dead end one brick before the end is worth learning).
@@ -724,6 +731,7 @@ fn train(a: TrainArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32, 
             }
         },
         stop_when_built: !a.no_early_stop,
+        lookahead: a.lookahead,
         threads,
         mode: if a.exact_mask {
             brickplan_shared::learn::rollout::MaskMode::Exact
@@ -1266,6 +1274,7 @@ fn eval_policy(path: &Path) -> Result<evaluation::EvalPolicy, InputError> {
         name: format!("policy:{stem}"),
         policy,
         mask,
+        lookahead: meta.lookahead,
     })
 }
 

@@ -95,6 +95,9 @@ pub struct EvalPolicy {
     pub policy: Policy,
     /// Its training mask.
     pub mask: Option<Mask>,
+    /// Trained with the dead-end lookahead: it deploys with it (as every
+    /// row does with `--lookahead`).
+    pub lookahead: bool,
 }
 
 /// One row of the table.
@@ -349,7 +352,7 @@ fn run_one(
         Row::Policy(p) => (
             Box::new(PolicyPlanner {
                 tries: cfg.rl_settings.deploy_tries,
-                lookahead: cfg.rl_settings.lookahead,
+                lookahead: cfg.rl_settings.lookahead || p.lookahead,
                 ..PolicyPlanner::new(p.policy.clone(), p.mask)
             }),
             p.mask.unwrap_or(Mask::Full),
@@ -813,6 +816,7 @@ impl EvalJob {
                         library: ids.clone(),
                         mask: p.mask,
                         trained_steps: 0,
+                        lookahead: p.lookahead,
                     };
                     let doc = brickplan_shared::format::policy::write_policy(
                         &mut p.policy.clone(),
@@ -855,12 +859,13 @@ impl EvalJob {
             .policies
             .iter()
             .map(|(name, m, doc)| {
-                let (policy, _) = brickplan_shared::format::policy::read_policy(doc)
+                let (policy, meta) = brickplan_shared::format::policy::read_policy(doc)
                     .map_err(|e| format!("policy {name}: {e}"))?;
                 Ok(EvalPolicy {
                     name: name.clone(),
                     policy,
                     mask: vanilla(m)?,
+                    lookahead: meta.lookahead,
                 })
             })
             .collect::<Result<Vec<_>, String>>()?;

@@ -74,7 +74,10 @@ pub fn policy_planner(
             ));
         }
     }
-    Ok(PolicyPlanner::new(net, meta.mask.is_some().then_some(mask)))
+    Ok(PolicyPlanner {
+        lookahead: meta.lookahead,
+        ..PolicyPlanner::new(net, meta.mask.is_some().then_some(mask))
+    })
 }
 
 /// A planner's failure with the state it started from (to explain it).
@@ -608,4 +611,29 @@ pub fn audit_model(
         },
         a,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use brickplan_shared::grid::Dims;
+    use brickplan_shared::learn::network::GeneralistNet;
+
+    #[test]
+    fn a_policy_deploys_with_the_lookahead_it_was_trained_with() {
+        let lib = Library::standard();
+        let shape = Shape::new("p", Dims::new(2, 1, 1).unwrap(), &[[0, 0, 0], [1, 0, 0]]).unwrap();
+        for lookahead in [false, true] {
+            let meta = PolicyMeta {
+                shape: "p".into(),
+                library: lib.bricks.iter().map(|b| b.id).collect(),
+                mask: Some(Mask::Full),
+                trained_steps: 0,
+                lookahead,
+            };
+            let net = Policy::Generalist(GeneralistNet::new(1));
+            let p = policy_planner(net, &meta, &shape, &lib, Mask::Full).unwrap();
+            assert_eq!(p.lookahead, lookahead);
+        }
+    }
 }

@@ -101,6 +101,7 @@ impl TrainSettings {
             library: library.bricks.iter().map(|b| b.id).collect(),
             mask: self.mask,
             trained_steps,
+            lookahead: self.lookahead,
         }
     }
 }

@@ -802,6 +802,24 @@ fn train_a_policy_deploy_it_and_check_the_plan() {
     let deploys = rows[0].split(',').position(|c| c == "deploys").unwrap();
     let last: Vec<&str> = rows.last().unwrap().split(',').collect();
     assert_eq!(last[deploys], "1", "the last update deploys: {text}");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&policy).unwrap()).unwrap();
+    assert_eq!(doc["lookahead"], false);
+    // With --lookahead the policy file records it (and so deploys with it).
+    let ahead = dir.join("cube.ahead.policy.json");
+    let o = run(&[
+        "train",
+        cube.to_str().unwrap(),
+        "-o",
+        ahead.to_str().unwrap(),
+        "--steps",
+        "512",
+        "--lookahead",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&ahead).unwrap()).unwrap();
+    assert_eq!(doc["lookahead"], true);
     let plan = dir.join("cube.policy-plan.json");
     let o = run(&[
         "plan",

@@ -28,6 +28,7 @@ pub fn train_request(
         steps: Some(steps),
         seed: None,
         network: Some(network.to_string()),
+        lookahead: None,
     };
     serde_json::to_string(&r).map_err(|e| e.to_string())
 }

@@ -7,7 +7,7 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use brickplan_shared::brick::{Inventory, Library};
+use brickplan_shared::brick::Library;
 use brickplan_shared::env::{BuildState, DEFAULT_MAX_STEPS};
 use brickplan_shared::format::doc::{
     JobKind, LimitDoc, NoPlanDetail, NoPlanKind, PlanAnswer, PlanRequest, PlanStats, TrainRequest,
@@ -240,17 +240,18 @@ pub(crate) fn train_job_of(r: &TrainRequest, library: &Library) -> Result<TrainJ
         })?,
     };
     let seed = r.seed.unwrap_or(0);
-    let start = ops::start_state(
-        library.clone(),
-        target,
-        Some(Inventory::paper(library)),
-        Some(DEFAULT_MAX_STEPS),
-    );
+    let lookahead = r.lookahead.unwrap_or(false);
+    // The inventory `brickplan train` gives with its default flags: the
+    // paper's at the paper's scale, else unlimited (`limits::resolve`).
+    let start = ops::start_state(library.clone(), target, None, Some(DEFAULT_MAX_STEPS));
     let request = json!({ "kind": JobKind::Train, "shape": r.shape, "mask": Mask::name_or_vanilla(mask),
-        "steps": steps, "seed": seed, "network": network.name() });
+        "steps": steps, "seed": seed, "network": network.name(), "lookahead": lookahead });
     Ok(TrainJob {
         start,
-        settings: crate::train::TrainSettings::new(network, mask, steps, seed),
+        settings: crate::train::TrainSettings {
+            lookahead,
+            ..crate::train::TrainSettings::new(network, mask, steps, seed)
+        },
         request,
     })
 }
@@ -348,6 +349,26 @@ mod tests {
         assert_eq!(job.settings.max_steps, TRAIN_STEPS_DEFAULT);
         // Stored with the default filled in, so a worker runs what was accepted.
         assert_eq!(job.request["steps"], TRAIN_STEPS_DEFAULT);
+        assert_eq!(job.request["lookahead"], false);
+        assert!(!job.settings.lookahead);
+        // The inventory and step limit `brickplan train` gives by default.
+        let (inv, steps) = brickplan_shared::limits::resolve(
+            &job.start.target,
+            &lib,
+            None,
+            Some(DEFAULT_MAX_STEPS),
+        );
+        assert_eq!((&job.start.inventory, job.start.max_steps), (&inv, steps));
+        let ahead = TrainRequest {
+            lookahead: Some(true),
+            ..r.clone()
+        };
+        let job = train_job_of(&ahead, &lib).unwrap_or_else(|_| panic!("a valid request"));
+        assert!(job.settings.lookahead);
+        assert_eq!(job.request["lookahead"], true);
+        // Its policy records it, so it deploys with it.
+        let meta = job.settings.policy_meta("pillar", &lib, 0);
+        assert!(meta.lookahead);
         let over = TrainRequest {
             steps: Some(TRAIN_STEPS_MAX + 1),
             ..r

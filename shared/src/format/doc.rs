@@ -578,6 +578,10 @@ pub struct TrainRequest {
     /// `generalist` (scores candidates from their features; serves any shape).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub network: Option<String>,
+    /// Train and deploy with the dead-end lookahead (default `false`;
+    /// recorded in the stored policy, which then deploys with it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lookahead: Option<bool>,
 }
 
 /// `POST /designs` body.
@@ -1376,6 +1380,7 @@ mod tests {
                 steps: Some(64),
                 seed: Some(0),
                 network: Some("paper".into()),
+                lookahead: None,
             },
             &["shape"],
         );

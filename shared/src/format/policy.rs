@@ -3,13 +3,16 @@
 //! ```json
 //! {"format": "brickplan-policy", "version": 1, "network": "paper",
 //!  "shape": "lever", "size": [8, 3, 5], "library": [2, 3, …], "mask": "full",
-//!  "actions": 1920, "trained_steps": 51200,
+//!  "actions": 1920, "trained_steps": 51200, "lookahead": false,
 //!  "params": [{"name": "conv1.w", "len": 2000, "f32le_base64": "…"}, …]}
 //! ```
 //!
 //! The generalist (`"network": "generalist"`) has no `size` or `actions`: it
 //! serves any workspace; instead `"features"` names its input width, and
 //! `shape` names the training set.
+//!
+//! `lookahead` (absent: `false`) says the policy was trained with the
+//! dead-end lookahead and deploys with it (`brickplan train --lookahead`).
 //!
 //! Weights are little-endian f32 in base64 (a JSON number per weight would
 //! triple the size). A reader rejects another format or version, a network
@@ -52,6 +55,10 @@ pub struct PolicyMeta {
     pub mask: Option<Mask>,
     /// Environment steps trained.
     pub trained_steps: u64,
+    /// Trained, and so deployed, with the dead-end lookahead (beyond the
+    /// paper: actions after which a target cell can no longer be filled are
+    /// passed by).
+    pub lookahead: bool,
 }
 
 fn names(policy: &Policy) -> &'static [&'static str] {
@@ -73,6 +80,7 @@ pub fn write_policy(policy: &mut Policy, meta: &PolicyMeta) -> Value {
         "library": meta.library,
         "mask": Mask::name_or_vanilla(meta.mask),
         "trained_steps": meta.trained_steps,
+        "lookahead": meta.lookahead,
     });
     match policy {
         Policy::Paper(net) => {
@@ -184,6 +192,11 @@ pub fn read_policy(v: &Value) -> Result<(Policy, PolicyMeta)> {
         mask: Mask::parse_or_vanilla(v["mask"].as_str().unwrap_or("full"))
             .map_err(|e| Error::format("mask", e))?,
         trained_steps: v["trained_steps"].as_u64().unwrap_or(0),
+        lookahead: match v.get("lookahead") {
+            None => false,
+            Some(Value::Bool(b)) => *b,
+            Some(_) => return Err(Error::format("lookahead", "true or false expected")),
+        },
     };
     let b64 = base64::engine::general_purpose::STANDARD;
     let names = names(&policy);
@@ -241,11 +254,20 @@ mod tests {
             library: vec![2, 3],
             mask: Some(Mask::Full),
             trained_steps: 512,
+            lookahead: true,
         };
         let doc = write_policy(&mut net, &meta);
         let (back, m) = read_policy(&doc).unwrap();
         assert_eq!(m, meta);
         assert_eq!(back, net);
+        // A file written before the field: no lookahead; a wrong value is named.
+        let mut old = doc.clone();
+        old.as_object_mut().unwrap().remove("lookahead");
+        assert!(!read_policy(&old).unwrap().1.lookahead);
+        let mut wrong = doc.clone();
+        wrong["lookahead"] = json!("yes");
+        let e = read_policy(&wrong).unwrap_err().to_string();
+        assert!(e.starts_with("lookahead"), "{e}");
         let mut wrong = doc.clone();
         wrong["version"] = json!(2);
         assert!(read_policy(&wrong)
@@ -295,6 +317,7 @@ mod tests {
             library: vec![10, 9],
             mask: None,
             trained_steps: 3,
+            lookahead: false,
         };
         let doc = write_policy(&mut net, &meta);
         assert!(doc.get("size").is_none());
