@@ -244,11 +244,11 @@ impl Status {
     /// The status named `name` with `detail` (none: empty); `None` for
     /// another name.
     pub fn of(name: &str, detail: Option<String>) -> Option<Status> {
-        let d = || detail.clone().unwrap_or_default();
+        let d = detail.unwrap_or_default();
         match name {
             "valid" => Some(Status::Valid),
-            "fails_full_check" => Some(Status::FailsFullCheck(d())),
-            "no_plan" => Some(Status::NoPlan(d())),
+            "fails_full_check" => Some(Status::FailsFullCheck(d)),
+            "no_plan" => Some(Status::NoPlan(d)),
             _ => None,
         }
     }

@@ -264,12 +264,6 @@ pub fn generate_one(
     Ok(GeneratedDoc { shape, plan: doc })
 }
 
-/// A plan exported in the format named `format` (`ldraw`, `bricklink` or
-/// `csv`: [`ExportFormat`]).
-pub fn export(plan: &Plan, library: &Library, format: &str) -> Result<String, String> {
-    Ok(format.parse::<ExportFormat>()?.write(plan, library))
-}
-
 /// The booklet formats, by name (`brickplan instructions --format`, the
 /// API's `?format=`).
 pub const INSTRUCTION_FORMATS: [&str; 2] = ["html", "pdf"];
@@ -452,24 +446,6 @@ pub fn ldraw_instruction_steps(
         library,
         Some(&s.steps),
     ))
-}
-
-/// The export formats, by name ([`ExportFormat::NAMES`]; the first is the
-/// default).
-pub const EXPORT_FORMATS: [&str; 3] = ExportFormat::NAMES;
-pub use brickplan_shared::format::export::ExportFormat;
-
-/// A start state; the inventory and step limit default to what suits the
-/// shape (`limits`: the paper's at the paper's scale).
-pub fn start_state(
-    library: Library,
-    target: brickplan_shared::grid::Shape,
-    inventory: Option<Inventory>,
-    max_steps: Option<usize>,
-) -> BuildState {
-    let (inventory, max_steps) =
-        brickplan_shared::limits::resolve(&target, &library, inventory, max_steps);
-    BuildState::new(library, target, inventory, max_steps)
 }
 
 /// The lines an import left out (or refused), as documents.

@@ -1424,7 +1424,6 @@ fn options_of(help: &str) -> Vec<String> {
     help.lines()
         .filter_map(|l| {
             let l = l.trim_start();
-            let l = l.strip_prefix("-o, ").unwrap_or(l);
             let l = l.split_once(", ").map_or(l, |(short, rest)| {
                 if short.len() == 2 && short.starts_with('-') {
                     rest

@@ -51,6 +51,20 @@ pub struct Transition {
 }
 
 impl BuildState {
+    /// The start state with the inventory and step limit given, each
+    /// defaulting to what suits the shape ([`crate::limits::resolve`]: the
+    /// paper's at the paper's scale).
+    pub fn with_limits(
+        library: Library,
+        target: Shape,
+        inventory: Option<Inventory>,
+        max_steps: Option<usize>,
+    ) -> Self {
+        let (inventory, max_steps) =
+            crate::limits::resolve(&target, &library, inventory, max_steps);
+        BuildState::new(library, target, inventory, max_steps)
+    }
+
     /// The start state: nothing built.
     pub fn new(library: Library, target: Shape, inventory: Inventory, max_steps: usize) -> Self {
         let dims = target.dims();

@@ -1,14 +1,17 @@
 //! `brickplan export`: a plan as LDraw, a BrickLink wanted list or a bill of materials.
 
 use super::*;
+use brickplan_shared::format::export::ExportFormat;
+use clap::builder::TypedValueParser as _;
 
 #[derive(Debug, Args)]
 pub(super) struct ExportArgs {
     /// The plan.
     pub(super) plan: PathBuf,
     /// `ldraw` (.ldr with one step per brick), `bricklink` (wanted-list XML) or `csv`.
-    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(ops::EXPORT_FORMATS))]
-    pub(super) format: String,
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(ExportFormat::NAMES)
+        .try_map(|s| s.parse::<ExportFormat>()))]
+    pub(super) format: ExportFormat,
     /// LDraw: one `0 STEP` per instruction step of `MIN..MAX` bricks (as
     /// `instructions` groups them) instead of one per brick.
     #[arg(long, value_parser = brickplan_shared::instructions::StepSize::parse)]
@@ -25,10 +28,10 @@ pub(super) fn export(a: ExportArgs, out: &mut dyn Write) -> Result<i32, VerbErro
     let (library, _) = io::library(a.library.as_deref())?;
     let text = match a.bricks_per_step {
         Some(size) => {
-            if a.format != ops::EXPORT_FORMATS[0] {
+            if a.format != ExportFormat::Ldraw {
                 return Err(InputError(format!(
                     "--bricks-per-step: only with --format {}",
-                    ops::EXPORT_FORMATS[0]
+                    ExportFormat::Ldraw
                 ))
                 .into());
             }
@@ -38,8 +41,7 @@ pub(super) fn export(a: ExportArgs, out: &mut dyn Write) -> Result<i32, VerbErro
         }
         None => {
             let plan = io::plan(&a.plan, &library)?;
-            ops::export(&plan, &library, &a.format)
-                .map_err(|e| InputError(format!("--format: {e}")))?
+            a.format.write(&plan, &library)
         }
     };
     match &a.output {

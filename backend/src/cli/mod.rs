@@ -12,7 +12,6 @@ use brickplan_shared::brick::{Inventory, Library};
 use brickplan_shared::env::{BuildState, DEFAULT_MAX_STEPS};
 use brickplan_shared::grid::{Dims, MAX_SIDE};
 use brickplan_shared::learn::network::Policy;
-use brickplan_shared::limits;
 use brickplan_shared::mask::Mask;
 use brickplan_shared::plan::explain::{limits_hit, why_no_plan, LimitHit};
 use brickplan_shared::plan::mcts::DEFAULT_ITERATIONS;
@@ -194,8 +193,7 @@ pub(super) fn start_state(shape: &Path, c: &Common) -> Result<BuildState, InputE
         .max_steps
         .map(|n| io::at_least_one(n, "--max-steps"))
         .transpose()?;
-    let (inventory, max_steps) = limits::resolve(&target, &library, inventory, max_steps);
-    let mut state = BuildState::new(library, target, inventory, max_steps);
+    let mut state = BuildState::with_limits(library, target, inventory, max_steps);
     state.robot = robot;
     Ok(state)
 }

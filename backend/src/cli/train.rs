@@ -94,9 +94,7 @@ pub(super) fn train(
             .shapes
             .into_iter()
             .map(|(_, shape)| {
-                let (inv, steps) =
-                    limits::resolve(&shape, &library, inventory.clone(), Some(max_steps));
-                BuildState::new(library.clone(), shape, inv, steps)
+                BuildState::with_limits(library.clone(), shape, inventory.clone(), Some(max_steps))
             })
             .collect();
         (starts, set.name)

@@ -52,11 +52,6 @@ impl ApiError {
         ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, error, detail)
     }
 
-    /// 422 for a request the service refused.
-    pub fn refused(e: brickplan_shared::service::Invalid) -> Self {
-        ApiError::invalid_with(e.error, e.detail)
-    }
-
     /// 404: no such design, plan or job.
     pub fn not_found(what: &str, id: i64) -> Self {
         ApiError::new(
@@ -218,9 +213,10 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for JsonBody<T> {
     }
 }
 
+/// 422 for a request the service refused.
 impl From<brickplan_shared::service::Invalid> for ApiError {
     fn from(e: brickplan_shared::service::Invalid) -> Self {
-        ApiError::refused(e)
+        ApiError::invalid_with(e.error, e.detail)
     }
 }
 

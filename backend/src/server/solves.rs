@@ -243,7 +243,7 @@ pub(crate) fn train_job_of(r: &TrainRequest, library: &Library) -> Result<TrainJ
     let lookahead = r.lookahead.unwrap_or(false);
     // The inventory `brickplan train` gives with its default flags: the
     // paper's at the paper's scale, else unlimited (`limits::resolve`).
-    let start = ops::start_state(library.clone(), target, None, Some(DEFAULT_MAX_STEPS));
+    let start = BuildState::with_limits(library.clone(), target, None, Some(DEFAULT_MAX_STEPS));
     let request = json!({ "kind": JobKind::Train, "shape": r.shape, "mask": Mask::name_or_vanilla(mask),
         "steps": steps, "seed": seed, "network": network.name(), "lookahead": lookahead });
     Ok(TrainJob {

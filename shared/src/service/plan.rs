@@ -132,8 +132,7 @@ pub fn plan_spec(
             format!("max_steps: expected 1..={PLAN_STEPS_MAX}"),
         ));
     }
-    let (inventory, max_steps) = crate::limits::resolve(&target, library, inventory, r.max_steps);
-    let mut state = BuildState::new(library.clone(), target, inventory, max_steps);
+    let mut state = BuildState::with_limits(library.clone(), target, inventory, r.max_steps);
     if let Some(model) = &r.robot {
         model
             .validate()

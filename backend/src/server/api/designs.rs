@@ -1,6 +1,7 @@
 //! Saved designs, the plans stored with them, and their exports.
 
 use super::*;
+use brickplan_shared::format::export::ExportFormat;
 
 /// The resource's routes (under `/api/v1`).
 pub fn router() -> Router<Arc<AppState>> {
@@ -152,7 +153,7 @@ pub async fn create_design_plan(
     solvable_dims(target.dims())?;
     let plan = plan_of(&r.plan, &s.library, "plan")?;
     let mask = mask_of(r.plan.get("mask").and_then(Value::as_str))?;
-    let state = ops::start_state(s.library.clone(), target, None, Some(usize::MAX));
+    let state = BuildState::with_limits(s.library.clone(), target, None, Some(usize::MAX));
     let ticket = s.pool.admit()?;
     let report = s
         .pool
@@ -229,27 +230,26 @@ pub async fn export_design_plan(
     Path((id, pid)): Path<(i64, i64)>,
     Query(q): Query<ExportQuery>,
 ) -> Result<Response, ApiError> {
-    let format = q.format.as_deref().unwrap_or(ops::EXPORT_FORMATS[0]);
+    let ldraw = ExportFormat::Ldraw.name();
+    let format = q.format.as_deref().unwrap_or(ldraw);
     let size = step_size(q.bricks_per_step.as_deref())?;
-    if size.is_some() && format != ops::EXPORT_FORMATS[0] {
+    if size.is_some() && format != ldraw {
         return Err(ApiError::invalid(
             "bricks_per_step",
-            format!(
-                "bricks_per_step: only with format={}",
-                ops::EXPORT_FORMATS[0]
-            ),
+            format!("bricks_per_step: only with format={ldraw}"),
         ));
     }
     let doc =
         s.db.plan(id, pid)
             .await?
             .ok_or_else(|| ApiError::not_found("plan", pid))?;
-    let text = match size {
+    let (text, kind) = match size {
         Some(size) => {
             let target = design_target(&s, id).await?;
             let library = s.library.clone();
             let ticket = s.pool.admit()?;
-            s.pool
+            let text = s
+                .pool
                 .run(ticket, move || {
                     ops::ldraw_instruction_steps(
                         &doc,
@@ -260,7 +260,8 @@ pub async fn export_design_plan(
                     )
                 })
                 .await?
-                .map_err(|e| ApiError::invalid("plan", format!("plan: {e}")))?
+                .map_err(|e| ApiError::invalid("plan", format!("plan: {e}")))?;
+            (text, ExportFormat::Ldraw)
         }
         None => {
             let mut plan = plan_of(&doc, &s.library, "plan")?;
@@ -268,12 +269,12 @@ pub async fn export_design_plan(
             if let Some(target) = design_target(&s, id).await? {
                 plan.repaint(&target.paint, &s.library);
             }
-            ops::export(&plan, &s.library, format).map_err(|e| ApiError::invalid("format", e))?
+            let kind: ExportFormat = format
+                .parse()
+                .map_err(|e: String| ApiError::invalid("format", e))?;
+            (kind.write(&plan, &s.library), kind)
         }
     };
-    let kind: ops::ExportFormat = format
-        .parse()
-        .map_err(|e: String| ApiError::invalid("format", e))?;
     let (mime, ext) = (kind.media_type(), kind.extension());
     let file = format!("attachment; filename=\"design{id}-plan{pid}.{ext}\"");
     Ok((

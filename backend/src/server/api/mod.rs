@@ -26,6 +26,7 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
 use brickplan_shared::brick::Library;
+use brickplan_shared::env::BuildState;
 use brickplan_shared::format::doc::{
     CheckReport, GeneratedDoc, JobDoc, JobEvent, JobKind, JobStatus, LibraryAnswer, MaskAnswer,
     PlanAnswer, RejectedDoc, ShapeDoc, StabilityReport, TrainResult,

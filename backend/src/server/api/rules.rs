@@ -321,7 +321,7 @@ pub fn apply(doc: &mut Value, library: &Library) {
         (
             export,
             "format",
-            json!({ "enum": crate::ops::EXPORT_FORMATS }),
+            json!({ "enum": brickplan_shared::format::export::ExportFormat::NAMES }),
         ),
         (export, "bricks_per_step", sizes.clone()),
         (

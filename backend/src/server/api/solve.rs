@@ -89,7 +89,7 @@ pub async fn check(
     at_most_steps(&plan, "plan")?;
     let mask = mask_of(r.mask.as_deref())?;
     let inventory = inventory_of(r.inventory.as_ref(), &s.library)?;
-    let state = ops::start_state(s.library.clone(), target, inventory, r.max_steps);
+    let state = BuildState::with_limits(s.library.clone(), target, inventory, r.max_steps);
     let ticket = s.pool.admit()?;
     let report = s
         .pool
@@ -172,7 +172,8 @@ pub async fn mask_actions(
     let reasons = r.reasons;
     s.pool
         .run(ticket, move || {
-            let mut state = ops::start_state(library.clone(), target, None, Some(usize::MAX));
+            let mut state =
+                BuildState::with_limits(library.clone(), target, None, Some(usize::MAX));
             let analyzer = Analyzer::new();
             for (i, p) in so_far.iter().enumerate() {
                 if let Err(rej) = mask::check_step(&mut state, p, mask, &analyzer) {
